@@ -1,0 +1,45 @@
+cmake_minimum_required(VERSION 3.25)
+project(paxsense VERSION 0.1.0 LANGUAGES CXX)
+
+option(PAXSENSE_BUILD_TESTS "Build the Catch2 test suite" ON)
+option(PAXSENSE_BUILD_BENCH "Build the benchmarks under bench/" ON)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE RelWithDebInfo CACHE STRING "Build type" FORCE)
+endif()
+
+find_program(CCACHE_PROGRAM ccache)
+if(CCACHE_PROGRAM)
+  set(CMAKE_CXX_COMPILER_LAUNCHER ${CCACHE_PROGRAM})
+endif()
+
+add_compile_options(-Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wno-sign-conversion)
+
+find_package(Threads REQUIRED)
+find_package(Boost 1.81 REQUIRED)
+find_package(OpenSSL REQUIRED)
+find_package(SQLite3 REQUIRED)
+find_package(Eigen3 REQUIRED NO_MODULE)
+find_package(nlohmann_json REQUIRED)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(FFTW3 REQUIRED IMPORTED_TARGET fftw3)
+
+# Every target includes project headers by path from the repository root:
+# #include "common/dsp/welch.hpp".
+set(PAXSENSE_ROOT ${CMAKE_CURRENT_SOURCE_DIR})
+
+add_subdirectory(common)
+add_subdirectory(server)
+add_subdirectory(agent)
+add_subdirectory(tools)
+if(PAXSENSE_BUILD_BENCH)
+  add_subdirectory(bench)
+endif()
+if(PAXSENSE_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()

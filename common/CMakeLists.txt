@@ -1,0 +1,47 @@
+# paxsense_common: the signal path, the models and the formats shared by agent, server and CLI.
+include(${PAXSENSE_ROOT}/cmake/embed.cmake)
+file(GLOB PAXSENSE_CAR_CLASS_FILES CONFIGURE_DEPENDS ${PAXSENSE_ROOT}/data/car_classes/*.json)
+list(SORT PAXSENSE_CAR_CLASS_FILES)
+paxsense_embed(OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/embedded_car_classes.cpp
+               NAMESPACE paxsense::embedded FUNCTION car_class_files FILES ${PAXSENSE_CAR_CLASS_FILES})
+
+add_library(paxsense_common STATIC
+  io/csv_log.cpp
+  util/crc32.cpp
+  util/time.cpp
+  dsp/fftw_planner.cpp
+  dsp/window.cpp
+  dsp/welch.cpp
+  dsp/segmenter.cpp
+  summary/summary.cpp
+  summary/codec.cpp
+  summary/ride_summarizer.cpp
+  track/track_psd.cpp
+  track/profile.cpp
+  vehicle/car_class.cpp
+  vehicle/beam_modes.cpp
+  vehicle/half_car.cpp
+  vehicle/discrete_half_car.cpp
+  sim/imu_model.cpp
+  sim/line.cpp
+  sim/line_simulator.cpp
+  db/sqlite.cpp
+  ${CMAKE_CURRENT_BINARY_DIR}/embedded_car_classes.cpp
+)
+target_include_directories(paxsense_common PUBLIC ${PAXSENSE_ROOT})
+target_link_libraries(paxsense_common
+  PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json
+  PRIVATE PkgConfig::FFTW3 SQLite::SQLite3)
+
+# paxsense_net: Boost.Asio/Beast/SSL compiled once (separate compilation) plus the blocking
+# HTTPS client. Only a handful of translation units include Beast; they all link this.
+add_library(paxsense_net STATIC
+  net/boost_src.cpp
+  net/http_client.cpp
+  net/tls.cpp
+  net/crypto.cpp
+)
+target_include_directories(paxsense_net PUBLIC ${PAXSENSE_ROOT})
+target_compile_definitions(paxsense_net PUBLIC BOOST_ASIO_SEPARATE_COMPILATION BOOST_BEAST_SEPARATE_COMPILATION
+                                               BOOST_ASIO_NO_DEPRECATED)
+target_link_libraries(paxsense_net PUBLIC Boost::headers OpenSSL::SSL OpenSSL::Crypto Threads::Threads)

@@ -1,0 +1,120 @@
+#include "common/db/sqlite.hpp"
+
+#include <sqlite3.h>
+
+namespace paxsense::db {
+namespace {
+[[noreturn]] void fail(sqlite3* db, int rc, const std::string& ctx) {
+  const int ext = db ? sqlite3_extended_errcode(db) : rc;
+  throw SqliteError(ext, ctx + ": " + (db ? sqlite3_errmsg(db) : sqlite3_errstr(rc)));
+}
+}  // namespace
+
+Database::Database(const std::string& path, const OpenOptions& opt) : path_(path) {
+  int flags = opt.read_only ? SQLITE_OPEN_READONLY : SQLITE_OPEN_READWRITE;
+  if (opt.create && !opt.read_only) flags |= SQLITE_OPEN_CREATE;
+  flags |= SQLITE_OPEN_NOMUTEX;
+  const int rc = sqlite3_open_v2(path.c_str(), &db_, flags, nullptr);
+  if (rc != SQLITE_OK) {
+    std::string msg = db_ ? sqlite3_errmsg(db_) : sqlite3_errstr(rc);
+    sqlite3_close(db_);
+    db_ = nullptr;
+    throw SqliteError(rc, "cannot open database '" + path + "': " + msg);
+  }
+  sqlite3_extended_result_codes(db_, 1);
+  sqlite3_busy_timeout(db_, opt.busy_timeout_ms);
+  exec("PRAGMA foreign_keys=ON");
+  if (opt.wal && path != ":memory:" && !opt.read_only) exec("PRAGMA journal_mode=WAL");
+  if (!opt.read_only) exec(std::string("PRAGMA synchronous=") + opt.synchronous);
+}
+
+Database::~Database() { sqlite3_close_v2(db_); }
+
+void Database::exec(const std::string& sql) {
+  char* err = nullptr;
+  const int rc = sqlite3_exec(db_, sql.c_str(), nullptr, nullptr, &err);
+  if (rc != SQLITE_OK) {
+    std::string msg = err ? err : sqlite3_errstr(rc);
+    sqlite3_free(err);
+    throw SqliteError(sqlite3_extended_errcode(db_), "sql failed: " + msg);
+  }
+}
+
+std::int64_t Database::last_insert_rowid() const { return sqlite3_last_insert_rowid(db_); }
+int Database::changes() const { return sqlite3_changes(db_); }
+
+Statement::Statement(Database& db, const std::string& sql) : db_(db) {
+  const int rc = sqlite3_prepare_v3(db.handle(), sql.c_str(), static_cast<int>(sql.size()), SQLITE_PREPARE_PERSISTENT, &st_, nullptr);
+  if (rc != SQLITE_OK) fail(db.handle(), rc, "prepare");
+}
+
+Statement::~Statement() { sqlite3_finalize(st_); }
+
+Statement& Statement::bind(int i, std::int64_t v) {
+  if (int rc = sqlite3_bind_int64(st_, i, v); rc != SQLITE_OK) fail(db_.handle(), rc, "bind");
+  return *this;
+}
+Statement& Statement::bind(int i, double v) {
+  if (int rc = sqlite3_bind_double(st_, i, v); rc != SQLITE_OK) fail(db_.handle(), rc, "bind");
+  return *this;
+}
+Statement& Statement::bind(int i, std::string_view t) {
+  if (int rc = sqlite3_bind_text(st_, i, t.data(), static_cast<int>(t.size()), SQLITE_TRANSIENT); rc != SQLITE_OK)
+    fail(db_.handle(), rc, "bind");
+  return *this;
+}
+Statement& Statement::bind_blob(int i, const void* data, std::size_t n) {
+  if (int rc = sqlite3_bind_blob(st_, i, data, static_cast<int>(n), SQLITE_TRANSIENT); rc != SQLITE_OK)
+    fail(db_.handle(), rc, "bind");
+  return *this;
+}
+Statement& Statement::bind_null(int i) {
+  if (int rc = sqlite3_bind_null(st_, i); rc != SQLITE_OK) fail(db_.handle(), rc, "bind");
+  return *this;
+}
+
+bool Statement::step() {
+  const int rc = sqlite3_step(st_);
+  if (rc == SQLITE_ROW) return true;
+  if (rc == SQLITE_DONE) return false;
+  fail(db_.handle(), rc, "step");
+}
+
+void Statement::reset() {
+  sqlite3_reset(st_);
+  sqlite3_clear_bindings(st_);
+}
+
+bool Statement::is_null(int c) const { return sqlite3_column_type(st_, c) == SQLITE_NULL; }
+std::int64_t Statement::int64(int c) const { return sqlite3_column_int64(st_, c); }
+double Statement::real(int c) const { return sqlite3_column_double(st_, c); }
+std::string Statement::text(int c) const {
+  const auto* p = sqlite3_column_text(st_, c);
+  return p ? std::string(reinterpret_cast<const char*>(p), static_cast<std::size_t>(sqlite3_column_bytes(st_, c))) : std::string();
+}
+std::vector<std::uint8_t> Statement::blob(int c) const {
+  const auto* p = static_cast<const std::uint8_t*>(sqlite3_column_blob(st_, c));
+  const int n = sqlite3_column_bytes(st_, c);
+  return p ? std::vector<std::uint8_t>(p, p + n) : std::vector<std::uint8_t>();
+}
+
+Transaction::Transaction(Database& db, bool immediate) : db_(db) { db_.exec(immediate ? "BEGIN IMMEDIATE" : "BEGIN"); }
+Transaction::~Transaction() {
+  if (!done_) {
+    try {
+      db_.exec("ROLLBACK");
+    } catch (...) {
+    }
+  }
+}
+void Transaction::commit() {
+  db_.exec("COMMIT");
+  done_ = true;
+}
+
+std::int64_t pragma_int(Database& db, const std::string& name) {
+  Statement s(db, "PRAGMA " + name);
+  return s.step() ? s.int64(0) : 0;
+}
+
+}  // namespace paxsense::db

@@ -1,0 +1,34 @@
+#pragma once
+// A realised vertical track profile z(s) along one segment, deterministic by seed.
+//
+// Built once on a uniform grid (dx, default 0.05 m) by an inverse FFT of random-phase
+// amplitudes √(2·S(Ω)·ΔΩ) over the FRA wavelength band, so its variance equals ∫S dΩ over that
+// band and every trip over the same segment (same seed) sees the same track. The grid is
+// periodic with period ≥ length_m + margin_m; sampling beyond it wraps. Values in m.
+
+#include <cstdint>
+#include <vector>
+
+#include "common/track/track_psd.hpp"
+
+namespace paxsense::track {
+
+class TrackProfile {
+ public:
+  TrackProfile(const TrackSpectrum& spectrum, double length_m, std::uint64_t seed, double dx_m = 0.05,
+               double margin_m = 60.0);
+
+  // Height (m) at distance s (m), linear interpolation.
+  double height(double s_m) const;
+  // Slope dz/ds at s.
+  double slope(double s_m) const;
+  double period_m() const { return dx_ * static_cast<double>(z_.size()); }
+  double dx_m() const { return dx_; }
+  const std::vector<double>& samples() const { return z_; }
+
+ private:
+  double dx_;
+  std::vector<double> z_;
+};
+
+}  // namespace paxsense::track

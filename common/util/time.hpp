@@ -1,0 +1,19 @@
+#pragma once
+// Wall-clock helpers. UTC times are carried as milliseconds since the Unix epoch (int64).
+
+#include <cstdint>
+#include <optional>
+#include <string>
+
+namespace paxsense {
+
+// Current UTC time in ms (CLOCK_REALTIME).
+std::int64_t utc_now_ms();
+// Monotonic time in seconds (CLOCK_MONOTONIC), for intervals and sampling.
+double monotonic_s();
+// "2026-12-13T01:53:52.123Z".
+std::string format_iso8601_ms(std::int64_t utc_ms);
+// Parses "YYYY-MM-DDTHH:MM:SS[.fff]Z" (or a plain integer of ms). nullopt when malformed.
+std::optional<std::int64_t> parse_iso8601_ms(const std::string& s);
+
+}  // namespace paxsense
