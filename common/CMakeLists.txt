@@ -9,6 +9,7 @@ add_library(paxsense_common STATIC
   io/csv_log.cpp
   util/crc32.cpp
   util/time.cpp
+  util/flags.cpp
   dsp/fftw_planner.cpp
   dsp/window.cpp
   dsp/welch.cpp

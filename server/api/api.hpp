@@ -1,0 +1,40 @@
+#pragma once
+// The REST API under /api/v1, the operational endpoints and the web pages, on one Router.
+// Each add_*_routes() lives in its own file; they share an ApiContext.
+
+#include <string>
+
+#include "server/http/router.hpp"
+#include "server/metrics.hpp"
+#include "server/store/store.hpp"
+
+namespace paxsense::server {
+
+struct ApiOptions {
+  bool public_read = false;  // GET endpoints (cars, trains) without a key, for public signage
+  std::string web_root;      // directory served at /; empty: no web pages
+};
+
+struct ApiContext {
+  Store& store;
+  Metrics& metrics;
+  ApiOptions options;
+};
+
+void add_car_routes(Router& r, ApiContext& ctx);
+void add_train_routes(Router& r, ApiContext& ctx);
+void add_summary_routes(Router& r, ApiContext& ctx);
+void add_ops_routes(Router& r, ApiContext& ctx);
+void add_static_routes(Router& r, ApiContext& ctx);
+
+// All of the above.
+void add_all_routes(Router& r, ApiContext& ctx);
+
+// Shared helpers for handlers.
+// nullopt when the caller may read; otherwise the refusal to return.
+std::optional<Response> require_reader(ApiContext& ctx, const Request& req);
+std::optional<Response> require_admin(ApiContext& ctx, const Request& req);
+// Parses a JSON object body; sets *err to a 400/415 response on failure.
+bool parse_json_body(const Request& req, nlohmann::json* out, Response* err);
+
+}  // namespace paxsense::server

@@ -1,0 +1,80 @@
+// Cars and their devices: POST/GET /api/v1/cars, GET /api/v1/cars/{car_id},
+// POST /api/v1/cars/{car_id}/devices, GET /api/v1/cars/{car_id}/summaries/{seq}.
+#include <nlohmann/json.hpp>
+
+#include "common/summary/summary.hpp"
+#include "common/util/time.hpp"
+#include "common/vehicle/car_class.hpp"
+#include "server/api/api.hpp"
+#include "server/api/views.hpp"
+
+namespace paxsense::server {
+
+using nlohmann::json;
+
+void add_car_routes(Router& r, ApiContext& ctx) {
+  r.add("POST", "/api/v1/cars", [&ctx](Request& req) {
+    if (auto deny = require_admin(ctx, req)) return *deny;
+    json j;
+    Response err;
+    if (!parse_json_body(req, &j, &err)) return err;
+    for (const char* k : {"car_id", "label", "car_class"})
+      if (!j.contains(k) || !j[k].is_string())
+        return error_response(400, "bad_field", std::string("'") + k + "' must be a string");
+    const std::string id = j["car_id"], label = j["label"], cls = j["car_class"];
+    if (!valid_id(id)) return error_response(400, "bad_field", "'car_id' must be 1-32 chars of [A-Za-z0-9._-]");
+    if (label.empty() || label.size() > 64) return error_response(400, "bad_field", "'label' must be 1-64 characters");
+    try {
+      builtin_car_class(cls);
+    } catch (const CarClassError&) {
+      std::string names;
+      for (const auto& n : builtin_car_class_names()) names += (names.empty() ? "" : ", ") + n;
+      return error_response(400, "bad_field", "unknown 'car_class' '" + cls + "' (known: " + names + ")");
+    }
+    try {
+      ctx.store.create_car(id, label, cls);
+    } catch (const Conflict& e) {
+      return error_response(409, "conflict", e.what());
+    }
+    return json_response(201, car_view(ctx, *ctx.store.car(id), false));
+  });
+
+  r.add("GET", "/api/v1/cars", [&ctx](Request& req) {
+    if (auto deny = require_reader(ctx, req)) return *deny;
+    json arr = json::array();
+    for (const auto& c : ctx.store.cars()) arr.push_back(car_view(ctx, c, false));
+    return json_response(200, {{"cars", arr}});
+  });
+
+  r.add("GET", "/api/v1/cars/{car_id}", [&ctx](Request& req) {
+    if (auto deny = require_reader(ctx, req)) return *deny;
+    auto car = ctx.store.car(req.params["car_id"]);
+    if (!car) return error_response(404, "not_found", "no car '" + req.params["car_id"] + "'");
+    return json_response(200, car_view(ctx, *car, true));
+  });
+
+  r.add("POST", "/api/v1/cars/{car_id}/devices", [&ctx](Request& req) {
+    if (auto deny = require_admin(ctx, req)) return *deny;
+    try {
+      auto [dev, token] = ctx.store.create_device(req.params["car_id"]);
+      return json_response(201, {{"device_id", dev.device_id}, {"car_id", dev.car_id}, {"token", token},
+                                 {"note", "the token is shown only once; it is stored hashed"}});
+    } catch (const NotFound& e) {
+      return error_response(404, "not_found", e.what());
+    }
+  });
+
+  r.add("GET", "/api/v1/cars/{car_id}/summaries/{seq}", [&ctx](Request& req) {
+    if (auto deny = require_reader(ctx, req)) return *deny;
+    const std::string& s = req.params["seq"];
+    if (s.empty() || s.size() > 19 || s.find_first_not_of("0123456789") != std::string::npos)
+      return error_response(400, "bad_parameter", "'seq' must be a non-negative integer");
+    auto sum = ctx.store.summary(req.params["car_id"], std::stoull(s));
+    if (!sum) return error_response(404, "not_found", "no summary " + s + " for car '" + req.params["car_id"] + "'");
+    json j = sum->summary;
+    j["received"] = format_iso8601_ms(sum->received_ms);
+    return json_response(200, j);
+  });
+}
+
+}  // namespace paxsense::server

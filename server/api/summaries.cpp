@@ -1,0 +1,71 @@
+// Ingest: POST /api/v1/summaries, a batch of wire-format summaries from one device.
+#include <nlohmann/json.hpp>
+#include <span>
+
+#include "common/summary/codec.hpp"
+#include "common/util/time.hpp"
+#include "server/api/api.hpp"
+#include "server/auth/auth.hpp"
+
+namespace paxsense::server {
+
+using nlohmann::json;
+
+namespace {
+constexpr std::size_t kMaxBatch = 500;
+
+std::int64_t header_int(const Request& req, const char* name) {
+  const std::string v = req.header(name);
+  if (v.empty() || v.size() > 18 || v.find_first_not_of("0123456789") != std::string::npos) return -1;
+  return std::stoll(v);
+}
+}  // namespace
+
+void add_summary_routes(Router& r, ApiContext& ctx) {
+  r.add("POST", "/api/v1/summaries", [&ctx](Request& req) {
+    const Principal p = authenticate(ctx.store, req);
+    if (p.kind == Principal::Kind::kNone) return unauthorized();
+    if (p.kind != Principal::Kind::kDevice) return forbidden("only device tokens upload summaries");
+    if (req.header("content-type").rfind(kSummaryContentType, 0) != 0)
+      return error_response(415, "unsupported_media_type", std::string("send Content-Type: ") + kSummaryContentType);
+    if (req.body.empty()) return error_response(400, "bad_summary", "empty batch");
+    std::vector<PsdSummary> batch;
+    try {
+      batch = decode_batch(std::span<const std::uint8_t>(reinterpret_cast<const std::uint8_t*>(req.body.data()), req.body.size()), kMaxBatch);
+    } catch (const SummaryDecodeError& e) {
+      ctx.metrics.add_ingested(0, 0, 1);
+      return error_response(400, std::string("bad_summary.") + to_string(e.code()), e.what());
+    }
+    std::vector<std::vector<std::uint8_t>> wire;
+    std::size_t off = 0;
+    for (const auto& s : batch) {
+      if (s.device_id != p.id || s.car_id != p.car_id) {
+        ctx.metrics.add_ingested(0, 0, static_cast<std::int64_t>(batch.size()));
+        return forbidden("summary seq " + std::to_string(s.seq) + " is for device '" + s.device_id + "', car '" + s.car_id +
+                         "'; this token belongs to device '" + p.id + "' of car '" + p.car_id + "'");
+      }
+      const auto* b = reinterpret_cast<const std::uint8_t*>(req.body.data()) + off;
+      const std::size_t len = static_cast<std::size_t>(b[4]) | (static_cast<std::size_t>(b[5]) << 8);
+      wire.emplace_back(b, b + len);
+      off += len;
+    }
+    const std::int64_t now = utc_now_ms();
+    const auto results = ctx.store.insert_summaries(p.id, batch, wire, now);
+    DeviceHealth h;
+    h.agent_version = req.header("x-paxsense-agent-version").substr(0, 64);
+    h.spool_depth = header_int(req, "x-paxsense-spool-depth");
+    h.drops = header_int(req, "x-paxsense-drops");
+    ctx.store.touch_device(p.id, now, h);
+    json res = json::array();
+    std::int64_t stored = 0, dup = 0;
+    for (std::size_t i = 0; i < batch.size(); ++i) {
+      const bool st = results[i] == IngestResult::kStored;
+      (st ? stored : dup)++;
+      res.push_back({{"seq", batch[i].seq}, {"status", st ? "stored" : "duplicate"}});
+    }
+    ctx.metrics.add_ingested(stored, dup, 0);
+    return json_response(200, {{"stored", stored}, {"duplicates", dup}, {"results", res}});
+  }, kMaxBatch * kMaxSummaryBytes);
+}
+
+}  // namespace paxsense::server

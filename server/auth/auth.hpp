@@ -1,0 +1,26 @@
+#pragma once
+// Who is calling: resolves "Authorization: Bearer X" to an admin or viewer API key or to a
+// device token. Secrets are compared by their SHA-256 (stored hashed); nothing is logged.
+
+#include <string>
+
+#include "server/http/message.hpp"
+#include "server/store/store.hpp"
+
+namespace paxsense::server {
+
+struct Principal {
+  enum class Kind { kNone, kViewer, kAdmin, kDevice };
+  Kind kind = Kind::kNone;
+  std::string id;      // key id or device id
+  std::string car_id;  // for devices
+  bool presented = false;  // a bearer value was sent (even if unknown)
+};
+
+Principal authenticate(Store& store, const Request& req);
+
+// Standard refusals: 401 when no/unknown credential, 403 when the credential lacks the right.
+Response unauthorized();
+Response forbidden(const std::string& why);
+
+}  // namespace paxsense::server

@@ -1,0 +1,316 @@
+#include "server/http/http_server.hpp"
+
+#include <boost/asio/dispatch.hpp>
+#include <boost/asio/io_context.hpp>
+#include <boost/asio/ip/tcp.hpp>
+#include <boost/asio/post.hpp>
+#include <boost/asio/signal_set.hpp>
+#include <boost/asio/ssl.hpp>
+#include <boost/asio/steady_timer.hpp>
+#include <boost/asio/strand.hpp>
+#include <boost/beast/core.hpp>
+#include <boost/beast/http.hpp>
+#include <boost/beast/ssl.hpp>
+#include <atomic>
+#include <chrono>
+#include <iostream>
+#include <mutex>
+#include <optional>
+#include <set>
+#include <thread>
+#include <vector>
+
+namespace paxsense::server {
+
+namespace asio = boost::asio;
+namespace beast = boost::beast;
+namespace http = beast::http;
+namespace ssl = asio::ssl;
+using tcp = asio::ip::tcp;
+
+namespace {
+std::chrono::milliseconds ms(double s) { return std::chrono::milliseconds(static_cast<long>(s * 1000)); }
+
+class SessionBase {
+ public:
+  virtual ~SessionBase() = default;
+  virtual void close_if_idle() = 0;
+};
+}  // namespace
+
+struct HttpServer::Impl : std::enable_shared_from_this<HttpServer::Impl> {
+  HttpServerOptions opt;
+  RequestHandler handler;
+  BodyLimitFn body_limit;
+  AccessLogFn access_log;
+  asio::io_context ioc;
+  ssl::context ctx{ssl::context::tls_server};
+  tcp::acceptor acceptor{ioc};
+  std::atomic<bool> stopping{false};
+  std::mutex mu;
+  std::set<SessionBase*> sessions;
+  std::optional<asio::steady_timer> grace_timer;
+
+  void add(SessionBase* s) {
+    std::lock_guard l(mu);
+    sessions.insert(s);
+  }
+  void remove(SessionBase* s) {
+    std::lock_guard l(mu);
+    sessions.erase(s);
+    if (stopping && sessions.empty()) asio::post(ioc, [self = shared_from_this()] { self->ioc.stop(); });
+  }
+  void accept();
+  void begin_stop();
+};
+
+namespace {
+
+template <class Stream>
+class Session : public SessionBase, public std::enable_shared_from_this<Session<Stream>> {
+ public:
+  template <class... Args>
+  Session(std::shared_ptr<HttpServer::Impl> srv, tcp::socket&& sock, Args&&... args)
+      : srv_(std::move(srv)), stream_(std::move(sock), std::forward<Args>(args)...) {
+    beast::error_code ec;
+    auto ep = beast::get_lowest_layer(stream_).socket().remote_endpoint(ec);
+    remote_ = ec ? "" : ep.address().to_string();
+  }
+  ~Session() override { srv_->remove(this); }
+
+  void start() {
+    srv_->add(this);
+    asio::dispatch(stream_.get_executor(), [self = this->shared_from_this()] { self->handshake(); });
+  }
+
+  void close_if_idle() override {
+    asio::post(stream_.get_executor(), [self = this->shared_from_this()] {
+      if (self->idle_) self->close();
+    });
+  }
+
+ private:
+  static constexpr bool kTls = !std::is_same_v<Stream, beast::tcp_stream>;
+
+  void handshake() {
+    if constexpr (kTls) {
+      beast::get_lowest_layer(stream_).expires_after(ms(srv_->opt.header_timeout_s));
+      stream_.async_handshake(ssl::stream_base::server, [self = this->shared_from_this()](beast::error_code ec) {
+        if (ec) return self->close();
+        self->read_header();
+      });
+    } else {
+      read_header();
+    }
+  }
+
+  void read_header() {
+    if (srv_->stopping) return close();
+    idle_ = true;
+    parser_.emplace();
+    parser_->header_limit(static_cast<std::uint32_t>(srv_->opt.header_limit));
+    parser_->body_limit(boost::none);  // checked per route once the header is in
+    beast::get_lowest_layer(stream_).expires_after(ms(srv_->opt.idle_timeout_s));
+    http::async_read_header(stream_, buffer_, *parser_, [self = this->shared_from_this()](beast::error_code ec, std::size_t) {
+      self->on_header(ec);
+    });
+  }
+
+  void on_header(beast::error_code ec) {
+    idle_ = false;
+    started_ = std::chrono::steady_clock::now();
+    if (ec == http::error::header_limit) return reply_and_close(431, "header_too_large", "request header too large");
+    if (ec) {
+      if (ec != http::error::end_of_stream && ec != beast::error::timeout && ec != asio::error::operation_aborted &&
+          ec != asio::ssl::error::stream_truncated && ec != asio::error::eof && ec != asio::error::connection_reset)
+        return reply_and_close(400, "bad_request", "malformed request: " + ec.message());
+      return close();
+    }
+    auto& h = parser_->get();
+    std::string path;
+    std::map<std::string, std::string> query;
+    if (!parse_target(std::string(h.target()), &path, &query)) return reply_and_close(400, "bad_request", "malformed URL");
+    std::size_t limit = srv_->body_limit(std::string(h.method_string()), path);
+    if (limit == 0) limit = 16 * 1024;
+    if (parser_->content_length() && *parser_->content_length() > limit)
+      return reply_and_close(413, "payload_too_large", "request body exceeds " + std::to_string(limit) + " bytes");
+    parser_->body_limit(limit);
+    beast::get_lowest_layer(stream_).expires_after(ms(srv_->opt.body_timeout_s));
+    if (beast::iequals(h[http::field::expect], "100-continue") && !parser_->is_done()) {
+      auto cont = std::make_shared<http::response<http::empty_body>>(http::status::continue_, 11);
+      http::async_write(stream_, *cont, [self = this->shared_from_this(), cont](beast::error_code e, std::size_t) {
+        if (e) return self->close();
+        self->read_body();
+      });
+      return;
+    }
+    read_body();
+  }
+
+  void read_body() {
+    http::async_read(stream_, buffer_, *parser_, [self = this->shared_from_this()](beast::error_code ec, std::size_t) {
+      if (ec == http::error::body_limit) return self->reply_and_close(413, "payload_too_large", "request body too large");
+      if (ec) return self->close();
+      self->handle();
+    });
+  }
+
+  void handle() {
+    auto msg = parser_->release();
+    Request req;
+    req.method = std::string(msg.method_string());
+    req.target = std::string(msg.target());
+    parse_target(req.target, &req.path, &req.query);
+    for (const auto& f : msg) {
+      std::string name(f.name_string());
+      for (char& c : name) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+      req.headers[name] = std::string(f.value());
+    }
+    req.body = std::move(msg.body());
+    req.remote_address = remote_;
+    Response res = srv_->handler(req);
+    write(std::move(req), std::move(res), msg.keep_alive() && !srv_->stopping);
+  }
+
+  void reply_and_close(int status, const std::string& code, const std::string& message) {
+    Request req;
+    req.remote_address = remote_;
+    req.route = "(rejected)";
+    write(std::move(req), error_response(status, code, message), false);
+  }
+
+  void write(Request req, Response res, bool keep_alive) {
+    auto out = std::make_shared<http::response<http::string_body>>();
+    out->version(11);
+    out->result(static_cast<unsigned>(res.status));
+    out->set(http::field::server, srv_->opt.server_name);
+    out->set(http::field::content_type, res.content_type);
+    for (const auto& [k, v] : res.headers) out->set(k, v);
+    const bool head = req.method == "HEAD";
+    out->body() = head ? std::string() : res.body;
+    out->prepare_payload();
+    if (head) out->content_length(res.body.size());
+    out->keep_alive(keep_alive);
+    beast::get_lowest_layer(stream_).expires_after(ms(srv_->opt.body_timeout_s));
+    auto self = this->shared_from_this();
+    http::async_write(stream_, *out, [self, out, keep_alive, req = std::move(req), res = std::move(res)](beast::error_code ec, std::size_t) {
+      if (self->srv_->access_log && !req.method.empty()) {
+        const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - self->started_).count();
+        self->srv_->access_log(req, res, secs);
+      }
+      if (ec || !keep_alive) return self->close();
+      self->read_header();
+    });
+  }
+
+  void close() {
+    if (closed_) return;
+    closed_ = true;
+    beast::error_code ec;
+    if constexpr (kTls) {
+      beast::get_lowest_layer(stream_).expires_after(std::chrono::seconds(2));
+      stream_.async_shutdown([self = this->shared_from_this()](beast::error_code) {
+        beast::error_code e;
+        beast::get_lowest_layer(self->stream_).socket().shutdown(tcp::socket::shutdown_both, e);
+        beast::get_lowest_layer(self->stream_).close();
+      });
+    } else {
+      stream_.socket().shutdown(tcp::socket::shutdown_send, ec);
+      stream_.close();
+    }
+  }
+
+  std::shared_ptr<HttpServer::Impl> srv_;
+  Stream stream_;
+  beast::flat_buffer buffer_;
+  std::optional<http::request_parser<http::string_body>> parser_;
+  std::string remote_;
+  bool idle_ = false;
+  bool closed_ = false;
+  std::chrono::steady_clock::time_point started_;
+};
+
+}  // namespace
+
+void HttpServer::Impl::accept() {
+  acceptor.async_accept(asio::make_strand(ioc), [self = shared_from_this()](beast::error_code ec, tcp::socket sock) {
+    if (self->stopping) return;
+    if (!ec) {
+      if (self->opt.tls)
+        std::make_shared<Session<beast::ssl_stream<beast::tcp_stream>>>(self, std::move(sock), self->ctx)->start();
+      else
+        std::make_shared<Session<beast::tcp_stream>>(self, std::move(sock))->start();
+    } else if (ec == asio::error::no_descriptors) {
+      std::cerr << "warning: accept: " << ec.message() << "\n";
+    }
+    self->accept();
+  });
+}
+
+void HttpServer::Impl::begin_stop() {
+  if (stopping.exchange(true)) return;
+  beast::error_code ec;
+  acceptor.close(ec);
+  std::vector<SessionBase*> snapshot;
+  {
+    std::lock_guard l(mu);
+    snapshot.assign(sessions.begin(), sessions.end());
+    for (SessionBase* s : snapshot) s->close_if_idle();
+    if (sessions.empty()) {
+      ioc.stop();
+      return;
+    }
+  }
+  grace_timer.emplace(ioc, ms(opt.grace_s));
+  grace_timer->async_wait([self = shared_from_this()](beast::error_code) { self->ioc.stop(); });
+}
+
+HttpServer::HttpServer(const HttpServerOptions& opt, RequestHandler handler, BodyLimitFn body_limit, AccessLogFn log)
+    : impl_(std::make_shared<Impl>()) {
+  Impl& m = *impl_;
+  m.opt = opt;
+  m.handler = std::move(handler);
+  m.body_limit = std::move(body_limit);
+  m.access_log = std::move(log);
+  if (opt.tls) {
+    m.ctx.set_options(ssl::context::default_workarounds | ssl::context::no_sslv2 | ssl::context::no_sslv3 |
+                      ssl::context::no_tlsv1 | ssl::context::no_tlsv1_1 | ssl::context::single_dh_use);
+    beast::error_code ec;
+    m.ctx.use_certificate_chain_file(opt.cert_file, ec);
+    if (ec) throw std::runtime_error("cannot load TLS certificate '" + opt.cert_file + "': " + ec.message());
+    m.ctx.use_private_key_file(opt.key_file, ssl::context::pem, ec);
+    if (ec) throw std::runtime_error("cannot load TLS key '" + opt.key_file + "': " + ec.message());
+  }
+  beast::error_code ec;
+  const auto addr = asio::ip::make_address(opt.address, ec);
+  if (ec) throw std::runtime_error("bad listen address '" + opt.address + "'");
+  tcp::endpoint ep(addr, opt.port);
+  m.acceptor.open(ep.protocol(), ec);
+  if (!ec) m.acceptor.set_option(asio::socket_base::reuse_address(true), ec);
+  if (!ec) m.acceptor.bind(ep, ec);
+  if (ec) throw std::runtime_error("cannot listen on " + opt.address + ":" + std::to_string(opt.port) + ": " + ec.message());
+  m.acceptor.listen(asio::socket_base::max_listen_connections, ec);
+  if (ec) throw std::runtime_error("cannot listen: " + ec.message());
+}
+
+HttpServer::~HttpServer() = default;
+
+unsigned short HttpServer::port() const {
+  beast::error_code ec;
+  return impl_->acceptor.local_endpoint(ec).port();
+}
+
+void HttpServer::run() {
+  impl_->accept();
+  int n = impl_->opt.threads > 0 ? impl_->opt.threads : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  std::vector<std::thread> pool;
+  for (int i = 1; i < n; ++i) pool.emplace_back([this] { impl_->ioc.run(); });
+  impl_->ioc.run();
+  for (auto& t : pool) t.join();
+}
+
+void HttpServer::stop() {
+  asio::post(impl_->ioc, [m = impl_] { m->begin_stop(); });
+}
+
+}  // namespace paxsense::server

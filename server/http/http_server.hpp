@@ -1,0 +1,66 @@
+#pragma once
+// The HTTP(S) front end: accepts connections, parses requests with per-route body limits and
+// timeouts, calls one request handler, writes responses, keeps connections alive.
+//
+// - TLS 1.2+ with the given certificate and key, or plain HTTP when tls is false.
+// - Timeouts: a request's header must arrive within idle_timeout_s of the connection becoming
+//   idle (header_timeout_s once its first byte is in), its body within body_timeout_s; a slow
+//   client is disconnected. Headers larger than header_limit get 431, bodies larger than the
+//   route's limit 413 (answered before the body is read when Content-Length says so).
+// - Threads: `threads` I/O threads (0 = hardware concurrency) run handlers synchronously, so a
+//   handler must be thread-safe.
+// - Graceful stop: stop() closes the listening socket, lets requests in flight finish and be
+//   written, closes idle keep-alive connections, and run() returns (at most after grace_s).
+// Construction binds the socket: a port in use or a bad certificate throws std::runtime_error
+// with a one-line reason. Boost.Beast is confined to http_server.cpp.
+
+#include <cstddef>
+#include <functional>
+#include <memory>
+#include <string>
+
+#include "server/http/message.hpp"
+
+namespace paxsense::server {
+
+struct HttpServerOptions {
+  std::string address = "127.0.0.1";
+  unsigned short port = 8443;   // 0: any free port (see HttpServer::port())
+  int threads = 0;
+  bool tls = true;
+  std::string cert_file;
+  std::string key_file;
+  double idle_timeout_s = 60.0;
+  double header_timeout_s = 10.0;
+  double body_timeout_s = 30.0;
+  std::size_t header_limit = 8 * 1024;
+  double grace_s = 5.0;
+  std::string server_name = "paxsense";
+};
+
+using RequestHandler = std::function<Response(Request&)>;
+// Body limit in bytes for a method and decoded path.
+using BodyLimitFn = std::function<std::size_t(const std::string& method, const std::string& path)>;
+// Called once per request after the response is written: request, response, seconds taken.
+using AccessLogFn = std::function<void(const Request&, const Response&, double seconds)>;
+
+class HttpServer {
+ public:
+  HttpServer(const HttpServerOptions& opt, RequestHandler handler, BodyLimitFn body_limit, AccessLogFn log = {});
+  ~HttpServer();
+  HttpServer(const HttpServer&) = delete;
+  HttpServer& operator=(const HttpServer&) = delete;
+
+  unsigned short port() const;
+  // Serves until stop(); blocks the calling thread (which becomes one of the I/O threads).
+  void run();
+  // Thread- and signal-context-safe request to stop (it only posts work).
+  void stop();
+
+  struct Impl;  // implementation detail (sessions refer to it)
+
+ private:
+  std::shared_ptr<Impl> impl_;
+};
+
+}  // namespace paxsense::server

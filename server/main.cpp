@@ -1,0 +1,46 @@
+// paxsense-server: parse flags, start, serve until SIGINT/SIGTERM, stop gracefully.
+#include <pthread.h>
+#include <signal.h>
+
+#include <iostream>
+#include <thread>
+
+#include "common/util/flags.hpp"
+#include "server/server_app.hpp"
+
+int main(int argc, char** argv) {
+  using namespace paxsense;
+  std::unique_ptr<server::ServerConfig> cfg;
+  try {
+    cfg = server::parse_server_flags(argc, argv);
+  } catch (const std::exception& e) {
+    std::cerr << "paxsense-server: " << e.what() << "\n";
+    return 2;
+  }
+  if (!cfg) return 0;
+  // Signals are taken by one thread with sigwait; every other thread blocks them.
+  sigset_t set;
+  sigemptyset(&set);
+  sigaddset(&set, SIGINT);
+  sigaddset(&set, SIGTERM);
+  pthread_sigmask(SIG_BLOCK, &set, nullptr);
+  signal(SIGPIPE, SIG_IGN);
+  try {
+    server::ServerApp app(*cfg);
+    std::thread waiter([&] {
+      int sig = 0;
+      sigwait(&set, &sig);
+      std::cerr << "paxsense-server: signal " << sig << ", shutting down\n";
+      app.stop();
+    });
+    app.run();
+    // Wake the waiter if run() ended for another reason.
+    pthread_kill(waiter.native_handle(), SIGTERM);
+    waiter.join();
+    std::cerr << "paxsense-server: stopped\n";
+  } catch (const std::exception& e) {
+    std::cerr << "paxsense-server: " << e.what() << "\n";
+    return 1;
+  }
+  return 0;
+}

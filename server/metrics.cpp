@@ -1,0 +1,69 @@
+#include "server/metrics.hpp"
+
+#include <sstream>
+
+namespace paxsense::server {
+
+Metrics::Metrics() : buckets_{0.0005, 0.001, 0.0025, 0.005, 0.01, 0.025, 0.05, 0.1, 0.25, 0.5, 1, 2.5} {}
+
+void Metrics::record_request(const std::string& route, const std::string& method, int status, double seconds) {
+  std::lock_guard l(mu_);
+  ++requests_[{route, method, status}];
+  Hist& h = latency_[route];
+  if (h.counts.empty()) h.counts.assign(buckets_.size(), 0);
+  for (std::size_t i = 0; i < buckets_.size(); ++i)
+    if (seconds <= buckets_[i]) ++h.counts[i];
+  h.sum += seconds;
+  ++h.n;
+}
+
+void Metrics::add_ingested(std::int64_t stored, std::int64_t duplicates, std::int64_t rejected) {
+  std::lock_guard l(mu_);
+  stored_ += stored;
+  duplicates_ += duplicates;
+  rejected_ += rejected;
+}
+
+namespace {
+std::string esc(const std::string& s) {
+  std::string o;
+  for (char c : s) {
+    if (c == '\\' || c == '"') o.push_back('\\');
+    if (c == '\n') {
+      o += "\\n";
+      continue;
+    }
+    o.push_back(c);
+  }
+  return o;
+}
+}  // namespace
+
+std::string Metrics::render(const std::map<std::string, double>& gauges) const {
+  std::lock_guard l(mu_);
+  std::ostringstream o;
+  o << "# HELP paxsense_http_requests_total HTTP requests by route, method and status.\n"
+       "# TYPE paxsense_http_requests_total counter\n";
+  for (const auto& [k, n] : requests_)
+    o << "paxsense_http_requests_total{route=\"" << esc(std::get<0>(k)) << "\",method=\"" << esc(std::get<1>(k))
+      << "\",status=\"" << std::get<2>(k) << "\"} " << n << "\n";
+  o << "# HELP paxsense_http_request_duration_seconds Time from request header to response written.\n"
+       "# TYPE paxsense_http_request_duration_seconds histogram\n";
+  for (const auto& [route, h] : latency_) {
+    for (std::size_t i = 0; i < buckets_.size(); ++i)
+      o << "paxsense_http_request_duration_seconds_bucket{route=\"" << esc(route) << "\",le=\"" << buckets_[i] << "\"} "
+        << h.counts[i] << "\n";
+    o << "paxsense_http_request_duration_seconds_bucket{route=\"" << esc(route) << "\",le=\"+Inf\"} " << h.n << "\n";
+    o << "paxsense_http_request_duration_seconds_sum{route=\"" << esc(route) << "\"} " << h.sum << "\n";
+    o << "paxsense_http_request_duration_seconds_count{route=\"" << esc(route) << "\"} " << h.n << "\n";
+  }
+  o << "# HELP paxsense_summaries_ingested_total Summaries received, by outcome.\n"
+       "# TYPE paxsense_summaries_ingested_total counter\n"
+    << "paxsense_summaries_ingested_total{outcome=\"stored\"} " << stored_ << "\n"
+    << "paxsense_summaries_ingested_total{outcome=\"duplicate\"} " << duplicates_ << "\n"
+    << "paxsense_summaries_ingested_total{outcome=\"rejected\"} " << rejected_ << "\n";
+  for (const auto& [name, v] : gauges) o << "# TYPE " << name << " gauge\n" << name << " " << v << "\n";
+  return o.str();
+}
+
+}  // namespace paxsense::server

@@ -1,0 +1,35 @@
+#pragma once
+// Server metrics in the Prometheus text exposition format (version 0.0.4).
+// Thread-safe; recording costs a mutex and a map lookup.
+
+#include <cstdint>
+#include <map>
+#include <mutex>
+#include <string>
+#include <tuple>
+#include <vector>
+
+namespace paxsense::server {
+
+class Metrics {
+ public:
+  Metrics();
+  void record_request(const std::string& route, const std::string& method, int status, double seconds);
+  void add_ingested(std::int64_t stored, std::int64_t duplicates, std::int64_t rejected);
+  // Text for GET /metrics; `gauges` adds name → value lines (e.g. database rows).
+  std::string render(const std::map<std::string, double>& gauges) const;
+
+ private:
+  mutable std::mutex mu_;
+  std::vector<double> buckets_;
+  std::map<std::tuple<std::string, std::string, int>, std::int64_t> requests_;
+  struct Hist {
+    std::vector<std::int64_t> counts;
+    double sum = 0;
+    std::int64_t n = 0;
+  };
+  std::map<std::string, Hist> latency_;
+  std::int64_t stored_ = 0, duplicates_ = 0, rejected_ = 0;
+};
+
+}  // namespace paxsense::server

@@ -1,0 +1,176 @@
+#include "server/server_app.hpp"
+
+#include <sys/stat.h>
+
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+
+#include "common/net/tls.hpp"
+#include "common/util/flags.hpp"
+#include "common/util/time.hpp"
+#include "server/api/api.hpp"
+#include "server/http/http_server.hpp"
+#include "server/http/router.hpp"
+#include "server/metrics.hpp"
+#include "server/store/store.hpp"
+
+namespace paxsense::server {
+
+namespace fs = std::filesystem;
+
+std::unique_ptr<ServerConfig> parse_server_flags(int argc, char** argv) {
+  ServerConfig d;
+  Flags f("paxsense-server [options]",
+          "The paxsense fleet server: stores PSD summaries from car agents in SQLite and serves the REST API\n"
+          "(/api/v1), /healthz, /metrics and the web pages over HTTPS.");
+  f.value("listen", "ADDR:PORT", "address and port to listen on", d.listen)
+      .value("db", "FILE", "SQLite database file (created and migrated on start)", d.db_path)
+      .value("tls-cert", "FILE", "TLS certificate chain (PEM)")
+      .value("tls-key", "FILE", "TLS private key (PEM)")
+      .value("self-signed", "DIR", "make (or reuse) a self-signed demo certificate in DIR")
+      .toggle("insecure-http", "serve plain HTTP instead of HTTPS (testing only)")
+      .value("admin-key-file", "FILE", "admin API key file: read it, or create it with a new key (mode 0600)", d.admin_key_file)
+      .value("web-root", "DIR", "directory of the web pages served at / (default: ./web when present)")
+      .toggle("public-read", "allow reading cars and trains without a key (public signage)")
+      .value("threads", "N", "I/O threads (default: number of cores)")
+      .toggle("help", "show this help");
+  f.parse(argc, argv);
+  if (f.has("help")) {
+    std::cout << f.help_text();
+    return nullptr;
+  }
+  if (!f.positional().empty()) throw FlagError("unexpected argument '" + f.positional()[0] + "'");
+  auto c = std::make_unique<ServerConfig>();
+  c->listen = f.get("listen");
+  c->db_path = f.get("db");
+  c->tls_cert = f.get("tls-cert");
+  c->tls_key = f.get("tls-key");
+  c->self_signed_dir = f.get("self-signed");
+  c->insecure_http = f.has("insecure-http");
+  c->admin_key_file = f.get("admin-key-file");
+  c->web_root = f.get("web-root");
+  c->public_read = f.has("public-read");
+  c->threads = static_cast<int>(f.integer("threads", 0));
+  if (c->threads < 0 || c->threads > 256) throw FlagError("--threads must be 0-256");
+  const int modes = (!c->tls_cert.empty() || !c->tls_key.empty()) + !c->self_signed_dir.empty() + c->insecure_http;
+  if (modes > 1) throw FlagError("choose one of --tls-cert/--tls-key, --self-signed DIR, --insecure-http");
+  if (modes == 0) throw FlagError("HTTPS needs --tls-cert FILE --tls-key FILE (or --self-signed DIR; --insecure-http for plain HTTP)");
+  if ((c->tls_cert.empty()) != (c->tls_key.empty())) throw FlagError("--tls-cert and --tls-key go together");
+  return c;
+}
+
+namespace {
+
+void split_listen(const std::string& s, std::string* addr, unsigned short* port) {
+  const auto colon = s.rfind(':');
+  if (colon == std::string::npos || colon == 0) throw std::runtime_error("--listen must be ADDR:PORT, got '" + s + "'");
+  *addr = s.substr(0, colon);
+  if (addr->size() > 2 && addr->front() == '[' && addr->back() == ']') *addr = addr->substr(1, addr->size() - 2);
+  const std::string p = s.substr(colon + 1);
+  if (p.empty() || p.size() > 5 || p.find_first_not_of("0123456789") != std::string::npos || std::stol(p) > 65535)
+    throw std::runtime_error("--listen port must be 0-65535, got '" + p + "'");
+  *port = static_cast<unsigned short>(std::stol(p));
+}
+
+void ensure_parent(const std::string& file) {
+  const fs::path parent = fs::path(file).parent_path();
+  std::error_code ec;
+  if (!parent.empty()) fs::create_directories(parent, ec);
+  if (ec) throw std::runtime_error("cannot create directory '" + parent.string() + "': " + ec.message());
+}
+
+// Reads the admin key file, or creates it with a new key. A key read from a file that the
+// database does not know (a fresh database) is registered, so the file stays the way in.
+void provision_admin_key(Store& store, const std::string& file) {
+  std::ifstream in(file);
+  if (in) {
+    std::string key;
+    std::getline(in, key);
+    while (!key.empty() && (key.back() == '\r' || key.back() == ' ')) key.pop_back();
+    if (key.rfind("pxk_", 0) != 0 || key.size() < 20) throw std::runtime_error("admin key file '" + file + "' does not hold a paxsense key");
+    if (!store.api_key(key)) throw std::runtime_error("admin key in '" + file + "' is not known to this database; move the file away to create a new one");
+    return;
+  }
+  ensure_parent(file);
+  const std::string key = store.create_api_key(Role::kAdmin, "initial admin key");
+  const std::string tmp = file + ".tmp";
+  {
+    const mode_t old = umask(077);
+    std::ofstream out(tmp, std::ios::trunc);
+    umask(old);
+    if (!out) throw std::runtime_error("cannot write admin key file '" + file + "'");
+    out << key << "\n";
+    out.flush();
+    if (!out) throw std::runtime_error("cannot write admin key file '" + file + "'");
+  }
+  chmod(tmp.c_str(), 0600);
+  std::error_code ec;
+  fs::rename(tmp, file, ec);
+  if (ec) throw std::runtime_error("cannot write admin key file '" + file + "': " + ec.message());
+  std::cerr << "paxsense-server: created admin key file " << file << " (mode 0600)\n";
+}
+
+}  // namespace
+
+struct ServerApp::Impl {
+  std::unique_ptr<Store> store;
+  Metrics metrics;
+  Router router;
+  std::unique_ptr<ApiContext> ctx;
+  std::unique_ptr<HttpServer> http;
+};
+
+ServerApp::ServerApp(const ServerConfig& cfg) : impl_(std::make_unique<Impl>()) {
+  HttpServerOptions h;
+  split_listen(cfg.listen, &h.address, &h.port);
+  h.threads = cfg.threads;
+  h.tls = !cfg.insecure_http;
+  if (!cfg.self_signed_dir.empty()) {
+    const auto p = tls::ensure_self_signed(cfg.self_signed_dir);
+    h.cert_file = p.cert_file;
+    h.key_file = p.key_file;
+  } else {
+    h.cert_file = cfg.tls_cert;
+    h.key_file = cfg.tls_key;
+  }
+  if (h.tls) {
+    for (const auto& f : {h.cert_file, h.key_file})
+      if (!fs::is_regular_file(f)) throw std::runtime_error("TLS file '" + f + "' does not exist");
+  }
+  if (cfg.db_path != ":memory:") ensure_parent(cfg.db_path);
+  try {
+    impl_->store = std::make_unique<Store>(cfg.db_path);
+  } catch (const db::SqliteError& e) {
+    throw std::runtime_error(e.what());
+  }
+  provision_admin_key(*impl_->store, cfg.admin_key_file);
+
+  ApiOptions api;
+  api.public_read = cfg.public_read;
+  api.web_root = cfg.web_root;
+  if (api.web_root.empty() && fs::is_directory("web")) api.web_root = "web";
+  if (!api.web_root.empty() && !fs::is_directory(api.web_root)) throw std::runtime_error("--web-root '" + api.web_root + "' is not a directory");
+  impl_->ctx = std::make_unique<ApiContext>(ApiContext{*impl_->store, impl_->metrics, api});
+  add_all_routes(impl_->router, *impl_->ctx);
+
+  Impl* m = impl_.get();
+  impl_->http = std::make_unique<HttpServer>(
+      h, [m](Request& req) { return m->router.dispatch(req); },
+      [m](const std::string& method, const std::string& path) { return m->router.body_limit(method, path); },
+      [m](const Request& req, const Response& res, double secs) {
+        m->metrics.record_request(req.route, req.method, res.status, secs);
+        // One line per request; never the Authorization header or bodies.
+        std::cerr << format_iso8601_ms(utc_now_ms()) << " " << req.remote_address << " " << req.method << " " << req.path << " "
+                  << res.status << " " << res.body.size() << "B " << static_cast<long>(secs * 1e6) << "us\n";
+      });
+  std::cerr << "paxsense-server: listening on " << (h.tls ? "https" : "http") << "://" << h.address << ":" << port()
+            << " (database " << cfg.db_path << ", schema v" << impl_->store->schema_version() << ")\n";
+}
+
+ServerApp::~ServerApp() = default;
+unsigned short ServerApp::port() const { return impl_->http->port(); }
+void ServerApp::run() { impl_->http->run(); }
+void ServerApp::stop() { impl_->http->stop(); }
+
+}  // namespace paxsense::server

@@ -1,0 +1,41 @@
+#pragma once
+// paxsense-server as a library: configuration from flags, start-up (database, admin key, TLS),
+// serving and graceful shutdown. main.cpp only wires argv and signals to this.
+
+#include <memory>
+#include <string>
+
+namespace paxsense::server {
+
+struct ServerConfig {
+  std::string listen = "127.0.0.1:8443";
+  std::string db_path = "var/paxsense.db";
+  std::string tls_cert, tls_key;
+  std::string self_signed_dir;     // make/reuse a demo pair here
+  bool insecure_http = false;
+  std::string admin_key_file = "var/admin.key";
+  std::string web_root;            // empty: ./web if it exists
+  bool public_read = false;
+  int threads = 0;
+};
+
+// Parses argv; prints help and returns nullptr for --help. Throws FlagError / std::runtime_error
+// (one-line reasons) on bad flags.
+std::unique_ptr<ServerConfig> parse_server_flags(int argc, char** argv);
+
+class ServerApp {
+ public:
+  // Opens the database, migrates, provisions the admin key file, loads TLS, binds the port.
+  // Throws std::runtime_error with a one-line reason on any failure.
+  explicit ServerApp(const ServerConfig& cfg);
+  ~ServerApp();
+  unsigned short port() const;
+  void run();   // until stop()
+  void stop();  // safe from any thread (not from a signal handler)
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace paxsense::server

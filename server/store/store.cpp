@@ -1,0 +1,332 @@
+#include "server/store/store.hpp"
+
+#include <chrono>
+#include <span>
+
+#include "common/net/crypto.hpp"
+#include "common/summary/codec.hpp"
+#include "server/store/migrations.hpp"
+
+namespace paxsense::server {
+
+// A connection borrowed for reading: from the pool, or the writer itself for ":memory:".
+class Store::ReadLease {
+ public:
+  ReadLease(Store& s) : s_(s) {
+    if (s.path_ == ":memory:") {
+      lock_ = std::unique_lock(s.write_mu_);
+      db_ = s.writer_.get();
+      return;
+    }
+    std::lock_guard l(s.pool_mu_);
+    if (!s.pool_.empty()) {
+      owned_ = std::move(s.pool_.back());
+      s.pool_.pop_back();
+    }
+    if (!owned_) {
+      db::OpenOptions o;
+      o.read_only = true;
+      owned_ = std::make_unique<db::Database>(s.path_, o);
+    }
+    db_ = owned_.get();
+  }
+  ~ReadLease() {
+    if (owned_) {
+      std::lock_guard l(s_.pool_mu_);
+      if (s_.pool_.size() < 8) s_.pool_.push_back(std::move(owned_));
+    }
+  }
+  db::Database& operator*() { return *db_; }
+
+ private:
+  Store& s_;
+  std::unique_lock<std::mutex> lock_;
+  std::unique_ptr<db::Database> owned_;
+  db::Database* db_ = nullptr;
+};
+
+Store::ReadLease Store::read() { return ReadLease(*this); }
+
+Store::Store(const std::string& path) : path_(path) {
+  db::OpenOptions o;
+  o.synchronous = "FULL";
+  writer_ = std::make_unique<db::Database>(path, o);
+  apply_migrations(*writer_);
+}
+
+Store::~Store() = default;
+
+namespace {
+
+CarRow car_from(db::Statement& s) {
+  CarRow c;
+  c.car_id = s.text(0);
+  c.label = s.text(1);
+  c.car_class = s.text(2);
+  c.created_ms = s.int64(3);
+  if (!s.is_null(4)) c.retired_ms = s.int64(4);
+  if (!s.is_null(5)) c.train_id = s.text(5);
+  if (!s.is_null(6)) c.position = static_cast<int>(s.int64(6));
+  return c;
+}
+
+const char* kCarSelect =
+    "SELECT c.car_id, c.label, c.car_class, c.created_ms, c.retired_ms, t.train_id, t.position "
+    "FROM cars c LEFT JOIN train_cars t ON t.car_id = c.car_id";
+
+DeviceRow device_from(db::Statement& s) {
+  DeviceRow d;
+  d.device_id = s.text(0);
+  d.car_id = s.text(1);
+  d.created_ms = s.int64(2);
+  if (!s.is_null(3)) d.revoked_ms = s.int64(3);
+  if (!s.is_null(4)) d.last_seen_ms = s.int64(4);
+  d.agent_version = s.opt_text(5);
+  if (!s.is_null(6)) d.spool_depth = s.int64(6);
+  if (!s.is_null(7)) d.drops = s.int64(7);
+  return d;
+}
+
+const char* kDeviceSelect =
+    "SELECT device_id, car_id, created_ms, revoked_ms, last_seen_ms, agent_version, spool_depth, drops FROM devices";
+
+std::int64_t now_ms() {
+  return std::chrono::duration_cast<std::chrono::milliseconds>(std::chrono::system_clock::now().time_since_epoch()).count();
+}
+
+std::optional<StoredSummary> summary_from(db::Statement& s) {
+  if (!s.step()) return std::nullopt;
+  StoredSummary out;
+  const auto wire = s.blob(0);
+  out.summary = decode_summary(std::span<const std::uint8_t>(wire));
+  out.received_ms = s.int64(1);
+  return out;
+}
+
+}  // namespace
+
+CarRow Store::create_car(const std::string& car_id, const std::string& label, const std::string& car_class) {
+  std::lock_guard l(write_mu_);
+  db::Statement s(*writer_, "INSERT INTO cars(car_id, label, car_class, created_ms) VALUES (?,?,?,?)");
+  s.bind(1, car_id).bind(2, label).bind(3, car_class).bind(4, now_ms());
+  try {
+    s.run();
+  } catch (const db::SqliteError& e) {
+    if (e.is_constraint()) throw Conflict("car '" + car_id + "' already exists");
+    throw;
+  }
+  CarRow c;
+  c.car_id = car_id;
+  c.label = label;
+  c.car_class = car_class;
+  return c;
+}
+
+std::optional<CarRow> Store::car(const std::string& car_id) {
+  auto lease = read();
+  db::Statement s(*lease, std::string(kCarSelect) + " WHERE c.car_id = ?");
+  s.bind(1, car_id);
+  if (!s.step()) return std::nullopt;
+  return car_from(s);
+}
+
+std::vector<CarRow> Store::cars() {
+  auto lease = read();
+  db::Statement s(*lease, std::string(kCarSelect) + " ORDER BY c.car_id");
+  std::vector<CarRow> out;
+  while (s.step()) out.push_back(car_from(s));
+  return out;
+}
+
+std::pair<DeviceRow, std::string> Store::create_device(const std::string& car_id) {
+  const std::string token = crypto::random_token(32);
+  DeviceRow d;
+  d.car_id = car_id;
+  d.device_id = "dev-" + car_id.substr(0, 20) + "-" + crypto::random_token(6).substr(0, 6);
+  for (char& c : d.device_id)
+    if (c == '_') c = '-';
+  d.created_ms = now_ms();
+  std::lock_guard l(write_mu_);
+  db::Transaction tx(*writer_);
+  {
+    db::Statement c(*writer_, "SELECT 1 FROM cars WHERE car_id = ? AND retired_ms IS NULL");
+    c.bind(1, car_id);
+    if (!c.step()) throw NotFound("no active car '" + car_id + "'");
+  }
+  db::Statement r(*writer_, "UPDATE devices SET revoked_ms = ? WHERE car_id = ? AND revoked_ms IS NULL");
+  r.bind(1, d.created_ms).bind(2, car_id).run();
+  db::Statement s(*writer_, "INSERT INTO devices(device_id, car_id, token_sha256, created_ms) VALUES (?,?,?,?)");
+  s.bind(1, d.device_id).bind(2, car_id).bind(3, crypto::sha256_hex(token)).bind(4, d.created_ms).run();
+  tx.commit();
+  return {d, token};
+}
+
+std::optional<DeviceRow> Store::device_by_token(const std::string& token) {
+  const std::string h = crypto::sha256_hex(token);
+  auto lease = read();
+  db::Statement s(*lease, std::string(kDeviceSelect) + " WHERE token_sha256 = ? AND revoked_ms IS NULL");
+  s.bind(1, h);
+  if (!s.step()) return std::nullopt;
+  return device_from(s);
+}
+
+std::vector<DeviceRow> Store::devices_of_car(const std::string& car_id) {
+  auto lease = read();
+  db::Statement s(*lease, std::string(kDeviceSelect) + " WHERE car_id = ? ORDER BY created_ms");
+  s.bind(1, car_id);
+  std::vector<DeviceRow> out;
+  while (s.step()) out.push_back(device_from(s));
+  return out;
+}
+
+void Store::touch_device(const std::string& device_id, std::int64_t now, const DeviceHealth& h) {
+  std::lock_guard l(write_mu_);
+  db::Statement s(*writer_,
+                  "UPDATE devices SET last_seen_ms = ?, agent_version = COALESCE(?, agent_version), "
+                  "spool_depth = COALESCE(?, spool_depth), drops = COALESCE(?, drops) WHERE device_id = ?");
+  s.bind(1, now);
+  if (h.agent_version.empty()) s.bind_null(2);
+  else s.bind(2, h.agent_version);
+  if (h.spool_depth < 0) s.bind_null(3);
+  else s.bind(3, h.spool_depth);
+  if (h.drops < 0) s.bind_null(4);
+  else s.bind(4, h.drops);
+  s.bind(5, device_id).run();
+}
+
+std::string Store::create_api_key(Role role, const std::string& label) {
+  const std::string key = "pxk_" + crypto::random_token(32);
+  std::lock_guard l(write_mu_);
+  db::Statement s(*writer_, "INSERT INTO api_keys(key_id, key_sha256, role, label, created_ms) VALUES (?,?,?,?,?)");
+  s.bind(1, "key-" + crypto::random_token(9)).bind(2, crypto::sha256_hex(key)).bind(3, role == Role::kAdmin ? "admin" : "viewer");
+  s.bind(4, label).bind(5, now_ms()).run();
+  return key;
+}
+
+std::optional<ApiKeyRow> Store::api_key(const std::string& key) {
+  auto lease = read();
+  db::Statement s(*lease, "SELECT key_id, role, label, key_sha256 FROM api_keys WHERE key_sha256 = ? AND revoked_ms IS NULL");
+  const std::string h = crypto::sha256_hex(key);
+  s.bind(1, h);
+  if (!s.step() || !crypto::constant_time_equal(s.text(3), h)) return std::nullopt;
+  ApiKeyRow k;
+  k.key_id = s.text(0);
+  k.role = s.text(1) == "admin" ? Role::kAdmin : Role::kViewer;
+  k.label = s.text(2);
+  return k;
+}
+
+int Store::api_key_count(Role role) {
+  auto lease = read();
+  db::Statement s(*lease, "SELECT COUNT(*) FROM api_keys WHERE role = ? AND revoked_ms IS NULL");
+  s.bind(1, role == Role::kAdmin ? "admin" : "viewer");
+  s.step();
+  return static_cast<int>(s.int64(0));
+}
+
+TrainRow Store::put_train(const std::string& train_id, const std::vector<std::string>& cars) {
+  std::lock_guard l(write_mu_);
+  db::Transaction tx(*writer_);
+  TrainRow t{train_id, cars, now_ms()};
+  db::Statement up(*writer_, "INSERT INTO trains(train_id, updated_ms) VALUES (?, ?) ON CONFLICT(train_id) DO UPDATE SET updated_ms = excluded.updated_ms");
+  up.bind(1, train_id).bind(2, t.updated_ms).run();
+  db::Statement del(*writer_, "DELETE FROM train_cars WHERE train_id = ?");
+  del.bind(1, train_id).run();
+  for (std::size_t i = 0; i < cars.size(); ++i) {
+    db::Statement chk(*writer_, "SELECT c.retired_ms, tc.train_id FROM cars c LEFT JOIN train_cars tc ON tc.car_id = c.car_id WHERE c.car_id = ?");
+    chk.bind(1, cars[i]);
+    if (!chk.step()) throw Invalid("car '" + cars[i] + "' does not exist");
+    if (!chk.is_null(0)) throw Invalid("car '" + cars[i] + "' is retired");
+    if (!chk.is_null(1)) throw Conflict("car '" + cars[i] + "' is already in train '" + chk.text(1) + "'");
+    db::Statement ins(*writer_, "INSERT INTO train_cars(train_id, position, car_id) VALUES (?,?,?)");
+    try {
+      ins.bind(1, train_id).bind(2, static_cast<std::int64_t>(i + 1)).bind(3, cars[i]).run();
+    } catch (const db::SqliteError& e) {
+      if (e.is_constraint()) throw Invalid("car '" + cars[i] + "' is listed twice");
+      throw;
+    }
+  }
+  tx.commit();
+  return t;
+}
+
+namespace {
+std::optional<TrainRow> load_train(db::Database& d, const std::string& id) {
+  db::Statement t(d, "SELECT updated_ms FROM trains WHERE train_id = ?");
+  t.bind(1, id);
+  if (!t.step()) return std::nullopt;
+  TrainRow r{id, {}, t.int64(0)};
+  db::Statement c(d, "SELECT car_id FROM train_cars WHERE train_id = ? ORDER BY position");
+  c.bind(1, id);
+  while (c.step()) r.cars.push_back(c.text(0));
+  return r;
+}
+}  // namespace
+
+std::optional<TrainRow> Store::train(const std::string& train_id) {
+  auto lease = read();
+  return load_train(*lease, train_id);
+}
+
+std::vector<TrainRow> Store::trains() {
+  auto lease = read();
+  std::vector<std::string> ids;
+  {
+    db::Statement s(*lease, "SELECT train_id FROM trains ORDER BY train_id");
+    while (s.step()) ids.push_back(s.text(0));
+  }
+  std::vector<TrainRow> out;
+  for (const auto& id : ids)
+    if (auto t = load_train(*lease, id)) out.push_back(*t);
+  return out;
+}
+
+std::vector<IngestResult> Store::insert_summaries(const std::string& device_id, const std::vector<PsdSummary>& batch,
+                                                  const std::vector<std::vector<std::uint8_t>>& wire, std::int64_t now) {
+  std::vector<IngestResult> out;
+  out.reserve(batch.size());
+  std::lock_guard l(write_mu_);
+  db::Transaction tx(*writer_);
+  db::Statement ins(*writer_,
+                    "INSERT INTO summaries(device_id, seq, car_id, ride_seq, final, ride_start_ms, ride_end_ms, received_ms, "
+                    "n_avg, rms_mps2, wire) VALUES (?,?,?,?,?,?,?,?,?,?,?) ON CONFLICT(device_id, seq) DO NOTHING");
+  for (std::size_t i = 0; i < batch.size(); ++i) {
+    const PsdSummary& s = batch[i];
+    ins.bind(1, device_id).bind(2, static_cast<std::int64_t>(s.seq)).bind(3, s.car_id).bind(4, static_cast<std::int64_t>(s.ride_seq));
+    ins.bind(5, s.final ? 1 : 0).bind(6, s.ride_start_ms).bind(7, s.ride_end_ms).bind(8, now);
+    ins.bind(9, static_cast<std::int64_t>(s.n_avg)).bind(10, s.rms_mps2).bind_blob(11, wire[i].data(), wire[i].size());
+    ins.run();
+    out.push_back(writer_->changes() == 1 ? IngestResult::kStored : IngestResult::kDuplicate);
+    ins.reset();
+  }
+  tx.commit();
+  return out;
+}
+
+std::optional<StoredSummary> Store::latest_summary(const std::string& car_id) {
+  auto lease = read();
+  db::Statement s(*lease, "SELECT wire, received_ms FROM summaries WHERE car_id = ? ORDER BY ride_end_ms DESC, id DESC LIMIT 1");
+  s.bind(1, car_id);
+  return summary_from(s);
+}
+
+std::optional<StoredSummary> Store::summary(const std::string& car_id, std::uint64_t seq) {
+  auto lease = read();
+  db::Statement s(*lease, "SELECT wire, received_ms FROM summaries WHERE car_id = ? AND seq = ? ORDER BY id DESC LIMIT 1");
+  s.bind(1, car_id).bind(2, static_cast<std::int64_t>(seq));
+  return summary_from(s);
+}
+
+int Store::schema_version() {
+  std::lock_guard l(write_mu_);
+  return static_cast<int>(db::pragma_int(*writer_, "user_version"));
+}
+
+std::int64_t Store::summary_count() {
+  auto lease = read();
+  db::Statement s(*lease, "SELECT COUNT(*) FROM summaries");
+  s.step();
+  return s.int64(0);
+}
+
+}  // namespace paxsense::server

@@ -1,0 +1,124 @@
+#pragma once
+// The fleet store: cars, devices, API keys, trains and summaries in SQLite.
+//
+// Thread-safety: every method may be called from any thread; writes are serialised on one
+// writer connection, reads use a small pool of read-only connections (WAL lets them run beside
+// the writer). Errors: NotFound / Conflict / Invalid for domain failures (mapped to 404 / 409
+// / 400 by the API), db::SqliteError for the database itself.
+// Durability: WAL with synchronous=FULL, so a write that returned is on disk even across a
+// power cut; the API acknowledges a summary only after insert_summaries() returned.
+
+#include <cstdint>
+#include <memory>
+#include <mutex>
+#include <optional>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "common/db/sqlite.hpp"
+#include "common/summary/summary.hpp"
+
+namespace paxsense::server {
+
+class NotFound : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+class Conflict : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+class Invalid : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+struct CarRow {
+  std::string car_id, label, car_class;
+  std::int64_t created_ms = 0;
+  std::optional<std::int64_t> retired_ms;
+  std::optional<std::string> train_id;
+  std::optional<int> position;
+};
+
+struct DeviceRow {
+  std::string device_id, car_id;
+  std::int64_t created_ms = 0;
+  std::optional<std::int64_t> revoked_ms, last_seen_ms;
+  std::optional<std::string> agent_version;
+  std::optional<std::int64_t> spool_depth, drops;
+};
+
+enum class Role { kViewer, kAdmin };
+
+struct ApiKeyRow {
+  std::string key_id, label;
+  Role role = Role::kViewer;
+};
+
+struct StoredSummary {
+  PsdSummary summary;
+  std::int64_t received_ms = 0;
+};
+
+struct TrainRow {
+  std::string train_id;
+  std::vector<std::string> cars;  // in the direction of travel
+  std::int64_t updated_ms = 0;
+};
+
+enum class IngestResult { kStored, kDuplicate };
+
+struct DeviceHealth {
+  std::string agent_version;
+  std::int64_t spool_depth = -1;
+  std::int64_t drops = -1;
+};
+
+class Store {
+ public:
+  // Opens (creating if needed) and migrates the database. ":memory:" for tests.
+  explicit Store(const std::string& path);
+  ~Store();
+
+  // Cars
+  CarRow create_car(const std::string& car_id, const std::string& label, const std::string& car_class);
+  std::optional<CarRow> car(const std::string& car_id);
+  std::vector<CarRow> cars();
+
+  // Devices: a new device for a car revokes the car's previous one. Returns {device, token}.
+  std::pair<DeviceRow, std::string> create_device(const std::string& car_id);
+  std::optional<DeviceRow> device_by_token(const std::string& token);
+  std::vector<DeviceRow> devices_of_car(const std::string& car_id);
+  void touch_device(const std::string& device_id, std::int64_t now_ms, const DeviceHealth& h);
+
+  // API keys. create_api_key returns the key itself (shown once).
+  std::string create_api_key(Role role, const std::string& label);
+  std::optional<ApiKeyRow> api_key(const std::string& key);
+  int api_key_count(Role role);
+
+  // Trains: replaces the consist; every car must exist and not be in another train.
+  TrainRow put_train(const std::string& train_id, const std::vector<std::string>& cars);
+  std::optional<TrainRow> train(const std::string& train_id);
+  std::vector<TrainRow> trains();
+
+  // Summaries: all of a batch in one transaction, deduplicated by (device, seq).
+  std::vector<IngestResult> insert_summaries(const std::string& device_id, const std::vector<PsdSummary>& batch,
+                                             const std::vector<std::vector<std::uint8_t>>& wire, std::int64_t now_ms);
+  std::optional<StoredSummary> latest_summary(const std::string& car_id);
+  std::optional<StoredSummary> summary(const std::string& car_id, std::uint64_t seq);
+  std::int64_t summary_count();
+  int schema_version();
+
+ private:
+  class ReadLease;
+  ReadLease read();
+  std::string path_;
+  std::mutex write_mu_;
+  std::unique_ptr<db::Database> writer_;
+  std::mutex pool_mu_;
+  std::vector<std::unique_ptr<db::Database>> pool_;
+};
+
+}  // namespace paxsense::server
