@@ -1,1 +1,14 @@
-# filled below
+# paxsense_agent: sample sources, the on-car pipeline, spool and uploader.
+add_library(paxsense_agent STATIC
+  config.cpp
+  imu/source.cpp
+  imu/simulator_source.cpp
+  imu/replay_source.cpp
+  spool.cpp
+  uploader.cpp
+  agent.cpp
+)
+target_link_libraries(paxsense_agent PUBLIC paxsense_common PRIVATE paxsense_net)
+
+add_executable(paxsense-agent main.cpp)
+target_link_libraries(paxsense-agent PRIVATE paxsense_agent)

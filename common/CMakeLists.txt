@@ -23,6 +23,7 @@ add_library(paxsense_common STATIC
   vehicle/beam_modes.cpp
   vehicle/half_car.cpp
   vehicle/discrete_half_car.cpp
+  vehicle/two_dof.cpp
   sim/imu_model.cpp
   sim/line.cpp
   sim/line_simulator.cpp

@@ -60,6 +60,7 @@ std::optional<RideEvent> RideSegmenter::close_block() {
   const bool vib = std::sqrt(vz) > opt_.vib_threshold_g;
   const bool active = vib || horiz > opt_.accel_threshold_g || gstd > opt_.gyro_threshold_dps;
   const double t0 = block_t0_;
+  if (horiz > opt_.accel_threshold_g) last_horiz_s_ = t0 + opt_.block_s;
 
   if (!moving_) {
     if (!active) {
@@ -80,12 +81,24 @@ std::optional<RideEvent> RideSegmenter::close_block() {
     return std::nullopt;
   }
   if (active) {
+    // Inside a quiet run, a burst of at most spike_tolerance_s (a door slam at the platform)
+    // does not mean the train moves again; longer activity does.
+    if (run_len_s_ > 0.0 && (spike_s_ += opt_.block_s) <= opt_.spike_tolerance_s + 1e-9) {
+      run_len_s_ += opt_.block_s;
+      return std::nullopt;
+    }
     run_len_s_ = 0.0;
+    spike_s_ = 0.0;
     return std::nullopt;
   }
+  spike_s_ = 0.0;
   if (run_len_s_ == 0.0) run_start_ = t0;
   run_len_s_ += opt_.block_s;
-  if (run_len_s_ + 1e-9 >= opt_.min_stop_s) {
+  // A train stops by braking: a quiet run ends the ride after min_stop_s if braking (horizontal
+  // activity) came just before it; otherwise only after quiet_stop_s (smooth track at cruise
+  // can be as calm as a stop, but it does not last).
+  const bool braked = run_start_ - last_horiz_s_ <= opt_.brake_window_s;
+  if (run_len_s_ + 1e-9 >= (braked ? opt_.min_stop_s : opt_.quiet_stop_s)) {
     moving_ = false;
     run_len_s_ = 0.0;
     return end_event(run_start_);

@@ -9,9 +9,12 @@
 //     (traction and braking, ~0.1 g along the track, sign independent),
 //   - the standard deviation of the pitch rate (gyro, if present).
 // Hysteresis: the car is declared moving after min_move_s of consecutive active blocks and
-// stopped after min_stop_s of consecutive quiet blocks. Both decisions are back-dated to the
+// stopped after min_stop_s of consecutive quiet blocks that follow braking (quiet_stop_s
+// without braking: on smooth track a cruise can be as calm as a stop). Both decisions are back-dated to the
 // first block of the run, so ride times are not delayed by the hysteresis. A door slam or a
-// person walking past is shorter or weaker than min_move_s of activity and starts nothing.
+// person walking past is shorter or weaker than min_move_s of activity and starts nothing, and
+// a burst of at most spike_tolerance_s inside a quiet run (doors opening just after the stop)
+// does not end it.
 // Rides shorter than min_ride_s are discarded (shunting, a jolt).
 //
 // Streaming: push() one sample at a time; an event is reported when a decision is made, at most
@@ -25,12 +28,15 @@ namespace paxsense::dsp {
 
 struct SegmenterOptions {
   double block_s = 0.5;             // analysis block length
-  double vib_threshold_g = 0.004;   // vertical std per block above which a block is active
+  double vib_threshold_g = 0.003;   // vertical std per block above which a block is active
   double accel_threshold_g = 0.02;  // |mean horizontal − rest| above which a block is active
   double gyro_threshold_dps = 0.15; // pitch-rate std above which a block is active
   double min_move_s = 3.0;          // activity needed to declare "moving"
   double min_stop_s = 6.0;          // quiet needed to declare "stopped"
   double min_ride_s = 10.0;         // shorter rides are dropped
+  double spike_tolerance_s = 1.0;   // activity this short inside a quiet run keeps the run going
+  double brake_window_s = 4.0;      // braking must end this close before a quiet run to stop after min_stop_s
+  double quiet_stop_s = 30.0;       // a quiet run this long ends a ride even without braking
 };
 
 struct RideEvent {
@@ -74,6 +80,8 @@ class RideSegmenter {
   bool moving_ = false;
   double run_start_ = 0.0;  // first block of the current run of active (stopped) / quiet (moving) blocks
   double run_len_s_ = 0.0;
+  double spike_s_ = 0.0;    // length of the current burst inside a quiet run
+  double last_horiz_s_ = -1e300;  // end of the last block with traction or braking
   double ride_start_ = 0.0;
 };
 

@@ -70,9 +70,9 @@ LineSimulator::LineSimulator(const CarClass& car, const Line& line, const SimOpt
     // Doors open and close: a slam each.
     st_->pulses.push_back({t0 + 1.5, 0.06, 4000.0 * (0.7 + 0.6 * u01(st_->rng))});
     // Footfalls of people boarding and alighting, walking about.
-    const double rate = 1.0 + 0.2 * std::abs(change);
+    const double rate = 1.0 + 0.05 * std::abs(change);  // footfalls per second
     for (double tf = t0 + 3.0; tf < t0 + dur - 4.0; tf += -std::log(1.0 - u01(st_->rng)) / rate)
-      st_->pulses.push_back({tf, 0.2, 350.0 * n01(st_->rng)});
+      st_->pulses.push_back({tf, 0.2, 300.0 * n01(st_->rng)});
     st_->pulses.push_back({t0 + dur - 3.0, 0.06, 4000.0 * (0.7 + 0.6 * u01(st_->rng))});
   };
   add_dwell(opt.start_time_s, line.dwell_s, line.segments[0].passengers);

@@ -1,0 +1,138 @@
+#include "agent/agent.hpp"
+
+#include <chrono>
+#include <iostream>
+#include <random>
+#include <thread>
+
+#include "agent/imu/source.hpp"
+#include "agent/spool.hpp"
+#include "agent/uploader.hpp"
+#include "common/summary/codec.hpp"
+#include "common/summary/ride_summarizer.hpp"
+#include "common/util/time.hpp"
+
+namespace paxsense::agent {
+
+namespace {
+void log(const std::string& msg) { std::cerr << format_iso8601_ms(utc_now_ms()) << " paxsense-agent: " << msg << "\n"; }
+}  // namespace
+
+struct Agent::Impl {
+  AgentConfig cfg;
+  AgentOptions opt;
+  std::unique_ptr<Spool> spool;
+  std::unique_ptr<ImuSource> source;
+  std::atomic<bool> stopping{false};
+  std::atomic<bool> source_done{false};
+  std::atomic<bool> source_failed{false};
+  std::mutex mu;
+  std::condition_variable cv;
+  std::size_t made = 0;
+
+  void produce() {
+    SummarizerOptions so;
+    so.fs_hz = source->fs_hz();
+    so.nperseg = static_cast<std::size_t>(cfg.nperseg);
+    so.interim_every_s = cfg.interim_s;
+    so.device_id = cfg.device_id;
+    so.car_id = cfg.car_id;
+    so.position_m = cfg.position_m;
+    so.first_seq = spool->next_seq();
+    so.first_ride_seq = spool->next_ride_seq();
+    ImuSource* src = source.get();
+    so.to_utc_ms = [src](double t) { return src->utc_ms(t); };
+    RideSummarizer summarizer(so, [&](const RideOutput& o) {
+      const auto wire = encode_summary(o.summary);
+      // next_seq/next_ride_seq after this one, persisted with it.
+      const std::uint32_t next_ride = o.summary.final ? o.summary.ride_seq + 1 : o.summary.ride_seq;
+      spool->append(o.summary.seq, wire, o.summary.seq + 1, next_ride);
+      ++made;
+      log(std::string(o.summary.final ? "ride" : "interim") + " summary seq " + std::to_string(o.summary.seq) + " ride " +
+          std::to_string(o.summary.ride_seq) + ": " + std::to_string(o.end_s - o.start_s) + " s, " +
+          std::to_string(o.summary.n_avg) + " averages, " + std::to_string(wire.size()) + " bytes");
+      cv.notify_all();
+    });
+    try {
+      ImuSample s;
+      while (!stopping && source->read(&s)) summarizer.push(s);
+      if (!stopping) summarizer.finish();  // end of a replay: close the last ride
+    } catch (const std::exception& e) {
+      log(std::string("source failed: ") + e.what());
+      source_failed = true;
+    }
+    source_done = true;
+    cv.notify_all();
+  }
+};
+
+Agent::Agent(const AgentConfig& cfg, const AgentOptions& opt) : impl_(std::make_unique<Impl>()) {
+  impl_->cfg = cfg;
+  impl_->opt = opt;
+  impl_->spool = std::make_unique<Spool>(cfg.spool_dir, cfg.spool_max_records);
+  impl_->source = make_source(cfg);
+}
+
+Agent::~Agent() = default;
+
+void Agent::stop() {
+  impl_->stopping = true;
+  impl_->source->request_stop();
+  impl_->cv.notify_all();
+}
+
+int Agent::run() {
+  Impl& m = *impl_;
+  log(std::string("version ") + kAgentVersion + ", car " + m.cfg.car_id + ", device " + m.cfg.device_id + ", source " +
+      m.source->describe() + ", spool " + m.cfg.spool_dir + " (" + std::to_string(m.spool->depth()) + " pending), server " +
+      m.cfg.server_url);
+  std::thread producer([&] { m.produce(); });
+  Uploader up(m.cfg, *m.spool, kAgentVersion);
+  std::mt19937_64 rng(std::random_device{}());
+  double backoff = m.cfg.backoff_initial_s;
+  double stop_deadline = -1;
+  bool last_failed = false;
+  while (true) {
+    if (m.stopping && stop_deadline < 0) stop_deadline = monotonic_s() + m.opt.flush_on_stop_s;
+    if (stop_deadline >= 0 && monotonic_s() > stop_deadline) break;
+    UploadResult r;
+    try {
+      r = up.upload_once();
+    } catch (const std::exception& e) {
+      r.kind = UploadResult::Kind::kRetry;
+      r.message = e.what();
+    }
+    if (r.kind == UploadResult::Kind::kSent) {
+      if (last_failed) log("upload recovered");
+      last_failed = false;
+      backoff = m.cfg.backoff_initial_s;
+      if (!r.message.empty()) log(r.message);
+      continue;
+    }
+    if (r.kind == UploadResult::Kind::kNothing) {
+      if (m.source_done && (m.opt.exit_when_drained || m.stopping)) break;
+      if (m.stopping) break;
+      std::unique_lock l(m.mu);
+      m.cv.wait_for(l, std::chrono::seconds(1));
+      continue;
+    }
+    // Retry with exponential backoff and full jitter, at least what the server asked for.
+    if (!last_failed || backoff >= m.cfg.backoff_max_s) log("upload failed, will retry: " + r.message);
+    last_failed = true;
+    double wait = std::uniform_real_distribution<double>(0.5 * backoff, backoff)(rng);
+    wait = std::max(wait, r.retry_after_s);
+    backoff = std::min(m.cfg.backoff_max_s, backoff * 2);
+    if (m.stopping) break;
+    std::unique_lock l(m.mu);
+    m.cv.wait_for(l, std::chrono::duration<double>(wait), [&] { return m.stopping.load(); });
+  }
+  m.stopping = true;
+  m.source->request_stop();
+  producer.join();
+  log("stopped: " + std::to_string(m.made) + " summaries made this run, " + std::to_string(m.spool->depth()) +
+      " pending in spool, " + std::to_string(m.spool->quarantined()) + " quarantined, " + std::to_string(m.spool->drops()) +
+      " dropped");
+  return m.source_failed ? 1 : 0;
+}
+
+}  // namespace paxsense::agent

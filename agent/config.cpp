@@ -1,0 +1,115 @@
+#include "agent/config.hpp"
+
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+#include "common/summary/summary.hpp"
+
+namespace paxsense::agent {
+
+using nlohmann::json;
+
+namespace {
+
+std::string str(const json& j, const char* key, bool required, const std::string& def = "") {
+  if (!j.contains(key)) {
+    if (required) throw ConfigError(std::string("missing key '") + key + "'");
+    return def;
+  }
+  if (!j[key].is_string()) throw ConfigError(std::string("'") + key + "' must be a string");
+  return j[key].get<std::string>();
+}
+
+double num(const json& j, const char* key, double def, double lo, double hi) {
+  if (!j.contains(key)) return def;
+  if (!j[key].is_number()) throw ConfigError(std::string("'") + key + "' must be a number");
+  const double v = j[key].get<double>();
+  if (v < lo || v > hi) {
+    std::ostringstream o;
+    o << "'" << key << "' must be in " << lo << "-" << hi << ", got " << v;
+    throw ConfigError(o.str());
+  }
+  return v;
+}
+
+bool boolean(const json& j, const char* key, bool def) {
+  if (!j.contains(key)) return def;
+  if (!j[key].is_boolean()) throw ConfigError(std::string("'") + key + "' must be true or false");
+  return j[key].get<bool>();
+}
+
+}  // namespace
+
+AgentConfig agent_config_from_json(const json& j) {
+  if (!j.is_object()) throw ConfigError("config must be a JSON object");
+  AgentConfig c;
+  c.server_url = str(j, "server_url", true);
+  if (c.server_url.rfind("https://", 0) != 0 && c.server_url.rfind("http://", 0) != 0)
+    throw ConfigError("'server_url' must start with https:// (or http:// for testing)");
+  c.token = str(j, "token", false);
+  const std::string token_file = str(j, "token_file", false);
+  if (c.token.empty() && token_file.empty()) throw ConfigError("one of 'token' or 'token_file' is required");
+  if (!c.token.empty() && !token_file.empty()) throw ConfigError("give 'token' or 'token_file', not both");
+  if (!token_file.empty()) {
+    std::ifstream f(token_file);
+    if (!f) throw ConfigError("'token_file': cannot read '" + token_file + "'");
+    std::getline(f, c.token);
+    while (!c.token.empty() && (c.token.back() == '\r' || c.token.back() == ' ')) c.token.pop_back();
+    if (c.token.empty()) throw ConfigError("'token_file': '" + token_file + "' is empty");
+  }
+  c.ca_file = str(j, "ca_file", false);
+  c.server_key_sha256 = str(j, "server_key_sha256", false);
+  c.tls_verify = boolean(j, "tls_verify", true);
+  c.car_id = str(j, "car_id", true);
+  if (!valid_id(c.car_id)) throw ConfigError("'car_id' must be 1-32 chars of [A-Za-z0-9._-]");
+  c.device_id = str(j, "device_id", true);
+  if (!valid_id(c.device_id)) throw ConfigError("'device_id' must be 1-32 chars of [A-Za-z0-9._-]");
+  c.spool_dir = str(j, "spool_dir", true);
+  c.fs_hz = num(j, "fs_hz", c.fs_hz, 10, 1000);
+  c.nperseg = static_cast<int>(num(j, "nperseg", c.nperseg, 64, 8192));
+  c.interim_s = num(j, "interim_s", c.interim_s, 0, 3600);
+  c.position_m = num(j, "position_m", c.position_m, -50, 50);
+  c.batch_size = static_cast<int>(num(j, "batch_size", c.batch_size, 1, 500));
+  c.spool_max_records = static_cast<std::int64_t>(num(j, "spool_max_records", 100000, 10, 1e8));
+  c.backoff_initial_s = num(j, "backoff_initial_s", c.backoff_initial_s, 0.01, 3600);
+  c.backoff_max_s = num(j, "backoff_max_s", c.backoff_max_s, c.backoff_initial_s, 86400);
+
+  if (!j.contains("source") || !j["source"].is_object()) throw ConfigError("missing object 'source'");
+  const json& s = j["source"];
+  c.source.type = str(s, "type", true);
+  if (c.source.type == "simulator") {
+    c.source.seed = static_cast<std::uint64_t>(num(s, "seed", 1, 0, 9e15));
+    c.source.rides = static_cast<int>(num(s, "rides", 1000000, 1, 1e9));
+    c.source.realtime = boolean(s, "realtime", true);
+    c.source.time_scale = num(s, "time_scale", 1.0, 0.01, 1000);
+    c.source.car_class = str(s, "car_class", false, c.source.car_class);
+    c.source.noise_ug_per_rthz = num(s, "noise_ug_per_rthz", 150, 0, 1e5);
+  } else if (c.source.type == "replay") {
+    c.source.file = str(s, "file", true);
+    c.source.realtime = boolean(s, "realtime", false);
+  } else if (c.source.type == "lsm9ds1" || c.source.type == "iio") {
+    throw ConfigError("'source.type' \"" + c.source.type + "\" is not available in this build yet (use simulator or replay)");
+  } else {
+    throw ConfigError("'source.type' must be simulator, replay, lsm9ds1 or iio");
+  }
+  return c;
+}
+
+AgentConfig load_agent_config(const std::string& path) {
+  std::ifstream f(path);
+  if (!f) throw ConfigError("cannot open config file '" + path + "'");
+  json j;
+  try {
+    j = json::parse(f);
+  } catch (const json::parse_error& e) {
+    throw ConfigError(path + ": not valid JSON: " + e.what());
+  }
+  try {
+    return agent_config_from_json(j);
+  } catch (const ConfigError& e) {
+    throw ConfigError(path + ": " + e.what());
+  }
+}
+
+}  // namespace paxsense::agent

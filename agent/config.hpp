@@ -1,0 +1,70 @@
+#pragma once
+// Agent configuration: a JSON file (default /etc/paxsense/agent.json), validated on load.
+//
+// {
+//   "server_url": "https://fleet.example:8443",   required
+//   "token": "…" | "token_file": "/etc/paxsense/token",  one required
+//   "ca_file": "/etc/paxsense/ca.pem",              optional (system store otherwise)
+//   "server_key_sha256": "hex",                     optional public-key pin
+//   "car_id": "car-101", "device_id": "dev-…",      required (as issued by the server)
+//   "spool_dir": "/var/lib/paxsense",               required
+//   "source": {"type": "simulator"|"replay"|"lsm9ds1"|"iio", …},
+//   "fs_hz": 100, "nperseg": 1024, "interim_s": 20, "position_m": 0,
+//   "batch_size": 50, "spool_max_records": 100000,
+//   "backoff_initial_s": 1, "backoff_max_s": 300
+// }
+// Source keys: simulator {"seed", "rides", "realtime" (default true), "time_scale" (1),
+// "car_class", "noise_ug_per_rthz"}; replay {"file", "realtime" (bool)}.
+// Errors: ConfigError naming the key.
+
+#include <cstdint>
+#include <stdexcept>
+#include <string>
+
+#include <nlohmann/json_fwd.hpp>
+
+namespace paxsense::agent {
+
+class ConfigError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+struct SourceConfig {
+  std::string type;  // simulator | replay | lsm9ds1 | iio
+  // simulator
+  std::uint64_t seed = 1;
+  int rides = 1000000;
+  double time_scale = 1.0;
+  std::string car_class = "metro-zhou2009";
+  double noise_ug_per_rthz = 150.0;
+  // simulator and replay
+  bool realtime = true;
+  // replay
+  std::string file;
+};
+
+struct AgentConfig {
+  std::string server_url;
+  std::string token;
+  std::string ca_file;
+  std::string server_key_sha256;
+  bool tls_verify = true;
+  std::string car_id;
+  std::string device_id;
+  std::string spool_dir;
+  SourceConfig source;
+  double fs_hz = 100.0;
+  int nperseg = 1024;
+  double interim_s = 20.0;
+  double position_m = 0.0;
+  int batch_size = 50;
+  std::int64_t spool_max_records = 100000;
+  double backoff_initial_s = 1.0;
+  double backoff_max_s = 300.0;
+};
+
+AgentConfig agent_config_from_json(const nlohmann::json& j);
+AgentConfig load_agent_config(const std::string& path);
+
+}  // namespace paxsense::agent

@@ -1,0 +1,36 @@
+#include "agent/imu/source.hpp"
+
+#include <chrono>
+#include <thread>
+
+#include "agent/imu/replay_source.hpp"
+#include "agent/imu/simulator_source.hpp"
+#include "common/util/time.hpp"
+
+namespace paxsense::agent {
+
+std::unique_ptr<ImuSource> make_source(const AgentConfig& cfg) {
+  if (cfg.source.type == "simulator") return std::make_unique<SimulatorSource>(cfg);
+  if (cfg.source.type == "replay") return std::make_unique<ReplaySource>(cfg);
+  throw ConfigError("source type '" + cfg.source.type + "' is not available");
+}
+
+bool Pacer::wait_until(double t, const std::atomic<bool>* stop) {
+  const double now = monotonic_s();
+  if (!started_) {
+    started_ = true;
+    t0_ = t;
+    wall0_ = now;
+    return true;
+  }
+  double due = wall0_ + (t - t0_) / scale_;
+  // Sleep in slices of at most 100 ms so a stop request is seen quickly.
+  while (due - monotonic_s() > 0.002) {
+    if (stop && *stop) return false;
+    const double dt = std::min(0.1, due - monotonic_s());
+    if (dt > 0) std::this_thread::sleep_for(std::chrono::duration<double>(dt));
+  }
+  return true;
+}
+
+}  // namespace paxsense::agent

@@ -1,0 +1,50 @@
+#pragma once
+// Where an agent's samples come from. One interface; the config's "source.type" picks the
+// implementation (make_source). read() blocks until the next sample (paced in real time for
+// live and real-time sources) and returns false at the end of input or after request_stop().
+// Sample times are seconds on the source's own monotonic clock; utc_ms() maps them to UTC.
+
+#include <atomic>
+#include <cstdint>
+#include <memory>
+#include <string>
+
+#include "agent/config.hpp"
+#include "common/io/imu_sample.hpp"
+
+namespace paxsense::agent {
+
+class ImuSource {
+ public:
+  virtual ~ImuSource() = default;
+  virtual bool read(ImuSample* out) = 0;
+  virtual double fs_hz() const = 0;
+  virtual std::string describe() const = 0;
+  // UTC time in ms of source time t (s).
+  virtual std::int64_t utc_ms(double t) const = 0;
+  void request_stop() { stop_ = true; }
+
+ protected:
+  bool stopping() const { return stop_; }
+
+ private:
+  std::atomic<bool> stop_{false};
+};
+
+// Throws ConfigError / std::runtime_error when the source cannot be opened.
+std::unique_ptr<ImuSource> make_source(const AgentConfig& cfg);
+
+// Sleeps so that source time t is reached at wall time start + (t − t0)/scale; returns early
+// (false) when stop becomes true. Shared by the paced sources.
+class Pacer {
+ public:
+  explicit Pacer(double time_scale) : scale_(time_scale) {}
+  bool wait_until(double t, const std::atomic<bool>* stop = nullptr);
+
+ private:
+  double scale_;
+  bool started_ = false;
+  double t0_ = 0, wall0_ = 0;
+};
+
+}  // namespace paxsense::agent

@@ -1,0 +1,88 @@
+#include "agent/uploader.hpp"
+
+#include <nlohmann/json.hpp>
+
+#include "common/net/http_client.hpp"
+#include "common/summary/codec.hpp"
+#include "common/util/time.hpp"
+
+namespace paxsense::agent {
+
+Uploader::Uploader(const AgentConfig& cfg, Spool& spool, std::string agent_version)
+    : cfg_(cfg), spool_(spool), version_(std::move(agent_version)), started_s_(monotonic_s()) {
+  net::HttpClientOptions o;
+  o.base_url = cfg.server_url;
+  o.ca_file = cfg.ca_file;
+  o.verify = cfg.tls_verify;
+  o.pin_sha256 = cfg.server_key_sha256;
+  o.connect_timeout_s = 10;
+  o.request_timeout_s = 30;
+  o.user_agent = "paxsense-agent/" + version_;
+  client_ = std::make_unique<net::HttpClient>(o);
+}
+
+Uploader::~Uploader() = default;
+
+UploadResult Uploader::upload_once() {
+  UploadResult r;
+  const auto recs = spool_.peek(isolate_left_ > 0 ? 1 : static_cast<std::size_t>(cfg_.batch_size));
+  if (recs.empty()) {
+    isolate_left_ = 0;
+    return r;
+  }
+  std::string body;
+  for (const auto& rec : recs) body.append(reinterpret_cast<const char*>(rec.wire.data()), rec.wire.size());
+  std::map<std::string, std::string> headers{
+      {"Authorization", "Bearer " + cfg_.token},
+      {"X-Paxsense-Agent-Version", version_},
+      {"X-Paxsense-Spool-Depth", std::to_string(spool_.depth())},
+      {"X-Paxsense-Drops", std::to_string(spool_.drops())},
+      {"X-Paxsense-Uptime-S", std::to_string(static_cast<long>(monotonic_s() - started_s_))},
+  };
+  net::HttpResponse res;
+  try {
+    res = client_->request("POST", "/api/v1/summaries", body, kSummaryContentType, headers);
+  } catch (const net::HttpError& e) {
+    r.kind = UploadResult::Kind::kRetry;
+    r.message = e.what();
+    return r;
+  }
+  if (res.status == 200) {
+    std::vector<std::uint64_t> acked;
+    try {
+      auto j = nlohmann::json::parse(res.body);
+      for (const auto& x : j.at("results")) acked.push_back(x.at("seq").get<std::uint64_t>());
+    } catch (const std::exception&) {
+      for (const auto& rec : recs) acked.push_back(rec.seq);  // 200 means the batch committed
+    }
+    spool_.remove(acked);
+    r.kind = UploadResult::Kind::kSent;
+    r.acknowledged = acked.size();
+    // While isolating, send the rest of the refused batch one at a time.
+    if (isolate_left_ > 0) --isolate_left_;
+    return r;
+  }
+  const std::string reason = "HTTP " + std::to_string(res.status) + ": " + res.body.substr(0, 300);
+  const bool permanent = res.status == 400 || res.status == 404 || res.status == 413 || res.status == 415 || res.status == 422;
+  if (permanent) {
+    if (recs.size() > 1) {
+      isolate_left_ = recs.size();
+      r.kind = UploadResult::Kind::kSent;  // try again at once, one at a time
+      r.message = reason + " (isolating the refused summary)";
+      return r;
+    }
+    spool_.quarantine(recs[0].seq, reason);
+    if (isolate_left_ > 0) --isolate_left_;
+    r.kind = UploadResult::Kind::kSent;
+    r.quarantined = 1;
+    r.message = "quarantined seq " + std::to_string(recs[0].seq) + ": " + reason;
+    return r;
+  }
+  r.kind = UploadResult::Kind::kRetry;
+  r.message = reason;
+  const std::string ra = res.header("retry-after");
+  if (!ra.empty() && ra.size() < 8 && ra.find_first_not_of("0123456789") == std::string::npos) r.retry_after_s = std::stod(ra);
+  return r;
+}
+
+}  // namespace paxsense::agent

@@ -1,0 +1,50 @@
+#pragma once
+// Sends spooled summaries to the server in batches: POST /api/v1/summaries with the device
+// token, one keep-alive HTTPS connection, the agent's health in headers.
+//
+// Outcomes of one attempt (upload_once):
+//   200           the acknowledged seqs (stored or duplicate) leave the spool;
+//   400/404/413/415/422 (the server will never take it): the batch is retried one summary at a
+//                 time to find the culprit, which is quarantined with the server's reason;
+//   401/403       credentials refused: retried with backoff (fix the token), nothing dropped;
+//   408/429/5xx, transport errors: retried after backoff, honouring Retry-After.
+// The server deduplicates by (device, seq), so a retry after a lost response never
+// double-counts. Not thread-safe; used by the agent's upload loop only.
+
+#include <cstdint>
+#include <memory>
+#include <string>
+
+#include "agent/config.hpp"
+#include "agent/spool.hpp"
+
+namespace paxsense::net {
+class HttpClient;
+}
+
+namespace paxsense::agent {
+
+struct UploadResult {
+  enum class Kind { kNothing, kSent, kRetry } kind = Kind::kNothing;
+  std::size_t acknowledged = 0;
+  std::size_t quarantined = 0;
+  double retry_after_s = 0;  // > 0 when the server asked for a delay
+  std::string message;
+};
+
+class Uploader {
+ public:
+  Uploader(const AgentConfig& cfg, Spool& spool, std::string agent_version);
+  ~Uploader();
+  UploadResult upload_once();
+
+ private:
+  AgentConfig cfg_;
+  Spool& spool_;
+  std::string version_;
+  std::unique_ptr<net::HttpClient> client_;
+  std::size_t isolate_left_ = 0;  // records of a refused batch still to send one at a time
+  double started_s_;
+};
+
+}  // namespace paxsense::agent
