@@ -1,1 +1,25 @@
+# Catch2 tests, mirroring the source tree; one executable per layer plus integration tests.
+find_package(Catch2 REQUIRED)
 
+set(PAXSENSE_SERVER_BIN $<TARGET_FILE:paxsense-server>)
+set(PAXSENSE_AGENT_BIN $<TARGET_FILE:paxsense-agent>)
+set(PAXSENSE_CLI_BIN $<TARGET_FILE:paxsense>)
+configure_file(test_paths.hpp.in ${CMAKE_CURRENT_BINARY_DIR}/test_paths.hpp.gen @ONLY)
+file(GENERATE OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/include/test_paths.hpp INPUT ${CMAKE_CURRENT_BINARY_DIR}/test_paths.hpp.gen)
+
+add_library(paxsense_test_main OBJECT main.cpp)
+target_link_libraries(paxsense_test_main PUBLIC Catch2::Catch2)
+
+function(paxsense_test name)
+  cmake_parse_arguments(T "" "" "SOURCES;LIBS" ${ARGN})
+  add_executable(${name} ${T_SOURCES} $<TARGET_OBJECTS:paxsense_test_main>)
+  target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/include ${CMAKE_CURRENT_SOURCE_DIR})
+  target_link_libraries(${name} PRIVATE Catch2::Catch2 ${T_LIBS})
+  add_test(NAME ${name} COMMAND ${name} --order rand --rng-seed 20261213 WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+endfunction()
+
+paxsense_test(common_tests
+  SOURCES common/io/csv_log_test.cpp common/dsp/welch_test.cpp common/dsp/segmenter_test.cpp
+          common/summary/codec_test.cpp common/track/track_test.cpp common/vehicle/car_class_test.cpp
+          common/vehicle/two_dof_test.cpp common/vehicle/half_car_test.cpp common/sim/line_simulator_test.cpp
+  LIBS paxsense_common)

@@ -43,7 +43,7 @@ struct LineSimulator::State {
 
   void load_ride(int r, const RideTruth& t, const Segment& seg) {
     auto m = std::make_unique<vehicle::HalfCarModel>(car, static_cast<double>(seg.passengers));
-    auto d = std::make_unique<vehicle::DiscreteHalfCar>(*m, h, opt.sensor_x_m, car.carbody_length_m / 4.0);
+    auto d = std::make_unique<vehicle::DiscreteHalfCar>(*m, h / opt.substeps, opt.sensor_x_m, car.carbody_length_m / 4.0);
     if (disc) d->set_state(disc->state());
     model = std::move(m);
     disc = std::move(d);
@@ -60,6 +60,7 @@ LineSimulator::LineSimulator(const CarClass& car, const Line& line, const SimOpt
   if (!(opt.fs_hz >= 10 && opt.fs_hz <= 2000)) throw std::invalid_argument("simulator fs must be 10-2000 Hz");
   if (std::fabs(opt.sensor_x_m) > car.carbody_length_m / 2) throw std::invalid_argument("sensor position is off the carbody");
   if (line.segments.empty()) throw std::invalid_argument("line has no segments");
+  if (opt.substeps < 1 || opt.substeps > 64) throw std::invalid_argument("simulator substeps must be 1-64");
   st_ = std::make_unique<State>(car, line, opt);
   double t = opt.start_time_s + line.dwell_s;
   const double a = line.accel_mps2;
@@ -149,10 +150,9 @@ bool LineSimulator::next(ImuSample* out) {
     return false;
   };
 
-  int ride0, ride1;
-  double d0, d1, along0, along1;
+  int ride0;
+  double d0, along0;
   const bool moving0 = position(t, &ride0, &d0, &along0);
-  const bool moving1 = position(t + s.h, &ride1, &d1, &along1);
   // Load the next ride's model and profile at the start of the dwell before it.
   const int upcoming = moving0 ? ride0 : ride0 + 1;
   if (upcoming < static_cast<int>(truth_.size()) && upcoming != s.ride) {
@@ -178,14 +178,6 @@ bool LineSimulator::next(ImuSample* out) {
   out->has_gyro = true;
   out->has_mag = false;
 
-  // Advance the dynamics to t + h.
-  const Eigen::Vector4d z0 = wheels(moving0, ride0, d0);
-  Eigen::Vector4d z1 = wheels(moving1, ride1, d1);
-  if (moving0 && !moving1) {
-    // The ride ends inside this step: hold the final heights from now on.
-    for (int i = 0; i < 4; ++i) z1(i) = s.offset(i) + s.profile->height(kProfileLead + truth_[ride0].length_m + s.wx[i]);
-    s.held = z1;
-  }
   auto force = [&](double tt) {
     while (s.pulse_i < s.pulses.size() && s.pulses[s.pulse_i].t0 + s.pulses[s.pulse_i].dur < tt - 1.0) ++s.pulse_i;
     double f = 0;
@@ -195,7 +187,29 @@ bool LineSimulator::next(ImuSample* out) {
     }
     return f;
   };
-  s.disc->step(z0, z1, force(t), force(t + s.h));
+  // Advance the dynamics to t + h in substeps (first-order hold between substeps).
+  const double hs = s.h / s.opt.substeps;
+  int ra = ride0;
+  double da = d0;
+  bool ma = moving0;
+  Eigen::Vector4d za = wheels(ma, ra, da);
+  for (int j = 1; j <= s.opt.substeps; ++j) {
+    const double tb = t + j * hs;
+    int rb;
+    double db, ab_unused;
+    const bool mb = position(tb, &rb, &db, &ab_unused);
+    Eigen::Vector4d zb = wheels(mb, rb, db);
+    if (ma && !mb) {
+      // The ride ends inside this substep: hold the final heights from now on.
+      for (int i = 0; i < 4; ++i) zb(i) = s.offset(i) + s.profile->height(kProfileLead + truth_[ra].length_m + s.wx[i]);
+      s.held = zb;
+    }
+    s.disc->step(za, zb, force(tb - hs), force(tb));
+    za = zb;
+    ma = mb;
+    ra = rb;
+    da = db;
+  }
   ++s.k;
   return true;
 }

@@ -6,7 +6,8 @@
 // the segment's end (triangular when the segment is too short to reach cruise). The four
 // wheelsets sample the segment's track profile (TrackProfile, seeded by segment_seed: every
 // trip over a segment sees the same track) at their own positions; the half-car is stepped
-// with the exact first-order-hold discretisation of DiscreteHalfCar at the output rate.
+// with the exact first-order-hold discretisation of DiscreteHalfCar at substeps × the output
+// rate, and sampled at the output rate.
 // The load changes only at stations (the model is rebuilt there, the state carries over).
 // While stopped, doors slam when they open and close and boarding passengers' footfalls push
 // the floor, so the segmenter is tested against a realistic quiet.
@@ -33,6 +34,8 @@ struct SimOptions {
   std::uint64_t seed = 1;         // IMU noise and dwell disturbances
   bool dwell_disturbances = true; // door slams and footfalls while stopped
   double start_time_s = 0.0;      // time of the first sample
+  int substeps = 4;               // dynamics steps per output sample (the hold of the wheel
+                                  // inputs between steps attenuates by sinc²(f·h/substeps))
 };
 
 // What really happened on one ride (for tests and benchmarks).

@@ -21,14 +21,15 @@ std::size_t next_pow2(std::size_t n) {
 }  // namespace
 
 TrackProfile::TrackProfile(const TrackSpectrum& spectrum, double length_m, std::uint64_t seed, double dx_m,
-                           double margin_m)
+                           double margin_m, double min_wavelength_m)
     : dx_(dx_m) {
+  if (!(min_wavelength_m >= 4 * dx_m)) throw std::invalid_argument("track profile: min wavelength must be >= 4 dx");
   if (!(length_m > 0) || !(dx_m > 0)) throw std::invalid_argument("track profile: length and dx must be > 0");
   const double need = std::max(length_m + margin_m, 2.0 * kMaxWavelengthM);
   const std::size_t n = next_pow2(static_cast<std::size_t>(std::ceil(need / dx_m)));
   const double period = dx_m * static_cast<double>(n);
   const double d_omega = 2.0 * std::numbers::pi / period;
-  const double w_lo = 2.0 * std::numbers::pi / kMaxWavelengthM, w_hi = 2.0 * std::numbers::pi / kMinWavelengthM;
+  const double w_lo = 2.0 * std::numbers::pi / kMaxWavelengthM, w_hi = 2.0 * std::numbers::pi / min_wavelength_m;
 
   // Half-complex spectrum X[m], z[i] = Σ_m a_m cos(Ω_m x_i + φ_m) = Re Σ_m a_m e^{iφ} e^{iΩ x}.
   std::vector<std::complex<double>> spec(n / 2 + 1, 0.0);
