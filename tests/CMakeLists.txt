@@ -23,3 +23,18 @@ paxsense_test(common_tests
           common/summary/codec_test.cpp common/track/track_test.cpp common/vehicle/car_class_test.cpp
           common/vehicle/two_dof_test.cpp common/vehicle/half_car_test.cpp common/sim/line_simulator_test.cpp
   LIBS paxsense_common)
+
+paxsense_test(server_tests
+  SOURCES server/store_test.cpp server/router_test.cpp
+  LIBS paxsense_server)
+
+paxsense_test(agent_tests
+  SOURCES agent/spool_test.cpp agent/config_test.cpp
+  LIBS paxsense_agent)
+
+# Tests that run the real executables.
+paxsense_test(integration_tests
+  SOURCES integration/process.cpp integration/server_fixture.cpp integration/walking_skeleton_test.cpp integration/api_test.cpp
+          tools/cli_test.cpp
+  LIBS paxsense_common paxsense_net)
+add_dependencies(integration_tests paxsense-server paxsense-agent paxsense)

@@ -91,6 +91,7 @@ class Session : public SessionBase, public std::enable_shared_from_this<Session<
 
  private:
   static constexpr bool kTls = !std::is_same_v<Stream, beast::tcp_stream>;
+  static constexpr std::size_t kDrainLimit = 4 * 1024 * 1024;
 
   void handshake() {
     if constexpr (kTls) {
@@ -132,8 +133,14 @@ class Session : public SessionBase, public std::enable_shared_from_this<Session<
     if (!parse_target(std::string(h.target()), &path, &query)) return reply_and_close(400, "bad_request", "malformed URL");
     std::size_t limit = srv_->body_limit(std::string(h.method_string()), path);
     if (limit == 0) limit = 16 * 1024;
-    if (parser_->content_length() && *parser_->content_length() > limit)
-      return reply_and_close(413, "payload_too_large", "request body exceeds " + std::to_string(limit) + " bytes");
+    if (parser_->content_length() && *parser_->content_length() > limit) {
+      // Too large. Up to kDrainLimit the body is read and discarded first, so a client that
+      // does not wait for 100-continue still reads the 413 instead of a reset connection.
+      if (*parser_->content_length() > kDrainLimit)
+        return reply_and_close(413, "payload_too_large", "request body exceeds " + std::to_string(limit) + " bytes");
+      too_large_ = limit;
+      limit = static_cast<std::size_t>(*parser_->content_length());
+    }
     parser_->body_limit(limit);
     beast::get_lowest_layer(stream_).expires_after(ms(srv_->opt.body_timeout_s));
     if (beast::iequals(h[http::field::expect], "100-continue") && !parser_->is_done()) {
@@ -151,6 +158,8 @@ class Session : public SessionBase, public std::enable_shared_from_this<Session<
     http::async_read(stream_, buffer_, *parser_, [self = this->shared_from_this()](beast::error_code ec, std::size_t) {
       if (ec == http::error::body_limit) return self->reply_and_close(413, "payload_too_large", "request body too large");
       if (ec) return self->close();
+      if (self->too_large_)
+        return self->reply_and_close(413, "payload_too_large", "request body exceeds " + std::to_string(self->too_large_) + " bytes");
       self->handle();
     });
   }
@@ -227,6 +236,7 @@ class Session : public SessionBase, public std::enable_shared_from_this<Session<
   std::string remote_;
   bool idle_ = false;
   bool closed_ = false;
+  std::size_t too_large_ = 0;  // the route's limit when the body is read only to be discarded
   std::chrono::steady_clock::time_point started_;
 };
 

@@ -225,6 +225,9 @@ int Store::api_key_count(Role role) {
 }
 
 TrainRow Store::put_train(const std::string& train_id, const std::vector<std::string>& cars) {
+  for (std::size_t i = 0; i < cars.size(); ++i)
+    for (std::size_t j = 0; j < i; ++j)
+      if (cars[i] == cars[j]) throw Invalid("car '" + cars[i] + "' is listed twice");
   std::lock_guard l(write_mu_);
   db::Transaction tx(*writer_);
   TrainRow t{train_id, cars, now_ms()};
@@ -239,12 +242,7 @@ TrainRow Store::put_train(const std::string& train_id, const std::vector<std::st
     if (!chk.is_null(0)) throw Invalid("car '" + cars[i] + "' is retired");
     if (!chk.is_null(1)) throw Conflict("car '" + cars[i] + "' is already in train '" + chk.text(1) + "'");
     db::Statement ins(*writer_, "INSERT INTO train_cars(train_id, position, car_id) VALUES (?,?,?)");
-    try {
-      ins.bind(1, train_id).bind(2, static_cast<std::int64_t>(i + 1)).bind(3, cars[i]).run();
-    } catch (const db::SqliteError& e) {
-      if (e.is_constraint()) throw Invalid("car '" + cars[i] + "' is listed twice");
-      throw;
-    }
+    ins.bind(1, train_id).bind(2, static_cast<std::int64_t>(i + 1)).bind(3, cars[i]).run();
   }
   tx.commit();
   return t;

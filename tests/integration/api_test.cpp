@@ -1,0 +1,150 @@
+// The REST API against a real server: auth boundaries, bad input, idempotent ingest.
+#include <catch2/catch.hpp>
+#include <nlohmann/json.hpp>
+
+#include "common/summary/codec.hpp"
+#include "integration/server_fixture.hpp"
+#include "test_paths.hpp"
+
+using namespace paxsense;
+using namespace paxsense::testing;
+using nlohmann::json;
+
+namespace {
+std::string wire_of(const std::string& dev, const std::string& car, std::uint64_t seq) {
+  PsdSummary s;
+  s.device_id = dev;
+  s.car_id = car;
+  s.seq = seq;
+  s.ride_seq = 1;
+  s.ride_start_ms = 1796000000000;
+  s.ride_end_ms = 1796000060000;
+  s.fs_hz = 100;
+  s.nperseg = 1024;
+  s.n_avg = 10;
+  s.first_bin = 4;
+  s.psd.assign(304, 2e-4);
+  const auto w = encode_summary(s);
+  return std::string(w.begin(), w.end());
+}
+std::string code(const net::HttpResponse& r) { return json::parse(r.body)["error"]["code"]; }
+}  // namespace
+
+TEST_CASE("API auth boundaries and bad input", "[integration][api]") {
+  ServerFixture srv("api");
+  auto [dev_a, tok_a] = srv.provision("car-a");
+  auto [dev_b, tok_b] = srv.provision("car-b");
+  auto c = srv.client();
+  const std::map<std::string, std::string> admin{{"Authorization", "Bearer " + srv.admin_key()}};
+  const std::map<std::string, std::string> device{{"Authorization", "Bearer " + tok_a}};
+  const std::string ct = kSummaryContentType;
+
+  // Reads need a key; a device token cannot read; a wrong key is unknown.
+  CHECK(c->get("/api/v1/cars").status == 401);
+  CHECK(c->get("/api/v1/cars", device).status == 403);
+  CHECK(c->get("/api/v1/cars", {{"Authorization", "Bearer pxk_wrong"}}).status == 401);
+  CHECK(c->get("/api/v1/cars", admin).status == 200);
+  // Devices cannot administer; nobody can without a key.
+  CHECK(c->request("POST", "/api/v1/cars", R"({"car_id":"x","label":"x","car_class":"metro-zhou2009"})", "application/json", device).status == 403);
+  CHECK(c->request("PUT", "/api/v1/trains/t1", R"({"cars":["car-a"]})", "application/json").status == 401);
+
+  // Ingest: only device tokens, only for their own car, idempotent by (device, seq).
+  CHECK(c->request("POST", "/api/v1/summaries", wire_of(dev_a, "car-a", 1), ct, admin).status == 403);
+  auto r = c->request("POST", "/api/v1/summaries", wire_of(dev_a, "car-a", 1) + wire_of(dev_a, "car-a", 2), ct, device);
+  REQUIRE(r.status == 200);
+  CHECK(json::parse(r.body)["stored"] == 2);
+  r = c->request("POST", "/api/v1/summaries", wire_of(dev_a, "car-a", 2), ct, device);
+  REQUIRE(r.status == 200);
+  CHECK(json::parse(r.body)["duplicates"] == 1);
+  CHECK(json::parse(r.body)["results"][0]["status"] == "duplicate");
+  r = c->request("POST", "/api/v1/summaries", wire_of(dev_b, "car-b", 1), ct, device);
+  CHECK(r.status == 403);
+  r = c->request("POST", "/api/v1/summaries", wire_of(dev_a, "car-b", 3), ct, device);
+  CHECK(r.status == 403);
+
+  // Malformed bodies are refused precisely and nothing is stored.
+  CHECK(c->request("POST", "/api/v1/summaries", wire_of(dev_a, "car-a", 5), "application/json", device).status == 415);
+  std::string bad = wire_of(dev_a, "car-a", 6);
+  bad[20] ^= 0x55;
+  r = c->request("POST", "/api/v1/summaries", bad, ct, device);
+  CHECK(r.status == 400);
+  CHECK(code(r) == "bad_summary.bad_checksum");
+  r = c->request("POST", "/api/v1/summaries", wire_of(dev_a, "car-a", 7).substr(0, 100), ct, device);
+  CHECK(r.status == 400);
+  CHECK(code(r) == "bad_summary.truncated");
+  r = c->request("POST", "/api/v1/summaries", std::string(300 * 1024, 'P'), ct, device);
+  CHECK(r.status == 413);
+
+  // Bad JSON and fields on admin routes.
+  c = srv.client();
+  r = c->request("POST", "/api/v1/cars", "{not json", "application/json", admin);
+  CHECK(r.status == 400);
+  CHECK(code(r) == "bad_json");
+  r = c->request("POST", "/api/v1/cars", R"({"car_id":"a'; DROP TABLE cars;--","label":"x","car_class":"metro-zhou2009"})", "application/json", admin);
+  CHECK(r.status == 400);
+  r = c->request("POST", "/api/v1/cars", R"({"car_id":"car-a","label":"x","car_class":"metro-zhou2009"})", "application/json", admin);
+  CHECK(r.status == 409);
+  r = c->request("POST", "/api/v1/cars", R"({"car_id":"car-z","label":"x","car_class":"no-such-class"})", "application/json", admin);
+  CHECK(r.status == 400);
+  r = c->request("PUT", "/api/v1/trains/t1", R"({"cars":["car-a","car-missing"]})", "application/json", admin);
+  CHECK(r.status == 400);
+  r = c->request("PUT", "/api/v1/trains/t1", R"({"cars":["car-b","car-a"]})", "application/json", admin);
+  REQUIRE(r.status == 200);
+  CHECK(json::parse(r.body)["cars"][0]["car_id"] == "car-b");
+  CHECK(json::parse(r.body)["cars"][1]["position"] == 2);
+  CHECK(c->get("/api/v1/trains/t1", admin).status == 200);
+  CHECK(c->get("/api/v1/trains/nope", admin).status == 404);
+  CHECK(c->get("/api/v1/cars/car-a/summaries/abc", admin).status == 400);
+  CHECK(c->get("/api/v1/cars/car-a/summaries/1", admin).status == 200);
+  CHECK(c->get("/api/v1/no/such/route", admin).status == 404);
+  CHECK(c->request("DELETE", "/api/v1/cars", "", "", admin).status == 405);
+  CHECK(c->get("/healthz").status == 200);
+  CHECK(c->get("/readyz").status == 200);
+
+  // Still serving after all that; and the stored count is exactly the two accepted summaries.
+  r = c->get("/metrics");
+  CHECK(r.body.find("paxsense_summaries_stored 2") != std::string::npos);
+  CHECK(r.header("content-type").find("text/plain; version=0.0.4") == 0);
+}
+
+TEST_CASE("public read mode serves reads without a key but never writes", "[integration][api]") {
+  ServerFixture srv("public", {"--public-read"});
+  auto c = srv.client();
+  CHECK(c->get("/api/v1/cars").status == 200);
+  CHECK(c->request("POST", "/api/v1/cars", R"({"car_id":"x","label":"x","car_class":"metro-zhou2009"})", "application/json").status == 401);
+}
+
+TEST_CASE("server start-up refuses bad flags with one line and a non-zero exit", "[integration][api]") {
+  const auto dir = std::filesystem::temp_directory_path() / ("paxsense-flags-" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  auto run = [&](std::vector<std::string> args) {
+    args.insert(args.begin(), PAXSENSE_SERVER_BIN);
+    Process p(args, (dir / "out.log").string());
+    const auto rc = p.wait(15);
+    REQUIRE(rc);
+    const std::string log = p.log();
+    std::filesystem::remove(dir / "out.log");
+    return std::make_pair(*rc, log);
+  };
+  auto [rc1, log1] = run({"--bogus"});
+  CHECK(rc1 == 2);
+  CHECK(log1.find("unknown option '--bogus'") != std::string::npos);
+  auto [rc2, log2] = run({"--tls-cert", (dir / "none.pem").string(), "--tls-key", (dir / "none.key").string(), "--db",
+                          (dir / "a.db").string(), "--admin-key-file", (dir / "k").string(), "--listen", "127.0.0.1:0"});
+  CHECK(rc2 == 1);
+  CHECK(log2.find("does not exist") != std::string::npos);
+  auto [rc3, log3] = run({"--insecure-http", "--listen", "127.0.0.1:99999", "--db", (dir / "a.db").string(), "--admin-key-file", (dir / "k").string()});
+  CHECK(rc3 == 1);
+  CHECK(log3.find("port must be") != std::string::npos);
+  // A port in use.
+  ServerFixture srv("inuse");
+  auto [rc4, log4] = run({"--insecure-http", "--listen", srv.url().substr(8), "--db", (dir / "b.db").string(), "--admin-key-file",
+                          (dir / "k2").string()});
+  CHECK(rc4 == 1);
+  CHECK(log4.find("Address already in use") != std::string::npos);
+  auto [rc5, log5] = run({"--help"});
+  CHECK(rc5 == 0);
+  for (const char* flag : {"--listen", "--db", "--tls-cert", "--tls-key", "--self-signed", "--insecure-http", "--admin-key-file", "--web-root"})
+    CHECK(log5.find(flag) != std::string::npos);
+  std::filesystem::remove_all(dir);
+}

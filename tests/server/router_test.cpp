@@ -1,0 +1,44 @@
+#include "server/http/router.hpp"
+
+#include <catch2/catch.hpp>
+#include <nlohmann/json.hpp>
+
+using namespace paxsense::server;
+
+TEST_CASE("router matches patterns, methods and parameters", "[router]") {
+  Router r;
+  r.add("GET", "/api/v1/cars/{car_id}", [](Request& q) { return json_response(200, {{"id", q.params["car_id"]}}); });
+  r.add("POST", "/api/v1/cars", [](Request&) { return json_response(201, {}); }, 1234);
+  r.add("GET", "/boom", [](Request&) -> Response { throw std::runtime_error("secret detail"); });
+  Request q;
+  q.method = "GET";
+  q.path = "/api/v1/cars/c%201";
+  auto res = r.dispatch(q);
+  CHECK(res.status == 200);
+  CHECK(nlohmann::json::parse(res.body)["id"] == "c%201");
+  q.path = "/api/v1/cars";
+  CHECK(r.dispatch(q).status == 405);
+  CHECK(r.dispatch(q).headers.at("Allow") == "POST");
+  q.path = "/api/v1/nothing";
+  res = r.dispatch(q);
+  CHECK(res.status == 404);
+  CHECK(nlohmann::json::parse(res.body)["error"]["code"] == "not_found");
+  q.path = "/boom";
+  res = r.dispatch(q);
+  CHECK(res.status == 500);
+  CHECK(res.body.find("secret") == std::string::npos);
+  CHECK(r.body_limit("POST", "/api/v1/cars") == 1234);
+  CHECK(r.body_limit("DELETE", "/api/v1/cars") == 0);
+}
+
+TEST_CASE("targets are split and percent-decoded", "[router]") {
+  std::string path;
+  std::map<std::string, std::string> q;
+  REQUIRE(parse_target("/a%2Fb/c?x=1&y=a+b&z=%41", &path, &q));
+  CHECK(path == "/a/b/c");
+  CHECK(q["x"] == "1");
+  CHECK(q["y"] == "a b");
+  CHECK(q["z"] == "A");
+  CHECK_FALSE(parse_target("/bad%2", &path, &q));
+  CHECK_FALSE(parse_target("/bad%zz", &path, &q));
+}

@@ -1,0 +1,85 @@
+// The paxsense CLI as a user runs it: outputs and the exit code 2 on bad input.
+#include <catch2/catch.hpp>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "integration/process.hpp"
+#include "test_paths.hpp"
+
+using namespace paxsense::testing;
+
+namespace {
+struct Result {
+  int rc;
+  std::string out;
+};
+Result run(std::vector<std::string> args) {
+  static int n = 0;
+  const auto log = std::filesystem::temp_directory_path() / ("paxsense-cli-" + std::to_string(::getpid()) + "-" + std::to_string(n++) + ".log");
+  args.insert(args.begin(), PAXSENSE_CLI_BIN);
+  Process p(args, log.string());
+  const auto rc = p.wait(120);
+  REQUIRE(rc);
+  Result r{*rc, p.log()};
+  std::filesystem::remove(log);
+  return r;
+}
+std::string tmp(const std::string& name) { return (std::filesystem::temp_directory_path() / ("paxsense-cli-" + std::to_string(::getpid()) + "-" + name)).string(); }
+}  // namespace
+
+TEST_CASE("CLI: simulate, rides, psd and summarize agree on one ride", "[cli]") {
+  const std::string csv = tmp("ride.csv"), truth = tmp("truth.json");
+  auto r = run({"simulate", "--passengers", "40", "--speed-kmh", "50", "--length-m", "1200", "--out", csv, "--truth", truth});
+  REQUIRE(r.rc == 0);
+  r = run({"rides", csv});
+  REQUIRE(r.rc == 0);
+  CHECK(r.out.rfind("start_s,end_s,duration_s,rms_mps2\n", 0) == 0);
+  CHECK(std::count(r.out.begin(), r.out.end(), '\n') == 2);  // header + one ride
+  r = run({"psd", "--nperseg", "512", csv});
+  REQUIRE(r.rc == 0);
+  CHECK(r.out.rfind("frequency_hz,psd\n", 0) == 0);
+  CHECK(std::count(r.out.begin(), r.out.end(), '\n') == 1 + 257);
+  r = run({"summarize", csv, "--binary", tmp("ride.bin")});
+  REQUIRE(r.rc == 0);
+  CHECK(r.out.find("\"final\":true") != std::string::npos);
+  CHECK(std::filesystem::file_size(tmp("ride.bin")) > 300);
+  for (auto f : {csv, truth, tmp("ride.bin")}) std::filesystem::remove(f);
+}
+
+TEST_CASE("CLI: modes and model", "[cli]") {
+  auto r = run({"modes", "--passengers", "0"});
+  REQUIRE(r.rc == 0);
+  CHECK(r.out.find("carbody bending 1,12.") != std::string::npos);
+  r = run({"model", "--kind", "two-dof", "--passengers", "100", "--freqs", "0.5,1,2"});
+  REQUIRE(r.rc == 0);
+  CHECK(std::count(r.out.begin(), r.out.end(), '\n') == 4);
+  r = run({"model", "--kind", "half-car", "--passengers", "100", "--position-m", "0", "--speed-kmh", "60", "--track-class", "4", "--freqs", "1,10"});
+  REQUIRE(r.rc == 0);
+  CHECK(r.out.rfind("frequency_hz,accel_psd\n", 0) == 0);
+}
+
+TEST_CASE("CLI: bad input exits 2 with one line", "[cli]") {
+  const std::string bad = tmp("bad.csv");
+  auto write = [&](const std::string& text) {
+    std::ofstream f(bad);
+    f << text;
+  };
+  for (const std::string& text : {std::string(""), std::string("a,b,c\n1,2,3\n"), std::string("time_s,accel_x_g,accel_y_g,accel_z_g\n0,0,0,x\n"),
+                                   std::string("time_s,accel_x_g,accel_y_g,accel_z_g\n1,0,0,1\n0.5,0,0,1\n")}) {
+    write(text);
+    for (const char* cmd : {"psd", "rides", "summarize"}) {
+      auto r = run({cmd, bad});
+      INFO(cmd << " on '" << text << "': " << r.out);
+      CHECK(r.rc == 2);
+      CHECK(std::count(r.out.begin(), r.out.end(), '\n') == 1);
+    }
+  }
+  CHECK(run({"psd", "/nonexistent/file.csv"}).rc == 2);
+  CHECK(run({"modes", "--passengers", "-3"}).rc == 2);
+  CHECK(run({"model", "--kind", "three-dof", "--freqs", "1"}).rc == 2);
+  CHECK(run({"simulate", "--track-class", "9", "--out", tmp("x.csv")}).rc == 2);
+  CHECK(run({"nonsense"}).rc == 2);
+  CHECK(run({"psd", "--help"}).rc == 0);
+  std::filesystem::remove(bad);
+}
