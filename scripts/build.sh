@@ -1,0 +1,13 @@
+#!/usr/bin/env bash
+# Installs what is needed (scripts/setup.sh) and builds everything into ./build with ccache, -j2.
+#   BUILD_DIR (default build), BUILD_TYPE (default RelWithDebInfo), PAXSENSE_BUILD_TESTS (ON)
+set -euo pipefail
+cd "$(dirname "$0")/.."
+bash scripts/setup.sh
+BUILD_DIR=${BUILD_DIR:-build}
+export CCACHE_DIR=${CCACHE_DIR:-$HOME/.cache/ccache}
+cmake -S . -B "$BUILD_DIR" -G Ninja -DCMAKE_BUILD_TYPE="${BUILD_TYPE:-RelWithDebInfo}" \
+  -DPAXSENSE_BUILD_TESTS="${PAXSENSE_BUILD_TESTS:-ON}" >/dev/null
+start=$(date +%s)
+cmake --build "$BUILD_DIR" -j 2
+echo "build: done in $(( $(date +%s) - start )) s ($BUILD_DIR)"
