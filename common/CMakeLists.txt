@@ -28,6 +28,9 @@ add_library(paxsense_common STATIC
   sim/line.cpp
   sim/line_simulator.cpp
   db/sqlite.cpp
+  estimate/occupancy.cpp
+  estimate/model_bank.cpp
+  estimate/estimator.cpp
   ${CMAKE_CURRENT_BINARY_DIR}/embedded_car_classes.cpp
 )
 target_include_directories(paxsense_common PUBLIC ${PAXSENSE_ROOT})

@@ -38,3 +38,12 @@ paxsense_test(integration_tests
           tools/cli_test.cpp
   LIBS paxsense_common paxsense_net)
 add_dependencies(integration_tests paxsense-server paxsense-agent paxsense)
+
+# A short libFuzzer run of the summary decoder (scripts/fuzz.sh; clang from scripts/setup.sh).
+find_program(PAXSENSE_CLANGXX clang++)
+if(PAXSENSE_CLANGXX)
+  add_test(NAME fuzz_summary_decoder_short
+           COMMAND bash ${PAXSENSE_ROOT}/scripts/fuzz.sh 20 ${CMAKE_BINARY_DIR}/fuzz
+           WORKING_DIRECTORY ${PAXSENSE_ROOT})
+  set_tests_properties(fuzz_summary_decoder_short PROPERTIES TIMEOUT 300)
+endif()

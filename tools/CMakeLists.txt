@@ -8,5 +8,6 @@ add_executable(paxsense
   summarize.cpp
   modes.cpp
   model.cpp
+  estimate.cpp
 )
 target_link_libraries(paxsense PRIVATE paxsense_common)

@@ -17,6 +17,7 @@ const Sub kSubs[] = {
     {"summarize", paxsense::cli::run_summarize, "one PSD summary per ride, JSON lines (and --binary wire form)"},
     {"modes", paxsense::cli::run_modes, "modes of the half-car model, CSV mode,frequency_hz,damping_ratio"},
     {"model", paxsense::cli::run_model, "model responses: two-dof transfer function or half-car acceleration PSD"},
+    {"estimate", paxsense::cli::run_estimate, "passengers per ride of a log, JSON, with a 95 % interval"},
 };
 
 void usage(std::ostream& o) {

@@ -61,6 +61,8 @@ std::optional<RideEvent> RideSegmenter::close_block() {
   const bool active = vib || horiz > opt_.accel_threshold_g || gstd > opt_.gyro_threshold_dps;
   const double t0 = block_t0_;
   if (horiz > opt_.accel_threshold_g) last_horiz_s_ = t0 + opt_.block_s;
+  history_.emplace_back(t0, horiz > opt_.accel_threshold_g);
+  while (!history_.empty() && history_.front().first < t0 - 120.0) history_.pop_front();
 
   if (!moving_) {
     if (!active) {
@@ -104,6 +106,15 @@ std::optional<RideEvent> RideSegmenter::close_block() {
     return end_event(run_start_);
   }
   return std::nullopt;
+}
+
+bool RideSegmenter::accelerating_near(double t, double margin_s) const {
+  for (auto it = history_.rbegin(); it != history_.rend(); ++it) {
+    const double b0 = it->first, b1 = it->first + opt_.block_s;
+    if (b1 < t - margin_s) break;
+    if (it->second && b0 <= t + margin_s && b1 >= t - margin_s) return true;
+  }
+  return false;
 }
 
 RideEvent RideSegmenter::end_event(double end_s) const {

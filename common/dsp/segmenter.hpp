@@ -20,6 +20,7 @@
 // Streaming: push() one sample at a time; an event is reported when a decision is made, at most
 // decision_delay_s() after the time it refers to. Not thread-safe; one object per stream.
 
+#include <deque>
 #include <optional>
 
 #include "common/io/imu_sample.hpp"
@@ -57,6 +58,9 @@ class RideSegmenter {
   std::optional<RideEvent> finish();
 
   bool moving() const { return moving_; }
+  // True when time t lies in a block with traction or braking (horizontal activity), or within
+  // margin_s of one. Answers for the last 120 s of blocks; older or future times give false.
+  bool accelerating_near(double t, double margin_s) const;
   double ride_start_s() const { return ride_start_; }
   // Longest lag between a ride boundary and the event that reports it.
   double decision_delay_s() const;
@@ -83,6 +87,7 @@ class RideSegmenter {
   double spike_s_ = 0.0;    // length of the current burst inside a quiet run
   double last_horiz_s_ = -1e300;  // end of the last block with traction or braking
   double ride_start_ = 0.0;
+  std::deque<std::pair<double, bool>> history_;  // (block start, traction or braking)
 };
 
 }  // namespace paxsense::dsp

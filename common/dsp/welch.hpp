@@ -52,6 +52,9 @@ class WelchAccumulator {
 
   // Forgets all input and averages; keeps the plan.
   void reset();
+  // Marks a gap in the input: samples not yet in a complete segment are dropped, so no segment
+  // spans the gap. Averages so far are kept.
+  void break_stream() { pending_.clear(); }
 
  private:
   void process_segment(const double* seg);

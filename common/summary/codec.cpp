@@ -123,7 +123,7 @@ std::vector<std::uint8_t> encode_summary(const PsdSummary& s) {
   w.put<std::uint8_t>('P');
   w.put<std::uint8_t>('X');
   w.put<std::uint8_t>(kSummaryFormatVersion);
-  w.put<std::uint8_t>(s.final ? 1 : 0);
+  w.put<std::uint8_t>(static_cast<std::uint8_t>((s.final ? 1 : 0) | (s.cruise_only ? 2 : 0)));
   w.put<std::uint16_t>(static_cast<std::uint16_t>(total));
   w.put_id(s.device_id);
   w.put_id(s.car_id);
@@ -153,7 +153,7 @@ PsdSummary decode_summary(std::span<const std::uint8_t> bytes, std::size_t* cons
   if (bytes[0] != 'P' || bytes[1] != 'X') throw SummaryDecodeError(DecodeErrc::kBadMagic, "not a paxsense summary (magic)");
   if (bytes[2] != kSummaryFormatVersion)
     throw SummaryDecodeError(DecodeErrc::kWrongVersion, "unsupported format version " + std::to_string(bytes[2]));
-  if (bytes[3] & ~1u) throw SummaryDecodeError(DecodeErrc::kBadFlags, "unknown flag bits set");
+  if (bytes[3] & ~3u) throw SummaryDecodeError(DecodeErrc::kBadFlags, "unknown flag bits set");
   const std::size_t len = static_cast<std::size_t>(bytes[4]) | (static_cast<std::size_t>(bytes[5]) << 8);
   if (len > kMaxSummaryBytes || len < kFixedBytes + 2)
     throw SummaryDecodeError(DecodeErrc::kBadLength, "declared length " + std::to_string(len) + " out of range");
@@ -168,6 +168,7 @@ PsdSummary decode_summary(std::span<const std::uint8_t> bytes, std::size_t* cons
   PsdSummary s;
   s.version = kSummaryFormatVersion;
   s.final = (bytes[3] & 1u) != 0;
+  s.cruise_only = (bytes[3] & 2u) != 0;
   s.device_id = r.get_id("device id");
   s.car_id = r.get_id("car id");
   s.seq = r.get<std::uint64_t>();

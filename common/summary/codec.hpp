@@ -6,7 +6,7 @@
 //  offset  size  field
 //  0       2     magic "PX" (0x50 0x58)
 //  2       1     format version (1)
-//  3       1     flags: bit 0 = final (else interim); other bits 0
+//  3       1     flags: bit 0 = final (else interim); bit 1 = PSD of the cruise only; others 0
 //  4       2     total length L of this summary in bytes, checksum included (u16)
 //  6       1     device id length D (1–32), then D bytes [A-Za-z0-9._-]
 //  7+D     1     car id length C (1–32), then C bytes, same alphabet

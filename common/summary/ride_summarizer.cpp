@@ -10,6 +10,7 @@ RideSummarizer::RideSummarizer(const SummarizerOptions& opt, Sink sink)
       sink_(std::move(sink)),
       seg_(opt.segmenter),
       welch_(dsp::WelchOptions{opt.fs_hz, opt.nperseg, -1}),
+      welch_cruise_(dsp::WelchOptions{opt.fs_hz, opt.nperseg, -1}),
       seq_(opt.first_seq),
       ride_seq_(opt.first_ride_seq) {
   delay_s_ = seg_.decision_delay_s() + 2 * opt.segmenter.block_s;
@@ -59,11 +60,14 @@ void RideSummarizer::release(const ImuSample& s) {
     open_start_ = r.start;
     next_interim_ = t + opt_.interim_every_s;
     welch_.reset();
+    welch_cruise_.reset();
     sum_ = sum2_ = 0;
     n_ = 0;
   }
   const double a = s.accel_g[2] * kStandardGravity;
   welch_.push(a);
+  if (seg_.accelerating_near(t, opt_.cruise_margin_s)) welch_cruise_.break_stream();
+  else welch_cruise_.push(a);
   sum_ += a;
   sum2_ += a * a;
   ++n_;
@@ -98,11 +102,14 @@ void RideSummarizer::emit(bool final, double end_s) {
   p.ride_end_ms = opt_.to_utc_ms(end_s);
   p.fs_hz = opt_.fs_hz;
   p.nperseg = static_cast<std::uint32_t>(opt_.nperseg);
-  p.n_avg = static_cast<std::uint32_t>(welch_.segments());
+  const bool cruise = welch_cruise_.segments() >= opt_.min_cruise_segments;
+  const dsp::WelchAccumulator& w = cruise ? welch_cruise_ : welch_;
+  p.cruise_only = cruise;
+  p.n_avg = static_cast<std::uint32_t>(w.segments());
   const double mean = sum_ / static_cast<double>(n_);
   p.rms_mps2 = std::sqrt(std::max(0.0, sum2_ / static_cast<double>(n_) - mean * mean));
   p.position_m = opt_.position_m;
-  set_band(&p, welch_.psd(), opt_.band_low_hz, opt_.band_high_hz);
+  set_band(&p, w.psd(), opt_.band_low_hz, opt_.band_high_hz);
   o.start_s = open_start_;
   o.end_s = end_s;
   sink_(o);

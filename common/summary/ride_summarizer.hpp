@@ -4,7 +4,9 @@
 //
 // Samples pass through a delay line a little longer than the segmenter's decision delay, so by
 // the time a sample leaves it the segmenter has decided whether it belongs to a ride; only ride
-// samples reach the Welch average. Each ride gives one final summary at its end and, while it
+// samples reach the Welch average. A second average takes only the cruise (no traction or
+// braking nearby: the speed is steady, as the estimator's model assumes); the summary carries
+// it, flagged cruise_only, when it holds enough segments. Each ride gives one final summary at its end and, while it
 // lasts, an interim summary (the ride so far) every interim_every_s of ride time if enabled.
 // Rides that the segmenter drops as too short, or too short for one Welch segment, give none
 // (counted in rides_skipped()).
@@ -33,6 +35,10 @@ struct SummarizerOptions {
   double band_low_hz = kBandLowHz;
   double band_high_hz = kBandHighHz;
   double interim_every_s = 0.0;  // 0: final summaries only
+  // The PSD is taken over the cruise (samples more than cruise_margin_s from traction or
+  // braking) when that gives at least min_cruise_segments Welch segments, else over the ride.
+  double cruise_margin_s = 2.0;
+  std::size_t min_cruise_segments = 3;
   dsp::SegmenterOptions segmenter;
   std::string device_id = "dev";
   std::string car_id = "car";
@@ -78,7 +84,8 @@ class RideSummarizer {
   SummarizerOptions opt_;
   Sink sink_;
   dsp::RideSegmenter seg_;
-  dsp::WelchAccumulator welch_;
+  dsp::WelchAccumulator welch_;         // the whole ride
+  dsp::WelchAccumulator welch_cruise_;  // only samples away from traction and braking
   std::deque<ImuSample> delay_;
   double delay_s_;
   std::deque<Interval> rides_;

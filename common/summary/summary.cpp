@@ -36,6 +36,7 @@ void to_json(nlohmann::json& j, const PsdSummary& s) {
                      {"seq", s.seq},
                      {"ride_seq", s.ride_seq},
                      {"final", s.final},
+                     {"cruise_only", s.cruise_only},
                      {"ride_start", format_iso8601_ms(s.ride_start_ms)},
                      {"ride_end", format_iso8601_ms(s.ride_end_ms)},
                      {"ride_start_ms", s.ride_start_ms},
@@ -58,6 +59,7 @@ void from_json(const nlohmann::json& j, PsdSummary& s) {
   s.seq = j.at("seq").get<std::uint64_t>();
   s.ride_seq = j.at("ride_seq").get<std::uint32_t>();
   s.final = j.at("final").get<bool>();
+  s.cruise_only = j.value("cruise_only", false);
   s.ride_start_ms = j.at("ride_start_ms").get<std::int64_t>();
   s.ride_end_ms = j.at("ride_end_ms").get<std::int64_t>();
   s.fs_hz = j.at("fs_hz").get<double>();

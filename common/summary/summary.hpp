@@ -21,6 +21,7 @@ struct PsdSummary {
   std::uint64_t seq = 0;         // per device, strictly increasing; the idempotency key
   std::uint32_t ride_seq = 0;    // per device; interim and final summaries of one ride share it
   bool final = true;             // false: an interim summary of a ride still in progress
+  bool cruise_only = false;      // the PSD covers only the ride's steady-speed part
   std::int64_t ride_start_ms = 0;  // UTC ms since the epoch
   std::int64_t ride_end_ms = 0;    // UTC ms; for an interim summary, the time it was made
   double fs_hz = 0.0;

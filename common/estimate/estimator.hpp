@@ -1,0 +1,87 @@
+#pragma once
+// Passengers in a car from the PSD of its vertical acceleration over one ride.
+//
+// Method: a Whittle-likelihood fit of the half-car model to the measured Welch PSD P_k over the
+// band (default 6–16 Hz, around the first bending mode, where nearly all the information is):
+//   E_k(n, V, a) = a · Σ_j K(f_k − f_j) |Σ_w H_w(f_j; n) e^{−iω_j τ_w(V)}|² S_shape(f_j; V) + N0
+//   −ℓ(n, V, a)  = K_avg · Σ_k [ ln E_k + P_k / E_k ]
+// with H_w the per-wheelset responses (ModelBank), τ_w = (x_0 − x_w)/V the wheel delays, K the
+// Hann kernel (so E_k is the expected Welch value, comb included), S_shape the FRA spectral
+// shape at speed V, a the track level (a nuisance, profiled out by Newton's method) and N0 the
+// sensor noise floor (known from the calibration: noise density in µg/√Hz). Speed V (20–110
+// km/h) is a second nuisance, found by a scan, then refined together with n.
+// The 95 % interval is the profile-likelihood interval in n with the χ² threshold doubled for
+// the correlation of neighbouring Hann bins and overlapping segments (≈ √2 on the width).
+//
+// Thread-safe (const); one estimate costs a few milliseconds (see bench/estimator_bench).
+// Errors: EstimateError for a summary the model cannot explain (no averages, band outside the
+// spectrum, another sample rate than the bank).
+
+#include <memory>
+#include <optional>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "common/estimate/model_bank.hpp"
+#include "common/estimate/occupancy.hpp"
+#include "common/summary/summary.hpp"
+
+namespace paxsense::estimate {
+
+class EstimateError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+struct EstimatorOptions {
+  double band_low_hz = 6.0;
+  double band_high_hz = 16.0;
+  double noise_ug_per_rthz = 150.0;   // sensor white-noise density (part of the model)
+  double min_speed_kmh = 20.0;
+  double max_speed_kmh = 110.0;
+  double interval_threshold = 2.0 * 1.920729;  // Δ(−ℓ) for 95 % (χ²₁/2 × 2.0 correlation factor)
+};
+
+// Prior from the previous ride: passengers change only at stops, so it is broad.
+struct Prior {
+  double mean = 0;
+  double sd = 1e9;
+};
+
+struct Estimate {
+  double passengers = 0;
+  double passengers_low = 0;
+  double passengers_high = 0;
+  double load_percent = 0;
+  OccupancyStatus status = OccupancyStatus::kNoDataAvailable;
+  double speed_kmh = 0;        // fitted nuisance
+  double track_level = 0;      // fitted nuisance a (relative A_v of the FRA shape)
+  double neg_log_likelihood = 0;
+  std::uint32_t n_avg = 0;
+  bool at_bound = false;       // the optimum lies on the 0 or max passenger bound
+};
+
+class Estimator {
+ public:
+  Estimator(const CarClass& car, const EstimatorOptions& opt = {});
+  // Estimates from the summaries of one ride (interim ones included: the one with the most
+  // averages, the latest, is used). Throws EstimateError.
+  Estimate estimate(const std::vector<PsdSummary>& ride, const std::optional<Prior>& prior = std::nullopt) const;
+  Estimate estimate(const PsdSummary& s, const std::optional<Prior>& prior = std::nullopt) const {
+    return estimate(std::vector<PsdSummary>{s}, prior);
+  }
+  // −ℓ at given (n, V) with the level profiled out (for tests, benchmarks, the CRB).
+  double neg_log_likelihood(const PsdSummary& s, double n, double speed_mps, double* level = nullptr) const;
+  // Expected Welch PSD of the model at (n, V, a) for the summary's band bins (for plots).
+  std::vector<double> model_psd(const PsdSummary& s, double n, double speed_mps, double level) const;
+  const EstimatorOptions& options() const { return opt_; }
+  const CarClass& car() const { return car_; }
+
+ private:
+  std::shared_ptr<const ModelBank> bank_for(const PsdSummary& s) const;
+  CarClass car_;
+  EstimatorOptions opt_;
+};
+
+}  // namespace paxsense::estimate

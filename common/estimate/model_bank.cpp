@@ -1,0 +1,85 @@
+#include "common/estimate/model_bank.hpp"
+
+#include <cmath>
+#include <map>
+#include <mutex>
+#include <nlohmann/json.hpp>
+#include <numbers>
+#include <stdexcept>
+#include <tuple>
+
+#include "common/dsp/window.hpp"
+#include "common/vehicle/half_car.hpp"
+
+namespace paxsense::estimate {
+
+bool BankKey::operator<(const BankKey& o) const {
+  return std::tie(car_class_json, position_m, fs_hz, nperseg, band_low_hz, band_high_hz) <
+         std::tie(o.car_class_json, o.position_m, o.fs_hz, o.nperseg, o.band_low_hz, o.band_high_hz);
+}
+
+ModelBank::ModelBank(const CarClass& car, const BankKey& key, double max_passengers, double n_step)
+    : car_(car), n_max_(max_passengers), n_step_(n_step) {
+  if (car.model != VehicleModel::kHalfCar) throw std::invalid_argument("the estimator needs a half_car car class");
+  df_ = key.fs_hz / static_cast<double>(key.nperseg);
+  bin_lo_ = static_cast<std::size_t>(std::ceil(key.band_low_hz / df_));
+  bin_hi_ = static_cast<std::size_t>(std::floor(key.band_high_hz / df_));
+  if (bin_lo_ < static_cast<std::size_t>(kKernelBins) + 1 || bin_hi_ + kKernelBins >= key.nperseg / 2)
+    throw std::invalid_argument("estimator band too close to 0 Hz or Nyquist");
+  // Fine grid: bins bin_lo − K … bin_hi + K at spacing df/R.
+  const double f0 = (static_cast<double>(bin_lo_) - kKernelBins) * df_;
+  const std::size_t m = (bin_hi_ - bin_lo_ + 2 * kKernelBins) * kFine + 1;
+  fine_f_.resize(m);
+  for (std::size_t j = 0; j < m; ++j) fine_f_[j] = f0 + static_cast<double>(j) * df_ / kFine;
+  grid_n_ = static_cast<std::size_t>(std::floor(n_max_ / n_step_)) + 1;
+  h_.resize(grid_n_ * m * 4);
+  for (std::size_t g = 0; g < grid_n_; ++g) {
+    const vehicle::HalfCarModel model(car, static_cast<double>(g) * n_step_);
+    for (std::size_t j = 0; j < m; ++j) {
+      const double w = 2 * std::numbers::pi * fine_f_[j];
+      const Eigen::Vector4cd h = model.wheel_to_displacement(fine_f_[j], key.position_m) * (-w * w);
+      for (int k = 0; k < 4; ++k) h_[(g * m + j) * 4 + k] = h(k);
+    }
+    if (g == 0)
+      for (int k = 0; k < 4; ++k) wheel_dx_[k] = model.wheel_x(0) - model.wheel_x(k);
+  }
+  // Spectral kernel of the periodic Hann window: |W(δ)|² at δ = i/R bins, normalised to sum 1.
+  const auto win = dsp::hann_periodic(key.nperseg);
+  const int taps = 2 * kKernelBins * kFine + 1;
+  kernel_.resize(taps);
+  double sum = 0;
+  for (int i = 0; i < taps; ++i) {
+    const double delta = static_cast<double>(i - kKernelBins * kFine) / kFine;
+    std::complex<double> acc = 0;
+    for (std::size_t t = 0; t < win.size(); ++t)
+      acc += win[t] * std::polar(1.0, -2 * std::numbers::pi * delta * static_cast<double>(t) / static_cast<double>(win.size()));
+    kernel_[i] = std::norm(acc);
+    sum += kernel_[i];
+  }
+  for (double& k : kernel_) k /= sum;
+}
+
+void ModelBank::responses(double n, std::size_t j, std::complex<double>* out) const {
+  double u = std::clamp(n / n_step_, 0.0, static_cast<double>(grid_n_ - 1));
+  std::size_t g = static_cast<std::size_t>(u);
+  if (g >= grid_n_ - 1) g = grid_n_ - 2;
+  const double t = u - static_cast<double>(g);
+  const std::size_t m = fine_f_.size();
+  const std::complex<double>* a = &h_[(g * m + j) * 4];
+  const std::complex<double>* b = &h_[((g + 1) * m + j) * 4];
+  for (int k = 0; k < 4; ++k) out[k] = a[k] + t * (b[k] - a[k]);
+}
+
+std::shared_ptr<const ModelBank> get_model_bank(const CarClass& car, const BankKey& key) {
+  static std::mutex mu;
+  static std::map<BankKey, std::shared_ptr<const ModelBank>> cache;
+  std::lock_guard l(mu);
+  auto it = cache.find(key);
+  if (it != cache.end()) return it->second;
+  auto bank = std::make_shared<const ModelBank>(car, key);
+  if (cache.size() > 64) cache.clear();
+  cache.emplace(key, bank);
+  return bank;
+}
+
+}  // namespace paxsense::estimate

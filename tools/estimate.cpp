@@ -1,0 +1,62 @@
+// paxsense estimate: passengers per ride of a log, through the same pipeline the agent and the
+// server use (segmenter → Welch → summary → wire codec → estimator).
+#include <iostream>
+#include <nlohmann/json.hpp>
+
+#include "common/estimate/estimator.hpp"
+#include "common/summary/codec.hpp"
+#include "common/summary/ride_summarizer.hpp"
+#include "tools/cli.hpp"
+
+namespace paxsense::cli {
+
+int run_estimate(int argc, char** argv) {
+  Flags f("paxsense estimate [--car-class F] [--position-m X] [--noise-ug D] [FILE|-]",
+          "Estimates the passengers of every ride in a CSV log: JSON {\"rides\":[{start_s, end_s, passengers,\n"
+          "passengers_low, passengers_high (95 %), load_percent, occupancy_status, speed_kmh, n_avg}]}.\n"
+          "The estimate is made from the decoded wire-format summary, exactly as the server makes it.");
+  f.value("car-class", "NAME|FILE", "car class", kDefaultCarClass)
+      .value("position-m", "X", "sensor position from the body centre (m)", "0")
+      .value("noise-ug", "D", "sensor noise density, ug/sqrt(Hz)", "150")
+      .value("nperseg", "N", "Welch segment length", "1024");
+  if (!parse_or_help(f, argc, argv)) return 0;
+  const auto samples = read_log(input_path(f));
+  CarClass car;
+  estimate::EstimatorOptions eo;
+  SummarizerOptions so;
+  try {
+    car = resolve_car_class(f.get("car-class"));
+    eo.noise_ug_per_rthz = f.number("noise-ug", 150);
+    so.position_m = f.number("position-m", 0);
+    so.nperseg = static_cast<std::size_t>(f.integer("nperseg", 1024));
+  } catch (const std::exception& e) {
+    throw UsageError(e.what());
+  }
+  if (car.model != VehicleModel::kHalfCar) throw UsageError("car class '" + car.name + "' is not a half_car class");
+  if (std::fabs(so.position_m) > car.carbody_length_m / 2) throw UsageError("--position-m is off the carbody");
+  so.fs_hz = estimate_fs(samples);
+  so.epoch_ms = 1767225600000;  // 2026-01-01T00:00:00Z; times are reported in log seconds
+  const estimate::Estimator est(car, eo);
+  nlohmann::json rides = nlohmann::json::array();
+  std::string failure;
+  RideSummarizer rs(so, [&](const RideOutput& r) {
+    const PsdSummary decoded = decode_summary(encode_summary(r.summary));
+    try {
+      const auto e = est.estimate(decoded);
+      rides.push_back({{"start_s", r.start_s}, {"end_s", r.end_s}, {"passengers", std::round(e.passengers * 10) / 10},
+                       {"passengers_low", std::round(e.passengers_low * 10) / 10},
+                       {"passengers_high", std::round(e.passengers_high * 10) / 10},
+                       {"load_percent", std::round(e.load_percent * 10) / 10}, {"occupancy_status", estimate::to_string(e.status)},
+                       {"speed_kmh", std::round(e.speed_kmh * 10) / 10}, {"n_avg", e.n_avg}, {"cruise_only", decoded.cruise_only}});
+    } catch (const estimate::EstimateError& e) {
+      failure = e.what();
+    }
+  });
+  for (const auto& s : samples) rs.push(s);
+  rs.finish();
+  if (rides.empty()) throw UsageError(failure.empty() ? "no ride found in the log" : "no ride could be estimated: " + failure);
+  std::cout << nlohmann::json{{"rides", rides}, {"car_class", car.name}}.dump(2) << "\n";
+  return 0;
+}
+
+}  // namespace paxsense::cli
