@@ -20,6 +20,7 @@ add_library(paxsense_server STATIC
   api/ops.cpp
   api/static_files.cpp
   metrics.cpp
+  estimation.cpp
   server_app.cpp
   ${CMAKE_CURRENT_BINARY_DIR}/embedded_migrations.cpp
 )

@@ -39,6 +39,12 @@ std::string esc(const std::string& s) {
 }
 }  // namespace
 
+void Metrics::record_estimate(double seconds, bool ok) {
+  std::lock_guard l(mu_);
+  (ok ? estimates_ok_ : estimates_failed_)++;
+  estimate_seconds_ += seconds;
+}
+
 std::string Metrics::render(const std::map<std::string, double>& gauges) const {
   std::lock_guard l(mu_);
   std::ostringstream o;
@@ -62,6 +68,11 @@ std::string Metrics::render(const std::map<std::string, double>& gauges) const {
     << "paxsense_summaries_ingested_total{outcome=\"stored\"} " << stored_ << "\n"
     << "paxsense_summaries_ingested_total{outcome=\"duplicate\"} " << duplicates_ << "\n"
     << "paxsense_summaries_ingested_total{outcome=\"rejected\"} " << rejected_ << "\n";
+  o << "# HELP paxsense_estimates_total Estimates computed on ingest, by outcome.\n# TYPE paxsense_estimates_total counter\n"
+    << "paxsense_estimates_total{outcome=\"ok\"} " << estimates_ok_ << "\n"
+    << "paxsense_estimates_total{outcome=\"failed\"} " << estimates_failed_ << "\n"
+    << "# HELP paxsense_estimator_seconds_total CPU time spent in the estimator.\n# TYPE paxsense_estimator_seconds_total counter\n"
+    << "paxsense_estimator_seconds_total " << estimate_seconds_ << "\n";
   for (const auto& [name, v] : gauges) o << "# TYPE " << name << " gauge\n" << name << " " << v << "\n";
   return o.str();
 }

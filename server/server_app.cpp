@@ -117,6 +117,7 @@ struct ServerApp::Impl {
   std::unique_ptr<Store> store;
   Metrics metrics;
   Router router;
+  std::unique_ptr<EstimationService> estimation;
   std::unique_ptr<ApiContext> ctx;
   std::unique_ptr<HttpServer> http;
 };
@@ -151,7 +152,8 @@ ServerApp::ServerApp(const ServerConfig& cfg) : impl_(std::make_unique<Impl>()) 
   api.web_root = cfg.web_root;
   if (api.web_root.empty() && fs::is_directory("web")) api.web_root = "web";
   if (!api.web_root.empty() && !fs::is_directory(api.web_root)) throw std::runtime_error("--web-root '" + api.web_root + "' is not a directory");
-  impl_->ctx = std::make_unique<ApiContext>(ApiContext{*impl_->store, impl_->metrics, api});
+  impl_->estimation = std::make_unique<EstimationService>(*impl_->store, impl_->metrics);
+  impl_->ctx = std::make_unique<ApiContext>(ApiContext{*impl_->store, impl_->metrics, api, *impl_->estimation});
   add_all_routes(impl_->router, *impl_->ctx);
 
   Impl* m = impl_.get();

@@ -48,7 +48,7 @@ async function refresh() {
       cell(c.car_id), cell(c.label), cell(c.train_id || "—"), cell(c.position ?? "—"), cell(c.car_class),
       cell(ago(c.last_upload), c.last_upload ? "" : "none"),
       cell(s ? `${s.duration_s.toFixed(0)} s, ${s.n_avg} averages${s.final ? "" : " (in progress)"}` : "no ride yet", s ? "" : "none"),
-      cell(c.estimate ? String(c.estimate.passengers) : c.estimate_status, c.estimate ? "" : "none"),
+      cell(c.estimate ? `${Math.round(c.estimate.passengers)} (${Math.round(c.estimate.passengers_low)}–${Math.round(c.estimate.passengers_high)}), ${c.estimate.load_percent.toFixed(0)} %, ${c.estimate.occupancy_status.replaceAll("_", " ").toLowerCase()}` : c.estimate_status, c.estimate ? "" : "none"),
       cell(c.device ? `${c.device.agent_version || "?"}, spool ${c.device.spool_depth ?? "?"}` : "no device", c.device ? "" : "none"));
     tbody.append(tr);
   }

@@ -4,6 +4,7 @@
 
 #include <string>
 
+#include "server/estimation.hpp"
 #include "server/http/router.hpp"
 #include "server/metrics.hpp"
 #include "server/store/store.hpp"
@@ -19,6 +20,7 @@ struct ApiContext {
   Store& store;
   Metrics& metrics;
   ApiOptions options;
+  EstimationService& estimation;
 };
 
 void add_car_routes(Router& r, ApiContext& ctx);

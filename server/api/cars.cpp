@@ -64,6 +64,29 @@ void add_car_routes(Router& r, ApiContext& ctx) {
     }
   });
 
+  r.add("GET", "/api/v1/cars/{car_id}/estimates", [&ctx](Request& req) {
+    if (auto deny = require_reader(ctx, req)) return *deny;
+    if (!ctx.store.car(req.params["car_id"])) return error_response(404, "not_found", "no car '" + req.params["car_id"] + "'");
+    std::int64_t since = 0, until = 4102444800000LL;
+    int limit = 100;
+    for (const char* k : {"since", "until"}) {
+      auto it = req.query.find(k);
+      if (it == req.query.end()) continue;
+      auto t = parse_iso8601_ms(it->second);
+      if (!t) return error_response(400, "bad_parameter", std::string("'") + k + "' must be ISO 8601 (2026-12-13T08:00:00Z) or ms");
+      (std::string(k) == "since" ? since : until) = *t;
+    }
+    if (auto it = req.query.find("limit"); it != req.query.end()) {
+      const std::string& v = it->second;
+      if (v.empty() || v.size() > 5 || v.find_first_not_of("0123456789") != std::string::npos || std::stoi(v) < 1 || std::stoi(v) > 10000)
+        return error_response(400, "bad_parameter", "'limit' must be 1-10000");
+      limit = std::stoi(v);
+    }
+    json arr = json::array();
+    for (const auto& e : ctx.store.estimates(req.params["car_id"], since, until, limit)) arr.push_back(estimate_view(e));
+    return json_response(200, {{"car_id", req.params["car_id"]}, {"estimates", arr}});
+  });
+
   r.add("GET", "/api/v1/cars/{car_id}/summaries/{seq}", [&ctx](Request& req) {
     if (auto deny = require_reader(ctx, req)) return *deny;
     const std::string& s = req.params["seq"];

@@ -64,6 +64,12 @@ void add_summary_routes(Router& r, ApiContext& ctx) {
       res.push_back({{"seq", batch[i].seq}, {"status", st ? "stored" : "duplicate"}});
     }
     ctx.metrics.add_ingested(stored, dup, 0);
+    // Estimation on ingest, after the summaries are committed (the acknowledgement never
+    // depends on the estimator).
+    if (stored > 0)
+      if (auto car = ctx.store.car(p.car_id))
+        for (std::size_t i = 0; i < batch.size(); ++i)
+          if (results[i] == IngestResult::kStored) ctx.estimation.on_summary(batch[i], car->car_class);
     return json_response(200, {{"stored", stored}, {"duplicates", dup}, {"results", res}});
   }, kMaxBatch * kMaxSummaryBytes);
 }

@@ -1,5 +1,7 @@
 #include "server/api/views.hpp"
 
+#include <cmath>
+
 #include "common/util/time.hpp"
 
 namespace paxsense::server {
@@ -41,9 +43,25 @@ json car_view(ApiContext& ctx, const CarRow& c, bool full) {
     j["latest_summary"] = nullptr;
     j["last_upload"] = nullptr;
   }
-  j["estimate"] = nullptr;
-  j["estimate_status"] = "no estimate yet";
+  if (auto e = ctx.store.latest_estimate(c.car_id)) {
+    j["estimate"] = estimate_view(*e);
+    j["estimate_status"] = "ok";
+  } else {
+    j["estimate"] = nullptr;
+    j["estimate_status"] = "no estimate yet";
+  }
   return j;
+}
+
+json estimate_view(const EstimateRow& e) {
+  auto r1 = [](double v) { return std::round(v * 10) / 10; };
+  return {{"passengers", r1(e.passengers)},      {"passengers_low", r1(e.passengers_low)},
+          {"passengers_high", r1(e.passengers_high)}, {"load_percent", r1(e.load_percent)},
+          {"occupancy_status", e.occupancy_status}, {"speed_kmh", r1(e.speed_kmh)},
+          {"final", e.final},                    {"seq", e.seq},
+          {"ride_seq", e.ride_seq},              {"n_avg", e.n_avg},
+          {"ride_start", format_iso8601_ms(e.ride_start_ms)}, {"ride_end", format_iso8601_ms(e.ride_end_ms)},
+          {"computed", format_iso8601_ms(e.computed_ms)}};
 }
 
 }  // namespace paxsense::server

@@ -10,5 +10,6 @@ namespace paxsense::server {
 // A car with its device health and latest summary. `full` includes the summary's spectrum.
 // Until the estimator runs on ingest, "estimate" is null with "estimate_status" saying so.
 nlohmann::json car_view(ApiContext& ctx, const CarRow& car, bool full);
+nlohmann::json estimate_view(const EstimateRow& e);
 
 }  // namespace paxsense::server

@@ -315,6 +315,61 @@ std::optional<StoredSummary> Store::summary(const std::string& car_id, std::uint
   return summary_from(s);
 }
 
+void Store::insert_estimate(const EstimateRow& e) {
+  std::lock_guard l(write_mu_);
+  db::Statement s(*writer_,
+                  "INSERT INTO estimates(car_id, device_id, seq, ride_seq, final, ride_start_ms, ride_end_ms, computed_ms, passengers,"
+                  " passengers_low, passengers_high, load_percent, occupancy_status, speed_kmh, n_avg)"
+                  " VALUES (?,?,?,?,?,?,?,?,?,?,?,?,?,?,?) ON CONFLICT(device_id, seq) DO NOTHING");
+  s.bind(1, e.car_id).bind(2, e.device_id).bind(3, static_cast<std::int64_t>(e.seq)).bind(4, static_cast<std::int64_t>(e.ride_seq));
+  s.bind(5, e.final ? 1 : 0).bind(6, e.ride_start_ms).bind(7, e.ride_end_ms).bind(8, e.computed_ms).bind(9, e.passengers);
+  s.bind(10, e.passengers_low).bind(11, e.passengers_high).bind(12, e.load_percent).bind(13, e.occupancy_status);
+  s.bind(14, e.speed_kmh).bind(15, static_cast<std::int64_t>(e.n_avg)).run();
+}
+
+namespace {
+const char* kEstimateSelect =
+    "SELECT car_id, device_id, seq, ride_seq, final, ride_start_ms, ride_end_ms, computed_ms, passengers, passengers_low,"
+    " passengers_high, load_percent, occupancy_status, speed_kmh, n_avg FROM estimates";
+EstimateRow estimate_from(db::Statement& s) {
+  EstimateRow e;
+  e.car_id = s.text(0);
+  e.device_id = s.text(1);
+  e.seq = static_cast<std::uint64_t>(s.int64(2));
+  e.ride_seq = static_cast<std::uint32_t>(s.int64(3));
+  e.final = s.int64(4) != 0;
+  e.ride_start_ms = s.int64(5);
+  e.ride_end_ms = s.int64(6);
+  e.computed_ms = s.int64(7);
+  e.passengers = s.real(8);
+  e.passengers_low = s.real(9);
+  e.passengers_high = s.real(10);
+  e.load_percent = s.real(11);
+  e.occupancy_status = s.text(12);
+  e.speed_kmh = s.real(13);
+  e.n_avg = static_cast<std::uint32_t>(s.int64(14));
+  return e;
+}
+}  // namespace
+
+std::optional<EstimateRow> Store::latest_estimate(const std::string& car_id) {
+  auto lease = read();
+  db::Statement s(*lease, std::string(kEstimateSelect) + " WHERE car_id = ? ORDER BY ride_end_ms DESC, id DESC LIMIT 1");
+  s.bind(1, car_id);
+  if (!s.step()) return std::nullopt;
+  return estimate_from(s);
+}
+
+std::vector<EstimateRow> Store::estimates(const std::string& car_id, std::int64_t since, std::int64_t until, int limit) {
+  auto lease = read();
+  db::Statement s(*lease, std::string(kEstimateSelect) +
+                              " WHERE car_id = ? AND ride_end_ms >= ? AND ride_end_ms <= ? ORDER BY ride_end_ms DESC, id DESC LIMIT ?");
+  s.bind(1, car_id).bind(2, since).bind(3, until).bind(4, limit);
+  std::vector<EstimateRow> out;
+  while (s.step()) out.push_back(estimate_from(s));
+  return out;
+}
+
 int Store::schema_version() {
   std::lock_guard l(write_mu_);
   return static_cast<int>(db::pragma_int(*writer_, "user_version"));

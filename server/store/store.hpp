@@ -70,6 +70,17 @@ struct TrainRow {
 
 enum class IngestResult { kStored, kDuplicate };
 
+struct EstimateRow {
+  std::string car_id, device_id;
+  std::uint64_t seq = 0;
+  std::uint32_t ride_seq = 0;
+  bool final = false;
+  std::int64_t ride_start_ms = 0, ride_end_ms = 0, computed_ms = 0;
+  double passengers = 0, passengers_low = 0, passengers_high = 0, load_percent = 0, speed_kmh = 0;
+  std::string occupancy_status;
+  std::uint32_t n_avg = 0;
+};
+
 struct DeviceHealth {
   std::string agent_version;
   std::int64_t spool_depth = -1;
@@ -109,6 +120,12 @@ class Store {
   std::optional<StoredSummary> latest_summary(const std::string& car_id);
   std::optional<StoredSummary> summary(const std::string& car_id, std::uint64_t seq);
   std::int64_t summary_count();
+
+  // Estimates: one per summary (a repeat for the same device and seq is ignored).
+  void insert_estimate(const EstimateRow& e);
+  std::optional<EstimateRow> latest_estimate(const std::string& car_id);
+  // Newest first, ride_end in [since_ms, until_ms], at most limit.
+  std::vector<EstimateRow> estimates(const std::string& car_id, std::int64_t since_ms, std::int64_t until_ms, int limit);
   int schema_version();
 
  private:

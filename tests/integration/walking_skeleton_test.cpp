@@ -27,6 +27,12 @@ sim::RideTruth write_ride(const std::string& path, int passengers) {
   return s.truth()[0];
 }
 
+std::size_t made_before_count(const std::string& log) {
+  std::size_t made = 0;
+  for (std::size_t p = 0; (p = log.find(" summary seq ", p)) != std::string::npos; ++p) ++made;
+  return made;
+}
+
 void write_agent_config(const std::string& path, const ServerFixture& srv, const std::string& car, const std::string& dev,
                         const std::string& token, const std::string& replay, const std::string& spool) {
   std::ofstream f(path);
@@ -65,14 +71,22 @@ TEST_CASE("a simulated ride travels from the agent to the REST API and the web p
   CHECK(s["psd"].size() >= 300);
   // The ride's length as the agent measured it is the simulated one (within the segmenter's 2 s).
   CHECK(s["duration_s"].get<double>() == Approx(truth.end_s - truth.start_s).margin(2.0));
-  CHECK(car["estimate"].is_null());
-  CHECK(car["estimate_status"] == "no estimate yet");
+  // Estimated on ingest from the stored summary (60 passengers on board).
+  REQUIRE(car["estimate"].is_object());
+  CHECK(car["estimate_status"] == "ok");
+  CHECK(car["estimate"]["final"] == true);
+  CHECK(car["estimate"]["passengers"].get<double>() == Approx(60).margin(10));
+  CHECK(car["estimate"]["passengers_low"].get<double>() <= car["estimate"]["passengers"].get<double>());
+  CHECK(car["estimate"]["occupancy_status"] == "STANDING_ROOM_ONLY");
+  r = c->get("/api/v1/cars/car-101/estimates?limit=100", auth);
+  REQUIRE(r.status == 200);
+  CHECK(json::parse(r.body)["estimates"].size() == made_before_count(agent.log()));
+  CHECK(c->get("/api/v1/cars/car-101/estimates?since=yesterday", auth).status == 400);
   CHECK(car["device"]["agent_version"] == "0.1.0");
   CHECK(car["device"]["spool_depth"].is_number());
 
   // Every summary the agent made reached the server exactly once.
-  std::size_t made = 0;
-  for (std::size_t p = 0; (p = agent.log().find(" summary seq ", p)) != std::string::npos; ++p) ++made;
+  const std::size_t made = made_before_count(agent.log());
   CHECK(made >= 2);  // interim summaries plus the final one
   r = c->get("/metrics");
   REQUIRE(r.status == 200);

@@ -1,0 +1,33 @@
+#pragma once
+// Estimation on ingest: runs the common estimator on every newly stored summary with the car's
+// class and stores the estimate. The previous ride's final estimate, when recent, is a broad
+// prior (σ = half the rated capacity): passengers change at stops, so it only breaks ties.
+// Estimators (and their model banks) are built once per car class and shared. Thread-safe.
+// A summary the model cannot use (e.g. too short for the band) gets no estimate; that is logged
+// and counted, and the summary stays stored.
+
+#include <map>
+#include <memory>
+#include <mutex>
+#include <optional>
+
+#include "common/estimate/estimator.hpp"
+#include "server/metrics.hpp"
+#include "server/store/store.hpp"
+
+namespace paxsense::server {
+
+class EstimationService {
+ public:
+  EstimationService(Store& store, Metrics& metrics) : store_(store), metrics_(metrics) {}
+  std::optional<EstimateRow> on_summary(const PsdSummary& s, const std::string& car_class);
+
+ private:
+  std::shared_ptr<const estimate::Estimator> estimator_for(const std::string& car_class);
+  Store& store_;
+  Metrics& metrics_;
+  std::mutex mu_;
+  std::map<std::string, std::shared_ptr<const estimate::Estimator>> estimators_;
+};
+
+}  // namespace paxsense::server
