@@ -60,7 +60,18 @@ std::optional<RideEvent> RideSegmenter::close_block() {
   const bool vib = std::sqrt(vz) > opt_.vib_threshold_g;
   const bool active = vib || horiz > opt_.accel_threshold_g || gstd > opt_.gyro_threshold_dps;
   const double t0 = block_t0_;
-  if (horiz > opt_.accel_threshold_g) last_horiz_s_ = t0 + opt_.block_s;
+  // Traction and braking push along the track in opposite directions; the sign depends on how
+  // the device lies, so the first horizontal push of a ride (traction) defines "forward".
+  const double dx = mx - rest_x_, dy = my - rest_y_;
+  if (horiz > opt_.accel_threshold_g) {
+    if (!have_forward_) {
+      have_forward_ = true;
+      fwd_x_ = dx / horiz;
+      fwd_y_ = dy / horiz;
+    } else if (dx * fwd_x_ + dy * fwd_y_ < -opt_.accel_threshold_g) {
+      last_brake_s_ = t0 + opt_.block_s;
+    }
+  }
   history_.emplace_back(t0, horiz > opt_.accel_threshold_g);
   while (!history_.empty() && history_.front().first < t0 - 120.0) history_.pop_front();
 
@@ -72,7 +83,15 @@ std::optional<RideEvent> RideSegmenter::close_block() {
       run_len_s_ = 0.0;
       return std::nullopt;
     }
-    if (run_len_s_ == 0.0) run_start_ = t0;
+    if (run_len_s_ == 0.0) {
+      run_start_ = t0;
+      have_forward_ = false;  // a door slam before departure must not define "forward"
+      if (horiz > opt_.accel_threshold_g) {
+        have_forward_ = true;
+        fwd_x_ = dx / horiz;
+        fwd_y_ = dy / horiz;
+      }
+    }
     run_len_s_ += opt_.block_s;
     if (run_len_s_ + 1e-9 >= opt_.min_move_s) {
       moving_ = true;
@@ -99,9 +118,10 @@ std::optional<RideEvent> RideSegmenter::close_block() {
   // A train stops by braking: a quiet run ends the ride after min_stop_s if braking (horizontal
   // activity) came just before it; otherwise only after quiet_stop_s (smooth track at cruise
   // can be as calm as a stop, but it does not last).
-  const bool braked = run_start_ - last_horiz_s_ <= opt_.brake_window_s;
+  const bool braked = run_start_ - last_brake_s_ <= opt_.brake_window_s;
   if (run_len_s_ + 1e-9 >= (braked ? opt_.min_stop_s : opt_.quiet_stop_s)) {
     moving_ = false;
+    have_forward_ = false;
     run_len_s_ = 0.0;
     return end_event(run_start_);
   }

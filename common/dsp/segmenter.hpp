@@ -37,7 +37,7 @@ struct SegmenterOptions {
   double min_ride_s = 10.0;         // shorter rides are dropped
   double spike_tolerance_s = 1.0;   // activity this short inside a quiet run keeps the run going
   double brake_window_s = 4.0;      // braking must end this close before a quiet run to stop after min_stop_s
-  double quiet_stop_s = 30.0;       // a quiet run this long ends a ride even without braking
+  double quiet_stop_s = 300.0;      // a quiet run this long ends a ride even without braking
 };
 
 struct RideEvent {
@@ -85,7 +85,9 @@ class RideSegmenter {
   double run_start_ = 0.0;  // first block of the current run of active (stopped) / quiet (moving) blocks
   double run_len_s_ = 0.0;
   double spike_s_ = 0.0;    // length of the current burst inside a quiet run
-  double last_horiz_s_ = -1e300;  // end of the last block with traction or braking
+  double last_brake_s_ = -1e300;  // end of the last braking block
+  bool have_forward_ = false;     // traction direction of the current ride known
+  double fwd_x_ = 0, fwd_y_ = 0;
   double ride_start_ = 0.0;
   std::deque<std::pair<double, bool>> history_;  // (block start, traction or braking)
 };

@@ -72,8 +72,9 @@ TEST_CASE("segmenter drops rides shorter than min_ride_s", "[segmenter]") {
   int ends = 0, short_ends = 0;
   for (int i = 0; i < 100 * 60; ++i) {
     x.time_s = i * 0.01;
-    const bool jolt = x.time_s > 20 && x.time_s < 25;  // 5 s of traction-like push
-    x.accel_g[0] = jolt ? 0.1 : 0.0;
+    // 4 s of traction, 3 s of braking: a shunting move, not a ride.
+    const bool traction = x.time_s > 20 && x.time_s < 24, braking = x.time_s >= 24 && x.time_s < 27;
+    x.accel_g[0] = traction ? 0.1 : braking ? -0.1 : 0.0;
     x.accel_g[2] = 1.0;
     if (auto e = seg.push(x); e && e->kind == dsp::RideEvent::Kind::kEnd) {
       ++ends;
@@ -82,4 +83,18 @@ TEST_CASE("segmenter drops rides shorter than min_ride_s", "[segmenter]") {
   }
   CHECK(ends == 1);
   CHECK(short_ends == 1);
+}
+
+TEST_CASE("without braking a quiet spell is a smooth cruise, not a stop", "[segmenter]") {
+  dsp::RideSegmenter seg;
+  ImuSample x;
+  int ends = 0;
+  for (int i = 0; i < 100 * 200; ++i) {
+    x.time_s = i * 0.01;
+    x.accel_g[0] = (x.time_s > 20 && x.time_s < 35) ? 0.1 : 0.0;  // traction, then 165 s of calm cruise
+    x.accel_g[2] = 1.0;
+    if (auto e = seg.push(x); e && e->kind == dsp::RideEvent::Kind::kEnd) ++ends;
+  }
+  CHECK(ends == 0);
+  CHECK(seg.moving());
 }

@@ -1,0 +1,173 @@
+// Accuracy of the estimator on simulated rides it has never seen, against the Cramér–Rao bound
+// of its own likelihood. Prints tables; asserts nothing. Usage: estimator_accuracy [RIDES=240]
+//
+// Rides: loads 0–250, cruise 30–90 km/h (not told to the estimator), FRA classes 3–6, lengths
+// 600–3000 m, sensor at the centre or above a bogie, steel or air springs, 150 µg/√Hz noise and
+// 16-bit quantisation. The car model is the class itself (no calibration step: every simulated
+// car is exactly its class). Each ride is estimated twice: from the decoded wire summary (what
+// the server sees) and from the full-precision PSD (the cost of compression).
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <map>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "common/estimate/estimator.hpp"
+#include "common/sim/line_simulator.hpp"
+#include "common/summary/codec.hpp"
+#include "common/summary/ride_summarizer.hpp"
+
+using namespace paxsense;
+
+namespace {
+struct Row {
+  int n;
+  double kmh, length, x, cruise_s;
+  int track;
+  bool air;
+  double est, lo, hi, est_full, crb_sd, speed_est;
+  std::uint32_t k;
+};
+
+// Cramér–Rao bound on n from the expected Fisher information of the Whittle likelihood in
+// (n, V, ln a): I = K Σ_k ∇E_k ∇E_kᵀ / E_k².
+double crb_sd(const estimate::Estimator& est, const PsdSummary& s, double n, double v) {
+  double a = 0;
+  est.neg_log_likelihood(s, n, v, &a);
+  auto E = [&](double nn, double vv, double la) { return est.model_psd(s, nn, vv, std::exp(la)); };
+  const double la = std::log(a);
+  const auto e0 = E(n, v, la);
+  const double hn = 0.5, hv = v * 1e-4, ha = 1e-3;
+  const auto en1 = E(std::max(0.0, n - hn), v, la), en2 = E(n + hn, v, la);
+  const double dn = n + hn - std::max(0.0, n - hn);
+  const auto ev1 = E(n, v - hv, la), ev2 = E(n, v + hv, la);
+  const auto ea1 = E(n, v, la - ha), ea2 = E(n, v, la + ha);
+  double I[3][3] = {};
+  for (std::size_t k = 0; k < e0.size(); ++k) {
+    const double g[3] = {(en2[k] - en1[k]) / dn, (ev2[k] - ev1[k]) / (2 * hv), (ea2[k] - ea1[k]) / (2 * ha)};
+    for (int i = 0; i < 3; ++i)
+      for (int j = 0; j < 3; ++j) I[i][j] += s.n_avg * g[i] * g[j] / (e0[k] * e0[k]);
+  }
+  // [I⁻¹]_00 by cofactors.
+  const double det = I[0][0] * (I[1][1] * I[2][2] - I[1][2] * I[2][1]) - I[0][1] * (I[1][0] * I[2][2] - I[1][2] * I[2][0]) +
+                     I[0][2] * (I[1][0] * I[2][1] - I[1][1] * I[2][0]);
+  const double c00 = I[1][1] * I[2][2] - I[1][2] * I[2][1];
+  return std::sqrt(std::max(0.0, c00 / det));
+}
+
+struct Stats {
+  int count = 0, covered = 0;
+  double abs = 0, sum = 0, sq = 0, abs_full = 0, crb2 = 0;
+  void add(const Row& r) {
+    const double e = r.est - r.n;
+    ++count;
+    abs += std::fabs(e);
+    sum += e;
+    sq += e * e;
+    abs_full += std::fabs(r.est_full - r.n);
+    crb2 += r.crb_sd * r.crb_sd;
+    covered += (r.lo <= r.n && r.n <= r.hi);
+  }
+};
+
+void print_group(const char* title, const std::map<std::string, Stats>& g) {
+  std::printf("\n%s\n%-22s %5s %7s %7s %7s %7s %9s %9s %8s\n", title, "condition", "rides", "MAE", "bias", "RMSE", "CRB", "RMSE/CRB",
+              "cover95", "dMAE_q");
+  for (const auto& [name, s] : g) {
+    if (!s.count) continue;
+    const double rmse = std::sqrt(s.sq / s.count), crb = std::sqrt(s.crb2 / s.count);
+    std::printf("%-22s %5d %7.2f %+7.2f %7.2f %7.2f %9.2f %8.1f%% %+8.2f\n", name.c_str(), s.count, s.abs / s.count, s.sum / s.count, rmse,
+                crb, rmse / crb, 100.0 * s.covered / s.count, (s.abs - s.abs_full) / s.count);
+  }
+}
+}  // namespace
+
+int main(int argc, char** argv) {
+  const int rides = argc > 1 ? std::atoi(argv[1]) : 240;
+  const CarClass steel = builtin_car_class("metro-zhou2009"), air = builtin_car_class("metro-zhou2009-air");
+  const estimate::Estimator est_steel(steel), est_air(air);
+  std::mt19937_64 rng(20261213);
+  std::uniform_real_distribution<double> U(0, 1);
+  std::vector<Row> rows;
+  double est_seconds = 0;
+  int est_calls = 0;
+  for (int i = 0; i < rides; ++i) {
+    Row r{};
+    r.n = static_cast<int>(std::lround(250 * U(rng)));
+    r.kmh = 30 + 60 * U(rng);
+    r.length = std::round(600 + 2400 * U(rng));
+    r.track = 3 + static_cast<int>(4 * U(rng)) % 4;
+    r.x = (i % 2) ? steel.bogie_half_distance_m : 0.0;
+    r.air = (i / 2) % 2;
+    const CarClass& car = r.air ? air : steel;
+    const estimate::Estimator& est = r.air ? est_air : est_steel;
+    sim::Line line;
+    line.dwell_s = 15;
+    line.segments.push_back({r.length, r.track, rng(), r.kmh, r.n});
+    sim::SimOptions o;
+    o.sensor_x_m = r.x;
+    o.seed = rng();
+    sim::LineSimulator s(car, line, o);
+    const auto& t = s.truth()[0];
+    r.cruise_s = t.cruise_end_s - t.cruise_start_s;
+    SummarizerOptions so;
+    so.position_m = r.x;
+    so.epoch_ms = 1796000000000;
+    std::vector<PsdSummary> out;
+    RideSummarizer rs(so, [&](const RideOutput& ro) { out.push_back(ro.summary); });
+    ImuSample x;
+    while (s.next(&x)) rs.push(x);
+    rs.finish();
+    if (out.size() != 1) {
+      std::printf("ride %d (%d pax, %.0f km/h, class %d, %.0f m, x %.2f, %s): segmenter found %zu rides, skipped\n", i, r.n, r.kmh, r.track,
+                  r.length, r.x, r.air ? "air" : "steel", out.size());
+      continue;
+    }
+    const PsdSummary decoded = decode_summary(encode_summary(out[0]));
+    try {
+      const auto t0 = std::chrono::steady_clock::now();
+      const auto e = est.estimate(decoded);
+      est_seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      ++est_calls;
+      const auto ef = est.estimate(out[0]);
+      r.est = e.passengers;
+      r.lo = e.passengers_low;
+      r.hi = e.passengers_high;
+      r.est_full = ef.passengers;
+      r.speed_est = e.speed_kmh;
+      r.k = e.n_avg;
+      r.crb_sd = crb_sd(est, decoded, r.n, t.cruise_mps);
+    } catch (const estimate::EstimateError& ex) {
+      std::printf("ride %d: no estimate (%s)\n", i, ex.what());
+      continue;
+    }
+    rows.push_back(r);
+  }
+  std::map<std::string, Stats> all, pos, spring, track, cruise, centre_long, speed;
+  for (const auto& r : rows) {
+    all["all rides"].add(r);
+    pos[r.x == 0 ? "centre" : "above bogie"].add(r);
+    spring[r.air ? "air springs" : "steel springs"].add(r);
+    track["FRA class " + std::to_string(r.track)].add(r);
+    cruise[r.cruise_s >= 60 ? "cruise >= 60 s" : "cruise < 60 s"].add(r);
+    speed[r.kmh < 50 ? "30-50 km/h" : r.kmh < 70 ? "50-70 km/h" : "70-90 km/h"].add(r);
+    if (r.x == 0 && r.cruise_s >= 60) centre_long["centre, cruise >= 60 s"].add(r);
+  }
+  std::printf("Estimator accuracy on %zu simulated rides (model known, no calibration step; noise 150 ug/rtHz)\n", rows.size());
+  std::printf("MAE/bias/RMSE in passengers, from decoded wire summaries; CRB = rms Cramér-Rao sd of n;\n"
+              "cover95 = rides whose 95%% interval holds the truth; dMAE_q = MAE(decoded) - MAE(full precision)\n");
+  print_group("Overall", all);
+  print_group("Target condition (MAE <= 3)", centre_long);
+  print_group("By sensor position", pos);
+  print_group("By secondary suspension", spring);
+  print_group("By track class", track);
+  print_group("By cruise length", cruise);
+  print_group("By speed", speed);
+  int speed_ok = 0;
+  for (const auto& r : rows) speed_ok += std::fabs(r.speed_est - r.kmh) < 1.0;
+  std::printf("\nspeed found within 1 km/h in %d of %zu rides\n", speed_ok, rows.size());
+  std::printf("estimator time: %.2f ms per estimate (mean of %d, one core, banks warm)\n", 1e3 * est_seconds / est_calls, est_calls);
+  return 0;
+}
