@@ -145,6 +145,10 @@ int main(int argc, char** argv) {
     }
     rows.push_back(r);
   }
+  for (const auto& r : rows)
+    if (std::fabs(r.est - r.n) > 10)
+      std::printf("large error: truth %d est %.1f [%.1f, %.1f] speed %.1f/%.1f km/h class %d length %.0f cruise %.0f s K %u x %.2f %s\n", r.n,
+                  r.est, r.lo, r.hi, r.speed_est, r.kmh, r.track, r.length, r.cruise_s, r.k, r.x, r.air ? "air" : "steel");
   std::map<std::string, Stats> all, pos, spring, track, cruise, centre_long, speed;
   for (const auto& r : rows) {
     all["all rides"].add(r);

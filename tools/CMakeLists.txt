@@ -9,5 +9,7 @@ add_executable(paxsense
   modes.cpp
   model.cpp
   estimate.cpp
+  figures.cpp
+  svg_plot.cpp
 )
 target_link_libraries(paxsense PRIVATE paxsense_common)

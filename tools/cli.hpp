@@ -33,5 +33,6 @@ int run_summarize(int argc, char** argv);
 int run_modes(int argc, char** argv);
 int run_model(int argc, char** argv);
 int run_estimate(int argc, char** argv);
+int run_figures(int argc, char** argv);
 
 }  // namespace paxsense::cli

@@ -106,8 +106,10 @@ std::vector<Mode> HalfCarModel::modes() const {
       const bool pitch = rel % 2 == 1;
       // In-phase or anti-phase motion of the two bogies.
       const std::complex<double> a = v(modes_ + (pitch ? 1 : 0)), b = v(modes_ + 2 + (pitch ? 1 : 0));
-      const bool in_phase = std::real(a * std::conj(b)) >= 0;
-      m.name = std::string("bogie ") + (pitch ? "pitch" : "bounce") + (in_phase ? " (in phase)" : " (anti-phase)");
+      const char* what = pitch ? "pitch" : "bounce";
+      if (std::abs(a) > 3 * std::abs(b)) m.name = std::string("bogie 1 ") + what;
+      else if (std::abs(b) > 3 * std::abs(a)) m.name = std::string("bogie 2 ") + what;
+      else m.name = std::string("bogie ") + what + (std::real(a * std::conj(b)) >= 0 ? " (in phase)" : " (anti-phase)");
     }
     out.push_back(m);
   }

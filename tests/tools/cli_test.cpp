@@ -59,6 +59,36 @@ TEST_CASE("CLI: modes and model", "[cli]") {
   CHECK(r.out.rfind("frequency_hz,accel_psd\n", 0) == 0);
 }
 
+TEST_CASE("CLI: figures writes labelled SVG plots", "[cli]") {
+  const std::string dir = tmp("figs");
+  auto r = run({"figures", "--out", dir});
+  REQUIRE(r.rc == 0);
+  int files = 0;
+  for (const auto& e : std::filesystem::directory_iterator(dir)) {
+    std::ifstream f(e.path());
+    std::stringstream ss;
+    ss << f.rdbuf();
+    CHECK(ss.str().rfind("<svg", 0) == 0);
+    const bool labelled = ss.str().find("frequency") != std::string::npos || ss.str().find("passengers") != std::string::npos;
+    CHECK(labelled);  // axis label with its unit
+    CHECK(ss.str().find("<polyline") != std::string::npos);
+    ++files;
+  }
+  CHECK(files == 7);
+  std::filesystem::remove_all(dir);
+  CHECK(run({"figures"}).rc == 2);
+}
+
+TEST_CASE("CLI: estimate reports each ride of a log", "[cli]") {
+  const std::string csv = tmp("est.csv");
+  REQUIRE(run({"simulate", "--passengers", "120", "--speed-kmh", "50", "--length-m", "2000", "--out", csv}).rc == 0);
+  auto r = run({"estimate", csv});
+  REQUIRE(r.rc == 0);
+  CHECK(r.out.find("\"occupancy_status\"") != std::string::npos);
+  CHECK(r.out.find("\"passengers_low\"") != std::string::npos);
+  std::filesystem::remove(csv);
+}
+
 TEST_CASE("CLI: bad input exits 2 with one line", "[cli]") {
   const std::string bad = tmp("bad.csv");
   auto write = [&](const std::string& text) {
@@ -68,7 +98,7 @@ TEST_CASE("CLI: bad input exits 2 with one line", "[cli]") {
   for (const std::string& text : {std::string(""), std::string("a,b,c\n1,2,3\n"), std::string("time_s,accel_x_g,accel_y_g,accel_z_g\n0,0,0,x\n"),
                                    std::string("time_s,accel_x_g,accel_y_g,accel_z_g\n1,0,0,1\n0.5,0,0,1\n")}) {
     write(text);
-    for (const char* cmd : {"psd", "rides", "summarize"}) {
+    for (const char* cmd : {"psd", "rides", "summarize", "estimate"}) {
       auto r = run({cmd, bad});
       INFO(cmd << " on '" << text << "': " << r.out);
       CHECK(r.rc == 2);
