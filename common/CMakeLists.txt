@@ -31,6 +31,7 @@ add_library(paxsense_common STATIC
   estimate/occupancy.cpp
   estimate/model_bank.cpp
   estimate/estimator.cpp
+  estimate/calibration.cpp
   ${CMAKE_CURRENT_BINARY_DIR}/embedded_car_classes.cpp
 )
 target_include_directories(paxsense_common PUBLIC ${PAXSENSE_ROOT})

@@ -10,6 +10,8 @@ add_executable(paxsense
   model.cpp
   estimate.cpp
   figures.cpp
+  calibrate.cpp
+  ride_summaries.cpp
   svg_plot.cpp
 )
 target_link_libraries(paxsense PRIVATE paxsense_common)

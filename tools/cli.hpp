@@ -34,5 +34,6 @@ int run_modes(int argc, char** argv);
 int run_model(int argc, char** argv);
 int run_estimate(int argc, char** argv);
 int run_figures(int argc, char** argv);
+int run_calibrate(int argc, char** argv);
 
 }  // namespace paxsense::cli

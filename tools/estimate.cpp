@@ -3,19 +3,22 @@
 #include <iostream>
 #include <nlohmann/json.hpp>
 
+#include "common/estimate/calibration.hpp"
 #include "common/estimate/estimator.hpp"
 #include "common/summary/codec.hpp"
 #include "common/summary/ride_summarizer.hpp"
 #include "tools/cli.hpp"
+#include "tools/ride_summaries.hpp"
 
 namespace paxsense::cli {
 
 int run_estimate(int argc, char** argv) {
-  Flags f("paxsense estimate [--car-class F] [--position-m X] [--noise-ug D] [FILE|-]",
+  Flags f("paxsense estimate [--car-class F] [--calibration F] [--position-m X] [--noise-ug D] [FILE|-]",
           "Estimates the passengers of every ride in a CSV log: JSON {\"rides\":[{start_s, end_s, passengers,\n"
           "passengers_low, passengers_high (95 %), load_percent, occupancy_status, speed_kmh, n_avg}]}.\n"
           "The estimate is made from the decoded wire-format summary, exactly as the server makes it.");
   f.value("car-class", "NAME|FILE", "car class", kDefaultCarClass)
+      .value("calibration", "FILE", "the car's calibration (from paxsense calibrate)")
       .value("position-m", "X", "sensor position from the body centre (m)", "0")
       .value("noise-ug", "D", "sensor noise density, ug/sqrt(Hz)", "150")
       .value("nperseg", "N", "Welch segment length", "1024");
@@ -33,27 +36,31 @@ int run_estimate(int argc, char** argv) {
     throw UsageError(e.what());
   }
   if (car.model != VehicleModel::kHalfCar) throw UsageError("car class '" + car.name + "' is not a half_car class");
+  if (f.has("calibration")) {
+    try {
+      const auto cal = estimate::load_calibration_file(f.get("calibration"));
+      car = estimate::apply_calibration(car, cal);
+      if (!f.has("noise-ug")) eo.noise_ug_per_rthz = cal.noise_ug_per_rthz;
+    } catch (const estimate::CalibrationError& e) {
+      throw UsageError(e.what());
+    }
+  }
   if (std::fabs(so.position_m) > car.carbody_length_m / 2) throw UsageError("--position-m is off the carbody");
-  so.fs_hz = estimate_fs(samples);
-  so.epoch_ms = 1767225600000;  // 2026-01-01T00:00:00Z; times are reported in log seconds
   const estimate::Estimator est(car, eo);
   nlohmann::json rides = nlohmann::json::array();
   std::string failure;
-  RideSummarizer rs(so, [&](const RideOutput& r) {
-    const PsdSummary decoded = decode_summary(encode_summary(r.summary));
+  for (const RideOutput& r : ride_summaries(samples, so.position_m, so.nperseg)) {
     try {
-      const auto e = est.estimate(decoded);
-      rides.push_back({{"start_s", r.start_s}, {"end_s", r.end_s}, {"passengers", std::round(e.passengers * 10) / 10},
-                       {"passengers_low", std::round(e.passengers_low * 10) / 10},
-                       {"passengers_high", std::round(e.passengers_high * 10) / 10},
-                       {"load_percent", std::round(e.load_percent * 10) / 10}, {"occupancy_status", estimate::to_string(e.status)},
-                       {"speed_kmh", std::round(e.speed_kmh * 10) / 10}, {"n_avg", e.n_avg}, {"cruise_only", decoded.cruise_only}});
+      const auto e = est.estimate(r.summary);
+      auto r1 = [](double v) { return std::round(v * 10) / 10; };
+      rides.push_back({{"start_s", r.start_s}, {"end_s", r.end_s}, {"passengers", r1(e.passengers)}, {"passengers_low", r1(e.passengers_low)},
+                       {"passengers_high", r1(e.passengers_high)}, {"load_percent", r1(e.load_percent)},
+                       {"occupancy_status", estimate::to_string(e.status)}, {"speed_kmh", r1(e.speed_kmh)}, {"n_avg", e.n_avg},
+                       {"cruise_only", r.summary.cruise_only}});
     } catch (const estimate::EstimateError& e) {
       failure = e.what();
     }
-  });
-  for (const auto& s : samples) rs.push(s);
-  rs.finish();
+  }
   if (rides.empty()) throw UsageError(failure.empty() ? "no ride found in the log" : "no ride could be estimated: " + failure);
   std::cout << nlohmann::json{{"rides", rides}, {"car_class", car.name}}.dump(2) << "\n";
   return 0;

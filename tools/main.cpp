@@ -18,6 +18,7 @@ const Sub kSubs[] = {
     {"modes", paxsense::cli::run_modes, "modes of the half-car model, CSV mode,frequency_hz,damping_ratio"},
     {"model", paxsense::cli::run_model, "model responses: two-dof transfer function or half-car acceleration PSD"},
     {"estimate", paxsense::cli::run_estimate, "passengers per ride of a log, JSON, with a 95 % interval"},
+    {"calibrate", paxsense::cli::run_calibrate, "fit a car's calibration from labelled rides"},
     {"figures", paxsense::cli::run_figures, "SVG figures of the models (transfer functions, PSDs, modes)"},
 };
 

@@ -29,7 +29,7 @@ class Fit {
   // Expected Welch values without level and noise, into m_.
   void model(double n, double v) {
     const std::size_t mf = bank_.fine_size();
-    double u = std::clamp(n / bank_.n_step(), 0.0, static_cast<double>(bank_.grid_size() - 1));
+    double u = std::clamp((n - bank_.n_lo()) / bank_.n_step(), 0.0, static_cast<double>(bank_.grid_size() - 1));
     std::size_t g = std::min(static_cast<std::size_t>(u), bank_.grid_size() - 2);
     const double t = u - static_cast<double>(g);
     const std::complex<double>* A = bank_.grid_row(g);
@@ -150,13 +150,7 @@ Estimator::Estimator(const CarClass& car, const EstimatorOptions& opt) : car_(ca
 
 std::shared_ptr<const ModelBank> Estimator::bank_for(const PsdSummary& s) const {
   if (s.n_avg == 0) throw EstimateError("summary has no Welch averages");
-  BankKey key;
-  key.car_class_json = car_class_to_json(car_).dump();
-  key.position_m = s.position_m;
-  key.fs_hz = s.fs_hz;
-  key.nperseg = s.nperseg;
-  key.band_low_hz = opt_.band_low_hz;
-  key.band_high_hz = opt_.band_high_hz;
+  const BankKey key = bank_key(car_, s, opt_);
   if (std::fabs(s.position_m) > car_.carbody_length_m / 2) throw EstimateError("sensor position is off the carbody");
   auto bank = get_model_bank(car_, key);
   if (bank->bin_lo() < s.first_bin || bank->bin_hi() >= s.first_bin + s.psd.size())
@@ -165,9 +159,25 @@ std::shared_ptr<const ModelBank> Estimator::bank_for(const PsdSummary& s) const 
 }
 
 double Estimator::neg_log_likelihood(const PsdSummary& s, double n, double v, double* level) const {
-  auto bank = bank_for(s);
-  const double nd = opt_.noise_ug_per_rthz * 1e-6 * kStandardGravity;
-  Fit fit(*bank, s, nd * nd, std::nullopt);
+  return whittle_neg_log_likelihood(*bank_for(s), s, n, v, opt_.noise_ug_per_rthz, level);
+}
+
+BankKey bank_key(const CarClass& car, const PsdSummary& s, const EstimatorOptions& opt) {
+  BankKey key;
+  key.car_class_json = car_class_to_json(car).dump();
+  key.position_m = s.position_m;
+  key.fs_hz = s.fs_hz;
+  key.nperseg = s.nperseg;
+  key.band_low_hz = opt.band_low_hz;
+  key.band_high_hz = opt.band_high_hz;
+  return key;
+}
+
+double whittle_neg_log_likelihood(const ModelBank& bank, const PsdSummary& s, double n, double v, double noise_ug, double* level) {
+  if (bank.bin_lo() < s.first_bin || bank.bin_hi() >= s.first_bin + s.psd.size() || s.n_avg == 0)
+    throw EstimateError("summary spectrum does not cover the estimator band");
+  const double nd = noise_ug * 1e-6 * kStandardGravity;
+  Fit fit(bank, s, nd * nd, std::nullopt);
   return fit.eval(n, v, level);
 }
 

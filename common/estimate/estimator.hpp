@@ -84,4 +84,10 @@ class Estimator {
   EstimatorOptions opt_;
 };
 
+// The bank key for a summary (sensor position, Welch grid) under these options.
+BankKey bank_key(const CarClass& car, const PsdSummary& s, const EstimatorOptions& opt);
+// −ℓ of one summary at (n, V) against a given bank, level profiled out. Throws EstimateError.
+double whittle_neg_log_likelihood(const ModelBank& bank, const PsdSummary& s, double n, double speed_mps, double noise_ug_per_rthz,
+                                  double* level = nullptr);
+
 }  // namespace paxsense::estimate

@@ -19,7 +19,12 @@ bool BankKey::operator<(const BankKey& o) const {
 }
 
 ModelBank::ModelBank(const CarClass& car, const BankKey& key, double max_passengers, double n_step)
-    : car_(car), n_max_(max_passengers), n_step_(n_step) {
+    : ModelBank(car, key, 0.0, n_step, static_cast<std::size_t>(std::floor(max_passengers / n_step)) + 1) {}
+
+ModelBank::ModelBank(const CarClass& car, const BankKey& key, double n_lo, double n_step, std::size_t count)
+    : car_(car), n_step_(n_step), n_lo_(n_lo) {
+  if (count < 2 || !(n_step > 0) || n_lo < 0) throw std::invalid_argument("model bank: bad load grid");
+  n_max_ = n_lo + n_step * static_cast<double>(count - 1);
   if (car.model != VehicleModel::kHalfCar) throw std::invalid_argument("the estimator needs a half_car car class");
   df_ = key.fs_hz / static_cast<double>(key.nperseg);
   bin_lo_ = static_cast<std::size_t>(std::ceil(key.band_low_hz / df_));
@@ -31,10 +36,10 @@ ModelBank::ModelBank(const CarClass& car, const BankKey& key, double max_passeng
   const std::size_t m = (bin_hi_ - bin_lo_ + 2 * kKernelBins) * kFine + 1;
   fine_f_.resize(m);
   for (std::size_t j = 0; j < m; ++j) fine_f_[j] = f0 + static_cast<double>(j) * df_ / kFine;
-  grid_n_ = static_cast<std::size_t>(std::floor(n_max_ / n_step_)) + 1;
+  grid_n_ = count;
   h_.resize(grid_n_ * m * 4);
   for (std::size_t g = 0; g < grid_n_; ++g) {
-    const vehicle::HalfCarModel model(car, static_cast<double>(g) * n_step_);
+    const vehicle::HalfCarModel model(car, n_lo_ + static_cast<double>(g) * n_step_);
     for (std::size_t j = 0; j < m; ++j) {
       const double w = 2 * std::numbers::pi * fine_f_[j];
       const Eigen::Vector4cd h = model.wheel_to_displacement(fine_f_[j], key.position_m) * (-w * w);
@@ -60,7 +65,7 @@ ModelBank::ModelBank(const CarClass& car, const BankKey& key, double max_passeng
 }
 
 void ModelBank::responses(double n, std::size_t j, std::complex<double>* out) const {
-  double u = std::clamp(n / n_step_, 0.0, static_cast<double>(grid_n_ - 1));
+  double u = std::clamp((n - n_lo_) / n_step_, 0.0, static_cast<double>(grid_n_ - 1));
   std::size_t g = static_cast<std::size_t>(u);
   if (g >= grid_n_ - 1) g = grid_n_ - 2;
   const double t = u - static_cast<double>(g);

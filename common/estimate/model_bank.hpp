@@ -33,7 +33,10 @@ class ModelBank {
   static constexpr int kFine = 4;        // fine points per Welch bin
   static constexpr int kKernelBins = 4;  // kernel half-width in bins
 
+  // Load grid 0 … max_passengers in steps of n_step.
   ModelBank(const CarClass& car, const BankKey& key, double max_passengers = 300, double n_step = 2);
+  // Load grid n_lo, n_lo + n_step, … (count ≥ 2 points): a small bank for known loads (calibration).
+  ModelBank(const CarClass& car, const BankKey& key, double n_lo, double n_step, std::size_t count);
 
   const CarClass& car() const { return car_; }
   std::size_t bin_lo() const { return bin_lo_; }  // first Welch bin of the band
@@ -48,13 +51,14 @@ class ModelBank {
   const std::complex<double>* grid_row(std::size_t g) const { return &h_[g * fine_f_.size() * 4]; }
   std::size_t grid_size() const { return grid_n_; }
   double n_step() const { return n_step_; }
+  double n_lo() const { return n_lo_; }
   const std::vector<double>& kernel() const { return kernel_; }  // 2·kKernelBins·kFine + 1 taps
   double wheel_offset(int k) const { return wheel_dx_[k]; }      // x_0 − x_k, m
 
  private:
   CarClass car_;
   std::size_t bin_lo_, bin_hi_;
-  double df_, n_max_, n_step_;
+  double df_, n_max_, n_step_, n_lo_ = 0;
   std::size_t grid_n_;
   std::vector<double> fine_f_;
   std::vector<std::complex<double>> h_;  // [grid][fine][wheel]

@@ -89,6 +89,41 @@ TEST_CASE("CLI: estimate reports each ride of a log", "[cli]") {
   std::filesystem::remove(csv);
 }
 
+TEST_CASE("CLI: calibrate writes a calibration that estimate accepts; bad labels are refused", "[cli]") {
+  const std::string dir = tmp("cal");
+  std::filesystem::create_directories(dir);
+  int i = 0;
+  {
+    std::ofstream labels(dir + "/labels.csv");
+    labels << "file,passengers\n";
+    for (int n : {0, 120}) {
+      const std::string f = dir + "/r" + std::to_string(i) + ".csv";
+      REQUIRE(run({"simulate", "--passengers", std::to_string(n), "--speed-kmh", std::to_string(45 + 15 * i), "--length-m", "1500",
+                   "--segment-seed", std::to_string(i + 3), "--out", f}).rc == 0);
+      labels << "r" << i++ << ".csv," << n << "\n";
+    }
+  }
+  auto r = run({"calibrate", "--labels", dir + "/labels.csv", "--out", dir + "/cal.json"});
+  INFO(r.out);
+  REQUIRE(r.rc == 0);
+  CHECK(std::filesystem::exists(dir + "/cal.json"));
+  CHECK(run({"estimate", "--calibration", dir + "/cal.json", dir + "/r1.csv"}).rc == 0);
+  CHECK(run({"estimate", "--car-class", "metro-zhou2009-air", "--calibration", dir + "/cal.json", dir + "/r1.csv"}).rc == 2);
+  {
+    std::ofstream labels(dir + "/bad.csv");
+    labels << "file,passengers\nmissing.csv,10\nr0.csv,0\n";
+  }
+  r = run({"calibrate", "--labels", dir + "/bad.csv", "--out", dir + "/x.json"});
+  CHECK(r.rc == 2);
+  CHECK(r.out.find("no such file") != std::string::npos);
+  {
+    std::ofstream labels(dir + "/one.csv");
+    labels << "file,passengers\nr0.csv,0\n";
+  }
+  CHECK(run({"calibrate", "--labels", dir + "/one.csv", "--out", dir + "/x.json"}).rc == 2);
+  std::filesystem::remove_all(dir);
+}
+
 TEST_CASE("CLI: bad input exits 2 with one line", "[cli]") {
   const std::string bad = tmp("bad.csv");
   auto write = [&](const std::string& text) {
