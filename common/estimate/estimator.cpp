@@ -17,8 +17,14 @@ constexpr double kInf = std::numeric_limits<double>::infinity();
 // One summary against one bank: evaluates −ℓ(n, V) with the track level profiled out.
 class Fit {
  public:
-  Fit(const ModelBank& bank, const PsdSummary& s, double noise_floor, const std::optional<Prior>& prior)
+  Fit(const ModelBank& bank, const PsdSummary& s, double noise_floor, const std::optional<Prior>& prior, double ramp_accel = 0)
       : bank_(bank), k_(static_cast<double>(s.n_avg)), n0_(noise_floor), prior_(prior) {
+    // A PSD over the whole ride (not only its cruise) mixes speeds: model it as the time average
+    // over ramps at ramp_accel up to the cruise speed, the cruise, and the braking ramp.
+    if (!s.cruise_only && ramp_accel > 0) {
+      ride_s_ = static_cast<double>(s.ride_end_ms - s.ride_start_ms) / 1000.0;
+      ramp_accel_ = ramp_accel;
+    }
     const std::size_t nb = bank.bin_hi() - bank.bin_lo() + 1;
     p_.resize(nb);
     for (std::size_t b = 0; b < nb; ++b) p_[b] = s.psd[bank.bin_lo() + b - s.first_bin];
@@ -65,9 +71,31 @@ class Fit {
     }
   }
 
+  // Expected Welch values for a cruise speed v, averaged over the ride's speed profile when the
+  // spectrum is of the whole ride.
+  void profile_model(double n, double v) {
+    if (ride_s_ <= 0) return model(n, v);
+    double ta = v / ramp_accel_, tc = ride_s_ - 2 * ta;
+    double vc = v;
+    if (tc < 0) {  // triangular: the peak speed follows from the duration
+      ta = ride_s_ / 2;
+      tc = 0;
+      vc = std::min(v, ramp_accel_ * ta);
+    }
+    acc_.assign(m_.size(), 0.0);
+    auto add = [&](double vv, double w) {
+      model(n, std::max(vv, 1.0));
+      for (std::size_t b = 0; b < m_.size(); ++b) acc_[b] += w * m_[b];
+    };
+    if (tc > 0) add(vc, tc / ride_s_);
+    constexpr int kRamp = 6;
+    for (int i = 0; i < kRamp; ++i) add(vc * (i + 0.5) / kRamp, 2 * ta / ride_s_ / kRamp);
+    m_ = acc_;
+  }
+
   // −ℓ with the level a profiled out (Newton in ln a).
   double eval(double n, double v, double* level = nullptr) {
-    model(n, v);
+    profile_model(n, v);
     double num = 0, den = 0;
     for (std::size_t b = 0; b < m_.size(); ++b) {
       num += std::max(p_[b] - n0_, 0.1 * p_[b]);
@@ -105,7 +133,8 @@ class Fit {
   const ModelBank& bank_;
   double k_, n0_;
   std::optional<Prior> prior_;
-  std::vector<double> p_, fine_, m_;
+  std::vector<double> p_, fine_, m_, acc_;
+  double ride_s_ = 0, ramp_accel_ = 0;
 };
 
 // Golden-section minimisation of f on [lo, hi].
@@ -184,8 +213,8 @@ double whittle_neg_log_likelihood(const ModelBank& bank, const PsdSummary& s, do
 std::vector<double> Estimator::model_psd(const PsdSummary& s, double n, double v, double level) const {
   auto bank = bank_for(s);
   const double nd = opt_.noise_ug_per_rthz * 1e-6 * kStandardGravity;
-  Fit fit(*bank, s, nd * nd, std::nullopt);
-  fit.model(n, v);
+  Fit fit(*bank, s, nd * nd, std::nullopt, opt_.ramp_accel_mps2);
+  fit.profile_model(n, v);
   std::vector<double> out = fit.m();
   for (double& x : out) x = level * x + nd * nd;
   return out;
@@ -195,7 +224,7 @@ Estimate Estimator::estimate(const std::vector<PsdSummary>& ride, const std::opt
   const PsdSummary& s = pick(ride);
   auto bank = bank_for(s);
   const double nd = opt_.noise_ug_per_rthz * 1e-6 * kStandardGravity;
-  Fit fit(*bank, s, nd * nd, prior);
+  Fit fit(*bank, s, nd * nd, prior, opt_.ramp_accel_mps2);
   const double nmax = bank->max_passengers();
   const double v_lo = opt_.min_speed_kmh / 3.6, v_hi = opt_.max_speed_kmh / 3.6;
 

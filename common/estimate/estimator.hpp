@@ -41,6 +41,9 @@ struct EstimatorOptions {
   double min_speed_kmh = 20.0;
   double max_speed_kmh = 110.0;
   double interval_threshold = 2.0 * 1.920729;  // Δ(−ℓ) for 95 % (χ²₁/2 × 2.0 correlation factor)
+  // A spectrum of the whole ride (cruise_only false: the cruise was too short) is modelled as
+  // the time average over traction and braking ramps of this acceleration; 0 disables that.
+  double ramp_accel_mps2 = 1.0;
 };
 
 // Prior from the previous ride: passengers change only at stops, so it is broad.
