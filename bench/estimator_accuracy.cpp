@@ -14,6 +14,7 @@
 #include <string>
 #include <vector>
 
+#include "common/estimate/calibration.hpp"
 #include "common/estimate/estimator.hpp"
 #include "common/sim/line_simulator.hpp"
 #include "common/summary/codec.hpp"
@@ -82,69 +83,81 @@ void print_group(const char* title, const std::map<std::string, Stats>& g) {
                 crb, rmse / crb, 100.0 * s.covered / s.count, (s.abs - s.abs_full) / s.count);
   }
 }
-}  // namespace
 
-int main(int argc, char** argv) {
-  const int rides = argc > 1 ? std::atoi(argv[1]) : 240;
-  const CarClass steel = builtin_car_class("metro-zhou2009"), air = builtin_car_class("metro-zhou2009-air");
-  const estimate::Estimator est_steel(steel), est_air(air);
-  std::mt19937_64 rng(20261213);
-  std::uniform_real_distribution<double> U(0, 1);
-  std::vector<Row> rows;
-  double est_seconds = 0;
-  int est_calls = 0;
-  for (int i = 0; i < rides; ++i) {
-    Row r{};
-    r.n = static_cast<int>(std::lround(250 * U(rng)));
-    r.kmh = 30 + 60 * U(rng);
-    r.length = std::round(600 + 2400 * U(rng));
-    r.track = 3 + static_cast<int>(4 * U(rng)) % 4;
-    r.x = (i % 2) ? steel.bogie_half_distance_m : 0.0;
-    r.air = (i / 2) % 2;
-    const CarClass& car = r.air ? air : steel;
-    const estimate::Estimator& est = r.air ? est_air : est_steel;
-    sim::Line line;
-    line.dwell_s = 15;
-    line.segments.push_back({r.length, r.track, rng(), r.kmh, r.n});
-    sim::SimOptions o;
-    o.sensor_x_m = r.x;
-    o.seed = rng();
-    sim::LineSimulator s(car, line, o);
-    const auto& t = s.truth()[0];
-    r.cruise_s = t.cruise_end_s - t.cruise_start_s;
-    SummarizerOptions so;
-    so.position_m = r.x;
-    so.epoch_ms = 1796000000000;
-    std::vector<PsdSummary> out;
-    RideSummarizer rs(so, [&](const RideOutput& ro) { out.push_back(ro.summary); });
-    ImuSample x;
-    while (s.next(&x)) rs.push(x);
-    rs.finish();
-    if (out.size() != 1) {
-      std::printf("ride %d (%d pax, %.0f km/h, class %d, %.0f m, x %.2f, %s): segmenter found %zu rides, skipped\n", i, r.n, r.kmh, r.track,
-                  r.length, r.x, r.air ? "air" : "steel", out.size());
-      continue;
-    }
-    const PsdSummary decoded = decode_summary(encode_summary(out[0]));
-    try {
-      const auto t0 = std::chrono::steady_clock::now();
-      const auto e = est.estimate(decoded);
-      est_seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-      ++est_calls;
-      const auto ef = est.estimate(out[0]);
-      r.est = e.passengers;
-      r.lo = e.passengers_low;
-      r.hi = e.passengers_high;
-      r.est_full = ef.passengers;
-      r.speed_est = e.speed_kmh;
-      r.k = e.n_avg;
-      r.crb_sd = crb_sd(est, decoded, r.n, t.cruise_mps);
-    } catch (const estimate::EstimateError& ex) {
-      std::printf("ride %d: no estimate (%s)\n", i, ex.what());
-      continue;
-    }
-    rows.push_back(r);
+
+// Simulates one ride of `car` and returns its summary (full precision) and truth, or false when
+// the segmenter did not find exactly one ride.
+bool simulate(const CarClass& real, Row& r, std::mt19937_64& rng, PsdSummary* full, double* cruise_mps) {
+  sim::Line line;
+  line.dwell_s = 15;
+  line.segments.push_back({r.length, r.track, rng(), r.kmh, r.n});
+  sim::SimOptions o;
+  o.sensor_x_m = r.x;
+  o.seed = rng();
+  sim::LineSimulator s(real, line, o);
+  const auto& t = s.truth()[0];
+  r.cruise_s = t.cruise_end_s - t.cruise_start_s;
+  *cruise_mps = t.cruise_mps;
+  SummarizerOptions so;
+  so.position_m = r.x;
+  so.epoch_ms = 1796000000000;
+  std::vector<PsdSummary> out;
+  RideSummarizer rs(so, [&](const RideOutput& ro) { out.push_back(ro.summary); });
+  ImuSample x;
+  while (s.next(&x)) rs.push(x);
+  rs.finish();
+  if (out.size() != 1) {
+    std::printf("ride (%d pax, %.0f km/h, class %d, %.0f m, x %.2f): segmenter found %zu rides, skipped\n", r.n, r.kmh, r.track, r.length, r.x,
+                out.size());
+    return false;
   }
+  *full = out[0];
+  return true;
+}
+
+double g_est_seconds = 0;
+int g_est_calls = 0;
+
+// Estimates a simulated ride with `used` (decoded and full precision) and its CRB under `truth`.
+bool evaluate(const estimate::Estimator& used, const estimate::Estimator& truth, const CarClass& real, Row& r, std::mt19937_64& rng,
+              const estimate::Estimator* uncalibrated, double* uncal_err) {
+  PsdSummary full;
+  double vc = 0;
+  if (!simulate(real, r, rng, &full, &vc)) return false;
+  const PsdSummary decoded = decode_summary(encode_summary(full));
+  try {
+    const auto t0 = std::chrono::steady_clock::now();
+    const auto e = used.estimate(decoded);
+    g_est_seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    ++g_est_calls;
+    r.est = e.passengers;
+    r.lo = e.passengers_low;
+    r.hi = e.passengers_high;
+    r.est_full = used.estimate(full).passengers;
+    r.speed_est = e.speed_kmh;
+    r.k = e.n_avg;
+    r.crb_sd = crb_sd(truth, decoded, r.n, vc);
+    if (uncalibrated) *uncal_err = std::fabs(uncalibrated->estimate(decoded).passengers - r.n);
+  } catch (const estimate::EstimateError& ex) {
+    std::printf("ride: no estimate (%s)\n", ex.what());
+    return false;
+  }
+  return true;
+}
+
+Row random_row(std::mt19937_64& rng, int i, double bogie_x) {
+  std::uniform_real_distribution<double> U(0, 1);
+  Row r{};
+  r.n = static_cast<int>(std::lround(250 * U(rng)));
+  r.kmh = 30 + 60 * U(rng);
+  r.length = std::round(600 + 2400 * U(rng));
+  r.track = 3 + static_cast<int>(4 * U(rng)) % 4;
+  r.x = (i % 2) ? bogie_x : 0.0;
+  r.air = (i / 2) % 2;
+  return r;
+}
+
+void report(const char* heading, const std::vector<Row>& rows) {
   for (const auto& r : rows)
     if (std::fabs(r.est - r.n) > 10)
       std::printf("large error: truth %d est %.1f [%.1f, %.1f] speed %.1f/%.1f km/h class %d length %.0f cruise %.0f s K %u x %.2f %s\n", r.n,
@@ -159,8 +172,8 @@ int main(int argc, char** argv) {
     speed[r.kmh < 50 ? "30-50 km/h" : r.kmh < 70 ? "50-70 km/h" : "70-90 km/h"].add(r);
     if (r.x == 0 && r.cruise_s >= 60) centre_long["centre, cruise >= 60 s"].add(r);
   }
-  std::printf("Estimator accuracy on %zu simulated rides (model known, no calibration step; noise 150 ug/rtHz)\n", rows.size());
-  std::printf("MAE/bias/RMSE in passengers, from decoded wire summaries; CRB = rms Cramér-Rao sd of n;\n"
+  std::printf("\n=== %s: %zu rides ===\n", heading, rows.size());
+  std::printf("MAE/bias/RMSE in passengers, from decoded wire summaries; CRB = rms Cramer-Rao sd of n (true car model);\n"
               "cover95 = rides whose 95%% interval holds the truth; dMAE_q = MAE(decoded) - MAE(full precision)\n");
   print_group("Overall", all);
   print_group("Target condition (MAE <= 3)", centre_long);
@@ -172,6 +185,77 @@ int main(int argc, char** argv) {
   int speed_ok = 0;
   for (const auto& r : rows) speed_ok += std::fabs(r.speed_est - r.kmh) < 1.0;
   std::printf("\nspeed found within 1 km/h in %d of %zu rides\n", speed_ok, rows.size());
-  std::printf("estimator time: %.2f ms per estimate (mean of %d, one core, banks warm)\n", 1e3 * est_seconds / est_calls, est_calls);
+}
+}  // namespace
+
+int main(int argc, char** argv) {
+  const int rides = argc > 1 ? std::atoi(argv[1]) : 240;
+  const int cars = argc > 2 ? std::atoi(argv[2]) : 12;
+  const CarClass steel = builtin_car_class("metro-zhou2009"), air = builtin_car_class("metro-zhou2009-air");
+  std::mt19937_64 rng(20261213);
+  std::uniform_real_distribution<double> U(0, 1);
+
+  // 1. Model known: every simulated car is exactly its class.
+  {
+    const estimate::Estimator est_steel(steel), est_air(air);
+    std::vector<Row> rows;
+    for (int i = 0; i < rides; ++i) {
+      Row r = random_row(rng, i, steel.bogie_half_distance_m);
+      const auto& est = r.air ? est_air : est_steel;
+      if (evaluate(est, est, r.air ? air : steel, r, rng, nullptr, nullptr)) rows.push_back(r);
+    }
+    report("Model known (car = its class)", rows);
+  }
+  // 2. Real cars differ from their class (carbody mass +-1.5 t, EI +-5 %); each is calibrated on
+  //    6 labelled rides (loads 0-225, sensor at the centre) and then tested on unseen rides.
+  if (cars > 0) {
+    std::vector<Row> rows;
+    double uncal_sum = 0;
+    int uncal_n = 0;
+    const int per_car = std::max(1, rides / cars);
+    for (int c = 0; c < cars; ++c) {
+      const CarClass& cls = (c % 2) ? air : steel;
+      CarClass real = cls;
+      real.name = cls.name + "-car" + std::to_string(c);
+      const double dm = -1500 + 3000 * U(rng), es = 0.95 + 0.1 * U(rng);
+      real.carbody_mass_kg += dm;
+      real.carbody_pitch_inertia_kgm2 *= real.carbody_mass_kg / cls.carbody_mass_kg;
+      real.bending_stiffness_Nm2 *= es;
+      std::vector<estimate::LabelledRide> labelled;
+      for (int k = 0; k < 6; ++k) {
+        Row r{};
+        r.n = 45 * k;
+        r.kmh = 40 + 40 * U(rng);
+        r.length = 1800;
+        r.track = 3 + static_cast<int>(4 * U(rng)) % 4;
+        PsdSummary full;
+        double vc;
+        if (simulate(real, r, rng, &full, &vc)) labelled.push_back({decode_summary(encode_summary(full)), static_cast<double>(r.n)});
+      }
+      estimate::Calibration cal;
+      try {
+        cal = estimate::calibrate(cls, labelled);
+      } catch (const estimate::CalibrationError& e) {
+        std::printf("car %d: calibration failed: %s\n", c, e.what());
+        continue;
+      }
+      std::printf("car %d (%s): true mass offset %+.0f kg, EI x%.3f; calibrated %+.0f kg, EI x%.3f on %zu rides\n", c,
+                  cls.name.c_str(), dm, es, cal.carbody_mass_offset_kg, cal.bending_stiffness_scale, labelled.size());
+      const estimate::Estimator used(estimate::apply_calibration(cls, cal)), truth(real), raw(cls);
+      for (int i = 0; i < per_car; ++i) {
+        Row r = random_row(rng, i, cls.bogie_half_distance_m);
+        r.air = c % 2;
+        double ue = 0;
+        if (evaluate(used, truth, real, r, rng, &raw, &ue)) {
+          rows.push_back(r);
+          uncal_sum += ue;
+          ++uncal_n;
+        }
+      }
+    }
+    report("Calibrated cars (each car differs from its class; calibrated on 6 labelled rides)", rows);
+    std::printf("same rides without calibration (class model): MAE %.2f\n", uncal_sum / std::max(1, uncal_n));
+  }
+  std::printf("estimator time: %.2f ms per estimate (mean of %d, one core, banks warm)\n", 1e3 * g_est_seconds / g_est_calls, g_est_calls);
   return 0;
 }

@@ -113,7 +113,7 @@ class Fit {
       double step = h > 0 ? -g / h : -std::copysign(0.5, g);
       step = std::clamp(step, -2.0, 2.0);
       la += step;
-      if (std::fabs(step) < 1e-7) break;
+      if (std::fabs(step) < 1e-5) break;  // 1e-5 in ln a: far below what moves −ℓ
     }
     const double a = std::exp(la);
     double nll = 0;
