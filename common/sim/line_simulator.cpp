@@ -36,6 +36,7 @@ struct LineSimulator::State {
   std::vector<Pulse> pulses;  // dwell disturbances, absolute times, sorted
   std::size_t pulse_i = 0;
   std::size_t k = 0;          // sample index
+  std::size_t hint = 0;       // first ride not yet over at the last position() call
   double wx[4];
 
   State(const CarClass& c, const Line& l, const SimOptions& o)
@@ -122,14 +123,18 @@ bool LineSimulator::next(ImuSample* out) {
     *ride = -1;
     *dist = 0;
     *along = 0;
-    for (std::size_t r = 0; r < truth_.size(); ++r) {
+    // Time only moves forward: start from the ride of the previous call.
+    while (s.hint > 0 && tt < truth_[s.hint - 1].end_s) --s.hint;
+    for (std::size_t r = s.hint; r < truth_.size(); ++r) {
       const RideTruth& rt = truth_[r];
       if (tt < rt.start_s) {
+        s.hint = r;
         *ride = static_cast<int>(r) - 1;
         *dist = *ride >= 0 ? truth_[*ride].length_m : 0;
         return false;
       }
       if (tt < rt.end_s) {
+        s.hint = r;
         *ride = static_cast<int>(r);
         const double a = s.line.accel_mps2, v = rt.cruise_mps;
         const double tau = tt - rt.start_s, ta = rt.cruise_start_s - rt.start_s, te = rt.end_s - rt.start_s;

@@ -54,22 +54,23 @@ TrackProfile::TrackProfile(const TrackSpectrum& spectrum, double length_m, std::
   z_ = std::move(out);
 }
 
+namespace {
+// Grid coordinate of s wrapped into [0, n): floor instead of fmod (this runs per wheel per step).
+inline double wrap(double u, double n) { return u - n * std::floor(u / n); }
+}  // namespace
+
 double TrackProfile::height(double s) const {
-  const double n = static_cast<double>(z_.size());
-  double u = std::fmod(s / dx_, n);
-  if (u < 0) u += n;
-  const auto i = static_cast<std::size_t>(u);
-  const double f = u - static_cast<double>(i);
-  const std::size_t j = (i + 1) % z_.size();
-  return z_[i % z_.size()] * (1.0 - f) + z_[j] * f;
+  const std::size_t n = z_.size();  // a power of two
+  const double u = wrap(s / dx_, static_cast<double>(n));
+  const auto i = static_cast<std::size_t>(u) & (n - 1);
+  const double f = u - std::floor(u);
+  return z_[i] * (1.0 - f) + z_[(i + 1) & (n - 1)] * f;
 }
 
 double TrackProfile::slope(double s) const {
-  const double n = static_cast<double>(z_.size());
-  double u = std::fmod(s / dx_, n);
-  if (u < 0) u += n;
-  const auto i = static_cast<std::size_t>(u) % z_.size();
-  return (z_[(i + 1) % z_.size()] - z_[i]) / dx_;
+  const std::size_t n = z_.size();
+  const auto i = static_cast<std::size_t>(wrap(s / dx_, static_cast<double>(n))) & (n - 1);
+  return (z_[(i + 1) & (n - 1)] - z_[i]) / dx_;
 }
 
 }  // namespace paxsense::track

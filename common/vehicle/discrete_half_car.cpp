@@ -24,13 +24,16 @@ DiscreteHalfCar::DiscreteHalfCar(const HalfCarModel& model, double h, double sen
   big.block(0, s, s, s) = Eigen::MatrixXd::Identity(s, s) * h;
   big.block(s, 2 * s, s, s) = Eigen::MatrixXd::Identity(s, s) * h;
   const Eigen::MatrixXd E = big.exp();
-  Phi_ = E.block(0, 0, s, s);
   const Eigen::MatrixXd Ga = E.block(0, s, s, s);
   const Eigen::MatrixXd Gb = E.block(0, 2 * s, s, s);
-  Gz_ = Ga * Bz;
-  Gdz_ = (Gb * Bz + Ga * Bdz) / h;
-  Gf_ = Ga * Bf;
-  Gdf_ = Gb * Bf / h;
+  // One matrix for the whole update: x' = step_ · [x; z0; z1 − z0; F0; F1 − F0].
+  step_.resize(s, s + 10);
+  step_.leftCols(s) = E.block(0, 0, s, s);
+  step_.middleCols(s, 4) = Ga * Bz;
+  step_.middleCols(s + 4, 4) = (Gb * Bz + Ga * Bdz) / h;
+  step_.col(s + 8) = Ga * Bf;
+  step_.col(s + 9) = Gb * Bf / h;
+  u_ = Eigen::VectorXd::Zero(s + 10);
 
   // Acceleration output: a(x)·ÿ with ÿ = M⁻¹(−K y − C ẏ) on the body rows (D_w is zero there).
   const Eigen::RowVectorXd a = model.body_point(sensor_x);
@@ -42,15 +45,16 @@ DiscreteHalfCar::DiscreteHalfCar(const HalfCarModel& model, double h, double sen
   pitch_out_ = Eigen::RowVectorXd::Zero(s);
   pitch_out_.head(n) = model.body_slope(sensor_x);
   x_ = Eigen::VectorXd::Zero(s);
-  tmp_ = Eigen::VectorXd::Zero(s);
 }
 
 void DiscreteHalfCar::step(const Eigen::Vector4d& z0, const Eigen::Vector4d& z1, double f0, double f1) {
-  tmp_.noalias() = Phi_ * x_;
-  tmp_.noalias() += Gz_ * z0;
-  tmp_.noalias() += Gdz_ * (z1 - z0);
-  if (f0 != 0.0 || f1 != 0.0) tmp_ += Gf_ * f0 + Gdf_ * (f1 - f0);
-  x_.swap(tmp_);
+  const Eigen::Index s = x_.size();
+  u_.head(s) = x_;
+  u_.segment<4>(s) = z0;
+  u_.segment<4>(s + 4) = z1 - z0;
+  u_(s + 8) = f0;
+  u_(s + 9) = f1 - f0;
+  x_.noalias() = step_ * u_;
 }
 
 double DiscreteHalfCar::sensor_acceleration() const { return acc_out_.dot(x_); }

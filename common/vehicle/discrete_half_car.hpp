@@ -34,10 +34,9 @@ class DiscreteHalfCar {
 
  private:
   double h_;
-  Eigen::MatrixXd Phi_, Gz_, Gdz_;
-  Eigen::VectorXd Gf_, Gdf_;
+  Eigen::MatrixXd step_;  // [Φ | Γa·B_z | (Γb·B_z + Γa·B_dz)/h | Γa·B_f | Γb·B_f/h]
   Eigen::RowVectorXd acc_out_, rate_out_, pitch_out_;
-  Eigen::VectorXd x_, tmp_;
+  Eigen::VectorXd x_, u_;
 };
 
 }  // namespace paxsense::vehicle
