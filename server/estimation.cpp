@@ -3,23 +3,35 @@
 #include <chrono>
 #include <iostream>
 
+#include <nlohmann/json.hpp>
+
+#include "common/estimate/calibration.hpp"
 #include "common/util/time.hpp"
 
 namespace paxsense::server {
 
-std::shared_ptr<const estimate::Estimator> EstimationService::estimator_for(const std::string& car_class) {
+std::shared_ptr<const estimate::Estimator> EstimationService::estimator_for(const CarRow& car) {
+  const std::string key = car.car_class + "|" + car.calibration.value_or("");
   std::lock_guard l(mu_);
-  auto it = estimators_.find(car_class);
+  auto it = estimators_.find(key);
   if (it != estimators_.end()) return it->second;
-  auto e = std::make_shared<const estimate::Estimator>(builtin_car_class(car_class));
-  estimators_.emplace(car_class, e);
+  CarClass cls = builtin_car_class(car.car_class);
+  estimate::EstimatorOptions o;
+  if (car.calibration) {
+    const auto cal = estimate::calibration_from_json(nlohmann::json::parse(*car.calibration));
+    cls = estimate::apply_calibration(cls, cal);
+    o.noise_ug_per_rthz = cal.noise_ug_per_rthz;
+  }
+  auto e = std::make_shared<const estimate::Estimator>(cls, o);
+  if (estimators_.size() > 1000) estimators_.clear();
+  estimators_.emplace(key, e);
   return e;
 }
 
-std::optional<EstimateRow> EstimationService::on_summary(const PsdSummary& s, const std::string& car_class) {
+std::optional<EstimateRow> EstimationService::on_summary(const PsdSummary& s, const CarRow& car) {
   const auto t0 = std::chrono::steady_clock::now();
   try {
-    auto est = estimator_for(car_class);
+    auto est = estimator_for(car);
     std::optional<estimate::Prior> prior;
     if (auto prev = store_.latest_estimate(s.car_id); prev && prev->final && prev->ride_seq != s.ride_seq &&
                                                        s.ride_start_ms - prev->ride_end_ms < 30 * 60 * 1000)

@@ -10,6 +10,7 @@
 #include <memory>
 #include <mutex>
 #include <optional>
+#include <string>
 
 #include "common/estimate/estimator.hpp"
 #include "server/metrics.hpp"
@@ -20,14 +21,14 @@ namespace paxsense::server {
 class EstimationService {
  public:
   EstimationService(Store& store, Metrics& metrics) : store_(store), metrics_(metrics) {}
-  std::optional<EstimateRow> on_summary(const PsdSummary& s, const std::string& car_class);
-
- private:
-  std::shared_ptr<const estimate::Estimator> estimator_for(const std::string& car_class);
+  // car: its class and calibration decide the model.
+  std::optional<EstimateRow> on_summary(const PsdSummary& s, const CarRow& car);
+  // The estimator for a car (class, plus calibration when it has one). Throws on a bad class.
+  std::shared_ptr<const estimate::Estimator> estimator_for(const CarRow& car);
   Store& store_;
   Metrics& metrics_;
   std::mutex mu_;
-  std::map<std::string, std::shared_ptr<const estimate::Estimator>> estimators_;
+  std::map<std::string, std::shared_ptr<const estimate::Estimator>> estimators_;  // by class + calibration
 };
 
 }  // namespace paxsense::server

@@ -2,6 +2,7 @@
 // POST /api/v1/cars/{car_id}/devices, GET /api/v1/cars/{car_id}/summaries/{seq}.
 #include <nlohmann/json.hpp>
 
+#include "common/estimate/calibration.hpp"
 #include "common/summary/summary.hpp"
 #include "common/util/time.hpp"
 #include "common/vehicle/car_class.hpp"
@@ -63,6 +64,35 @@ void add_car_routes(Router& r, ApiContext& ctx) {
       return error_response(404, "not_found", e.what());
     }
   });
+
+  r.add("POST", "/api/v1/cars/{car_id}/calibration", [&ctx](Request& req) {
+    if (auto deny = require_admin(ctx, req)) return *deny;
+    auto car = ctx.store.car(req.params["car_id"]);
+    if (!car) return error_response(404, "not_found", "no car '" + req.params["car_id"] + "'");
+    json j;
+    Response err;
+    if (!parse_json_body(req, &j, &err)) return err;
+    if (!j.contains("rides") || !j["rides"].is_array() || j["rides"].size() < 2 || j["rides"].size() > 50)
+      return error_response(400, "bad_field", "'rides' must be an array of 2-50 {\"seq\", \"passengers\"} objects");
+    std::vector<estimate::LabelledRide> rides;
+    for (const auto& ride : j["rides"]) {
+      if (!ride.is_object() || !ride.contains("seq") || !ride["seq"].is_number_unsigned() || !ride.contains("passengers") ||
+          !ride["passengers"].is_number())
+        return error_response(400, "bad_field", "each ride needs an unsigned 'seq' and a numeric 'passengers'");
+      const auto seq = ride["seq"].get<std::uint64_t>();
+      auto s = ctx.store.summary(car->car_id, seq);
+      if (!s) return error_response(400, "bad_field", "no summary " + std::to_string(seq) + " for this car");
+      rides.push_back({s->summary, ride["passengers"].get<double>()});
+    }
+    try {
+      const auto cal = estimate::calibrate(builtin_car_class(car->car_class), rides);
+      const std::string text = estimate::calibration_to_json(cal).dump();
+      ctx.store.set_calibration(car->car_id, text);
+      return json_response(200, {{"car_id", car->car_id}, {"calibration", json::parse(text)}});
+    } catch (const estimate::CalibrationError& e) {
+      return error_response(422, "calibration_failed", e.what());
+    }
+  }, 64 * 1024);
 
   r.add("GET", "/api/v1/cars/{car_id}/estimates", [&ctx](Request& req) {
     if (auto deny = require_reader(ctx, req)) return *deny;

@@ -69,7 +69,7 @@ void add_summary_routes(Router& r, ApiContext& ctx) {
     if (stored > 0)
       if (auto car = ctx.store.car(p.car_id))
         for (std::size_t i = 0; i < batch.size(); ++i)
-          if (results[i] == IngestResult::kStored) ctx.estimation.on_summary(batch[i], car->car_class);
+          if (results[i] == IngestResult::kStored) ctx.estimation.on_summary(batch[i], *car);
     return json_response(200, {{"stored", stored}, {"duplicates", dup}, {"results", res}});
   }, kMaxBatch * kMaxSummaryBytes);
 }

@@ -18,7 +18,8 @@ json car_view(ApiContext& ctx, const CarRow& c, bool full) {
          {"car_class", c.car_class},
          {"train_id", c.train_id ? json(*c.train_id) : json(nullptr)},
          {"position", c.position ? json(*c.position) : json(nullptr)},
-         {"retired", c.retired_ms.has_value()}};
+         {"retired", c.retired_ms.has_value()},
+         {"calibration", c.calibration ? json::parse(*c.calibration) : json(nullptr)}};
   json device = nullptr;
   for (const auto& d : ctx.store.devices_of_car(c.car_id)) {
     if (d.revoked_ms) continue;

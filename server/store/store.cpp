@@ -67,11 +67,12 @@ CarRow car_from(db::Statement& s) {
   if (!s.is_null(4)) c.retired_ms = s.int64(4);
   if (!s.is_null(5)) c.train_id = s.text(5);
   if (!s.is_null(6)) c.position = static_cast<int>(s.int64(6));
+  c.calibration = s.opt_text(7);
   return c;
 }
 
 const char* kCarSelect =
-    "SELECT c.car_id, c.label, c.car_class, c.created_ms, c.retired_ms, t.train_id, t.position "
+    "SELECT c.car_id, c.label, c.car_class, c.created_ms, c.retired_ms, t.train_id, t.position, c.calibration "
     "FROM cars c LEFT JOIN train_cars t ON t.car_id = c.car_id";
 
 DeviceRow device_from(db::Statement& s) {
@@ -136,6 +137,13 @@ std::vector<CarRow> Store::cars() {
   std::vector<CarRow> out;
   while (s.step()) out.push_back(car_from(s));
   return out;
+}
+
+void Store::set_calibration(const std::string& car_id, const std::string& calibration_json) {
+  std::lock_guard l(write_mu_);
+  db::Statement s(*writer_, "UPDATE cars SET calibration = ? WHERE car_id = ?");
+  s.bind(1, calibration_json).bind(2, car_id).run();
+  if (writer_->changes() != 1) throw NotFound("no car '" + car_id + "'");
 }
 
 std::pair<DeviceRow, std::string> Store::create_device(const std::string& car_id) {
@@ -303,7 +311,8 @@ std::vector<IngestResult> Store::insert_summaries(const std::string& device_id, 
 
 std::optional<StoredSummary> Store::latest_summary(const std::string& car_id) {
   auto lease = read();
-  db::Statement s(*lease, "SELECT wire, received_ms FROM summaries WHERE car_id = ? ORDER BY ride_end_ms DESC, id DESC LIMIT 1");
+  // The latest received: a device uploads its rides in order (its spool drains oldest first).
+  db::Statement s(*lease, "SELECT wire, received_ms FROM summaries WHERE car_id = ? ORDER BY id DESC LIMIT 1");
   s.bind(1, car_id);
   return summary_from(s);
 }
@@ -354,7 +363,7 @@ EstimateRow estimate_from(db::Statement& s) {
 
 std::optional<EstimateRow> Store::latest_estimate(const std::string& car_id) {
   auto lease = read();
-  db::Statement s(*lease, std::string(kEstimateSelect) + " WHERE car_id = ? ORDER BY ride_end_ms DESC, id DESC LIMIT 1");
+  db::Statement s(*lease, std::string(kEstimateSelect) + " WHERE car_id = ? ORDER BY id DESC LIMIT 1");
   s.bind(1, car_id);
   if (!s.step()) return std::nullopt;
   return estimate_from(s);

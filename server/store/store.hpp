@@ -40,6 +40,7 @@ struct CarRow {
   std::optional<std::int64_t> retired_ms;
   std::optional<std::string> train_id;
   std::optional<int> position;
+  std::optional<std::string> calibration;  // JSON, when the car has been calibrated
 };
 
 struct DeviceRow {
@@ -97,6 +98,7 @@ class Store {
   CarRow create_car(const std::string& car_id, const std::string& label, const std::string& car_class);
   std::optional<CarRow> car(const std::string& car_id);
   std::vector<CarRow> cars();
+  void set_calibration(const std::string& car_id, const std::string& calibration_json);
 
   // Devices: a new device for a car revokes the car's previous one. Returns {device, token}.
   std::pair<DeviceRow, std::string> create_device(const std::string& car_id);
@@ -117,6 +119,7 @@ class Store {
   // Summaries: all of a batch in one transaction, deduplicated by (device, seq).
   std::vector<IngestResult> insert_summaries(const std::string& device_id, const std::vector<PsdSummary>& batch,
                                              const std::vector<std::vector<std::uint8_t>>& wire, std::int64_t now_ms);
+  // The most recently received summary / computed estimate of a car.
   std::optional<StoredSummary> latest_summary(const std::string& car_id);
   std::optional<StoredSummary> summary(const std::string& car_id, std::uint64_t seq);
   std::int64_t summary_count();

@@ -1,0 +1,89 @@
+// Calibration through the API: labelled rides already on the server → POST calibration → the
+// car's later estimates use it.
+#include <catch2/catch.hpp>
+#include <fstream>
+#include <nlohmann/json.hpp>
+
+#include "common/io/csv_log.hpp"
+#include "common/sim/line_simulator.hpp"
+#include "common/vehicle/car_class.hpp"
+#include "integration/server_fixture.hpp"
+#include "test_paths.hpp"
+
+using namespace paxsense;
+using namespace paxsense::testing;
+using nlohmann::json;
+
+namespace {
+CarClass real_car() {  // 1.5 t heavier and 4 % softer than its class
+  CarClass c = builtin_car_class("metro-zhou2009");
+  c.carbody_pitch_inertia_kgm2 *= (c.carbody_mass_kg + 1500) / c.carbody_mass_kg;
+  c.carbody_mass_kg += 1500;
+  c.bending_stiffness_Nm2 *= 0.96;
+  return c;
+}
+
+void write_line(const std::string& path, const std::vector<int>& loads, std::uint64_t seed) {
+  sim::Line line;
+  line.dwell_s = 25;
+  for (std::size_t i = 0; i < loads.size(); ++i) line.segments.push_back({1600, 4, seed + i, 50.0 + 10.0 * static_cast<double>(i), loads[i]});
+  sim::SimOptions o;
+  o.seed = seed;
+  sim::LineSimulator s(real_car(), line, o);
+  std::ofstream out(path);
+  write_csv_header(out, true, false);
+  ImuSample x;
+  while (s.next(&x)) write_csv_sample(out, x, true, false);
+}
+
+int run_agent(const ServerFixture& srv, const std::string& dev, const std::string& token, const std::string& log, const std::string& tag) {
+  const std::string cfg = (srv.dir() / (tag + ".json")).string();
+  {
+    std::ofstream f(cfg);
+    f << json{{"server_url", srv.url()}, {"token", token}, {"ca_file", srv.ca_file()}, {"car_id", "car-9"}, {"device_id", dev},
+              {"spool_dir", (srv.dir() / "spool").string()}, {"interim_s", 0},
+              {"source", {{"type", "replay"}, {"file", log}, {"realtime", false}}}}.dump();
+  }
+  Process agent({PAXSENSE_AGENT_BIN, "--config", cfg, "--exit-when-drained"}, (srv.dir() / (tag + ".log")).string());
+  const auto rc = agent.wait(90);
+  INFO(agent.log());
+  REQUIRE(rc);
+  return *rc;
+}
+}  // namespace
+
+TEST_CASE("a car calibrated through the API is estimated with its calibration", "[integration][calibration]") {
+  ServerFixture srv("calib");
+  auto [dev, token] = srv.provision("car-9");
+  const std::map<std::string, std::string> admin{{"Authorization", "Bearer " + srv.admin_key()}};
+  write_line((srv.dir() / "labelled.csv").string(), {0, 80, 170}, 40);
+  REQUIRE(run_agent(srv, dev, token, (srv.dir() / "labelled.csv").string(), "a1") == 0);
+  auto c = srv.client();
+  auto r = c->get("/api/v1/cars/car-9/estimates", admin);
+  REQUIRE(r.status == 200);
+  auto est = json::parse(r.body)["estimates"];
+  REQUIRE(est.size() == 3);  // newest first, final summaries only (interim_s 0)
+  const int loads[] = {170, 80, 0};
+  json rides = json::array();
+  for (int i = 0; i < 3; ++i) rides.push_back({{"seq", est[i]["seq"]}, {"passengers", loads[i]}});
+  // Uncalibrated, this car reads heavy.
+  CHECK(est[1]["passengers"].get<double>() > 95);
+
+  CHECK(c->request("POST", "/api/v1/cars/car-9/calibration", json{{"rides", json::array({rides[0]})}}.dump(), "application/json", admin).status == 400);
+  CHECK(c->request("POST", "/api/v1/cars/car-9/calibration", R"({"rides":[{"seq":999,"passengers":1},{"seq":998,"passengers":2}]})",
+                   "application/json", admin).status == 400);
+  CHECK(c->request("POST", "/api/v1/cars/car-9/calibration", json{{"rides", rides}}.dump(), "application/json").status == 401);
+  r = c->request("POST", "/api/v1/cars/car-9/calibration", json{{"rides", rides}}.dump(), "application/json", admin);
+  INFO(r.body);
+  REQUIRE(r.status == 200);
+  r = c->get("/api/v1/cars/car-9", admin);
+  CHECK(json::parse(r.body)["calibration"]["rides"] == 3);
+
+  // A new ride with 120 passengers, estimated with the calibration.
+  write_line((srv.dir() / "new.csv").string(), {120}, 77);
+  REQUIRE(run_agent(srv, dev, token, (srv.dir() / "new.csv").string(), "a2") == 0);
+  r = c->get("/api/v1/cars/car-9", admin);
+  const json car = json::parse(r.body);
+  INFO(car.dump());
+  CHECK(car["estimate"]["passengers"].get<double>() == Approx(120).margin(8));
+}
