@@ -26,7 +26,7 @@ paxsense_test(common_tests
   LIBS paxsense_common)
 
 paxsense_test(server_tests
-  SOURCES server/store_test.cpp server/router_test.cpp
+  SOURCES server/store_test.cpp server/router_test.cpp server/openapi_test.cpp
   LIBS paxsense_server)
 
 paxsense_test(agent_tests
