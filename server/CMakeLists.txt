@@ -21,6 +21,7 @@ add_library(paxsense_server STATIC
   api/static_files.cpp
   metrics.cpp
   estimation.cpp
+  rate_limiter.cpp
   server_app.cpp
   ${CMAKE_CURRENT_BINARY_DIR}/embedded_migrations.cpp
 )

@@ -18,6 +18,16 @@ int main(int argc, char** argv) {
     return 2;
   }
   if (!cfg) return 0;
+  if (!cfg->backup_to.empty()) {
+    try {
+      server::backup_database(cfg->db_path, cfg->backup_to);
+      std::cerr << "paxsense-server: backed up " << cfg->db_path << " to " << cfg->backup_to << "\n";
+      return 0;
+    } catch (const std::exception& e) {
+      std::cerr << "paxsense-server: backup failed: " << e.what() << "\n";
+      return 1;
+    }
+  }
   // Signals are taken by one thread with sigwait; every other thread blocks them.
   sigset_t set;
   sigemptyset(&set);

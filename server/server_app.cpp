@@ -13,7 +13,12 @@
 #include "server/http/http_server.hpp"
 #include "server/http/router.hpp"
 #include "server/metrics.hpp"
+#include "server/rate_limiter.hpp"
 #include "server/store/store.hpp"
+
+#include <condition_variable>
+#include <functional>
+#include <thread>
 
 namespace paxsense::server {
 
@@ -34,6 +39,10 @@ std::unique_ptr<ServerConfig> parse_server_flags(int argc, char** argv) {
       .value("web-root", "DIR", "directory of the web pages served at / (default: ./web when present)")
       .toggle("public-read", "allow reading cars and trains without a key (public signage)")
       .value("threads", "N", "I/O threads (default: number of cores)")
+      .value("rate-limit-per-address", "R", "requests per second per client address, burst 2R; 0 = off", "1000")
+      .value("rate-limit-per-token", "R", "requests per second per API key or device token, burst 2R; 0 = off", "50")
+      .value("retention-days", "N", "delete raw summaries older than N days (estimates are kept)", "90")
+      .value("backup-to", "FILE", "copy the database (--db) to FILE with SQLite's online backup and exit")
       .toggle("help", "show this help");
   f.parse(argc, argv);
   if (f.has("help")) {
@@ -53,6 +62,13 @@ std::unique_ptr<ServerConfig> parse_server_flags(int argc, char** argv) {
   c->public_read = f.has("public-read");
   c->threads = static_cast<int>(f.integer("threads", 0));
   if (c->threads < 0 || c->threads > 256) throw FlagError("--threads must be 0-256");
+  c->rate_per_address = f.number("rate-limit-per-address", 1000);
+  c->rate_per_token = f.number("rate-limit-per-token", 50);
+  if (c->rate_per_address < 0 || c->rate_per_token < 0) throw FlagError("rate limits must be >= 0");
+  c->retention_days = static_cast<int>(f.integer("retention-days", 90));
+  if (c->retention_days < 1 || c->retention_days > 36500) throw FlagError("--retention-days must be 1-36500");
+  c->backup_to = f.get("backup-to");
+  if (!c->backup_to.empty()) return c;  // a backup needs no listener
   const int modes = (!c->tls_cert.empty() || !c->tls_key.empty()) + !c->self_signed_dir.empty() + c->insecure_http;
   if (modes > 1) throw FlagError("choose one of --tls-cert/--tls-key, --self-signed DIR, --insecure-http");
   if (modes == 0) throw FlagError("HTTPS needs --tls-cert FILE --tls-key FILE (or --self-signed DIR; --insecure-http for plain HTTP)");
@@ -113,8 +129,20 @@ void provision_admin_key(Store& store, const std::string& file) {
 
 }  // namespace
 
+void backup_database(const std::string& db_path, const std::string& out_path) {
+  if (!fs::is_regular_file(db_path)) throw std::runtime_error("no database '" + db_path + "'");
+  if (fs::exists(out_path)) throw std::runtime_error("'" + out_path + "' exists; refusing to overwrite it");
+  Store::backup(db_path, out_path);
+}
+
 struct ServerApp::Impl {
   std::unique_ptr<Store> store;
+  std::unique_ptr<RateLimiter> per_address, per_token;
+  std::thread retention;
+  std::mutex stop_mu;
+  std::condition_variable stop_cv;
+  bool stopping = false;
+  std::int64_t retention_ms = 0;
   Metrics metrics;
   Router router;
   std::unique_ptr<EstimationService> estimation;
@@ -156,9 +184,25 @@ ServerApp::ServerApp(const ServerConfig& cfg) : impl_(std::make_unique<Impl>()) 
   impl_->ctx = std::make_unique<ApiContext>(ApiContext{*impl_->store, impl_->metrics, api, *impl_->estimation});
   add_all_routes(impl_->router, *impl_->ctx);
 
+  impl_->per_address = std::make_unique<RateLimiter>(cfg.rate_per_address, 2 * cfg.rate_per_address);
+  impl_->per_token = std::make_unique<RateLimiter>(cfg.rate_per_token, 2 * cfg.rate_per_token);
+  impl_->retention_ms = static_cast<std::int64_t>(cfg.retention_days) * 86400000LL;
   Impl* m = impl_.get();
+  auto limited = [m](Request& req) -> std::optional<Response> {
+    double wait = m->per_address->take(req.remote_address);
+    const std::string auth = req.header("authorization");
+    if (wait == 0 && !auth.empty()) wait = m->per_token->take(std::to_string(std::hash<std::string>{}(auth)));
+    if (wait == 0) return std::nullopt;
+    req.route = "(rate limited)";
+    Response r = error_response(429, "rate_limited", "too many requests; retry later");
+    r.headers["Retry-After"] = std::to_string(static_cast<long>(std::ceil(wait)));
+    return r;
+  };
   impl_->http = std::make_unique<HttpServer>(
-      h, [m](Request& req) { return m->router.dispatch(req); },
+      h, [m, limited](Request& req) {
+        if (auto r = limited(req)) return *r;
+        return m->router.dispatch(req);
+      },
       [m](const std::string& method, const std::string& path) { return m->router.body_limit(method, path); },
       [m](const Request& req, const Response& res, double secs) {
         m->metrics.record_request(req.route, req.method, res.status, secs);
@@ -170,9 +214,34 @@ ServerApp::ServerApp(const ServerConfig& cfg) : impl_(std::make_unique<Impl>()) 
             << " (database " << cfg.db_path << ", schema v" << impl_->store->schema_version() << ")\n";
 }
 
-ServerApp::~ServerApp() = default;
+ServerApp::~ServerApp() {
+  {
+    std::lock_guard l(impl_->stop_mu);
+    impl_->stopping = true;
+  }
+  impl_->stop_cv.notify_all();
+  if (impl_->retention.joinable()) impl_->retention.join();
+}
 unsigned short ServerApp::port() const { return impl_->http->port(); }
-void ServerApp::run() { impl_->http->run(); }
+void ServerApp::run() {
+  Impl* m = impl_.get();
+  const std::int64_t keep_ms = m->retention_ms;
+  // Retention: delete raw summaries past their age, at start and every 10 minutes.
+  impl_->retention = std::thread([m, keep_ms] {
+    std::unique_lock l(m->stop_mu);
+    do {
+      l.unlock();
+      try {
+        const auto n = m->store->delete_summaries_received_before(utc_now_ms() - keep_ms);
+        if (n > 0) std::cerr << "paxsense-server: retention deleted " << n << " summaries\n";
+      } catch (const std::exception& e) {
+        std::cerr << "paxsense-server: retention failed: " << e.what() << "\n";
+      }
+      l.lock();
+    } while (!m->stop_cv.wait_for(l, std::chrono::minutes(10), [m] { return m->stopping; }));
+  });
+  impl_->http->run();
+}
 void ServerApp::stop() { impl_->http->stop(); }
 
 }  // namespace paxsense::server

@@ -17,7 +17,15 @@ struct ServerConfig {
   std::string web_root;            // empty: ./web if it exists
   bool public_read = false;
   int threads = 0;
+  double rate_per_address = 1000;  // requests/s per client address (burst 2×); 0 = off
+  double rate_per_token = 50;      // requests/s per credential (burst 2×); 0 = off
+  int retention_days = 90;         // raw summaries older than this are deleted; estimates kept
+  std::string backup_to;           // when set: copy the database there online and exit
 };
+
+// Online copy of the database with SQLite's backup API (safe while a server writes to it).
+// Throws std::runtime_error.
+void backup_database(const std::string& db_path, const std::string& out_path);
 
 // Parses argv; prints help and returns nullptr for --help. Throws FlagError / std::runtime_error
 // (one-line reasons) on bad flags.

@@ -37,7 +37,7 @@ paxsense_test(agent_tests
 paxsense_test(integration_tests
   SOURCES integration/process.cpp integration/server_fixture.cpp integration/walking_skeleton_test.cpp integration/api_test.cpp
           integration/calibration_api_test.cpp tools/cli_test.cpp
-  LIBS paxsense_common paxsense_net)
+  LIBS paxsense_server)
 add_dependencies(integration_tests paxsense-server paxsense-agent paxsense)
 
 # A short libFuzzer run of the summary decoder (scripts/fuzz.sh; clang from scripts/setup.sh).

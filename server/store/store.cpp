@@ -1,5 +1,7 @@
 #include "server/store/store.hpp"
 
+#include <sqlite3.h>
+
 #include <chrono>
 #include <span>
 
@@ -377,6 +379,31 @@ std::vector<EstimateRow> Store::estimates(const std::string& car_id, std::int64_
   std::vector<EstimateRow> out;
   while (s.step()) out.push_back(estimate_from(s));
   return out;
+}
+
+std::int64_t Store::delete_summaries_received_before(std::int64_t cutoff_ms) {
+  std::lock_guard l(write_mu_);
+  db::Statement s(*writer_, "DELETE FROM summaries WHERE received_ms < ?");
+  s.bind(1, cutoff_ms).run();
+  return writer_->changes();
+}
+
+void Store::backup(const std::string& db_path, const std::string& out_path) {
+  db::OpenOptions ro;
+  ro.read_only = true;
+  db::Database src(db_path, ro);
+  db::OpenOptions wo;
+  wo.wal = false;
+  db::Database dst(out_path, wo);
+  sqlite3_backup* b = sqlite3_backup_init(dst.handle(), "main", src.handle(), "main");
+  if (!b) throw std::runtime_error(std::string("backup: ") + sqlite3_errmsg(dst.handle()));
+  int rc;
+  do {
+    rc = sqlite3_backup_step(b, 256);
+    if (rc == SQLITE_BUSY || rc == SQLITE_LOCKED) sqlite3_sleep(20);
+  } while (rc == SQLITE_OK || rc == SQLITE_BUSY || rc == SQLITE_LOCKED);
+  sqlite3_backup_finish(b);
+  if (rc != SQLITE_DONE) throw std::runtime_error(std::string("backup: ") + sqlite3_errstr(rc));
 }
 
 int Store::schema_version() {

@@ -130,6 +130,10 @@ class Store {
   // Newest first, ride_end in [since_ms, until_ms], at most limit.
   std::vector<EstimateRow> estimates(const std::string& car_id, std::int64_t since_ms, std::int64_t until_ms, int limit);
   int schema_version();
+  // Retention: deletes summaries received before cutoff; returns how many.
+  std::int64_t delete_summaries_received_before(std::int64_t cutoff_ms);
+  // Online backup of the database file at db_path into out_path (SQLite backup API).
+  static void backup(const std::string& db_path, const std::string& out_path);
 
  private:
   class ReadLease;

@@ -2,7 +2,10 @@
 #include <catch2/catch.hpp>
 #include <nlohmann/json.hpp>
 
+#include <thread>
+
 #include "common/summary/codec.hpp"
+#include "server/store/store.hpp"
 #include "integration/server_fixture.hpp"
 #include "test_paths.hpp"
 
@@ -112,6 +115,44 @@ TEST_CASE("public read mode serves reads without a key but never writes", "[inte
   auto c = srv.client();
   CHECK(c->get("/api/v1/cars").status == 200);
   CHECK(c->request("POST", "/api/v1/cars", R"({"car_id":"x","label":"x","car_class":"metro-zhou2009"})", "application/json").status == 401);
+}
+
+TEST_CASE("rate limits answer 429 with Retry-After and recover", "[integration][api]") {
+  ServerFixture srv("rate", {"--rate-limit-per-address", "5"});
+  auto c = srv.client();
+  int ok = 0, limited = 0;
+  std::string retry;
+  for (int i = 0; i < 40; ++i) {  // bounded: 40 requests
+    const auto r = c->get("/healthz");
+    if (r.status == 200) ++ok;
+    if (r.status == 429) {
+      ++limited;
+      retry = r.header("retry-after");
+      CHECK(code(r) == "rate_limited");
+    }
+  }
+  CHECK(ok >= 5);
+  CHECK(limited > 0);
+  CHECK(!retry.empty());
+  CHECK(std::stoi(retry) >= 1);
+  std::this_thread::sleep_for(std::chrono::milliseconds(1200));
+  CHECK(c->get("/healthz").status == 200);
+}
+
+TEST_CASE("online backup copies a live database", "[integration][api]") {
+  ServerFixture srv("backup");
+  srv.provision("car-b1");
+  const std::string out = (srv.dir() / "copy.db").string();
+  auto run = [&](const std::string& log) {
+    Process p({PAXSENSE_SERVER_BIN, "--db", (srv.dir() / "fleet.db").string(), "--backup-to", out}, (srv.dir() / log).string());
+    const auto rc = p.wait(30);
+    REQUIRE(rc);
+    return *rc;
+  };
+  REQUIRE(run("backup1.log") == 0);
+  paxsense::server::Store copy(out);
+  CHECK(copy.car("car-b1"));
+  CHECK(run("backup2.log") == 1);  // never overwrites
 }
 
 TEST_CASE("server start-up refuses bad flags with one line and a non-zero exit", "[integration][api]") {

@@ -8,6 +8,7 @@
 
 #include "common/net/http_client.hpp"
 #include "integration/process.hpp"
+#include "server/store/store.hpp"
 
 namespace paxsense::testing {
 

@@ -81,6 +81,25 @@ TEST_CASE("store: summaries are idempotent by device and seq", "[store]") {
   CHECK_FALSE(st.summary("c1", 9));
 }
 
+TEST_CASE("store: retention deletes old summaries and keeps estimates", "[store]") {
+  Store st(":memory:");
+  st.create_car("c1", "Car 1", "metro-zhou2009");
+  auto [dev, tok] = st.create_device("c1");
+  std::vector<PsdSummary> b1{summary(dev.device_id, "c1", 1)}, b2{summary(dev.device_id, "c1", 2)};
+  st.insert_summaries(dev.device_id, b1, {encode_summary(b1[0])}, 1000);
+  st.insert_summaries(dev.device_id, b2, {encode_summary(b2[0])}, 5000);
+  EstimateRow e;
+  e.car_id = "c1";
+  e.device_id = dev.device_id;
+  e.seq = 1;
+  e.occupancy_status = "EMPTY";
+  st.insert_estimate(e);
+  CHECK(st.delete_summaries_received_before(2000) == 1);
+  CHECK(st.summary_count() == 1);
+  CHECK_FALSE(st.summary("c1", 1));
+  CHECK(st.latest_estimate("c1"));
+}
+
 TEST_CASE("store: data survives reopening; a newer schema is refused", "[store]") {
   const auto dir = std::filesystem::temp_directory_path() / ("paxsense-store-" + std::to_string(::getpid()));
   std::filesystem::create_directories(dir);
