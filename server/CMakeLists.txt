@@ -17,6 +17,7 @@ add_library(paxsense_server STATIC
   api/cars.cpp
   api/trains.cpp
   api/summaries.cpp
+  api/fleet.cpp
   api/ops.cpp
   api/static_files.cpp
   metrics.cpp

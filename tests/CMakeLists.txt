@@ -36,7 +36,7 @@ paxsense_test(agent_tests
 # Tests that run the real executables.
 paxsense_test(integration_tests
   SOURCES integration/process.cpp integration/server_fixture.cpp integration/walking_skeleton_test.cpp integration/api_test.cpp
-          integration/calibration_api_test.cpp tools/cli_test.cpp
+          integration/calibration_api_test.cpp integration/durability_test.cpp tools/cli_test.cpp
   LIBS paxsense_server)
 add_dependencies(integration_tests paxsense-server paxsense-agent paxsense)
 

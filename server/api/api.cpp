@@ -11,6 +11,7 @@ void add_all_routes(Router& r, ApiContext& ctx) {
   add_car_routes(r, ctx);
   add_train_routes(r, ctx);
   add_summary_routes(r, ctx);
+  add_fleet_routes(r, ctx);
   add_static_routes(r, ctx);
 }
 

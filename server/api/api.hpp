@@ -28,6 +28,7 @@ void add_train_routes(Router& r, ApiContext& ctx);
 void add_summary_routes(Router& r, ApiContext& ctx);
 void add_ops_routes(Router& r, ApiContext& ctx);
 void add_static_routes(Router& r, ApiContext& ctx);
+void add_fleet_routes(Router& r, ApiContext& ctx);
 
 // All of the above.
 void add_all_routes(Router& r, ApiContext& ctx);

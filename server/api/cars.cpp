@@ -54,6 +54,46 @@ void add_car_routes(Router& r, ApiContext& ctx) {
     return json_response(200, car_view(ctx, *car, true));
   });
 
+  r.add("PATCH", "/api/v1/cars/{car_id}", [&ctx](Request& req) {
+    if (auto deny = require_admin(ctx, req)) return *deny;
+    json j;
+    Response err;
+    if (!parse_json_body(req, &j, &err)) return err;
+    std::string label, cls;
+    if (j.contains("label")) {
+      if (!j["label"].is_string() || j["label"].get<std::string>().empty() || j["label"].get<std::string>().size() > 64)
+        return error_response(400, "bad_field", "'label' must be 1-64 characters");
+      label = j["label"];
+    }
+    if (j.contains("car_class")) {
+      if (!j["car_class"].is_string()) return error_response(400, "bad_field", "'car_class' must be a string");
+      cls = j["car_class"];
+      try {
+        builtin_car_class(cls);
+      } catch (const CarClassError&) {
+        return error_response(400, "bad_field", "unknown 'car_class' '" + cls + "'");
+      }
+    }
+    try {
+      ctx.store.update_car(req.params["car_id"], label, cls);
+    } catch (const NotFound& e) {
+      return error_response(404, "not_found", e.what());
+    } catch (const Invalid& e) {
+      return error_response(409, "conflict", e.what());
+    }
+    return json_response(200, car_view(ctx, *ctx.store.car(req.params["car_id"]), false));
+  });
+
+  r.add("DELETE", "/api/v1/cars/{car_id}", [&ctx](Request& req) {
+    if (auto deny = require_admin(ctx, req)) return *deny;
+    try {
+      ctx.store.retire_car(req.params["car_id"]);
+    } catch (const NotFound& e) {
+      return error_response(404, "not_found", e.what());
+    }
+    return json_response(200, car_view(ctx, *ctx.store.car(req.params["car_id"]), false));
+  });
+
   r.add("POST", "/api/v1/cars/{car_id}/devices", [&ctx](Request& req) {
     if (auto deny = require_admin(ctx, req)) return *deny;
     try {

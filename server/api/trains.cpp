@@ -44,6 +44,16 @@ void add_train_routes(Router& r, ApiContext& ctx) {
     return json_response(200, train_view(ctx, *ctx.store.train(id)));
   }, 8 * 1024);
 
+  r.add("DELETE", "/api/v1/trains/{train_id}", [&ctx](Request& req) {
+    if (auto deny = require_admin(ctx, req)) return *deny;
+    try {
+      ctx.store.delete_train(req.params["train_id"]);
+    } catch (const NotFound& e) {
+      return error_response(404, "not_found", e.what());
+    }
+    return json_response(200, {{"train_id", req.params["train_id"]}, {"deleted", true}});
+  });
+
   r.add("GET", "/api/v1/trains", [&ctx](Request& req) {
     if (auto deny = require_reader(ctx, req)) return *deny;
     json arr = json::array();

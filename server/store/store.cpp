@@ -406,6 +406,122 @@ void Store::backup(const std::string& db_path, const std::string& out_path) {
   if (rc != SQLITE_DONE) throw std::runtime_error(std::string("backup: ") + sqlite3_errstr(rc));
 }
 
+void Store::update_car(const std::string& car_id, const std::string& label, const std::string& car_class) {
+  std::lock_guard l(write_mu_);
+  db::Statement c(*writer_, "SELECT retired_ms FROM cars WHERE car_id = ?");
+  c.bind(1, car_id);
+  if (!c.step()) throw NotFound("no car '" + car_id + "'");
+  if (!c.is_null(0)) throw Invalid("car '" + car_id + "' is retired");
+  db::Statement s(*writer_, "UPDATE cars SET label = COALESCE(NULLIF(?, ''), label), car_class = COALESCE(NULLIF(?, ''), car_class) WHERE car_id = ?");
+  s.bind(1, label).bind(2, car_class).bind(3, car_id).run();
+}
+
+void Store::retire_car(const std::string& car_id) {
+  std::lock_guard l(write_mu_);
+  db::Transaction tx(*writer_);
+  const std::int64_t now = now_ms();
+  db::Statement s(*writer_, "UPDATE cars SET retired_ms = COALESCE(retired_ms, ?) WHERE car_id = ?");
+  s.bind(1, now).bind(2, car_id).run();
+  if (writer_->changes() != 1) throw NotFound("no car '" + car_id + "'");
+  db::Statement d(*writer_, "UPDATE devices SET revoked_ms = ? WHERE car_id = ? AND revoked_ms IS NULL");
+  d.bind(1, now).bind(2, car_id).run();
+  db::Statement t(*writer_, "DELETE FROM train_cars WHERE car_id = ?");
+  t.bind(1, car_id).run();
+  tx.commit();
+}
+
+void Store::revoke_device(const std::string& device_id) {
+  std::lock_guard l(write_mu_);
+  db::Statement s(*writer_, "UPDATE devices SET revoked_ms = COALESCE(revoked_ms, ?) WHERE device_id = ?");
+  s.bind(1, now_ms()).bind(2, device_id).run();
+  if (writer_->changes() != 1) throw NotFound("no device '" + device_id + "'");
+}
+
+std::vector<DeviceRow> Store::devices() {
+  auto lease = read();
+  db::Statement s(*lease, std::string(kDeviceSelect) + " ORDER BY car_id, created_ms");
+  std::vector<DeviceRow> out;
+  while (s.step()) out.push_back(device_from(s));
+  return out;
+}
+
+std::string Store::create_api_key_with_id(Role role, const std::string& label, std::string* key_id) {
+  const std::string key = "pxk_" + crypto::random_token(32);
+  *key_id = "key-" + crypto::random_token(9);
+  std::lock_guard l(write_mu_);
+  db::Statement s(*writer_, "INSERT INTO api_keys(key_id, key_sha256, role, label, created_ms) VALUES (?,?,?,?,?)");
+  s.bind(1, *key_id).bind(2, crypto::sha256_hex(key)).bind(3, role == Role::kAdmin ? "admin" : "viewer").bind(4, label).bind(5, now_ms()).run();
+  return key;
+}
+
+void Store::revoke_api_key(const std::string& key_id) {
+  std::lock_guard l(write_mu_);
+  db::Statement s(*writer_, "UPDATE api_keys SET revoked_ms = COALESCE(revoked_ms, ?) WHERE key_id = ?");
+  s.bind(1, now_ms()).bind(2, key_id).run();
+  if (writer_->changes() != 1) throw NotFound("no API key '" + key_id + "'");
+}
+
+void Store::delete_train(const std::string& train_id) {
+  std::lock_guard l(write_mu_);
+  db::Statement s(*writer_, "DELETE FROM trains WHERE train_id = ?");
+  s.bind(1, train_id).run();
+  if (writer_->changes() != 1) throw NotFound("no train '" + train_id + "'");
+}
+
+Store::LineRow Store::put_line(const std::string& line_id, const std::string& name, const std::vector<std::string>& trains) {
+  for (std::size_t i = 0; i < trains.size(); ++i)
+    for (std::size_t j = 0; j < i; ++j)
+      if (trains[i] == trains[j]) throw Invalid("train '" + trains[i] + "' is listed twice");
+  std::lock_guard l(write_mu_);
+  db::Transaction tx(*writer_);
+  LineRow r{line_id, name, trains, now_ms()};
+  db::Statement up(*writer_, "INSERT INTO lines(line_id, name, updated_ms) VALUES (?,?,?) ON CONFLICT(line_id) DO UPDATE SET name = excluded.name, updated_ms = excluded.updated_ms");
+  up.bind(1, line_id).bind(2, name).bind(3, r.updated_ms).run();
+  db::Statement del(*writer_, "DELETE FROM line_trains WHERE line_id = ?");
+  del.bind(1, line_id).run();
+  for (const auto& t : trains) {
+    db::Statement chk(*writer_, "SELECT lt.line_id FROM trains tr LEFT JOIN line_trains lt ON lt.train_id = tr.train_id WHERE tr.train_id = ?");
+    chk.bind(1, t);
+    if (!chk.step()) throw Invalid("train '" + t + "' does not exist");
+    if (!chk.is_null(0)) throw Conflict("train '" + t + "' is already on line '" + chk.text(0) + "'");
+    db::Statement ins(*writer_, "INSERT INTO line_trains(line_id, train_id) VALUES (?, ?)");
+    ins.bind(1, line_id).bind(2, t).run();
+  }
+  tx.commit();
+  return r;
+}
+
+namespace {
+std::optional<Store::LineRow> load_line(db::Database& d, const std::string& id) {
+  db::Statement s(d, "SELECT name, updated_ms FROM lines WHERE line_id = ?");
+  s.bind(1, id);
+  if (!s.step()) return std::nullopt;
+  Store::LineRow r{id, s.text(0), {}, s.int64(1)};
+  db::Statement t(d, "SELECT train_id FROM line_trains WHERE line_id = ? ORDER BY train_id");
+  t.bind(1, id);
+  while (t.step()) r.trains.push_back(t.text(0));
+  return r;
+}
+}  // namespace
+
+std::optional<Store::LineRow> Store::line(const std::string& line_id) {
+  auto lease = read();
+  return load_line(*lease, line_id);
+}
+
+std::vector<Store::LineRow> Store::lines() {
+  auto lease = read();
+  std::vector<std::string> ids;
+  {
+    db::Statement s(*lease, "SELECT line_id FROM lines ORDER BY line_id");
+    while (s.step()) ids.push_back(s.text(0));
+  }
+  std::vector<LineRow> out;
+  for (const auto& id : ids)
+    if (auto l = load_line(*lease, id)) out.push_back(*l);
+  return out;
+}
+
 int Store::schema_version() {
   std::lock_guard l(write_mu_);
   return static_cast<int>(db::pragma_int(*writer_, "user_version"));

@@ -99,6 +99,13 @@ class Store {
   std::optional<CarRow> car(const std::string& car_id);
   std::vector<CarRow> cars();
   void set_calibration(const std::string& car_id, const std::string& calibration_json);
+  // Updates label and/or class (empty: unchanged). NotFound, Invalid for a retired car.
+  void update_car(const std::string& car_id, const std::string& label, const std::string& car_class);
+  // Retires a car: marks it, revokes its devices, takes it out of its train. NotFound.
+  void retire_car(const std::string& car_id);
+  // Revokes a device token. NotFound.
+  void revoke_device(const std::string& device_id);
+  std::vector<DeviceRow> devices();
 
   // Devices: a new device for a car revokes the car's previous one. Returns {device, token}.
   std::pair<DeviceRow, std::string> create_device(const std::string& car_id);
@@ -110,11 +117,24 @@ class Store {
   std::string create_api_key(Role role, const std::string& label);
   std::optional<ApiKeyRow> api_key(const std::string& key);
   int api_key_count(Role role);
+  std::string create_api_key_with_id(Role role, const std::string& label, std::string* key_id);
+  void revoke_api_key(const std::string& key_id);
 
   // Trains: replaces the consist; every car must exist and not be in another train.
   TrainRow put_train(const std::string& train_id, const std::vector<std::string>& cars);
   std::optional<TrainRow> train(const std::string& train_id);
   std::vector<TrainRow> trains();
+  void delete_train(const std::string& train_id);
+
+  // Lines: a named set of trains. Every train must exist and be on no other line.
+  struct LineRow {
+    std::string line_id, name;
+    std::vector<std::string> trains;
+    std::int64_t updated_ms = 0;
+  };
+  LineRow put_line(const std::string& line_id, const std::string& name, const std::vector<std::string>& trains);
+  std::optional<LineRow> line(const std::string& line_id);
+  std::vector<LineRow> lines();
 
   // Summaries: all of a batch in one transaction, deduplicated by (device, seq).
   std::vector<IngestResult> insert_summaries(const std::string& device_id, const std::vector<PsdSummary>& batch,

@@ -110,6 +110,72 @@ TEST_CASE("API auth boundaries and bad input", "[integration][api]") {
   CHECK(r.header("content-type").find("text/plain; version=0.0.4") == 0);
 }
 
+TEST_CASE("fleet administration: viewer keys, revocation, retirement, lines", "[integration][api]") {
+  ServerFixture srv("admin");
+  auto [dev_a, tok_a] = srv.provision("car-a");
+  auto [dev_b, tok_b] = srv.provision("car-b");
+  auto c = srv.client();
+  const std::map<std::string, std::string> admin{{"Authorization", "Bearer " + srv.admin_key()}};
+  const std::string ct = kSummaryContentType;
+
+  // A viewer key reads but cannot write; once revoked it is refused.
+  auto r = c->request("POST", "/api/v1/keys", R"({"role":"viewer","label":"signage"})", "application/json", admin);
+  REQUIRE(r.status == 201);
+  const auto key = json::parse(r.body);
+  const std::map<std::string, std::string> viewer{{"Authorization", "Bearer " + key["key"].get<std::string>()}};
+  CHECK(c->get("/api/v1/cars", viewer).status == 200);
+  CHECK(c->get("/api/v1/devices", viewer).status == 200);
+  CHECK(c->request("PUT", "/api/v1/trains/t1", R"({"cars":["car-a"]})", "application/json", viewer).status == 403);
+  CHECK(c->request("POST", "/api/v1/keys", R"({"role":"admin"})", "application/json", viewer).status == 403);
+  CHECK(c->request("POST", "/api/v1/keys", R"({"role":"root"})", "application/json", admin).status == 400);
+  CHECK(c->request("DELETE", "/api/v1/keys/" + key["key_id"].get<std::string>(), "", "", admin).status == 200);
+  CHECK(c->get("/api/v1/cars", viewer).status == 401);
+
+  // Device health after an upload; a revoked device cannot upload.
+  REQUIRE(c->request("POST", "/api/v1/summaries", wire_of(dev_a, "car-a", 1), ct,
+                     {{"Authorization", "Bearer " + tok_a}, {"X-Paxsense-Spool-Depth", "3"}, {"X-Paxsense-Drops", "1"},
+                      {"X-Paxsense-Agent-Version", "9.9"}}).status == 200);
+  r = c->get("/api/v1/devices", admin);
+  bool seen = false;
+  const json devices = json::parse(r.body)["devices"];
+  for (const auto& d : devices)
+    if (d["device_id"] == dev_a) {
+      seen = true;
+      CHECK(d["spool_depth"] == 3);
+      CHECK(d["drops"] == 1);
+      CHECK(d["agent_version"] == "9.9");
+      CHECK(d["last_seen"].is_string());
+    }
+  CHECK(seen);
+  CHECK(c->request("DELETE", "/api/v1/devices/" + dev_a, "", "", admin).status == 200);
+  CHECK(c->request("POST", "/api/v1/summaries", wire_of(dev_a, "car-a", 2), ct, {{"Authorization", "Bearer " + tok_a}}).status == 401);
+  CHECK(c->request("DELETE", "/api/v1/devices/nope", "", "", admin).status == 404);
+
+  // Trains, lines, car updates and retirement.
+  REQUIRE(c->request("PUT", "/api/v1/trains/t1", R"({"cars":["car-a","car-b"]})", "application/json", admin).status == 200);
+  REQUIRE(c->request("PUT", "/api/v1/trains/t2", R"({"cars":[]})", "application/json", admin).status == 200);
+  r = c->request("PUT", "/api/v1/lines/red", R"({"name":"Red Line","trains":["t1","t2"]})", "application/json", admin);
+  REQUIRE(r.status == 200);
+  CHECK(json::parse(r.body)["trains"].size() == 2);
+  CHECK(c->request("PUT", "/api/v1/lines/blue", R"({"name":"Blue","trains":["t1"]})", "application/json", admin).status == 409);
+  CHECK(c->request("PUT", "/api/v1/lines/blue", R"({"name":"Blue","trains":["nope"]})", "application/json", admin).status == 400);
+  CHECK(c->get("/api/v1/lines/red", admin).status == 200);
+  CHECK(c->get("/api/v1/lines", admin).status == 200);
+  r = c->request("PATCH", "/api/v1/cars/car-b", R"({"label":"B 2"})", "application/json", admin);
+  REQUIRE(r.status == 200);
+  CHECK(json::parse(r.body)["label"] == "B 2");
+  CHECK(c->request("PATCH", "/api/v1/cars/car-b", R"({"car_class":"nope"})", "application/json", admin).status == 400);
+  r = c->request("DELETE", "/api/v1/cars/car-b", "", "", admin);
+  REQUIRE(r.status == 200);
+  CHECK(json::parse(r.body)["retired"] == true);
+  CHECK(json::parse(r.body)["train_id"].is_null());
+  CHECK(c->request("POST", "/api/v1/summaries", wire_of(dev_b, "car-b", 1), ct, {{"Authorization", "Bearer " + tok_b}}).status == 401);
+  CHECK(c->request("PATCH", "/api/v1/cars/car-b", R"({"label":"again"})", "application/json", admin).status == 409);
+  CHECK(json::parse(c->get("/api/v1/trains/t1", admin).body)["cars"].size() == 1);
+  CHECK(c->request("DELETE", "/api/v1/trains/t2", "", "", admin).status == 200);
+  CHECK(c->get("/api/v1/trains/t2", admin).status == 404);
+}
+
 TEST_CASE("public read mode serves reads without a key but never writes", "[integration][api]") {
   ServerFixture srv("public", {"--public-read"});
   auto c = srv.client();

@@ -9,10 +9,15 @@
 
 namespace paxsense::testing {
 
-ServerFixture::ServerFixture(const std::string& tag, std::vector<std::string> extra) {
-  dir_ = std::filesystem::temp_directory_path() / ("paxsense-it-" + tag + "-" + std::to_string(::getpid()));
-  std::filesystem::remove_all(dir_);
-  std::filesystem::create_directories(dir_);
+ServerFixture::ServerFixture(const std::string& tag, std::vector<std::string> extra, const std::filesystem::path& reuse) {
+  if (!reuse.empty()) {
+    dir_ = reuse;
+    owns_dir_ = false;
+  } else {
+    dir_ = std::filesystem::temp_directory_path() / ("paxsense-it-" + tag + "-" + std::to_string(::getpid()));
+    std::filesystem::remove_all(dir_);
+    std::filesystem::create_directories(dir_);
+  }
   port_ = free_port();
   std::vector<std::string> argv{PAXSENSE_SERVER_BIN, "--listen", "127.0.0.1:" + std::to_string(port_), "--db",
                                 (dir_ / "fleet.db").string(), "--self-signed", (dir_ / "tls").string(), "--admin-key-file",
@@ -42,7 +47,7 @@ ServerFixture::~ServerFixture() {
   if (!proc_->wait(10)) proc_->signal(SIGKILL);
   proc_->wait(5);
   std::error_code ec;
-  std::filesystem::remove_all(dir_, ec);
+  if (owns_dir_) std::filesystem::remove_all(dir_, ec);
 }
 
 std::unique_ptr<net::HttpClient> ServerFixture::client() const {

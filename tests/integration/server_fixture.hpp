@@ -14,7 +14,10 @@ namespace paxsense::testing {
 
 class ServerFixture {
  public:
-  explicit ServerFixture(const std::string& tag, std::vector<std::string> extra_flags = {});
+  // reuse_dir: start on an existing fixture's folder (database, certificate, admin key) — a
+  // restart; that folder is then left for its owner to remove.
+  explicit ServerFixture(const std::string& tag, std::vector<std::string> extra_flags = {},
+                         const std::filesystem::path& reuse_dir = {});
   ~ServerFixture();
   std::string url() const { return "https://127.0.0.1:" + std::to_string(port_); }
   std::string ca_file() const { return (dir_ / "tls" / "cert.pem").string(); }
@@ -30,6 +33,7 @@ class ServerFixture {
   int port_;
   std::string admin_key_;
   std::unique_ptr<Process> proc_;
+  bool owns_dir_ = true;
 };
 
 }  // namespace paxsense::testing

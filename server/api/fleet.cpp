@@ -1,0 +1,111 @@
+// Fleet administration: API keys, devices (health, revocation), lines.
+//   POST /api/v1/keys, DELETE /api/v1/keys/{key_id}, GET /api/v1/devices,
+//   DELETE /api/v1/devices/{device_id}, PUT/GET /api/v1/lines/{line_id}, GET /api/v1/lines.
+#include <nlohmann/json.hpp>
+
+#include "common/summary/summary.hpp"
+#include "common/util/time.hpp"
+#include "server/api/api.hpp"
+
+namespace paxsense::server {
+
+using nlohmann::json;
+
+namespace {
+json opt(const std::optional<std::int64_t>& v, bool time) {
+  if (!v) return nullptr;
+  return time ? json(format_iso8601_ms(*v)) : json(*v);
+}
+json line_view(const Store::LineRow& l) {
+  return {{"line_id", l.line_id}, {"name", l.name}, {"trains", l.trains}, {"updated", format_iso8601_ms(l.updated_ms)}};
+}
+}  // namespace
+
+void add_fleet_routes(Router& r, ApiContext& ctx) {
+  r.add("POST", "/api/v1/keys", [&ctx](Request& req) {
+    if (auto deny = require_admin(ctx, req)) return *deny;
+    json j;
+    Response err;
+    if (!parse_json_body(req, &j, &err)) return err;
+    if (!j.contains("role") || (j["role"] != "viewer" && j["role"] != "admin"))
+      return error_response(400, "bad_field", "'role' must be \"viewer\" or \"admin\"");
+    const std::string label = j.contains("label") && j["label"].is_string() ? j["label"].get<std::string>() : "";
+    if (label.size() > 64) return error_response(400, "bad_field", "'label' must be at most 64 characters");
+    std::string id;
+    const std::string key = ctx.store.create_api_key_with_id(j["role"] == "admin" ? Role::kAdmin : Role::kViewer, label, &id);
+    return json_response(201, {{"key_id", id}, {"role", j["role"]}, {"key", key}, {"note", "the key is shown only once; it is stored hashed"}});
+  });
+
+  r.add("DELETE", "/api/v1/keys/{key_id}", [&ctx](Request& req) {
+    if (auto deny = require_admin(ctx, req)) return *deny;
+    try {
+      ctx.store.revoke_api_key(req.params["key_id"]);
+    } catch (const NotFound& e) {
+      return error_response(404, "not_found", e.what());
+    }
+    return json_response(200, {{"key_id", req.params["key_id"]}, {"revoked", true}});
+  });
+
+  r.add("GET", "/api/v1/devices", [&ctx](Request& req) {
+    if (auto deny = require_reader(ctx, req)) return *deny;
+    json arr = json::array();
+    for (const auto& d : ctx.store.devices())
+      arr.push_back({{"device_id", d.device_id}, {"car_id", d.car_id}, {"created", format_iso8601_ms(d.created_ms)},
+                     {"revoked", opt(d.revoked_ms, true)}, {"last_seen", opt(d.last_seen_ms, true)},
+                     {"agent_version", d.agent_version ? json(*d.agent_version) : json(nullptr)}, {"spool_depth", opt(d.spool_depth, false)},
+                     {"drops", opt(d.drops, false)}});
+    return json_response(200, {{"devices", arr}});
+  });
+
+  r.add("DELETE", "/api/v1/devices/{device_id}", [&ctx](Request& req) {
+    if (auto deny = require_admin(ctx, req)) return *deny;
+    try {
+      ctx.store.revoke_device(req.params["device_id"]);
+    } catch (const NotFound& e) {
+      return error_response(404, "not_found", e.what());
+    }
+    return json_response(200, {{"device_id", req.params["device_id"]}, {"revoked", true}});
+  });
+
+  r.add("PUT", "/api/v1/lines/{line_id}", [&ctx](Request& req) {
+    if (auto deny = require_admin(ctx, req)) return *deny;
+    const std::string id = req.params["line_id"];
+    if (!valid_id(id)) return error_response(400, "bad_parameter", "'line_id' must be 1-32 chars of [A-Za-z0-9._-]");
+    json j;
+    Response err;
+    if (!parse_json_body(req, &j, &err)) return err;
+    if (!j.contains("name") || !j["name"].is_string() || j["name"].get<std::string>().empty() || j["name"].get<std::string>().size() > 64)
+      return error_response(400, "bad_field", "'name' must be 1-64 characters");
+    if (!j.contains("trains") || !j["trains"].is_array() || j["trains"].size() > 500)
+      return error_response(400, "bad_field", "'trains' must be an array of up to 500 train ids");
+    std::vector<std::string> trains;
+    for (const auto& t : j["trains"]) {
+      if (!t.is_string() || !valid_id(t.get<std::string>())) return error_response(400, "bad_field", "'trains' must hold train ids");
+      trains.push_back(t.get<std::string>());
+    }
+    try {
+      ctx.store.put_line(id, j["name"].get<std::string>(), trains);
+    } catch (const Invalid& e) {
+      return error_response(400, "bad_field", e.what());
+    } catch (const Conflict& e) {
+      return error_response(409, "conflict", e.what());
+    }
+    return json_response(200, line_view(*ctx.store.line(id)));
+  }, 32 * 1024);
+
+  r.add("GET", "/api/v1/lines", [&ctx](Request& req) {
+    if (auto deny = require_reader(ctx, req)) return *deny;
+    json arr = json::array();
+    for (const auto& l : ctx.store.lines()) arr.push_back(line_view(l));
+    return json_response(200, {{"lines", arr}});
+  });
+
+  r.add("GET", "/api/v1/lines/{line_id}", [&ctx](Request& req) {
+    if (auto deny = require_reader(ctx, req)) return *deny;
+    auto l = ctx.store.line(req.params["line_id"]);
+    if (!l) return error_response(404, "not_found", "no line '" + req.params["line_id"] + "'");
+    return json_response(200, line_view(*l));
+  });
+}
+
+}  // namespace paxsense::server

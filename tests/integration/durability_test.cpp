@@ -1,0 +1,85 @@
+// Durability: kill -9 during ingest loses no acknowledged summary; a restart keeps everything.
+#include <atomic>
+#include <mutex>
+#include <catch2/catch.hpp>
+#include <nlohmann/json.hpp>
+#include <set>
+#include <thread>
+
+#include "common/summary/codec.hpp"
+#include "integration/server_fixture.hpp"
+#include "test_paths.hpp"
+
+using namespace paxsense;
+using namespace paxsense::testing;
+using nlohmann::json;
+
+namespace {
+std::string batch(const std::string& dev, const std::string& car, std::uint64_t first, int n) {
+  std::string out;
+  for (int i = 0; i < n; ++i) {
+    PsdSummary s;
+    s.device_id = dev;
+    s.car_id = car;
+    s.seq = first + static_cast<std::uint64_t>(i);
+    s.ride_seq = static_cast<std::uint32_t>(s.seq);
+    s.ride_start_ms = 1796000000000 + static_cast<std::int64_t>(s.seq) * 100000;
+    s.ride_end_ms = s.ride_start_ms + 60000;
+    s.fs_hz = 100;
+    s.nperseg = 1024;
+    s.n_avg = 10;
+    s.first_bin = 4;
+    s.psd.assign(304, 1e-4 * (1 + 0.1 * static_cast<double>(i)));
+    const auto w = encode_summary(s);
+    out.append(w.begin(), w.end());
+  }
+  return out;
+}
+}  // namespace
+
+TEST_CASE("kill -9 during ingest loses no acknowledged summary", "[integration][durability]") {
+  ServerFixture srv("kill9");
+  auto [dev, token] = srv.provision("car-k");
+  std::set<std::uint64_t> acked;
+  std::mutex mu;  // guards acked
+  std::atomic<bool> stop{false};
+  std::thread uploader([&, dev = dev, token = token] {
+    auto c = srv.client();
+    std::uint64_t seq = 1;
+    for (int b = 0; b < 400 && !stop; ++b) {  // bounded: at most 400 batches of 5
+      try {
+        const auto r = c->request("POST", "/api/v1/summaries", batch(dev, "car-k", seq, 5), kSummaryContentType,
+                                  {{"Authorization", "Bearer " + token}});
+        if (r.status == 200) {
+          const json results = json::parse(r.body)["results"];
+          std::lock_guard l(mu);
+          for (const auto& x : results) acked.insert(x["seq"].get<std::uint64_t>());
+        }
+      } catch (const net::HttpError&) {
+        break;  // the server is gone
+      }
+      seq += 5;
+    }
+  });
+  // Let some batches through, then kill the server without warning.
+  auto count = [&] {
+    std::lock_guard l(mu);
+    return acked.size();
+  };
+  for (int i = 0; i < 200 && count() < 50; ++i) std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  srv.process().signal(SIGKILL);
+  stop = true;
+  uploader.join();
+  REQUIRE(srv.process().wait(10));
+  REQUIRE(acked.size() >= 5);
+
+  // Restart on the same database and certificate: every acknowledged summary is there.
+  ServerFixture again("kill9-restart", {}, srv.dir());
+  auto c = again.client();
+  const std::map<std::string, std::string> admin{{"Authorization", "Bearer " + again.admin_key()}};
+  std::size_t found = 0;
+  for (auto seq : acked) found += c->get("/api/v1/cars/car-k/summaries/" + std::to_string(seq), admin).status == 200;
+  CHECK(found == acked.size());
+  // The car, its device and the admin key survived too.
+  CHECK(c->get("/api/v1/cars/car-k", admin).status == 200);
+}
