@@ -1,22 +1,41 @@
 #!/usr/bin/env bash
-# Builds the libFuzzer target for the summary decoder with clang and runs it.
-#   scripts/fuzz.sh [SECONDS=60] [WORKDIR=build/fuzz]
-# Seeds the corpus with valid summaries made by `paxsense summarize` when the CLI is built.
+# Builds a libFuzzer target with clang (ASan + UBSan) and runs it.
+#   scripts/fuzz.sh [TARGET=summary] [SECONDS=60] [WORKDIR=build/fuzz]
+# TARGET: summary (the wire decoder) or request (the server's request path, in memory).
+# The corpus of `summary` is seeded with valid summaries from `paxsense summarize` when the CLI
+# is built; the generated sources (migrations, car classes) come from the CMake build tree.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-SECS=${1:-60}
-W=${2:-build/fuzz}
-mkdir -p "$W/corpus"
+TARGET=${1:-summary}
+SECS=${2:-60}
+W=${3:-build/fuzz}
+BUILD=${BUILD_DIR:-build}
 CXX=${FUZZ_CXX:-clang++}
 command -v "$CXX" >/dev/null || { echo "fuzz: $CXX not found (scripts/setup.sh installs clang)"; exit 1; }
-if [ ! -x "$W/summary_decode_fuzz" ] || [ tests/fuzz/summary_decode_fuzz.cpp -nt "$W/summary_decode_fuzz" ] \
-   || [ common/summary/codec.cpp -nt "$W/summary_decode_fuzz" ]; then
-  $CXX -std=c++20 -O1 -g -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=undefined -I. \
-    tests/fuzz/summary_decode_fuzz.cpp common/summary/codec.cpp common/summary/summary.cpp common/util/crc32.cpp \
-    common/util/time.cpp -o "$W/summary_decode_fuzz"
+mkdir -p "$W/$TARGET-corpus"
+FLAGS=(-std=c++20 -O1 -g -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=undefined -I. -I/usr/include/eigen3)
+COMMON_MIN=(common/summary/codec.cpp common/summary/summary.cpp common/util/crc32.cpp common/util/time.cpp)
+case "$TARGET" in
+  summary)
+    SRC=(tests/fuzz/summary_decode_fuzz.cpp "${COMMON_MIN[@]}"); LIBS=() ;;
+  request)
+    [ -f "$BUILD/server/embedded_migrations.cpp" ] || { echo "fuzz: configure the CMake build first ($BUILD)"; exit 1; }
+    SRC=(tests/fuzz/request_fuzz.cpp server/http/message.cpp server/http/router.cpp server/store/*.cpp server/auth/auth.cpp
+         server/api/*.cpp server/metrics.cpp server/estimation.cpp common/net/crypto.cpp
+         $(ls common/*/*.cpp | grep -v -e common/net/ -e common/sim/) "$BUILD/server/embedded_migrations.cpp"
+         "$BUILD/common/embedded_car_classes.cpp")
+    LIBS=(-lsqlite3 -lfftw3 -lcrypto) ;;
+  *) echo "fuzz: unknown target '$TARGET' (summary|request)"; exit 2 ;;
+esac
+BIN=$W/$TARGET-fuzz
+newest=$(ls -t "${SRC[@]}" | head -1)
+if [ ! -x "$BIN" ] || [ "$newest" -nt "$BIN" ]; then
+  echo "fuzz: building $BIN"
+  $CXX "${FLAGS[@]}" "${SRC[@]}" "${LIBS[@]}" -o "$BIN"
 fi
-if [ -x build/tools/paxsense ] && [ -z "$(ls -A "$W/corpus")" ]; then
-  build/tools/paxsense simulate --passengers 30 --length-m 900 --out "$W/seed.csv" >/dev/null
-  build/tools/paxsense summarize "$W/seed.csv" --binary "$W/corpus/seed.bin" >/dev/null
+if [ "$TARGET" = summary ] && [ -x "$BUILD/tools/paxsense" ] && [ -z "$(ls -A "$W/$TARGET-corpus")" ]; then
+  "$BUILD/tools/paxsense" simulate --passengers 30 --length-m 900 --out "$W/seed.csv" >/dev/null
+  "$BUILD/tools/paxsense" summarize "$W/seed.csv" --binary "$W/$TARGET-corpus/seed.bin" >/dev/null
 fi
-"$W/summary_decode_fuzz" "$W/corpus" -max_total_time="$SECS" -max_len=4096 -print_final_stats=1 2>&1 | tail -n 12
+ASAN_OPTIONS=${ASAN_OPTIONS:-detect_leaks=1} "$BIN" "$W/$TARGET-corpus" -max_total_time="$SECS" -max_len=4096 \
+  -print_final_stats=1 -rss_limit_mb=4096 2>&1 | tail -n 12

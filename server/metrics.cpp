@@ -45,6 +45,15 @@ void Metrics::record_estimate(double seconds, bool ok) {
   estimate_seconds_ += seconds;
 }
 
+void Metrics::record_db(double seconds) {
+  std::lock_guard l(mu_);
+  if (db_.counts.empty()) db_.counts.assign(buckets_.size(), 0);
+  for (std::size_t i = 0; i < buckets_.size(); ++i)
+    if (seconds <= buckets_[i]) ++db_.counts[i];
+  db_.sum += seconds;
+  ++db_.n;
+}
+
 std::string Metrics::render(const std::map<std::string, double>& gauges) const {
   std::lock_guard l(mu_);
   std::ostringstream o;
@@ -73,6 +82,12 @@ std::string Metrics::render(const std::map<std::string, double>& gauges) const {
     << "paxsense_estimates_total{outcome=\"failed\"} " << estimates_failed_ << "\n"
     << "# HELP paxsense_estimator_seconds_total CPU time spent in the estimator.\n# TYPE paxsense_estimator_seconds_total counter\n"
     << "paxsense_estimator_seconds_total " << estimate_seconds_ << "\n";
+  o << "# HELP paxsense_db_ingest_seconds Time in the database for one ingest batch (transaction included).\n"
+       "# TYPE paxsense_db_ingest_seconds histogram\n";
+  for (std::size_t i = 0; i < buckets_.size(); ++i)
+    o << "paxsense_db_ingest_seconds_bucket{le=\"" << buckets_[i] << "\"} " << (db_.counts.empty() ? 0 : db_.counts[i]) << "\n";
+  o << "paxsense_db_ingest_seconds_bucket{le=\"+Inf\"} " << db_.n << "\npaxsense_db_ingest_seconds_sum " << db_.sum
+    << "\npaxsense_db_ingest_seconds_count " << db_.n << "\n";
   for (const auto& [name, v] : gauges) o << "# TYPE " << name << " gauge\n" << name << " " << v << "\n";
   return o.str();
 }

@@ -206,9 +206,10 @@ ServerApp::ServerApp(const ServerConfig& cfg) : impl_(std::make_unique<Impl>()) 
       [m](const std::string& method, const std::string& path) { return m->router.body_limit(method, path); },
       [m](const Request& req, const Response& res, double secs) {
         m->metrics.record_request(req.route, req.method, res.status, secs);
-        // One line per request; never the Authorization header or bodies.
-        std::cerr << format_iso8601_ms(utc_now_ms()) << " " << req.remote_address << " " << req.method << " " << req.path << " "
-                  << res.status << " " << res.body.size() << "B " << static_cast<long>(secs * 1e6) << "us\n";
+        // One key=value line per request; never the Authorization header, a query or a body.
+        std::cerr << "ts=" << format_iso8601_ms(utc_now_ms()) << " remote=" << req.remote_address << " method=" << req.method
+                  << " path=" << req.path << " route=" << req.route << " status=" << res.status << " bytes=" << res.body.size()
+                  << " us=" << static_cast<long>(secs * 1e6) << "\n";
       });
   std::cerr << "paxsense-server: listening on " << (h.tls ? "https" : "http") << "://" << h.address << ":" << port()
             << " (database " << cfg.db_path << ", schema v" << impl_->store->schema_version() << ")\n";

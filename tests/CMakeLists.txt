@@ -44,7 +44,13 @@ add_dependencies(integration_tests paxsense-server paxsense-agent paxsense)
 find_program(PAXSENSE_CLANGXX clang++)
 if(PAXSENSE_CLANGXX)
   add_test(NAME fuzz_summary_decoder_short
-           COMMAND bash ${PAXSENSE_ROOT}/scripts/fuzz.sh 20 ${CMAKE_BINARY_DIR}/fuzz
+           COMMAND bash ${PAXSENSE_ROOT}/scripts/fuzz.sh summary 20 ${CMAKE_BINARY_DIR}/fuzz
            WORKING_DIRECTORY ${PAXSENSE_ROOT})
-  set_tests_properties(fuzz_summary_decoder_short PROPERTIES TIMEOUT 300)
+  set_tests_properties(fuzz_summary_decoder_short PROPERTIES TIMEOUT 300 ENVIRONMENT "BUILD_DIR=${CMAKE_BINARY_DIR}")
+endif()
+if(PAXSENSE_CLANGXX)
+  add_test(NAME fuzz_request_path_short
+           COMMAND bash ${PAXSENSE_ROOT}/scripts/fuzz.sh request 30 ${CMAKE_BINARY_DIR}/fuzz
+           WORKING_DIRECTORY ${PAXSENSE_ROOT})
+  set_tests_properties(fuzz_request_path_short PROPERTIES TIMEOUT 900 ENVIRONMENT "BUILD_DIR=${CMAKE_BINARY_DIR}")
 endif()

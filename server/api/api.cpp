@@ -38,7 +38,7 @@ bool parse_json_body(const Request& req, nlohmann::json* out, Response* err) {
   }
   try {
     *out = nlohmann::json::parse(req.body);
-  } catch (const nlohmann::json::parse_error&) {
+  } catch (const nlohmann::json::exception&) {  // parse_error, and out_of_range for a number overflow
     *err = error_response(400, "bad_json", "request body is not valid JSON");
     return false;
   }

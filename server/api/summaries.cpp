@@ -1,4 +1,5 @@
 // Ingest: POST /api/v1/summaries, a batch of wire-format summaries from one device.
+#include <chrono>
 #include <nlohmann/json.hpp>
 #include <span>
 
@@ -50,7 +51,9 @@ void add_summary_routes(Router& r, ApiContext& ctx) {
       off += len;
     }
     const std::int64_t now = utc_now_ms();
+    const auto t0 = std::chrono::steady_clock::now();
     const auto results = ctx.store.insert_summaries(p.id, batch, wire, now);
+    ctx.metrics.record_db(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
     DeviceHealth h;
     h.agent_version = req.header("x-paxsense-agent-version").substr(0, 64);
     h.spool_depth = header_int(req, "x-paxsense-spool-depth");

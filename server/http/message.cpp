@@ -7,7 +7,8 @@ namespace paxsense::server {
 Response json_response(int status, const nlohmann::json& body) {
   Response r;
   r.status = status;
-  r.body = body.dump();
+  // Invalid UTF-8 (an id echoed from a malformed path) is replaced, never a throw and a 500.
+  r.body = body.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
   return r;
 }
 

@@ -1,3 +1,4 @@
+#include "server/api/api.hpp"
 #include "server/http/router.hpp"
 
 #include <catch2/catch.hpp>
@@ -29,6 +30,24 @@ TEST_CASE("router matches patterns, methods and parameters", "[router]") {
   CHECK(res.body.find("secret") == std::string::npos);
   CHECK(r.body_limit("POST", "/api/v1/cars") == 1234);
   CHECK(r.body_limit("DELETE", "/api/v1/cars") == 0);
+}
+
+TEST_CASE("responses stay valid JSON when they echo invalid UTF-8", "[router]") {
+  // Found by the request-path fuzzer: GET /api/v1/cars/%C0 echoed the id and the dump threw.
+  const Response r = error_response(404, "not_found", "no car '\xc0'");
+  CHECK(r.status == 404);
+  CHECK_NOTHROW(nlohmann::json::parse(r.body));
+}
+
+TEST_CASE("a JSON body with an overflowing number is a 400, not a 500", "[router]") {
+  // Found by the request-path fuzzer: nlohmann throws out_of_range.406, not parse_error.
+  Request q;
+  q.headers["content-type"] = "application/json";
+  q.body = "87553333333367111e10333673331";
+  nlohmann::json j;
+  Response err;
+  CHECK_FALSE(parse_json_body(q, &j, &err));
+  CHECK(err.status == 400);
 }
 
 TEST_CASE("targets are split and percent-decoded", "[router]") {
