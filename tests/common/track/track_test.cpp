@@ -40,5 +40,7 @@ TEST_CASE("realised profile has the spectrum's variance and is repeatable by see
   for (double v : z) var += (v - mean) * (v - mean);
   var /= static_cast<double>(z.size());
   CHECK(var == Approx(expect).epsilon(0.02));
-  CHECK(a.slope(100.0) == Approx((a.height(100.0 + a.dx_m()) - a.height(100.0)) / a.dx_m()).epsilon(1e-6));
+  const double h = 1e-5;
+  CHECK(a.slope(100.013) == Approx((a.height(100.013 + h) - a.height(100.013 - h)) / (2 * h)).epsilon(1e-5));
+  CHECK(a.height(10 * a.dx_m()) == Approx(a.samples()[10]).epsilon(1e-12));  // passes through the grid
 }
