@@ -271,17 +271,18 @@ Estimate Estimator::estimate(const std::vector<PsdSummary>& ride, const std::opt
     golden([&](double vv) { return fit.eval(n, vv); }, best_v * 0.998, best_v * 1.002, 10, &val);
     return val;
   };
+  const double threshold = s.cruise_only ? opt_.interval_threshold : opt_.interval_threshold_whole_ride;
   auto bound = [&](double dir) {
     double inside = best_n, outside = best_n;
     for (double step = 2.0;; step *= 1.6) {
       outside = std::clamp(best_n + dir * step, 0.0, nmax);
-      if (profile(outside) - best > opt_.interval_threshold) break;
+      if (profile(outside) - best > threshold) break;
       inside = outside;
       if (outside <= 0.0 || outside >= nmax) return outside;
     }
     for (int i = 0; i < 7; ++i) {
       const double mid = 0.5 * (inside + outside);
-      (profile(mid) - best > opt_.interval_threshold ? outside : inside) = mid;
+      (profile(mid) - best > threshold ? outside : inside) = mid;
     }
     return 0.5 * (inside + outside);
   };

@@ -10,8 +10,8 @@
 // shape at speed V, a the track level (a nuisance, profiled out by Newton's method) and N0 the
 // sensor noise floor (known from the calibration: noise density in µg/√Hz). Speed V (20–110
 // km/h) is a second nuisance, found by a scan, then refined together with n.
-// The 95 % interval is the profile-likelihood interval in n with the χ² threshold doubled for
-// the correlation of neighbouring Hann bins and overlapping segments (≈ √2 on the width).
+// The 95 % interval is the profile-likelihood interval in n with the χ² threshold inflated (see
+// EstimatorOptions) for what the likelihood leaves out.
 //
 // Thread-safe (const); one estimate costs a few milliseconds (see bench/estimator_bench).
 // Errors: EstimateError for a summary the model cannot explain (no averages, band outside the
@@ -40,7 +40,13 @@ struct EstimatorOptions {
   double noise_ug_per_rthz = 150.0;   // sensor white-noise density (part of the model)
   double min_speed_kmh = 20.0;
   double max_speed_kmh = 110.0;
-  double interval_threshold = 2.0 * 1.920729;  // Δ(−ℓ) for 95 % (χ²₁/2 × 2.0 correlation factor)
+  // Δ(−ℓ) for the 95 % interval: χ²₁(0.95)/2 = 1.92, inflated for what the Whittle likelihood
+  // ignores (correlated neighbouring bins) and, for whole-ride spectra, for the approximate
+  // speed-profile model. The factors are (RMSE / Cramér–Rao bound)² as measured by
+  // bench/estimator_accuracy on simulated rides (≈ 1.0 for cruise spectra, 1.2–1.5 for
+  // whole-ride ones, rounded up); check coverage against counted rides before relying on them.
+  double interval_threshold = 1.2 * 1.920729;
+  double interval_threshold_whole_ride = 2.0 * 1.920729;
   // A spectrum of the whole ride (cruise_only false: the cruise was too short) is modelled as
   // the time average over traction and braking ramps of this acceleration; 0 disables that.
   double ramp_accel_mps2 = 1.0;
