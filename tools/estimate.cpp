@@ -16,7 +16,8 @@ int run_estimate(int argc, char** argv) {
   Flags f("paxsense estimate [--car-class F] [--calibration F] [--position-m X] [--noise-ug D] [FILE|-]",
           "Estimates the passengers of every ride in a CSV log: JSON {\"rides\":[{start_s, end_s, passengers,\n"
           "passengers_low, passengers_high (95 %), load_percent, occupancy_status, speed_kmh, n_avg}]}.\n"
-          "The estimate is made from the decoded wire-format summary, exactly as the server makes it.");
+          "The estimate is made from the decoded wire-format summary, exactly as the server makes it; each ride\n"
+          "after the first takes the previous ride's estimate as a broad prior (sd = half the rated capacity).");
   f.value("car-class", "NAME|FILE", "car class", kDefaultCarClass)
       .value("calibration", "FILE", "the car's calibration (from paxsense calibrate)")
       .value("position-m", "X", "sensor position from the body centre (m)", "0")
@@ -49,9 +50,12 @@ int run_estimate(int argc, char** argv) {
   const estimate::Estimator est(car, eo);
   nlohmann::json rides = nlohmann::json::array();
   std::string failure;
+  // Passengers change only at stops: the previous ride's estimate is a broad prior for the next.
+  std::optional<estimate::Prior> prior;
   for (const RideOutput& r : ride_summaries(samples, so.position_m, so.nperseg)) {
     try {
-      const auto e = est.estimate(r.summary);
+      const auto e = est.estimate(r.summary, prior);
+      prior = estimate::Prior{e.passengers, 0.5 * car.rated_capacity()};
       auto r1 = [](double v) { return std::round(v * 10) / 10; };
       rides.push_back({{"start_s", r.start_s}, {"end_s", r.end_s}, {"passengers", r1(e.passengers)}, {"passengers_low", r1(e.passengers_low)},
                        {"passengers_high", r1(e.passengers_high)}, {"load_percent", r1(e.load_percent)},

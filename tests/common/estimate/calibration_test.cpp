@@ -5,29 +5,13 @@
 #include <nlohmann/json.hpp>
 
 #include "common/estimate/estimator.hpp"
-#include "common/sim/line_simulator.hpp"
-#include "common/summary/codec.hpp"
-#include "common/summary/ride_summarizer.hpp"
+#include "support/simulated_ride.hpp"
 
 using namespace paxsense;
 
 namespace {
 PsdSummary ride(const CarClass& real, int n, double kmh, std::uint64_t seed) {
-  sim::Line line;
-  line.dwell_s = 15;
-  line.segments.push_back({1800, 4, seed, kmh, n});
-  sim::SimOptions o;
-  o.seed = seed * 3 + 1;
-  sim::LineSimulator s(real, line, o);
-  SummarizerOptions so;
-  so.epoch_ms = 1796000000000;
-  std::vector<PsdSummary> out;
-  RideSummarizer rs(so, [&](const RideOutput& r) { out.push_back(r.summary); });
-  ImuSample x;
-  while (s.next(&x)) rs.push(x);
-  rs.finish();
-  REQUIRE(out.size() == 1);
-  return decode_summary(encode_summary(out[0]));
+  return testing::simulated_ride_summary(real, {1800, 4, seed, kmh, n}, 0.0, seed * 3 + 1);
 }
 }  // namespace
 

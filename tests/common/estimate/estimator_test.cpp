@@ -3,33 +3,14 @@
 #include <catch2/catch.hpp>
 #include <cmath>
 
-#include "common/sim/line_simulator.hpp"
-#include "common/summary/codec.hpp"
-#include "common/summary/ride_summarizer.hpp"
+#include "support/simulated_ride.hpp"
 
 using namespace paxsense;
 using estimate::OccupancyStatus;
 
 namespace {
-// Simulates one ride and returns its final summary as the server would decode it.
 PsdSummary ride_summary(const CarClass& car, int passengers, double kmh, int track_class, double x_m, std::uint64_t seed) {
-  sim::Line line;
-  line.dwell_s = 15;
-  line.segments.push_back({1800, track_class, seed, kmh, passengers});
-  sim::SimOptions o;
-  o.sensor_x_m = x_m;
-  o.seed = seed + 100;
-  sim::LineSimulator s(car, line, o);
-  SummarizerOptions so;
-  so.position_m = x_m;
-  so.epoch_ms = 1796000000000;
-  std::vector<PsdSummary> out;
-  RideSummarizer rs(so, [&](const RideOutput& r) { out.push_back(r.summary); });
-  ImuSample x;
-  while (s.next(&x)) rs.push(x);
-  rs.finish();
-  REQUIRE(out.size() == 1);
-  return decode_summary(encode_summary(out[0]));
+  return testing::simulated_ride_summary(car, {1800, track_class, seed, kmh, passengers}, x_m, seed + 100);
 }
 }  // namespace
 

@@ -1,0 +1,18 @@
+#pragma once
+// Test support: one simulated ride of a car, through the agent's pipeline and the wire codec,
+// as the server would decode it. Shared by the estimator and calibration tests.
+
+#include <cstdint>
+
+#include "common/sim/line.hpp"
+#include "common/summary/summary.hpp"
+#include "common/vehicle/car_class.hpp"
+
+namespace paxsense::testing {
+
+// Simulates dwell, the ride `segment`, dwell, with the sensor at x_m; REQUIREs exactly one ride
+// and returns its decoded final summary.
+PsdSummary simulated_ride_summary(const CarClass& car, const sim::Segment& segment, double x_m, std::uint64_t seed,
+                                  double dwell_s = 15);
+
+}  // namespace paxsense::testing
