@@ -32,9 +32,10 @@ std::string SimulatorSource::describe() const {
 }
 
 std::int64_t SimulatorSource::utc_ms(double t) const {
-  // Real-time pacing maps simulated seconds to wall seconds by the time scale.
-  const double scale = src_.realtime ? src_.time_scale : 1.0;
-  return utc0_ms_ + static_cast<std::int64_t>(std::llround(t * 1000.0 / scale));
+  // Simulated seconds stay seconds: ride durations are physical data (the estimator models a
+  // whole ride's speed profile from its duration). With time_scale ≠ 1 the summaries' times
+  // therefore run ahead of (or behind) the wall clock.
+  return utc0_ms_ + static_cast<std::int64_t>(std::llround(t * 1000.0));
 }
 
 }  // namespace paxsense::agent

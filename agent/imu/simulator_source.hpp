@@ -1,7 +1,7 @@
 #pragma once
 // The simulator as a sample source: one car (its own seed) running a random line of
 // `rides` rides with boarding and alighting, paced in real time (× time_scale) or as fast as
-// possible.
+// possible. Summary times count simulated seconds from the source's start.
 
 #include <memory>
 
