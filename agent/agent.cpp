@@ -1,6 +1,7 @@
 #include "agent/agent.hpp"
 
 #include <chrono>
+#include <cstdio>
 #include <iostream>
 #include <random>
 #include <thread>
@@ -48,9 +49,11 @@ struct Agent::Impl {
       const std::uint32_t next_ride = o.summary.final ? o.summary.ride_seq + 1 : o.summary.ride_seq;
       spool->append(o.summary.seq, wire, o.summary.seq + 1, next_ride);
       ++made;
-      log(std::string(o.summary.final ? "ride" : "interim") + " summary seq " + std::to_string(o.summary.seq) + " ride " +
-          std::to_string(o.summary.ride_seq) + ": " + std::to_string(o.end_s - o.start_s) + " s, " +
-          std::to_string(o.summary.n_avg) + " averages, " + std::to_string(wire.size()) + " bytes");
+      char what[160];
+      std::snprintf(what, sizeof what, "%s summary seq %llu ride %u: %.1f s, %u averages%s, %zu bytes", o.summary.final ? "ride" : "interim",
+                    static_cast<unsigned long long>(o.summary.seq), o.summary.ride_seq, o.end_s - o.start_s, o.summary.n_avg,
+                    o.summary.cruise_only ? " (cruise)" : "", wire.size());
+      log(what);
       cv.notify_all();
     });
     try {

@@ -44,7 +44,7 @@ void set_band(PsdSummary* s, const std::vector<double>& full_psd, double f_lo_hz
 inline constexpr double kBandLowHz = 0.3;
 inline constexpr double kBandHighHz = 30.0;
 
-// Lowercase ids as stored; true when id is 1–32 chars of [A-Za-z0-9._-].
+// True when id is 1–32 chars of [A-Za-z0-9._-] (device, car, train and line ids; case matters).
 bool valid_id(const std::string& id);
 
 // JSON form for humans and the REST API: times as ISO 8601 plus ms, frequencies alongside.
