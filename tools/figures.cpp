@@ -85,9 +85,9 @@ int run_figures(int argc, char** argv) {
     save(p, "track_psd.svg");
   }
   const auto t = track::TrackSpectrum::fra(cls);
-  for (const auto& [x, name, title] : {std::tuple{0.0, "half_car_psd_centre.svg", "centre"},
+  for (const auto& [x, name, title] : {std::tuple{0.0, "half_car_psd_centre.svg", "at the centre"},
                                        std::tuple{steel.bogie_half_distance_m, "half_car_psd_bogie.svg", "above bogie 1"}}) {
-    Plot p{std::string("Half car: vertical acceleration PSD at the ") + title, "frequency (Hz)", "PSD ((m/s^2)^2 / Hz)", false, true, {}};
+    Plot p{std::string("Half car: vertical acceleration PSD, ") + title, "frequency (Hz)", "PSD ((m/s^2)^2 / Hz)", false, true, {}};
     for (int n : {0, 50, 100, 150, 200, 250}) {
       vehicle::HalfCarModel m(steel, n);
       Series s{std::to_string(n) + " passengers", {}, {}};

@@ -82,7 +82,8 @@ std::string Plot::svg() const {
   std::ostringstream o;
   o << "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"" << kW << "\" height=\"" << kH << "\" viewBox=\"0 0 " << kW << " " << kH
     << "\" font-family=\"sans-serif\" font-size=\"13\">\n<rect width=\"100%\" height=\"100%\" fill=\"white\"/>\n";
-  o << "<text x=\"" << (kL + (kW - kR)) / 2 << "\" y=\"28\" text-anchor=\"middle\" font-size=\"16\" font-weight=\"bold\">" << esc(title) << "</text>\n";
+  o << "<text x=\"" << kW / 2 << "\" y=\"28\" text-anchor=\"middle\" font-size=\"" << (title.size() > 70 ? 14 : 16)
+    << "\" font-weight=\"bold\">" << esc(title) << "</text>\n";
   const double x0 = kL, x1 = kW - kR, y0 = kH - kB, y1 = kT;
   o << "<rect x=\"" << x0 << "\" y=\"" << y1 << "\" width=\"" << x1 - x0 << "\" height=\"" << y0 - y1 << "\" fill=\"none\" stroke=\"#333\"/>\n";
   for (double t : ax.ticks()) {
@@ -100,12 +101,21 @@ std::string Plot::svg() const {
   for (std::size_t k = 0; k < series.size(); ++k) {
     const auto& s = series[k];
     const char* c = kColours[k % 8];
-    o << "<polyline fill=\"none\" stroke=\"" << c << "\" stroke-width=\"1.8\" points=\"";
+    // One polyline per run of drawable points: values off a log axis or below its floor break
+    // the line instead of being drawn flat along the floor.
+    bool open = false;
     for (std::size_t i = 0; i < s.x.size(); ++i) {
-      if ((log_x && s.x[i] <= 0) || (log_y && s.y[i] <= 0) || !std::isfinite(s.y[i])) continue;
-      o << ax.map(s.x[i], x0, x1) << "," << ay.map(std::clamp(s.y[i], ylo, yhi), y0, y1) << " ";
+      const bool drawable = !((log_x && s.x[i] <= 0) || (log_y && s.y[i] <= 0) || !std::isfinite(s.y[i]) || (log_y && s.y[i] < ylo));
+      if (!drawable) {
+        if (open) o << "\"/>\n";
+        open = false;
+        continue;
+      }
+      if (!open) o << "<polyline fill=\"none\" stroke=\"" << c << "\" stroke-width=\"1.8\" points=\"";
+      open = true;
+      o << ax.map(s.x[i], x0, x1) << "," << ay.map(std::min(s.y[i], yhi), y0, y1) << " ";
     }
-    o << "\"/>\n";
+    if (open) o << "\"/>\n";
     const double ly = y1 + 10 + 20 * static_cast<double>(k);
     o << "<line x1=\"" << x1 + 15 << "\" y1=\"" << ly << "\" x2=\"" << x1 + 40 << "\" y2=\"" << ly << "\" stroke=\"" << c
       << "\" stroke-width=\"2.5\"/><text x=\"" << x1 + 46 << "\" y=\"" << ly + 4 << "\">" << esc(s.name) << "</text>\n";

@@ -17,7 +17,7 @@ struct Plot {
   bool log_x = false, log_y = false;
   std::vector<Series> series;
   // Renders to SVG text (800 × 500). Non-positive values are skipped on log axes; a log y axis
-  // spans at most 8 decades below the largest value (lower values are drawn at the floor).
+  // spans at most 8 decades below the largest value, and lower values break the line.
   std::string svg() const;
   // Writes svg() to path; throws std::runtime_error on failure.
   void save(const std::string& path) const;
