@@ -6,16 +6,14 @@
 #include "common/summary/summary.hpp"
 #include "common/util/time.hpp"
 #include "server/api/api.hpp"
+#include "server/api/views.hpp"
 
 namespace paxsense::server {
 
 using nlohmann::json;
 
 namespace {
-json opt(const std::optional<std::int64_t>& v, bool time) {
-  if (!v) return nullptr;
-  return time ? json(format_iso8601_ms(*v)) : json(*v);
-}
+json opt_int(const std::optional<std::int64_t>& v) { return v ? json(*v) : json(nullptr); }
 json line_view(const Store::LineRow& l) {
   return {{"line_id", l.line_id}, {"name", l.name}, {"trains", l.trains}, {"updated", format_iso8601_ms(l.updated_ms)}};
 }
@@ -51,9 +49,9 @@ void add_fleet_routes(Router& r, ApiContext& ctx) {
     json arr = json::array();
     for (const auto& d : ctx.store.devices())
       arr.push_back({{"device_id", d.device_id}, {"car_id", d.car_id}, {"created", format_iso8601_ms(d.created_ms)},
-                     {"revoked", opt(d.revoked_ms, true)}, {"last_seen", opt(d.last_seen_ms, true)},
-                     {"agent_version", d.agent_version ? json(*d.agent_version) : json(nullptr)}, {"spool_depth", opt(d.spool_depth, false)},
-                     {"drops", opt(d.drops, false)}});
+                     {"revoked", opt_time(d.revoked_ms)}, {"last_seen", opt_time(d.last_seen_ms)},
+                     {"agent_version", d.agent_version ? json(*d.agent_version) : json(nullptr)}, {"spool_depth", opt_int(d.spool_depth)},
+                     {"drops", opt_int(d.drops)}});
     return json_response(200, {{"devices", arr}});
   });
 

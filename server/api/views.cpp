@@ -8,9 +8,7 @@ namespace paxsense::server {
 
 using nlohmann::json;
 
-namespace {
 json opt_time(const std::optional<std::int64_t>& ms) { return ms ? json(format_iso8601_ms(*ms)) : json(nullptr); }
-}  // namespace
 
 json car_view(ApiContext& ctx, const CarRow& c, bool full) {
   json j{{"car_id", c.car_id},

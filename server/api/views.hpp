@@ -11,5 +11,7 @@ namespace paxsense::server {
 // Until the estimator runs on ingest, "estimate" is null with "estimate_status" saying so.
 nlohmann::json car_view(ApiContext& ctx, const CarRow& car, bool full);
 nlohmann::json estimate_view(const EstimateRow& e);
+// An optional UTC ms time as ISO 8601, or null.
+nlohmann::json opt_time(const std::optional<std::int64_t>& ms);
 
 }  // namespace paxsense::server

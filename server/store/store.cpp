@@ -205,12 +205,8 @@ void Store::touch_device(const std::string& device_id, std::int64_t now, const D
 }
 
 std::string Store::create_api_key(Role role, const std::string& label) {
-  const std::string key = "pxk_" + crypto::random_token(32);
-  std::lock_guard l(write_mu_);
-  db::Statement s(*writer_, "INSERT INTO api_keys(key_id, key_sha256, role, label, created_ms) VALUES (?,?,?,?,?)");
-  s.bind(1, "key-" + crypto::random_token(9)).bind(2, crypto::sha256_hex(key)).bind(3, role == Role::kAdmin ? "admin" : "viewer");
-  s.bind(4, label).bind(5, now_ms()).run();
-  return key;
+  std::string id;
+  return create_api_key_with_id(role, label, &id);
 }
 
 std::optional<ApiKeyRow> Store::api_key(const std::string& key) {

@@ -6,6 +6,7 @@
 
 #include "common/summary/codec.hpp"
 #include "server/store/store.hpp"
+#include "support/flat_summary.hpp"
 #include "integration/server_fixture.hpp"
 #include "test_paths.hpp"
 
@@ -15,20 +16,7 @@ using nlohmann::json;
 
 namespace {
 std::string wire_of(const std::string& dev, const std::string& car, std::uint64_t seq) {
-  PsdSummary s;
-  s.device_id = dev;
-  s.car_id = car;
-  s.seq = seq;
-  s.ride_seq = 1;
-  s.ride_start_ms = 1796000000000;
-  s.ride_end_ms = 1796000060000;
-  s.fs_hz = 100;
-  s.nperseg = 1024;
-  s.n_avg = 10;
-  s.first_bin = 4;
-  s.psd.assign(304, 2e-4);
-  const auto w = encode_summary(s);
-  return std::string(w.begin(), w.end());
+  return testing::flat_summary_wire(dev, car, seq, 2e-4);
 }
 std::string code(const net::HttpResponse& r) { return json::parse(r.body)["error"]["code"]; }
 }  // namespace

@@ -8,6 +8,7 @@
 
 #include "common/summary/codec.hpp"
 #include "integration/server_fixture.hpp"
+#include "support/flat_summary.hpp"
 #include "test_paths.hpp"
 
 using namespace paxsense;
@@ -17,22 +18,7 @@ using nlohmann::json;
 namespace {
 std::string batch(const std::string& dev, const std::string& car, std::uint64_t first, int n) {
   std::string out;
-  for (int i = 0; i < n; ++i) {
-    PsdSummary s;
-    s.device_id = dev;
-    s.car_id = car;
-    s.seq = first + static_cast<std::uint64_t>(i);
-    s.ride_seq = static_cast<std::uint32_t>(s.seq);
-    s.ride_start_ms = 1796000000000 + static_cast<std::int64_t>(s.seq) * 100000;
-    s.ride_end_ms = s.ride_start_ms + 60000;
-    s.fs_hz = 100;
-    s.nperseg = 1024;
-    s.n_avg = 10;
-    s.first_bin = 4;
-    s.psd.assign(304, 1e-4 * (1 + 0.1 * static_cast<double>(i)));
-    const auto w = encode_summary(s);
-    out.append(w.begin(), w.end());
-  }
+  for (int i = 0; i < n; ++i) out += testing::flat_summary_wire(dev, car, first + static_cast<std::uint64_t>(i));
   return out;
 }
 }  // namespace

@@ -5,25 +5,14 @@
 
 #include "common/summary/codec.hpp"
 #include "server/store/migrations.hpp"
+#include "support/flat_summary.hpp"
 
 using namespace paxsense;
 using namespace paxsense::server;
 
 namespace {
 PsdSummary summary(const std::string& dev, const std::string& car, std::uint64_t seq) {
-  PsdSummary s;
-  s.device_id = dev;
-  s.car_id = car;
-  s.seq = seq;
-  s.ride_seq = 1;
-  s.ride_start_ms = 1796000000000 + static_cast<std::int64_t>(seq) * 1000;
-  s.ride_end_ms = s.ride_start_ms + 60000;
-  s.fs_hz = 100;
-  s.nperseg = 1024;
-  s.n_avg = 10;
-  s.first_bin = 4;
-  s.psd.assign(304, 1e-4);
-  return s;
+  return testing::flat_summary(dev, car, seq);
 }
 }  // namespace
 
