@@ -44,6 +44,7 @@ target_link_libraries(paxsense_common
 add_library(paxsense_net STATIC
   net/boost_src.cpp
   net/http_client.cpp
+  net/ws_client.cpp
   net/tls.cpp
   net/crypto.cpp
 )

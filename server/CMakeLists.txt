@@ -20,6 +20,11 @@ add_library(paxsense_server STATIC
   api/fleet.cpp
   api/ops.cpp
   api/static_files.cpp
+  api/feed.cpp
+  feed/outbox.cpp
+  feed/selection.cpp
+  feed/messages.cpp
+  feed/feed_hub.cpp
   metrics.cpp
   estimation.cpp
   rate_limiter.cpp

@@ -10,12 +10,14 @@
 #include "common/util/flags.hpp"
 #include "common/util/time.hpp"
 #include "server/api/api.hpp"
+#include "server/feed/feed_hub.hpp"
 #include "server/http/http_server.hpp"
 #include "server/http/router.hpp"
 #include "server/metrics.hpp"
 #include "server/rate_limiter.hpp"
 #include "server/store/store.hpp"
 
+#include <algorithm>
 #include <condition_variable>
 #include <functional>
 #include <thread>
@@ -37,7 +39,9 @@ std::unique_ptr<ServerConfig> parse_server_flags(int argc, char** argv) {
       .toggle("insecure-http", "serve plain HTTP instead of HTTPS (testing only)")
       .value("admin-key-file", "FILE", "admin API key file: read it, or create it with a new key (mode 0600)", d.admin_key_file)
       .value("web-root", "DIR", "directory of the web pages served at / (default: ./web when present)")
-      .toggle("public-read", "allow reading cars and trains without a key (public signage)")
+      .toggle("public-read", "allow reading cars, trains, the feed and GTFS-realtime without a key")
+      .toggle("public-feed", "public signage mode: the websocket feed and GTFS-realtime without a key (REST stays keyed)")
+      .value("feed-heartbeat", "S", "seconds between feed heartbeats (displays call a feed stale without them)", "10")
       .value("threads", "N", "I/O threads (default: number of cores)")
       .value("rate-limit-per-address", "R", "requests per second per client address, burst 2R; 0 = off", "1000")
       .value("rate-limit-per-token", "R", "requests per second per API key or device token, burst 2R; 0 = off", "50")
@@ -60,6 +64,9 @@ std::unique_ptr<ServerConfig> parse_server_flags(int argc, char** argv) {
   c->admin_key_file = f.get("admin-key-file");
   c->web_root = f.get("web-root");
   c->public_read = f.has("public-read");
+  c->public_feed = f.has("public-feed") || c->public_read;
+  c->feed_heartbeat_s = f.number("feed-heartbeat", 10);
+  if (c->feed_heartbeat_s < 0.1 || c->feed_heartbeat_s > 3600) throw FlagError("--feed-heartbeat must be 0.1-3600 seconds");
   c->threads = static_cast<int>(f.integer("threads", 0));
   if (c->threads < 0 || c->threads > 256) throw FlagError("--threads must be 0-256");
   c->rate_per_address = f.number("rate-limit-per-address", 1000);
@@ -147,6 +154,9 @@ struct ServerApp::Impl {
   Router router;
   std::unique_ptr<EstimationService> estimation;
   std::unique_ptr<ApiContext> ctx;
+  std::unique_ptr<FeedHub> feed;
+  std::thread feed_ticker;
+  double tick_s = 1;
   std::unique_ptr<HttpServer> http;
 };
 
@@ -177,11 +187,18 @@ ServerApp::ServerApp(const ServerConfig& cfg) : impl_(std::make_unique<Impl>()) 
 
   ApiOptions api;
   api.public_read = cfg.public_read;
+  api.public_feed = cfg.public_feed;
   api.web_root = cfg.web_root;
   if (api.web_root.empty() && fs::is_directory("web")) api.web_root = "web";
   if (!api.web_root.empty() && !fs::is_directory(api.web_root)) throw std::runtime_error("--web-root '" + api.web_root + "' is not a directory");
   impl_->estimation = std::make_unique<EstimationService>(*impl_->store, impl_->metrics);
   impl_->ctx = std::make_unique<ApiContext>(ApiContext{*impl_->store, impl_->metrics, api, *impl_->estimation});
+  FeedOptions fo;
+  fo.public_feed = cfg.public_feed;
+  fo.heartbeat_s = cfg.feed_heartbeat_s;
+  impl_->feed = std::make_unique<FeedHub>(*impl_->ctx, fo);
+  impl_->ctx->feed = impl_->feed.get();
+  impl_->tick_s = std::clamp(cfg.feed_heartbeat_s / 2, 0.05, 1.0);
   add_all_routes(impl_->router, *impl_->ctx);
 
   impl_->per_address = std::make_unique<RateLimiter>(cfg.rate_per_address, 2 * cfg.rate_per_address);
@@ -210,6 +227,13 @@ ServerApp::ServerApp(const ServerConfig& cfg) : impl_(std::make_unique<Impl>()) 
         std::cerr << "ts=" << format_iso8601_ms(utc_now_ms()) << " remote=" << req.remote_address << " method=" << req.method
                   << " path=" << req.path << " route=" << req.route << " status=" << res.status << " bytes=" << res.body.size()
                   << " us=" << static_cast<long>(secs * 1e6) << "\n";
+      },
+      [m, limited](Request& req) {
+        UpgradeDecision d;
+        if (auto r = limited(req)) return d.refuse = *r, d;
+        if (req.path != "/api/v1/feed") return d.refuse = error_response(404, "not_found", "no websocket at " + req.path), d;
+        req.route = "/api/v1/feed";
+        return m->feed->upgrade(req);
       });
   std::cerr << "paxsense-server: listening on " << (h.tls ? "https" : "http") << "://" << h.address << ":" << port()
             << " (database " << cfg.db_path << ", schema v" << impl_->store->schema_version() << ")\n";
@@ -222,6 +246,7 @@ ServerApp::~ServerApp() {
   }
   impl_->stop_cv.notify_all();
   if (impl_->retention.joinable()) impl_->retention.join();
+  if (impl_->feed_ticker.joinable()) impl_->feed_ticker.join();
 }
 unsigned short ServerApp::port() const { return impl_->http->port(); }
 void ServerApp::run() {
@@ -241,7 +266,22 @@ void ServerApp::run() {
       l.lock();
     } while (!m->stop_cv.wait_for(l, std::chrono::minutes(10), [m] { return m->stopping; }));
   });
+  // Feed heartbeats and slow-client checks, once a second (or at half the heartbeat period).
+  impl_->feed_ticker = std::thread([m] {
+    std::unique_lock l(m->stop_mu);
+    const auto every = std::chrono::milliseconds(static_cast<long>(m->tick_s * 1000));
+    while (!m->stop_cv.wait_for(l, every, [m] { return m->stopping; })) {
+      l.unlock();
+      m->feed->tick();
+      l.lock();
+    }
+  });
   impl_->http->run();
+  {
+    std::lock_guard l(m->stop_mu);
+    m->stopping = true;
+  }
+  m->stop_cv.notify_all();
 }
 void ServerApp::stop() { impl_->http->stop(); }
 

@@ -16,6 +16,8 @@ struct ServerConfig {
   std::string admin_key_file = "var/admin.key";
   std::string web_root;            // empty: ./web if it exists
   bool public_read = false;
+  bool public_feed = false;        // websocket feed and GTFS-realtime without a key
+  double feed_heartbeat_s = 10;
   int threads = 0;
   double rate_per_address = 1000;  // requests/s per client address (burst 2×); 0 = off
   double rate_per_token = 50;      // requests/s per credential (burst 2×); 0 = off

@@ -26,7 +26,8 @@ paxsense_test(common_tests
   LIBS paxsense_common)
 
 paxsense_test(server_tests
-  SOURCES server/store_test.cpp server/router_test.cpp server/openapi_test.cpp support/flat_summary.cpp
+  SOURCES server/store_test.cpp server/router_test.cpp server/openapi_test.cpp server/feed/outbox_test.cpp
+          server/feed/feed_hub_test.cpp support/flat_summary.cpp
   LIBS paxsense_server)
 
 paxsense_test(agent_tests
@@ -36,7 +37,7 @@ paxsense_test(agent_tests
 # Tests that run the real executables.
 paxsense_test(integration_tests
   SOURCES integration/process.cpp integration/server_fixture.cpp integration/walking_skeleton_test.cpp integration/api_test.cpp
-          integration/calibration_api_test.cpp integration/durability_test.cpp tools/cli_test.cpp support/flat_summary.cpp
+          integration/calibration_api_test.cpp integration/durability_test.cpp integration/feed_test.cpp tools/cli_test.cpp support/flat_summary.cpp
   LIBS paxsense_server)
 add_dependencies(integration_tests paxsense-server paxsense-agent paxsense)
 

@@ -12,6 +12,7 @@ void add_all_routes(Router& r, ApiContext& ctx) {
   add_train_routes(r, ctx);
   add_summary_routes(r, ctx);
   add_fleet_routes(r, ctx);
+  add_feed_routes(r, ctx);
   add_static_routes(r, ctx);
 }
 
@@ -20,6 +21,14 @@ std::optional<Response> require_reader(ApiContext& ctx, const Request& req) {
   if (p.kind == Principal::Kind::kAdmin || p.kind == Principal::Kind::kViewer) return std::nullopt;
   if (p.kind == Principal::Kind::kDevice) return forbidden("device tokens may only upload summaries");
   if (ctx.options.public_read && !p.presented) return std::nullopt;
+  return unauthorized();
+}
+
+std::optional<Response> require_feed_reader(ApiContext& ctx, const Request& req) {
+  const Principal p = authenticate(ctx.store, req);
+  if (p.kind == Principal::Kind::kAdmin || p.kind == Principal::Kind::kViewer) return std::nullopt;
+  if (p.kind == Principal::Kind::kDevice) return forbidden("device tokens may only upload summaries");
+  if ((ctx.options.public_read || ctx.options.public_feed) && !p.presented) return std::nullopt;
   return unauthorized();
 }
 

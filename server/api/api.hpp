@@ -11,8 +11,11 @@
 
 namespace paxsense::server {
 
+class FeedHub;
+
 struct ApiOptions {
   bool public_read = false;  // GET endpoints (cars, trains) without a key, for public signage
+  bool public_feed = false;  // the websocket feed and GTFS-realtime without a key (implied by public_read)
   std::string web_root;      // directory served at /; empty: no web pages
 };
 
@@ -21,6 +24,7 @@ struct ApiContext {
   Metrics& metrics;
   ApiOptions options;
   EstimationService& estimation;
+  FeedHub* feed = nullptr;  // live feed to notify of changes; null when none runs
 };
 
 void add_car_routes(Router& r, ApiContext& ctx);
@@ -29,6 +33,7 @@ void add_summary_routes(Router& r, ApiContext& ctx);
 void add_ops_routes(Router& r, ApiContext& ctx);
 void add_static_routes(Router& r, ApiContext& ctx);
 void add_fleet_routes(Router& r, ApiContext& ctx);
+void add_feed_routes(Router& r, ApiContext& ctx);
 
 // All of the above.
 void add_all_routes(Router& r, ApiContext& ctx);
@@ -37,6 +42,8 @@ void add_all_routes(Router& r, ApiContext& ctx);
 // nullopt when the caller may read; otherwise the refusal to return.
 std::optional<Response> require_reader(ApiContext& ctx, const Request& req);
 std::optional<Response> require_admin(ApiContext& ctx, const Request& req);
+// Like require_reader, but public_feed also lets a caller without a key in.
+std::optional<Response> require_feed_reader(ApiContext& ctx, const Request& req);
 // Parses a JSON object body; sets *err to a 400/415 response on failure.
 bool parse_json_body(const Request& req, nlohmann::json* out, Response* err);
 

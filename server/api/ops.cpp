@@ -2,6 +2,7 @@
 #include <nlohmann/json.hpp>
 
 #include "server/api/api.hpp"
+#include "server/feed/feed_hub.hpp"
 
 namespace paxsense::server {
 
@@ -18,7 +19,23 @@ void add_ops_routes(Router& r, ApiContext& ctx) {
   r.add("GET", "/metrics", [&ctx](Request&) {
     Response res;
     res.content_type = "text/plain; version=0.0.4; charset=utf-8";
-    res.body = ctx.metrics.render({{"paxsense_summaries_stored", static_cast<double>(ctx.store.summary_count())}});
+    std::map<std::string, double> gauges{{"paxsense_summaries_stored", static_cast<double>(ctx.store.summary_count())}};
+    if (ctx.feed) {
+      const auto s = ctx.feed->stats();
+      gauges["paxsense_websocket_clients"] = static_cast<double>(s.clients);
+    }
+    res.body = ctx.metrics.render(gauges);
+    if (ctx.feed) {
+      const auto s = ctx.feed->stats();
+      res.body += "# HELP paxsense_feed_messages_total Feed messages handed to websocket connections.\n"
+                  "# TYPE paxsense_feed_messages_total counter\npaxsense_feed_messages_total " + std::to_string(s.messages) +
+                  "\n# HELP paxsense_feed_coalesced_total Feed updates replaced by a newer one before a slow client took them.\n"
+                  "# TYPE paxsense_feed_coalesced_total counter\npaxsense_feed_coalesced_total " + std::to_string(s.coalesced) +
+                  "\n# HELP paxsense_feed_slow_disconnects_total Feed clients disconnected for staying behind.\n"
+                  "# TYPE paxsense_feed_slow_disconnects_total counter\npaxsense_feed_slow_disconnects_total " + std::to_string(s.slow_disconnects) +
+                  "\n# HELP paxsense_feed_connects_total Websocket feed connections accepted.\n"
+                  "# TYPE paxsense_feed_connects_total counter\npaxsense_feed_connects_total " + std::to_string(s.connects) + "\n";
+    }
     return res;
   });
 }

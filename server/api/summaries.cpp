@@ -7,6 +7,7 @@
 #include "common/util/time.hpp"
 #include "server/api/api.hpp"
 #include "server/auth/auth.hpp"
+#include "server/feed/feed_hub.hpp"
 
 namespace paxsense::server {
 
@@ -69,10 +70,12 @@ void add_summary_routes(Router& r, ApiContext& ctx) {
     ctx.metrics.add_ingested(stored, dup, 0);
     // Estimation on ingest, after the summaries are committed (the acknowledgement never
     // depends on the estimator).
+    bool published = false;
     if (stored > 0)
       if (auto car = ctx.store.car(p.car_id))
         for (std::size_t i = 0; i < batch.size(); ++i)
-          if (results[i] == IngestResult::kStored) ctx.estimation.on_summary(batch[i], *car);
+          if (results[i] == IngestResult::kStored && ctx.estimation.on_summary(batch[i], *car) && ctx.feed) published = true;
+    if (published) ctx.feed->publish_car(p.car_id);
     return json_response(200, {{"stored", stored}, {"duplicates", dup}, {"results", res}});
   }, kMaxBatch * kMaxSummaryBytes);
 }

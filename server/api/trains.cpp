@@ -5,6 +5,7 @@
 #include "common/util/time.hpp"
 #include "server/api/api.hpp"
 #include "server/api/views.hpp"
+#include "server/feed/feed_hub.hpp"
 
 namespace paxsense::server {
 
@@ -41,6 +42,7 @@ void add_train_routes(Router& r, ApiContext& ctx) {
     } catch (const Conflict& e) {
       return error_response(409, "conflict", e.what());
     }
+    if (ctx.feed) ctx.feed->publish_train(id);
     return json_response(200, train_view(ctx, *ctx.store.train(id)));
   }, 8 * 1024);
 
@@ -51,6 +53,7 @@ void add_train_routes(Router& r, ApiContext& ctx) {
     } catch (const NotFound& e) {
       return error_response(404, "not_found", e.what());
     }
+    if (ctx.feed) ctx.feed->publish_train(req.params["train_id"]);
     return json_response(200, {{"train_id", req.params["train_id"]}, {"deleted", true}});
   });
 

@@ -1,5 +1,8 @@
 #include "server/http/http_server.hpp"
 
+#include "server/http/detail/server_state.hpp"
+#include "server/http/detail/websocket_session.hpp"
+
 #include <boost/asio/dispatch.hpp>
 #include <boost/asio/io_context.hpp>
 #include <boost/asio/ip/tcp.hpp>
@@ -28,41 +31,8 @@ namespace http = beast::http;
 namespace ssl = asio::ssl;
 using tcp = asio::ip::tcp;
 
-namespace {
-std::chrono::milliseconds ms(double s) { return std::chrono::milliseconds(static_cast<long>(s * 1000)); }
-
-class SessionBase {
- public:
-  virtual ~SessionBase() = default;
-  virtual void close_if_idle() = 0;
-};
-}  // namespace
-
-struct HttpServer::Impl : std::enable_shared_from_this<HttpServer::Impl> {
-  HttpServerOptions opt;
-  RequestHandler handler;
-  BodyLimitFn body_limit;
-  AccessLogFn access_log;
-  asio::io_context ioc;
-  ssl::context ctx{ssl::context::tls_server};
-  tcp::acceptor acceptor{ioc};
-  std::atomic<bool> stopping{false};
-  std::mutex mu;
-  std::set<SessionBase*> sessions;
-  std::optional<asio::steady_timer> grace_timer;
-
-  void add(SessionBase* s) {
-    std::lock_guard l(mu);
-    sessions.insert(s);
-  }
-  void remove(SessionBase* s) {
-    std::lock_guard l(mu);
-    sessions.erase(s);
-    if (stopping && sessions.empty()) asio::post(ioc, [self = shared_from_this()] { self->ioc.stop(); });
-  }
-  void accept();
-  void begin_stop();
-};
+using detail::ms;
+using detail::SessionBase;
 
 namespace {
 
@@ -166,6 +136,7 @@ class Session : public SessionBase, public std::enable_shared_from_this<Session<
 
   void handle() {
     auto msg = parser_->release();
+    const bool upgrade = srv_->upgrade && beast::websocket::is_upgrade(msg);
     Request req;
     req.method = std::string(msg.method_string());
     req.target = std::string(msg.target());
@@ -177,8 +148,23 @@ class Session : public SessionBase, public std::enable_shared_from_this<Session<
     }
     req.body = std::move(msg.body());
     req.remote_address = remote_;
+    if (upgrade) return handle_upgrade(std::move(req), std::move(msg));
     Response res = srv_->handler(req);
     write(std::move(req), std::move(res), msg.keep_alive() && !srv_->stopping);
+  }
+
+  // A websocket upgrade: refused with a response, or the stream moves to a websocket session.
+  void handle_upgrade(Request req, http::request<http::string_body> msg) {
+    UpgradeDecision d = srv_->upgrade(req);
+    if (d.refuse || !d.accept) return write(std::move(req), d.refuse ? *d.refuse : error_response(400, "bad_request", "upgrade refused"), false);
+    if (srv_->stopping) return write(std::move(req), error_response(503, "shutting_down", "server is shutting down"), false);
+    if (srv_->access_log) {
+      Response r;
+      r.status = 101;
+      srv_->access_log(req, r, std::chrono::duration<double>(std::chrono::steady_clock::now() - started_).count());
+    }
+    closed_ = true;  // the stream is no longer this session's
+    std::make_shared<detail::WebSocketSession<Stream>>(srv_, std::move(stream_), remote_)->start(std::move(msg), std::move(d.accept));
   }
 
   void reply_and_close(int status, const std::string& code, const std::string& message) {
@@ -275,9 +261,11 @@ void HttpServer::Impl::begin_stop() {
   grace_timer->async_wait([self = shared_from_this()](beast::error_code) { self->ioc.stop(); });
 }
 
-HttpServer::HttpServer(const HttpServerOptions& opt, RequestHandler handler, BodyLimitFn body_limit, AccessLogFn log)
+HttpServer::HttpServer(const HttpServerOptions& opt, RequestHandler handler, BodyLimitFn body_limit, AccessLogFn log,
+                       UpgradeHandler upgrade)
     : impl_(std::make_shared<Impl>()) {
   Impl& m = *impl_;
+  m.upgrade = std::move(upgrade);
   m.opt = opt;
   m.handler = std::move(handler);
   m.body_limit = std::move(body_limit);

@@ -11,11 +11,17 @@
 //   handler must be thread-safe.
 // - Graceful stop: stop() closes the listening socket, lets requests in flight finish and be
 //   written, closes idle keep-alive connections, and run() returns (at most after grace_s).
+// - Websockets: a GET with "Upgrade: websocket" goes to the upgrade handler instead (when one is
+//   set), which refuses with a Response or accepts with callbacks (see WebSocketPeer). The
+//   server pings an idle websocket every ws_idle_timeout_s / 2 and closes it when nothing (not
+//   even a pong) arrived for ws_idle_timeout_s; stop() closes websockets with 1001 (going away).
 // Construction binds the socket: a port in use or a bad certificate throws std::runtime_error
 // with a one-line reason. Boost.Beast is confined to http_server.cpp.
 
 #include <cstddef>
+#include <cstdint>
 #include <functional>
+#include <optional>
 #include <memory>
 #include <string>
 
@@ -36,7 +42,34 @@ struct HttpServerOptions {
   std::size_t header_limit = 8 * 1024;
   double grace_s = 5.0;
   std::string server_name = "paxsense";
+  double ws_idle_timeout_s = 30.0;
+  std::size_t ws_message_limit = 16 * 1024;  // largest message a client may send
 };
+
+// One accepted websocket as the application sees it. Thread-safe, never blocks: send() queues a
+// text message (written in order, one at a time); close() sends a close frame and ends it.
+class WebSocketPeer {
+ public:
+  virtual ~WebSocketPeer() = default;
+  virtual void send(std::shared_ptr<const std::string> text) = 0;
+  virtual void close(std::uint16_t code, const std::string& reason) = 0;
+  virtual const std::string& remote_address() const = 0;
+};
+
+// Callbacks of one websocket; they run one at a time for a connection and must not block.
+struct WebSocketHandlers {
+  std::function<void(const std::string& text)> on_message;
+  std::function<void(std::size_t still_queued)> on_sent;  // after each message written
+  std::function<void()> on_closed;                          // once, when the connection has ended
+};
+
+// The answer to an upgrade request: `refuse` set → that response is written and the connection
+// closed; otherwise `accept` is called once the websocket handshake completed.
+struct UpgradeDecision {
+  std::optional<Response> refuse;
+  std::function<WebSocketHandlers(std::shared_ptr<WebSocketPeer>)> accept;
+};
+using UpgradeHandler = std::function<UpgradeDecision(Request&)>;
 
 using RequestHandler = std::function<Response(Request&)>;
 // Body limit in bytes for a method and decoded path.
@@ -46,7 +79,8 @@ using AccessLogFn = std::function<void(const Request&, const Response&, double s
 
 class HttpServer {
  public:
-  HttpServer(const HttpServerOptions& opt, RequestHandler handler, BodyLimitFn body_limit, AccessLogFn log = {});
+  HttpServer(const HttpServerOptions& opt, RequestHandler handler, BodyLimitFn body_limit, AccessLogFn log = {},
+             UpgradeHandler upgrade = {});
   ~HttpServer();
   HttpServer(const HttpServer&) = delete;
   HttpServer& operator=(const HttpServer&) = delete;

@@ -276,7 +276,7 @@ std::vector<TrainRow> Store::trains() {
   auto lease = read();
   std::vector<std::string> ids;
   {
-    db::Statement s(*lease, "SELECT train_id FROM trains ORDER BY train_id");
+    db::Statement s(*lease, "SELECT train_id FROM trains ORDER BY rowid");
     while (s.step()) ids.push_back(s.text(0));
   }
   std::vector<TrainRow> out;
@@ -493,7 +493,7 @@ std::optional<Store::LineRow> load_line(db::Database& d, const std::string& id) 
   s.bind(1, id);
   if (!s.step()) return std::nullopt;
   Store::LineRow r{id, s.text(0), {}, s.int64(1)};
-  db::Statement t(d, "SELECT train_id FROM line_trains WHERE line_id = ? ORDER BY train_id");
+  db::Statement t(d, "SELECT train_id FROM line_trains WHERE line_id = ? ORDER BY rowid");
   t.bind(1, id);
   while (t.step()) r.trains.push_back(t.text(0));
   return r;

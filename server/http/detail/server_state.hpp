@@ -1,0 +1,59 @@
+#pragma once
+// Internal to the HTTP front end (included only by http_server.cpp): the state every
+// connection shares, and the set of live connections that stop() closes.
+
+#include <boost/asio/io_context.hpp>
+#include <boost/asio/ip/tcp.hpp>
+#include <boost/asio/post.hpp>
+#include <boost/asio/ssl.hpp>
+#include <boost/asio/steady_timer.hpp>
+#include <atomic>
+#include <chrono>
+#include <mutex>
+#include <optional>
+#include <set>
+
+#include "server/http/http_server.hpp"
+
+namespace paxsense::server {
+
+namespace detail {
+inline std::chrono::milliseconds ms(double s) { return std::chrono::milliseconds(static_cast<long>(s * 1000)); }
+
+// A live connection. close_if_idle(): an HTTP connection between requests closes; a websocket
+// closes with 1001 (going away). Called from any thread; implementations post to their strand.
+class SessionBase {
+ public:
+  virtual ~SessionBase() = default;
+  virtual void close_if_idle() = 0;
+};
+}  // namespace detail
+
+struct HttpServer::Impl : std::enable_shared_from_this<HttpServer::Impl> {
+  HttpServerOptions opt;
+  RequestHandler handler;
+  BodyLimitFn body_limit;
+  AccessLogFn access_log;
+  UpgradeHandler upgrade;
+  boost::asio::io_context ioc;
+  boost::asio::ssl::context ctx{boost::asio::ssl::context::tls_server};
+  boost::asio::ip::tcp::acceptor acceptor{ioc};
+  std::atomic<bool> stopping{false};
+  std::mutex mu;
+  std::set<detail::SessionBase*> sessions;
+  std::optional<boost::asio::steady_timer> grace_timer;
+
+  void add(detail::SessionBase* s) {
+    std::lock_guard l(mu);
+    sessions.insert(s);
+  }
+  void remove(detail::SessionBase* s) {
+    std::lock_guard l(mu);
+    sessions.erase(s);
+    if (stopping && sessions.empty()) boost::asio::post(ioc, [self = shared_from_this()] { self->ioc.stop(); });
+  }
+  void accept();
+  void begin_stop();
+};
+
+}  // namespace paxsense::server
