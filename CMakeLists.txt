@@ -36,6 +36,16 @@ add_subdirectory(common)
 add_subdirectory(server)
 add_subdirectory(agent)
 add_subdirectory(tools)
+
+# The web pages with their bundled chart library, ready to serve: build/web.
+file(GLOB PAXSENSE_WEB_FILES CONFIGURE_DEPENDS ${PAXSENSE_ROOT}/web/*.html ${PAXSENSE_ROOT}/web/*.js ${PAXSENSE_ROOT}/web/*.css
+     ${PAXSENSE_ROOT}/web/*.svg)
+add_custom_command(OUTPUT ${CMAKE_BINARY_DIR}/web/.bundled
+  COMMAND ${CMAKE_COMMAND} -DSRC=${PAXSENSE_ROOT}/web -DOUT=${CMAKE_BINARY_DIR}/web -P ${PAXSENSE_ROOT}/cmake/bundle_web.cmake
+  COMMAND ${CMAKE_COMMAND} -E touch ${CMAKE_BINARY_DIR}/web/.bundled
+  DEPENDS ${PAXSENSE_WEB_FILES} ${PAXSENSE_ROOT}/web/package-lock.json ${PAXSENSE_ROOT}/cmake/bundle_web.cmake
+  COMMENT "Bundling the web pages into ${CMAKE_BINARY_DIR}/web")
+add_custom_target(paxsense_web ALL DEPENDS ${CMAKE_BINARY_DIR}/web/.bundled)
 if(PAXSENSE_BUILD_BENCH)
   add_subdirectory(bench)
 endif()

@@ -28,7 +28,7 @@ cleanup() {
 trap cleanup INT TERM EXIT
 
 build/server/paxsense-server --listen "$LISTEN" --db "$VAR/paxsense.db" --self-signed "$VAR/tls" \
-  --admin-key-file "$VAR/admin.key" --web-root "$ROOT/web" --public-read 2>>"$VAR/server.log" &
+  --admin-key-file "$VAR/admin.key" --web-root "$ROOT/build/web" --public-read 2>>"$VAR/server.log" &
 server_pid=$!
 CA=$VAR/tls/cert.pem
 for _ in $(seq 1 100); do

@@ -8,9 +8,15 @@ PACKAGES=(
   libboost1.81-dev libssl-dev openssl
   libsqlite3-dev sqlite3
   libeigen3-dev libfftw3-dev nlohmann-json3-dev catch2
+  libprotobuf-dev protobuf-compiler
   clang libclang-rt-14-dev
   curl procps
+  chromium
 )
+# Node.js and npm run the browser tests and bundle the web pages' libraries; a machine that
+# already has them (any source) keeps its own.
+if ! command -v node >/dev/null 2>&1; then PACKAGES+=(nodejs); fi
+if ! command -v npm >/dev/null 2>&1; then PACKAGES+=(npm); fi
 
 missing=()
 for p in "${PACKAGES[@]}"; do

@@ -38,7 +38,7 @@ std::unique_ptr<ServerConfig> parse_server_flags(int argc, char** argv) {
       .value("self-signed", "DIR", "make (or reuse) a self-signed demo certificate in DIR")
       .toggle("insecure-http", "serve plain HTTP instead of HTTPS (testing only)")
       .value("admin-key-file", "FILE", "admin API key file: read it, or create it with a new key (mode 0600)", d.admin_key_file)
-      .value("web-root", "DIR", "directory of the web pages served at / (default: ./web when present)")
+      .value("web-root", "DIR", "directory of the web pages served at / (default: this build's bundled pages, build/web)")
       .toggle("public-read", "allow reading cars, trains, the feed and GTFS-realtime without a key")
       .toggle("public-feed", "public signage mode: the websocket feed and GTFS-realtime without a key (REST stays keyed)")
       .value("feed-heartbeat", "S", "seconds between feed heartbeats (displays call a feed stale without them)", "10")
@@ -189,7 +189,12 @@ ServerApp::ServerApp(const ServerConfig& cfg) : impl_(std::make_unique<Impl>()) 
   api.public_read = cfg.public_read;
   api.public_feed = cfg.public_feed;
   api.web_root = cfg.web_root;
-  if (api.web_root.empty() && fs::is_directory("web")) api.web_root = "web";
+  if (api.web_root.empty()) {  // the bundled pages of this build (build/web), else ./web
+    std::error_code ec;
+    const fs::path bundled = fs::read_symlink("/proc/self/exe", ec).parent_path().parent_path() / "web";
+    if (!ec && fs::is_regular_file(bundled / ".bundled")) api.web_root = bundled.string();
+    else if (fs::is_directory("web")) api.web_root = "web";
+  }
   if (!api.web_root.empty() && !fs::is_directory(api.web_root)) throw std::runtime_error("--web-root '" + api.web_root + "' is not a directory");
   impl_->estimation = std::make_unique<EstimationService>(*impl_->store, impl_->metrics);
   impl_->ctx = std::make_unique<ApiContext>(ApiContext{*impl_->store, impl_->metrics, api, *impl_->estimation});

@@ -19,7 +19,7 @@ function(paxsense_test name)
 endfunction()
 
 paxsense_test(common_tests
-  SOURCES common/io/csv_log_test.cpp common/dsp/welch_test.cpp common/dsp/segmenter_test.cpp
+  SOURCES common/io/csv_log_test.cpp common/util/time_test.cpp common/dsp/welch_test.cpp common/dsp/segmenter_test.cpp
           common/summary/codec_test.cpp common/track/track_test.cpp common/vehicle/car_class_test.cpp
           common/vehicle/two_dof_test.cpp common/vehicle/half_car_test.cpp common/sim/line_simulator_test.cpp
           common/estimate/estimator_test.cpp common/estimate/calibration_test.cpp support/simulated_ride.cpp
@@ -37,9 +37,9 @@ paxsense_test(agent_tests
 # Tests that run the real executables.
 paxsense_test(integration_tests
   SOURCES integration/process.cpp integration/server_fixture.cpp integration/walking_skeleton_test.cpp integration/api_test.cpp
-          integration/calibration_api_test.cpp integration/durability_test.cpp integration/feed_test.cpp tools/cli_test.cpp support/flat_summary.cpp
+          integration/calibration_api_test.cpp integration/durability_test.cpp integration/feed_test.cpp integration/gtfs_rt_test.cpp tools/cli_test.cpp support/flat_summary.cpp
   LIBS paxsense_server)
-add_dependencies(integration_tests paxsense-server paxsense-agent paxsense)
+add_dependencies(integration_tests paxsense-server paxsense-agent paxsense paxsense_web)
 
 # A short libFuzzer run of the summary decoder (scripts/fuzz.sh; clang from scripts/setup.sh).
 find_program(PAXSENSE_CLANGXX clang++)
@@ -54,4 +54,13 @@ if(PAXSENSE_CLANGXX)
            COMMAND bash ${PAXSENSE_ROOT}/scripts/fuzz.sh request 30 ${CMAKE_BINARY_DIR}/fuzz
            WORKING_DIRECTORY ${PAXSENSE_ROOT})
   set_tests_properties(fuzz_request_path_short PROPERTIES TIMEOUT 900 ENVIRONMENT "BUILD_DIR=${CMAKE_BINARY_DIR}")
+endif()
+
+# The web pages in Debian's chromium (headless, playwright-core from tests/js/node_modules)
+# against a real server and simulated agents; screenshots in build/screenshots/.
+find_program(PAXSENSE_NODE node)
+if(PAXSENSE_NODE)
+  add_test(NAME browser_tests COMMAND ${PAXSENSE_NODE} ${PAXSENSE_ROOT}/tests/js/browser_test.mjs ${CMAKE_BINARY_DIR}
+           WORKING_DIRECTORY ${PAXSENSE_ROOT})
+  set_tests_properties(browser_tests PROPERTIES TIMEOUT 600)
 endif()

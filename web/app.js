@@ -1,6 +1,44 @@
-// Fleet list: GET /api/v1/cars every 5 s. Shows "no estimate yet" until the server estimates.
+// Operator dashboard: the fleet table (GET /api/v1/cars once, then live over the feed with
+// ?all=1), sortable by any column; admin actions with an admin key. The key is kept in this
+// browser's localStorage (or given once as ?key=).
 "use strict";
 const keyName = "paxsense.apiKey";
+const qs = new URLSearchParams(location.search);
+if (qs.get("key")) localStorage.setItem(keyName, qs.get("key"));
+const cars = new Map();  // car_id → car (REST/feed car view)
+let sortKey = "car_id", sortDir = 1, feed = null;
+
+function apiKey() { return localStorage.getItem(keyName) || ""; }
+function authHeaders(extra) {
+  const h = Object.assign({}, extra || {});
+  if (apiKey()) h["Authorization"] = "Bearer " + apiKey();
+  return h;
+}
+function ago(iso) {
+  if (!iso) return "never";
+  const s = Math.max(0, Math.round((Date.now() - Date.parse(iso)) / 1000));
+  if (s < 90) return s + " s ago";
+  if (s < 5400) return Math.round(s / 60) + " min ago";
+  return new Date(iso).toLocaleString();
+}
+const STATUS_WORDS = { EMPTY: "empty", MANY_SEATS_AVAILABLE: "many seats", FEW_SEATS_AVAILABLE: "few seats",
+  STANDING_ROOM_ONLY: "standing room", CRUSHED_STANDING_ROOM_ONLY: "crowded", FULL: "full" };
+
+function sortValue(c, k) {
+  const e = c.estimate, d = c.device;
+  switch (k) {
+    case "passengers": return e ? e.passengers : -1;
+    case "load": return e ? e.load_percent : -1;
+    case "status": return e ? e.load_percent : -1;
+    case "last_upload": return c.last_upload ? Date.parse(c.last_upload) : 0;
+    case "spool": return d && d.spool_depth != null ? d.spool_depth : -1;
+    case "drops": return d && d.drops != null ? d.drops : -1;
+    case "version": return d && d.agent_version ? d.agent_version : "";
+    case "position": return c.position ?? 1e9;
+    case "train_id": return (c.train_id || "~") + String(c.position ?? 0).padStart(3, "0");
+    default: return c[k] ?? "";
+  }
+}
 
 function cell(text, cls) {
   const td = document.createElement("td");
@@ -9,25 +47,48 @@ function cell(text, cls) {
   return td;
 }
 
-function ago(iso) {
-  if (!iso) return "never";
-  const s = Math.max(0, Math.round((Date.now() - Date.parse(iso)) / 1000));
-  if (s < 90) return s + " s ago";
-  if (s < 5400) return Math.round(s / 60) + " min ago";
-  return new Date(iso).toLocaleString();
+function render() {
+  const tbody = document.querySelector("#cars tbody");
+  const list = [...cars.values()].filter((c) => !c.retired);
+  list.sort((a, b) => {
+    const x = sortValue(a, sortKey), y = sortValue(b, sortKey);
+    return (x < y ? -1 : x > y ? 1 : a.car_id < b.car_id ? -1 : 1) * sortDir;
+  });
+  tbody.replaceChildren();
+  for (const c of list) {
+    const tr = document.createElement("tr");
+    tr.dataset.car = c.car_id;
+    const e = c.estimate, d = c.device;
+    const link = document.createElement("td");
+    const a = document.createElement("a");
+    a.href = "/car?id=" + encodeURIComponent(c.car_id);
+    a.textContent = c.label && c.label !== c.car_id ? `${c.car_id} (${c.label})` : c.car_id;
+    link.append(a);
+    tr.append(link, cell(c.train_id || "—"), cell(c.position ?? "—"),
+      cell(e ? `${Math.round(e.passengers)} (${Math.round(e.passengers_low)}–${Math.round(e.passengers_high)})` : c.estimate_status || "no estimate yet", e ? "num" : "none"),
+      cell(e ? `${e.load_percent.toFixed(0)} %` : "—", "num"),
+      cell(e ? STATUS_WORDS[e.occupancy_status] || e.occupancy_status : "no data", e ? "st-" + e.occupancy_status : "none"),
+      cell(ago(c.last_upload), c.last_upload ? "" : "none"),
+      cell(d && d.spool_depth != null ? String(d.spool_depth) : "—", "num"),
+      cell(d && d.drops != null ? String(d.drops) : "—", d && d.drops > 0 ? "num warn" : "num"),
+      cell(d ? d.agent_version || "?" : "no device", d ? "" : "none"));
+    tbody.append(tr);
+  }
+  for (const th of document.querySelectorAll("#cars th")) {
+    th.setAttribute("aria-sort", th.dataset.sort === sortKey ? (sortDir > 0 ? "ascending" : "descending") : "none");
+  }
+  document.getElementById("cars").hidden = false;
+  document.getElementById("status").textContent = `${list.length} cars`;
 }
 
-async function refresh() {
+async function load() {
   const status = document.getElementById("status");
-  const headers = {};
-  const key = localStorage.getItem(keyName);
-  if (key) headers["Authorization"] = "Bearer " + key;
   let res;
   try {
-    res = await fetch("/api/v1/cars", { headers });
+    res = await fetch("/api/v1/cars", { headers: authHeaders() });
   } catch (e) {
     status.textContent = "Server unreachable — retrying.";
-    return;
+    return setTimeout(load, 5000);
   }
   if (res.status === 401 || res.status === 403) {
     document.getElementById("key-form").hidden = false;
@@ -36,31 +97,87 @@ async function refresh() {
   }
   if (!res.ok) {
     status.textContent = "Server error " + res.status + " — retrying.";
-    return;
+    return setTimeout(load, 5000);
   }
   const body = await res.json();
-  const tbody = document.querySelector("#cars tbody");
-  tbody.replaceChildren();
-  for (const c of body.cars) {
-    const tr = document.createElement("tr");
-    const s = c.latest_summary;
-    tr.append(
-      cell(c.car_id), cell(c.label), cell(c.train_id || "—"), cell(c.position ?? "—"), cell(c.car_class),
-      cell(ago(c.last_upload), c.last_upload ? "" : "none"),
-      cell(s ? `${s.duration_s.toFixed(0)} s, ${s.n_avg} averages${s.final ? "" : " (in progress)"}` : "no ride yet", s ? "" : "none"),
-      cell(c.estimate ? `${Math.round(c.estimate.passengers)} (${Math.round(c.estimate.passengers_low)}–${Math.round(c.estimate.passengers_high)}), ${c.estimate.load_percent.toFixed(0)} %, ${c.estimate.occupancy_status.replaceAll("_", " ").toLowerCase()}` : c.estimate_status, c.estimate ? "" : "none"),
-      cell(c.device ? `${c.device.agent_version || "?"}, spool ${c.device.spool_depth ?? "?"}` : "no device", c.device ? "" : "none"));
-    tbody.append(tr);
-  }
-  document.getElementById("cars").hidden = false;
-  status.textContent = `${body.cars.length} cars · updated ${new Date().toLocaleTimeString()}`;
+  cars.clear();
+  for (const c of body.cars) cars.set(c.car_id, c);
+  render();
+  if (!feed) startFeed();
+}
+
+function startFeed() {
+  const sel = { all: "1" };
+  if (apiKey()) sel.key = apiKey();
+  const state = document.getElementById("feed-state");
+  feed = new PaxFeed(sel, {
+    onSnapshot: (m) => {
+      for (const t of m.trains) for (const c of t.cars) cars.set(c.car_id, Object.assign(cars.get(c.car_id) || {}, c));
+      for (const c of m.cars_without_train || []) cars.set(c.car_id, Object.assign(cars.get(c.car_id) || {}, c));
+      render();
+    },
+    onCar: (c) => { cars.set(c.car_id, Object.assign(cars.get(c.car_id) || {}, c)); render(); },
+    onTrain: (t) => { for (const c of t.cars) cars.set(c.car_id, Object.assign(cars.get(c.car_id) || {}, c)); render(); },
+    onState: (s) => {
+      state.textContent = { live: "Live", stale: "Feed silent — data may be old", lost: "Feed lost — reconnecting", connecting: "Connecting…" }[s];
+      state.className = "feed-" + s;
+    },
+  });
+}
+
+for (const th of document.querySelectorAll("#cars th")) {
+  th.tabIndex = 0;
+  const go = () => {
+    if (sortKey === th.dataset.sort) sortDir = -sortDir;
+    else sortKey = th.dataset.sort, sortDir = 1;
+    render();
+  };
+  th.addEventListener("click", go);
+  th.addEventListener("keydown", (e) => { if (e.key === "Enter") go(); });
 }
 
 document.getElementById("key").addEventListener("submit", (e) => {
   e.preventDefault();
   localStorage.setItem(keyName, document.getElementById("key-input").value.trim());
   document.getElementById("key-form").hidden = true;
-  refresh();
+  load();
 });
-refresh();
-setInterval(refresh, 5000);
+
+// Admin actions.
+async function admin(method, path, body) {
+  const out = document.getElementById("admin-out");
+  const res = await fetch(path, { method, headers: authHeaders({ "Content-Type": "application/json" }), body: body === undefined ? undefined : JSON.stringify(body) });
+  const j = await res.json().catch(() => ({}));
+  out.textContent = res.ok ? "" : `${res.status}: ${(j.error && j.error.message) || res.statusText}`;
+  out.className = res.ok ? "ok" : "err";
+  return res.ok ? j : null;
+}
+function form(id, fn) {
+  document.getElementById(id).addEventListener("submit", async (e) => {
+    e.preventDefault();
+    const f = Object.fromEntries(new FormData(e.target).entries());
+    await fn(f, e.target);
+  });
+}
+form("f-car", async (f) => {
+  const j = await admin("POST", "/api/v1/cars", { car_id: f.car_id.trim(), label: f.label.trim(), car_class: f.car_class });
+  if (j) { document.getElementById("admin-out").textContent = `Registered car ${j.car_id}.`; load(); }
+});
+form("f-device", async (f) => {
+  const j = await admin("POST", `/api/v1/cars/${encodeURIComponent(f.car_id.trim())}/devices`);
+  if (j) document.getElementById("admin-out").textContent = `Device ${j.device_id} for car ${f.car_id}. Token (shown once, put it in the agent's token file):\n${j.token}`;
+});
+form("f-train", async (f) => {
+  const list = f.cars.split(/[\s,]+/).filter(Boolean);
+  const j = await admin("PUT", `/api/v1/trains/${encodeURIComponent(f.train_id.trim())}`, { cars: list });
+  if (j) { document.getElementById("admin-out").textContent = `Train ${j.train_id}: ${list.join(" → ")}.`; load(); }
+});
+form("f-cal", async (f) => {
+  let body;
+  try { body = JSON.parse(f.body); } catch (e) { document.getElementById("admin-out").textContent = "The calibration must be JSON."; return; }
+  const j = await admin("POST", `/api/v1/cars/${encodeURIComponent(f.car_id.trim())}/calibration`, body);
+  if (j) document.getElementById("admin-out").textContent = `Calibrated ${j.car_id}: ${JSON.stringify(j.calibration)}`;
+});
+
+load();
+setInterval(() => { if (cars.size) render(); }, 5000);  // keeps "N s ago" current

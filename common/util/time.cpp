@@ -59,4 +59,39 @@ std::optional<std::int64_t> parse_iso8601_ms(const std::string& s) {
   return static_cast<std::int64_t>(timegm(&g)) * 1000 + ms;
 }
 
+namespace {
+constexpr const char* kDays[] = {"Sun", "Mon", "Tue", "Wed", "Thu", "Fri", "Sat"};
+constexpr const char* kMonths[] = {"Jan", "Feb", "Mar", "Apr", "May", "Jun", "Jul", "Aug", "Sep", "Oct", "Nov", "Dec"};
+}  // namespace
+
+std::string format_http_date(std::int64_t utc_ms) {
+  const time_t t = static_cast<time_t>(utc_ms >= 0 ? utc_ms / 1000 : (utc_ms - 999) / 1000);
+  tm g{};
+  gmtime_r(&t, &g);
+  char buf[40];
+  std::snprintf(buf, sizeof buf, "%s, %02d %s %04d %02d:%02d:%02d GMT", kDays[g.tm_wday], g.tm_mday, kMonths[g.tm_mon],
+                g.tm_year + 1900, g.tm_hour, g.tm_min, g.tm_sec);
+  return buf;
+}
+
+std::optional<std::int64_t> parse_http_date(const std::string& s) {
+  char wd[4] = {}, mon[4] = {};
+  int d, y, h, mi, sec, n = 0;
+  if (s.size() != 29 || std::sscanf(s.c_str(), "%3s, %2d %3s %4d %2d:%2d:%2d GMT%n", wd, &d, mon, &y, &h, &mi, &sec, &n) != 7 ||
+      n != 29)
+    return std::nullopt;
+  int m = -1;
+  for (int i = 0; i < 12; ++i)
+    if (std::string(mon) == kMonths[i]) m = i;
+  if (m < 0 || d < 1 || d > 31 || h > 23 || mi > 59 || sec > 60) return std::nullopt;
+  tm g{};
+  g.tm_year = y - 1900;
+  g.tm_mon = m;
+  g.tm_mday = d;
+  g.tm_hour = h;
+  g.tm_min = mi;
+  g.tm_sec = sec;
+  return static_cast<std::int64_t>(timegm(&g)) * 1000;
+}
+
 }  // namespace paxsense

@@ -15,5 +15,9 @@ double monotonic_s();
 std::string format_iso8601_ms(std::int64_t utc_ms);
 // Parses "YYYY-MM-DDTHH:MM:SS[.fff]Z" (or a plain integer of ms). nullopt when malformed.
 std::optional<std::int64_t> parse_iso8601_ms(const std::string& s);
+// HTTP dates (RFC 9110 IMF-fixdate): "Sun, 06 Nov 1994 08:49:37 GMT", whole seconds.
+std::string format_http_date(std::int64_t utc_ms);
+// nullopt when not an IMF-fixdate (the obsolete forms are not accepted).
+std::optional<std::int64_t> parse_http_date(const std::string& s);
 
 }  // namespace paxsense

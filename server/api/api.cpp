@@ -13,6 +13,8 @@ void add_all_routes(Router& r, ApiContext& ctx) {
   add_summary_routes(r, ctx);
   add_fleet_routes(r, ctx);
   add_feed_routes(r, ctx);
+  add_gtfs_routes(r, ctx);
+  add_fit_routes(r, ctx);
   add_static_routes(r, ctx);
 }
 

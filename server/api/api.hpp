@@ -34,6 +34,8 @@ void add_ops_routes(Router& r, ApiContext& ctx);
 void add_static_routes(Router& r, ApiContext& ctx);
 void add_fleet_routes(Router& r, ApiContext& ctx);
 void add_feed_routes(Router& r, ApiContext& ctx);
+void add_gtfs_routes(Router& r, ApiContext& ctx);
+void add_fit_routes(Router& r, ApiContext& ctx);
 
 // All of the above.
 void add_all_routes(Router& r, ApiContext& ctx);

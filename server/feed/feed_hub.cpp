@@ -84,7 +84,9 @@ void FeedHub::subscribe(const std::shared_ptr<Client>& c, Selection s) {
     else
       for (const auto& t : c->sel.trains) by_train_[t].insert(c.get());
   }
-  deliver(c, "snapshot", text(feed::snapshot(ctx_, s.describe, s.trains, s.all)));
+  json snap = feed::snapshot(ctx_, s.describe, s.trains, s.all);
+  snap["heartbeat_s"] = opt_.heartbeat_s;
+  deliver(c, "snapshot", text(snap));
 }
 
 void FeedHub::on_message(const std::shared_ptr<Client>& c, const std::string& t) {

@@ -21,7 +21,7 @@ ServerFixture::ServerFixture(const std::string& tag, std::vector<std::string> ex
   port_ = free_port();
   std::vector<std::string> argv{PAXSENSE_SERVER_BIN, "--listen", "127.0.0.1:" + std::to_string(port_), "--db",
                                 (dir_ / "fleet.db").string(), "--self-signed", (dir_ / "tls").string(), "--admin-key-file",
-                                (dir_ / "admin.key").string(), "--web-root", std::string(PAXSENSE_SOURCE_DIR) + "/web"};
+                                (dir_ / "admin.key").string(), "--web-root", std::string(PAXSENSE_WEB_DIR)};
   argv.insert(argv.end(), extra.begin(), extra.end());
   proc_ = std::make_unique<Process>(argv, (dir_ / "server.log").string());
   // Ready when /healthz answers (bounded: 15 s).

@@ -1,0 +1,203 @@
+// The web pages in a real browser: Debian's chromium, headless, driven by playwright-core,
+// against a real server with a simulated fleet of real agents.
+//   node tests/js/browser_test.mjs BUILD_DIR
+// Checks: the signage shows the train's cars in order, changes when a new estimate arrives,
+// turns visibly stale when the feed stops, fits 1920x1080 and 1080x1920 without scrollbars;
+// the dashboard lists the fleet, sorts, registers a car, and the car page draws its charts; no
+// console errors anywhere. Screenshots go to BUILD_DIR/screenshots/ (look at them).
+import assert from "node:assert/strict";
+import fs from "node:fs";
+import path from "node:path";
+import { chromium } from "playwright-core";
+import { Fleet, until } from "./fleet.mjs";
+
+const build = path.resolve(process.argv[2] || "build");
+const shots = path.join(build, "screenshots");
+fs.mkdirSync(shots, { recursive: true });
+const HEARTBEAT_S = 1;
+const ORDER = ["car-103", "car-101", "car-104", "car-102"];
+
+const fleet = new Fleet(build, "browser");
+let browser;
+const problems = [];
+let failed = false;
+
+function watch(page, name) {
+  page.on("console", (m) => { if (m.type() === "error") problems.push(`${name}: console error: ${m.text()}`); });
+  page.on("pageerror", (e) => problems.push(`${name}: page error: ${e.message}`));
+  page.on("requestfailed", (r) => { if (!r.url().includes("/api/v1/feed")) problems.push(`${name}: request failed: ${r.url()}`); });
+}
+
+async function step(name, fn) {
+  const t0 = Date.now();
+  try {
+    await fn();
+    console.log(`ok   ${name} (${((Date.now() - t0) / 1000).toFixed(1)} s)`);
+  } catch (e) {
+    failed = true;
+    console.log(`FAIL ${name}: ${e.stack || e}`);
+  }
+}
+
+async function noScrollbars(page) {
+  const d = await page.evaluate(() => ({ sw: document.documentElement.scrollWidth, cw: document.documentElement.clientWidth,
+    sh: document.documentElement.scrollHeight, ch: document.documentElement.clientHeight }));
+  assert.ok(d.sw <= d.cw && d.sh <= d.ch, `scrollable content: ${JSON.stringify(d)}`);
+}
+
+try {
+  await fleet.startServer(["--public-feed", "--feed-heartbeat", String(HEARTBEAT_S)]);
+  await fleet.addCars(ORDER);
+  await fleet.admin("PUT", "/api/v1/trains/T1", { cars: ORDER });
+  await fleet.admin("PUT", "/api/v1/lines/L1", { name: "Red line", trains: ["T1"] });
+  browser = await chromium.launch({
+    executablePath: "/usr/bin/chromium", headless: true,
+    args: ["--no-sandbox", "--disable-gpu", "--disable-background-networking", "--disable-component-update", "--disable-quic",
+      "--no-first-run", "--disable-sync"],
+  });
+  const ctx = await browser.newContext({ ignoreHTTPSErrors: true, viewport: { width: 1920, height: 1080 } });
+  const sign = await ctx.newPage();
+  watch(sign, "signage");
+
+  await step("signage shows the train's cars in order of travel, 'No data' before any estimate", async () => {
+    await sign.goto(`${fleet.url}/signage?train=T1`);
+    await sign.waitForSelector(".car", { timeout: 15000 });
+    const cars = await sign.$$eval(".car", (els) => els.map((e) => e.dataset.car));
+    assert.deepEqual(cars, ORDER);
+    const words = await sign.$$eval(".car .word", (els) => els.map((e) => e.textContent));
+    assert.deepEqual(words, ORDER.map(() => "No data"));
+    assert.equal(await sign.$$eval(".car svg", (els) => els.length), 4, "an icon per car");
+    assert.match(await sign.textContent("#updated"), /Live/);
+  });
+
+  fleet.startAgents(ORDER);
+  let firstSeq = {};
+  await step("signage changes when a new estimate arrives (word, icon and colour, never colour alone)", async () => {
+    await until("a car with an estimate on the signage", async () =>
+      (await sign.$$eval(".car", (els) => els.filter((e) => e.dataset.level !== "nodata").length)) > 0, 120000);
+    firstSeq = Object.fromEntries(await sign.$$eval(".car", (els) => els.map((e) => [e.dataset.car, e.dataset.seq])));
+    const c = await sign.$eval('.car:not([data-level="nodata"])', (e) => ({ word: e.querySelector(".word").textContent,
+      icon: e.querySelector("svg").innerHTML.length, label: e.getAttribute("aria-label"), bg: getComputedStyle(e).backgroundColor }));
+    assert.ok(["Seats", "Few seats", "Standing room", "Crowded", "Full"].includes(c.word), c.word);
+    assert.ok(c.icon > 20 && c.label.includes(c.word), JSON.stringify(c));
+    assert.match(await sign.textContent("#updated"), /Updated \d+ s ago/);
+    // A later estimate (a new summary seq) replaces it live.
+    await until("a newer estimate on the signage", async () => {
+      const now = Object.fromEntries(await sign.$$eval(".car", (els) => els.map((e) => [e.dataset.car, e.dataset.seq])));
+      return Object.keys(now).some((k) => now[k] && firstSeq[k] && now[k] !== firstSeq[k]);
+    }, 120000);
+    await noScrollbars(sign);
+    await sign.screenshot({ path: path.join(shots, "signage-1920x1080.png") });
+  });
+
+  await step("signage portrait 1080x1920 and line selection (?line=L1&next=1)", async () => {
+    const p = await ctx.newPage();
+    watch(p, "signage-portrait");
+    await p.setViewportSize({ width: 1080, height: 1920 });
+    await p.goto(`${fleet.url}/signage?line=L1&next=1`);
+    await p.waitForSelector(".car", { timeout: 15000 });
+    assert.deepEqual(await p.$$eval(".car", (els) => els.map((e) => e.dataset.car)), ORDER);
+    const boxes = await p.$$eval(".car", (els) => els.map((e) => e.getBoundingClientRect().top));
+    assert.ok(boxes.every((t, i) => i === 0 || t > boxes[i - 1]), "portrait stacks cars top to bottom");
+    await noScrollbars(p);
+    await p.screenshot({ path: path.join(shots, "signage-1080x1920.png") });
+    await p.close();
+  });
+
+  await step("signage turns visibly stale when the feed stops, and live again when it returns", async () => {
+    fleet.server.kill("SIGSTOP");
+    try {
+      await until("the stale state", async () => (await sign.getAttribute("body", "class")) === "stale", 3 * HEARTBEAT_S * 1000 + 5000);
+      assert.equal(await sign.isVisible("#banner"), true);
+      assert.match(await sign.textContent("#updated"), /No live data/);
+      assert.deepEqual(await sign.$$eval(".car .word", (els) => els.map((e) => e.textContent)), ORDER.map(() => "No live data"));
+      const filter = await sign.$eval(".car", (e) => getComputedStyle(e).filter);
+      assert.match(filter, /grayscale/);
+      await sign.screenshot({ path: path.join(shots, "signage-stale.png") });
+    } finally {
+      fleet.server.kill("SIGCONT");
+    }
+    await until("live again", async () => (await sign.getAttribute("body", "class")) === "live", 30000);
+  });
+
+  const dash = await ctx.newPage();
+  watch(dash, "dashboard");
+  await step("dashboard lists the fleet live and sorts by a column", async () => {
+    await dash.setViewportSize({ width: 1600, height: 1000 });
+    await dash.goto(`${fleet.url}/?key=${fleet.adminKey}`);
+    await dash.waitForSelector("#cars tbody tr", { timeout: 15000 });
+    assert.equal(await dash.$$eval("#cars tbody tr", (r) => r.length), 4);
+    await until("feed live on the dashboard", async () => (await dash.textContent("#feed-state")) === "Live", 15000);
+    await dash.click('th[data-sort="position"]');
+    assert.deepEqual(await dash.$$eval("#cars tbody tr", (r) => r.map((x) => x.dataset.car)), ORDER);
+    await dash.click('th[data-sort="position"]');
+    assert.deepEqual(await dash.$$eval("#cars tbody tr", (r) => r.map((x) => x.dataset.car)), [...ORDER].reverse());
+    await until("an estimate in the table", async () => (await dash.$$eval("#cars tbody tr td:nth-child(4)", (t) => t.filter((x) => /^\d+ \(\d+–\d+\)$/.test(x.textContent)).length)) > 0, 60000);
+  });
+
+  await step("dashboard admin: register a car and issue its token (shown once)", async () => {
+    await dash.click("#admin summary");
+    await dash.fill('#f-car input[name="car_id"]', "car-201");
+    await dash.fill('#f-car input[name="label"]', "201");
+    await dash.click("#f-car button");
+    await dash.waitForSelector('#cars tbody tr[data-car="car-201"]', { timeout: 10000 });
+    await dash.fill('#f-device input[name="car_id"]', "car-201");
+    await dash.click("#f-device button");
+    await until("the token", async () => /Token \(shown once/.test(await dash.textContent("#admin-out")), 10000);
+    await dash.fill('#f-train input[name="train_id"]', "T2");
+    await dash.fill('#f-train input[name="cars"]', "car-201");
+    await dash.click("#f-train button");
+    await until("the consist", async () => /Train T2/.test(await dash.textContent("#admin-out")), 10000);
+    const t2 = await fleet.admin("GET", "/api/v1/trains/T2");
+    assert.deepEqual(t2.cars.map((c) => c.car_id), ["car-201"]);
+    await dash.screenshot({ path: path.join(shots, "dashboard.png"), fullPage: true });
+  });
+
+  await step("car page draws the estimate history and the PSD against the model", async () => {
+    const withEst = (await fleet.admin("GET", "/api/v1/cars")).cars.find((c) => c.estimate);
+    assert.ok(withEst, "a car with an estimate");
+    const car = await ctx.newPage();
+    watch(car, "car");
+    await car.setViewportSize({ width: 1400, height: 1000 });
+    await car.goto(`${fleet.url}/car?id=${withEst.car_id}`);
+    await car.waitForSelector("#history canvas", { timeout: 15000 });
+    await car.waitForSelector("#psd canvas", { timeout: 15000 });
+    assert.ok(Number(await car.getAttribute("#history", "data-points")) >= 1);
+    assert.ok(Number(await car.getAttribute("#psd", "data-seq")) >= 1);
+    // The canvases are drawn (not blank).
+    const ink = await car.$$eval("canvas", (cs) => cs.map((c) => {
+      const d = c.getContext("2d").getImageData(0, 0, c.width, c.height).data;
+      let n = 0;
+      for (let i = 3; i < d.length; i += 4) if (d[i] > 0) n++;
+      return n;
+    }));
+    assert.ok(ink.length >= 2 && ink.every((n) => n > 1000), `canvas ink ${ink}`);
+    assert.match(await car.textContent("#fit-sub"), /passengers/);
+    await car.screenshot({ path: path.join(shots, "car.png"), fullPage: true });
+  });
+
+  await step("transferred size of the pages", async () => {
+    const sizes = {};
+    for (const p of ["/signage", "/signage.js", "/signage.css", "/feed.js", "/", "/app.js", "/style.css", "/car", "/car.js",
+      "/vendor/uPlot.iife.min.js", "/vendor/uPlot.min.css"]) {
+      const r = await fleet.request("GET", p);
+      assert.equal(r.status, 200, p);
+      sizes[p] = Buffer.byteLength(r.body);
+    }
+    const sum = (ks) => ks.reduce((a, k) => a + sizes[k], 0);
+    console.log(`     signage: ${sum(["/signage", "/signage.js", "/signage.css", "/feed.js"])} B; dashboard: ${sum(["/", "/app.js", "/style.css", "/feed.js"])} B; ` +
+      `car page: ${sum(["/car", "/car.js", "/style.css", "/feed.js", "/vendor/uPlot.iife.min.js", "/vendor/uPlot.min.css"])} B (uncompressed)`);
+  });
+
+  await step("no console errors on any page", async () => {
+    assert.deepEqual(problems, []);
+  });
+} catch (e) {
+  failed = true;
+  console.log("FAIL setup: " + (e.stack || e));
+} finally {
+  if (browser) await browser.close();
+  if (failed) console.log("server log (tail):\n" + fleet.log().split("\n").slice(-30).join("\n"));
+  await fleet.stop();
+}
+process.exit(failed ? 1 : 0);
