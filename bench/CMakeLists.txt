@@ -5,3 +5,12 @@ add_executable(sim_bench sim_bench.cpp)
 target_link_libraries(sim_bench PRIVATE paxsense_common)
 add_executable(estimator_accuracy estimator_accuracy.cpp)
 target_link_libraries(estimator_accuracy PRIVATE paxsense_common)
+
+# Capacity of one server (docs/performance.md): the shipped binary under load from the
+# project's own clients.
+add_library(paxsense_bench_support STATIC capacity/bench_server.cpp)
+target_link_libraries(paxsense_bench_support PUBLIC paxsense_common paxsense_net)
+add_executable(ingest_bench capacity/ingest_bench.cpp)
+target_link_libraries(ingest_bench PRIVATE paxsense_bench_support paxsense_server)
+add_executable(fanout_bench capacity/fanout_bench.cpp)
+target_link_libraries(fanout_bench PRIVATE paxsense_bench_support paxsense_server)

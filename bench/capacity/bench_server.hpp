@@ -1,0 +1,50 @@
+#pragma once
+// Benchmark support: a paxsense-server process as shipped (self-signed TLS, a temporary SQLite
+// database, rate limits off so the load generator is not throttled), admin calls, process
+// figures (CPU seconds, RSS), and real PSD summaries from the simulator and the agent pipeline.
+
+#include <sys/types.h>
+
+#include <filesystem>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "common/net/http_client.hpp"
+#include "common/summary/summary.hpp"
+
+namespace paxsense::bench {
+
+class BenchServer {
+ public:
+  BenchServer(const std::string& server_bin, const std::vector<std::string>& extra_flags);
+  ~BenchServer();
+  std::string url() const { return "https://127.0.0.1:" + std::to_string(port_); }
+  std::string ca_file() const { return (dir_ / "tls" / "cert.pem").string(); }
+  const std::string& admin_key() const { return admin_key_; }
+  const std::filesystem::path& dir() const { return dir_; }
+  net::HttpClientOptions client_options() const;
+  // POST/PUT as admin; throws on a non-2xx answer. Returns the body.
+  std::string admin(const std::string& method, const std::string& path, const std::string& json_body = {});
+  // Registers a car with a device; returns {device_id, token}.
+  std::pair<std::string, std::string> provision(const std::string& car_id);
+  double cpu_seconds() const;  // user + system of the server process
+  double rss_mib() const;
+  pid_t pid() const { return pid_; }
+
+ private:
+  std::filesystem::path dir_;
+  int port_ = 0;
+  pid_t pid_ = -1;
+  std::string admin_key_;
+  std::unique_ptr<net::HttpClient> admin_client_;
+};
+
+// n final summaries of simulated rides of one car (metro-zhou2009), as the agent makes them.
+std::vector<PsdSummary> simulated_summaries(std::size_t n, std::uint64_t seed);
+
+// A free loopback TCP port.
+int free_port();
+double percentile(std::vector<double> v, double p);
+
+}  // namespace paxsense::bench

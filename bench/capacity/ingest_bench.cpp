@@ -1,0 +1,148 @@
+// Ingest capacity: N concurrent simulated agents, each its own HTTPS keep-alive connection and
+// device token, posting batches of real summaries to paxsense-server as shipped (SQLite WAL with
+// synchronous=FULL, estimation on ingest). Then the same clients against a bare Beast HTTPS
+// endpoint (the project's HttpServer answering 200 with no work), and the ratio.
+//   ingest_bench [--server build/server/paxsense-server] [--clients 8] [--batch 10] [--seconds 10]
+#include <atomic>
+#include <chrono>
+#include <cstdio>
+#include <cstring>
+#include <mutex>
+#include <thread>
+
+#include "bench/capacity/bench_server.hpp"
+#include "common/net/tls.hpp"
+#include "common/summary/codec.hpp"
+#include "server/http/http_server.hpp"
+
+using namespace paxsense;
+using Clock = std::chrono::steady_clock;
+
+namespace {
+struct Result {
+  double seconds = 0;
+  std::int64_t uploads = 0, summaries = 0, errors = 0;
+  std::vector<double> latency_ms;
+};
+
+// Each client posts batches of `batch` summaries (its own device, increasing seq) until the
+// deadline; bounded by time and by max_uploads per client.
+Result run_clients(const net::HttpClientOptions& o, const std::vector<std::pair<std::string, std::string>>& devices,
+                   const std::vector<std::string>& car_ids, const std::vector<PsdSummary>& pool, int batch, double seconds) {
+  Result res;
+  std::mutex mu;
+  const auto t0 = Clock::now();
+  const auto deadline = t0 + std::chrono::duration<double>(seconds);
+  std::vector<std::thread> threads;
+  for (std::size_t c = 0; c < devices.size(); ++c) {
+    threads.emplace_back([&, c] {
+      net::HttpClient client(o);
+      std::uint64_t seq = 1;
+      std::vector<double> lat;
+      std::int64_t up = 0, sums = 0, err = 0;
+      for (int n = 0; n < 1000000 && Clock::now() < deadline; ++n) {
+        std::string body;
+        for (int b = 0; b < batch; ++b) {
+          PsdSummary s = pool[(seq + c) % pool.size()];
+          s.device_id = devices[c].first;
+          s.car_id = car_ids[c];
+          s.seq = seq;
+          s.ride_seq = static_cast<std::uint32_t>(seq);
+          ++seq;
+          const auto w = encode_summary(s);
+          body.append(reinterpret_cast<const char*>(w.data()), w.size());
+        }
+        const auto a = Clock::now();
+        try {
+          auto r = client.request("POST", "/api/v1/summaries", body, kSummaryContentType, {{"Authorization", "Bearer " + devices[c].second}});
+          if (r.status == 200) {
+            ++up;
+            sums += batch;
+          } else {
+            ++err;
+          }
+        } catch (const std::exception&) {
+          ++err;
+        }
+        lat.push_back(std::chrono::duration<double, std::milli>(Clock::now() - a).count());
+      }
+      std::lock_guard l(mu);
+      res.uploads += up;
+      res.summaries += sums;
+      res.errors += err;
+      res.latency_ms.insert(res.latency_ms.end(), lat.begin(), lat.end());
+    });
+  }
+  for (auto& t : threads) t.join();
+  res.seconds = std::chrono::duration<double>(Clock::now() - t0).count();
+  return res;
+}
+
+void print(const char* what, const Result& r, double cpu_s) {
+  std::printf("%-34s %7.1f uploads/s  %9.1f summaries/s  p50 %7.2f ms  p99 %7.2f ms  errors %lld  server CPU %.2f cores\n", what,
+              static_cast<double>(r.uploads) / r.seconds, static_cast<double>(r.summaries) / r.seconds, bench::percentile(r.latency_ms, 50),
+              bench::percentile(r.latency_ms, 99), static_cast<long long>(r.errors), cpu_s / r.seconds);
+}
+}  // namespace
+
+int main(int argc, char** argv) {
+  std::string bin = "build/server/paxsense-server";
+  int clients = 8, batch = 10;
+  double seconds = 10;
+  for (int i = 1; i + 1 < argc; i += 2) {
+    if (!std::strcmp(argv[i], "--server")) bin = argv[i + 1];
+    else if (!std::strcmp(argv[i], "--clients")) clients = std::atoi(argv[i + 1]);
+    else if (!std::strcmp(argv[i], "--batch")) batch = std::atoi(argv[i + 1]);
+    else if (!std::strcmp(argv[i], "--seconds")) seconds = std::atof(argv[i + 1]);
+    else {
+      std::fprintf(stderr, "usage: ingest_bench [--server BIN] [--clients N] [--batch B] [--seconds S]\n");
+      return 2;
+    }
+  }
+  const auto pool = bench::simulated_summaries(40, 7);
+  std::printf("ingest: %d clients, batches of %d real summaries (%zu distinct, %zu B each on the wire), %.0f s per run, %u cores\n", clients,
+              batch, pool.size(), encode_summary(pool[0]).size(), seconds, std::thread::hardware_concurrency());
+
+  Result shipped;
+  double shipped_cpu = 0;
+  {
+    bench::BenchServer srv(bin, {});
+    std::vector<std::pair<std::string, std::string>> devs;
+    std::vector<std::string> cars;
+    for (int c = 0; c < clients; ++c) {
+      cars.push_back("car-" + std::to_string(c));
+      devs.push_back(srv.provision(cars.back()));
+    }
+    const double cpu0 = srv.cpu_seconds();
+    shipped = run_clients(srv.client_options(), devs, cars, pool, batch, seconds);
+    shipped_cpu = srv.cpu_seconds() - cpu0;
+    print("paxsense-server (as shipped)", shipped, shipped_cpu);
+    std::printf("  database after the run: %.1f MiB in %s\n",
+                static_cast<double>(std::filesystem::file_size(srv.dir() / "fleet.db")) / 1048576.0, "fleet.db (WAL not counted)");
+  }
+
+  // The bare endpoint: same TLS front end, a handler that does nothing.
+  const auto dir = std::filesystem::temp_directory_path() / ("paxsense-bare-" + std::to_string(::getpid()));
+  const auto pair = tls::ensure_self_signed(dir.string());
+  server::HttpServerOptions ho;
+  ho.port = 0;
+  ho.cert_file = pair.cert_file;
+  ho.key_file = pair.key_file;
+  server::HttpServer bare(ho, [](server::Request&) { return server::Response{200, "application/json", "{}", {}}; },
+                          [](const std::string&, const std::string&) { return std::size_t{8 * 1024 * 1024}; });
+  std::thread srv_thread([&] { bare.run(); });
+  net::HttpClientOptions o;
+  o.base_url = "https://127.0.0.1:" + std::to_string(bare.port());
+  o.ca_file = pair.cert_file;
+  std::vector<std::pair<std::string, std::string>> devs;
+  std::vector<std::string> cars;
+  for (int c = 0; c < clients; ++c) devs.emplace_back("dev-" + std::to_string(c), "token"), cars.push_back("car-" + std::to_string(c));
+  const Result b = run_clients(o, devs, cars, pool, batch, seconds);
+  print("bare Beast HTTPS endpoint", b, 0);
+  bare.stop();
+  srv_thread.join();
+  std::filesystem::remove_all(dir);
+  std::printf("ratio (shipped / bare, summaries per second): %.4f\n",
+              (static_cast<double>(shipped.summaries) / shipped.seconds) / (static_cast<double>(b.summaries) / b.seconds));
+  return 0;
+}
