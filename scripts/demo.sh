@@ -68,6 +68,8 @@ JSON
   api -o /dev/null -X PUT -H 'Content-Type: application/json' -d "{\"cars\":[$(IFS=,; echo "${cars[*]}")]}" "$URL/api/v1/trains/train-$train"
 done
 
+api -o /dev/null -X PUT -H 'Content-Type: application/json' -d '{"name":"Demo line","trains":["train-1","train-2"]}' "$URL/api/v1/lines/line-1"
+
 for dir in "$VAR"/agents/car-*; do
   build/agent/paxsense-agent --config "$dir/agent.json" 2>>"$dir/agent.log" &
   pids+=($!)
@@ -77,6 +79,10 @@ cat <<MSG
 
 paxsense is running: server + ${#pids[@]} simulated car agents (2 trains x 4 cars).
   Fleet page:        $URL/            (self-signed certificate: $CA)
+  Signage:           $URL/signage?train=train-1   (line: $URL/signage?line=line-1&next=1)
+  Car page:          $URL/car?id=car-101
+  Live feed:         wss://$LISTEN/api/v1/feed?train=train-1   (docs/feed.md)
+  GTFS-realtime:     $URL/gtfs-rt/vehicle-positions.pb   (?format=json to read it)
   REST API:          $URL/api/v1/cars   $URL/api/v1/trains/train-1
   Health, metrics:   $URL/healthz       $URL/metrics
   Admin key:         $VAR/admin.key
