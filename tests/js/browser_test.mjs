@@ -150,6 +150,15 @@ try {
     await until("the consist", async () => /Train T2/.test(await dash.textContent("#admin-out")), 10000);
     const t2 = await fleet.admin("GET", "/api/v1/trains/T2");
     assert.deepEqual(t2.cars.map((c) => c.car_id), ["car-201"]);
+    // A calibration goes to the API; the server's refusal of a one-ride calibration is shown.
+    await dash.fill('#f-cal input[name="car_id"]', "car-101");
+    await dash.fill('#f-cal textarea[name="body"]', '{"rides":[{"seq":1,"passengers":10}]}');
+    const mark = problems.length;
+    await dash.click("#f-cal button");
+    await until("the calibration answer", async () => /^400: 'rides' must be an array of 2-50/.test(await dash.textContent("#admin-out")), 10000);
+    // Chromium logs the deliberate 400 as a console error; that one (and only that) is expected.
+    const logged = problems.splice(mark).filter((p) => !/dashboard: console error: .*status of 400/.test(p));
+    problems.push(...logged);
     await dash.screenshot({ path: path.join(shots, "dashboard.png"), fullPage: true });
   });
 
