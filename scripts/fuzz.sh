@@ -19,12 +19,13 @@ case "$TARGET" in
   summary)
     SRC=(tests/fuzz/summary_decode_fuzz.cpp "${COMMON_MIN[@]}"); LIBS=() ;;
   request)
-    [ -f "$BUILD/server/embedded_migrations.cpp" ] || { echo "fuzz: configure the CMake build first ($BUILD)"; exit 1; }
+    [ -f "$BUILD/server/proto/gtfs-realtime.pb.cc" ] || { echo "fuzz: build the CMake tree first ($BUILD)"; exit 1; }
     SRC=(tests/fuzz/request_fuzz.cpp server/http/message.cpp server/http/router.cpp server/store/*.cpp server/auth/auth.cpp
-         server/api/*.cpp server/metrics.cpp server/estimation.cpp common/net/crypto.cpp
+         server/api/*.cpp server/feed/*.cpp server/gtfs/*.cpp server/metrics.cpp server/estimation.cpp common/net/crypto.cpp
          $(ls common/*/*.cpp | grep -v -e common/net/ -e common/sim/) "$BUILD/server/embedded_migrations.cpp"
-         "$BUILD/common/embedded_car_classes.cpp")
-    LIBS=(-lsqlite3 -lfftw3 -lcrypto) ;;
+         "$BUILD/common/embedded_car_classes.cpp" "$BUILD/server/proto/gtfs-realtime.pb.cc")
+    FLAGS+=(-I"$BUILD/server/proto")
+    LIBS=(-lsqlite3 -lfftw3 -lcrypto -lprotobuf) ;;
   *) echo "fuzz: unknown target '$TARGET' (summary|request)"; exit 2 ;;
 esac
 BIN=$W/$TARGET-fuzz
