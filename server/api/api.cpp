@@ -2,6 +2,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "common/util/time.hpp"
 #include "server/auth/auth.hpp"
 
 namespace paxsense::server {
@@ -23,7 +24,7 @@ std::optional<Response> require_reader(ApiContext& ctx, const Request& req) {
   if (p.kind == Principal::Kind::kAdmin || p.kind == Principal::Kind::kViewer) return std::nullopt;
   if (p.kind == Principal::Kind::kDevice) return forbidden("device tokens may only upload summaries");
   if (ctx.options.public_read && !p.presented) return std::nullopt;
-  return unauthorized();
+  return unauthorized(p);
 }
 
 std::optional<Response> require_feed_reader(ApiContext& ctx, const Request& req) {
@@ -31,14 +32,39 @@ std::optional<Response> require_feed_reader(ApiContext& ctx, const Request& req)
   if (p.kind == Principal::Kind::kAdmin || p.kind == Principal::Kind::kViewer) return std::nullopt;
   if (p.kind == Principal::Kind::kDevice) return forbidden("device tokens may only upload summaries");
   if ((ctx.options.public_read || ctx.options.public_feed) && !p.presented) return std::nullopt;
-  return unauthorized();
+  return unauthorized(p);
 }
 
 std::optional<Response> require_admin(ApiContext& ctx, const Request& req) {
   const Principal p = authenticate(ctx.store, req);
   if (p.kind == Principal::Kind::kAdmin) return std::nullopt;
-  if (p.kind == Principal::Kind::kNone) return unauthorized();
+  if (p.kind == Principal::Kind::kNone) return unauthorized(p);
   return forbidden("this action needs an admin key");
+}
+
+bool parse_expiry(const nlohmann::json& j, std::optional<std::int64_t>* out, Response* err) {
+  out->reset();
+  const std::int64_t now = utc_now_ms();
+  if (j.contains("expires") && j.contains("expires_in_days")) {
+    *err = error_response(400, "bad_field", "give 'expires' or 'expires_in_days', not both");
+    return false;
+  }
+  if (j.contains("expires")) {
+    const auto t = j["expires"].is_string() ? parse_iso8601_ms(j["expires"].get<std::string>()) : std::nullopt;
+    if (!t || *t <= now || *t > now + 3650LL * 86400000) {
+      *err = error_response(400, "bad_field", "'expires' must be an ISO 8601 UTC time in the next 10 years (2027-06-30T00:00:00Z)");
+      return false;
+    }
+    *out = *t;
+  } else if (j.contains("expires_in_days")) {
+    const auto& d = j["expires_in_days"];
+    if (!d.is_number() || d.get<double>() <= 0 || d.get<double>() > 3650) {
+      *err = error_response(400, "bad_field", "'expires_in_days' must be a number in (0, 3650]");
+      return false;
+    }
+    *out = now + static_cast<std::int64_t>(d.get<double>() * 86400000.0);
+  }
+  return true;
 }
 
 bool parse_json_body(const Request& req, nlohmann::json* out, Response* err) {

@@ -48,5 +48,8 @@ std::optional<Response> require_admin(ApiContext& ctx, const Request& req);
 std::optional<Response> require_feed_reader(ApiContext& ctx, const Request& req);
 // Parses a JSON object body; sets *err to a 400/415 response on failure.
 bool parse_json_body(const Request& req, nlohmann::json* out, Response* err);
+// Optional expiry of a new credential: "expires" (ISO 8601, in the future) or "expires_in_days"
+// (0 < d ≤ 3650) in a JSON object; neither: never expires. False with *err (400) when malformed.
+bool parse_expiry(const nlohmann::json& j, std::optional<std::int64_t>* out, Response* err);
 
 }  // namespace paxsense::server

@@ -96,9 +96,16 @@ void add_car_routes(Router& r, ApiContext& ctx) {
 
   r.add("POST", "/api/v1/cars/{car_id}/devices", [&ctx](Request& req) {
     if (auto deny = require_admin(ctx, req)) return *deny;
+    std::optional<std::int64_t> expires;
+    if (!req.body.empty()) {  // optional {"expires": …} or {"expires_in_days": …}
+      json j;
+      Response err;
+      if (!parse_json_body(req, &j, &err) || !parse_expiry(j, &expires, &err)) return err;
+    }
     try {
-      auto [dev, token] = ctx.store.create_device(req.params["car_id"]);
+      auto [dev, token] = ctx.store.create_device(req.params["car_id"], expires);
       return json_response(201, {{"device_id", dev.device_id}, {"car_id", dev.car_id}, {"token", token},
+                                 {"expires", opt_time(dev.expires_ms)},
                                  {"note", "the token is shown only once; it is stored hashed"}});
     } catch (const NotFound& e) {
       return error_response(404, "not_found", e.what());

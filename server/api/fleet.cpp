@@ -29,9 +29,12 @@ void add_fleet_routes(Router& r, ApiContext& ctx) {
       return error_response(400, "bad_field", "'role' must be \"viewer\" or \"admin\"");
     const std::string label = j.contains("label") && j["label"].is_string() ? j["label"].get<std::string>() : "";
     if (label.size() > 64) return error_response(400, "bad_field", "'label' must be at most 64 characters");
+    std::optional<std::int64_t> expires;
+    if (!parse_expiry(j, &expires, &err)) return err;
     std::string id;
-    const std::string key = ctx.store.create_api_key_with_id(j["role"] == "admin" ? Role::kAdmin : Role::kViewer, label, &id);
-    return json_response(201, {{"key_id", id}, {"role", j["role"]}, {"key", key}, {"note", "the key is shown only once; it is stored hashed"}});
+    const std::string key = ctx.store.create_api_key_with_id(j["role"] == "admin" ? Role::kAdmin : Role::kViewer, label, &id, expires);
+    return json_response(201, {{"key_id", id}, {"role", j["role"]}, {"key", key}, {"expires", opt_time(expires)},
+                               {"note", "the key is shown only once; it is stored hashed"}});
   });
 
   r.add("DELETE", "/api/v1/keys/{key_id}", [&ctx](Request& req) {
@@ -51,7 +54,7 @@ void add_fleet_routes(Router& r, ApiContext& ctx) {
       arr.push_back({{"device_id", d.device_id}, {"car_id", d.car_id}, {"created", format_iso8601_ms(d.created_ms)},
                      {"revoked", opt_time(d.revoked_ms)}, {"last_seen", opt_time(d.last_seen_ms)},
                      {"agent_version", d.agent_version ? json(*d.agent_version) : json(nullptr)}, {"spool_depth", opt_int(d.spool_depth)},
-                     {"drops", opt_int(d.drops)}});
+                     {"drops", opt_int(d.drops)}, {"expires", opt_time(d.expires_ms)}});
     return json_response(200, {{"devices", arr}});
   });
 

@@ -26,7 +26,7 @@ std::int64_t header_int(const Request& req, const char* name) {
 void add_summary_routes(Router& r, ApiContext& ctx) {
   r.add("POST", "/api/v1/summaries", [&ctx](Request& req) {
     const Principal p = authenticate(ctx.store, req);
-    if (p.kind == Principal::Kind::kNone) return unauthorized();
+    if (p.kind == Principal::Kind::kNone) return unauthorized(p);
     if (p.kind != Principal::Kind::kDevice) return forbidden("only device tokens upload summaries");
     if (req.header("content-type").rfind(kSummaryContentType, 0) != 0)
       return error_response(415, "unsupported_media_type", std::string("send Content-Type: ") + kSummaryContentType);

@@ -25,7 +25,8 @@ json car_view(ApiContext& ctx, const CarRow& c, bool full) {
               {"last_seen", opt_time(d.last_seen_ms)},
               {"agent_version", d.agent_version ? json(*d.agent_version) : json(nullptr)},
               {"spool_depth", d.spool_depth ? json(*d.spool_depth) : json(nullptr)},
-              {"drops", d.drops ? json(*d.drops) : json(nullptr)}};
+              {"drops", d.drops ? json(*d.drops) : json(nullptr)},
+              {"expires", opt_time(d.expires_ms)}};
   }
   j["device"] = device;
   auto latest = ctx.store.latest_summary(c.car_id);

@@ -1,5 +1,7 @@
 #include "server/auth/auth.hpp"
 
+#include "common/util/time.hpp"
+
 namespace paxsense::server {
 
 Principal authenticate(Store& store, const Request& req) {
@@ -12,12 +14,14 @@ Principal authenticate(Store& store, const Request& req) {
   p.presented = true;
   if (secret.rfind("pxk_", 0) == 0) {
     if (auto k = store.api_key(secret)) {
+      if (k->expires_ms && *k->expires_ms <= utc_now_ms()) return p.expired = true, p;
       p.kind = k->role == Role::kAdmin ? Principal::Kind::kAdmin : Principal::Kind::kViewer;
       p.id = k->key_id;
     }
     return p;
   }
   if (auto d = store.device_by_token(secret)) {
+    if (d->expires_ms && *d->expires_ms <= utc_now_ms()) return p.expired = true, p;
     p.kind = Principal::Kind::kDevice;
     p.id = d->device_id;
     p.car_id = d->car_id;
@@ -25,11 +29,14 @@ Principal authenticate(Store& store, const Request& req) {
   return p;
 }
 
-Response unauthorized() {
-  Response r = error_response(401, "unauthorized", "missing, unknown or revoked credential");
-  r.headers["WWW-Authenticate"] = "Bearer";
+Response unauthorized(bool expired) {
+  Response r = expired ? error_response(401, "credential_expired", "this key or token has expired; ask an admin for a new one")
+                       : error_response(401, "unauthorized", "missing, unknown or revoked credential");
+  r.headers["WWW-Authenticate"] = expired ? "Bearer error=\"invalid_token\", error_description=\"expired\"" : "Bearer";
   return r;
 }
+
+Response unauthorized(const Principal& p) { return unauthorized(p.expired); }
 
 Response forbidden(const std::string& why) { return error_response(403, "forbidden", why); }
 

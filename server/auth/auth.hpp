@@ -15,12 +15,15 @@ struct Principal {
   std::string id;      // key id or device id
   std::string car_id;  // for devices
   bool presented = false;  // a bearer value was sent (even if unknown)
+  bool expired = false;    // it was a known key or token past its expiry (kind is kNone)
 };
 
 Principal authenticate(Store& store, const Request& req);
 
-// Standard refusals: 401 when no/unknown credential, 403 when the credential lacks the right.
-Response unauthorized();
+// Standard refusals: 401 when no/unknown credential (code "credential_expired" for an expired
+// one), 403 when the credential lacks the right.
+Response unauthorized(bool expired = false);
+Response unauthorized(const Principal& p);
 Response forbidden(const std::string& why);
 
 }  // namespace paxsense::server

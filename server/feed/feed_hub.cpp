@@ -38,7 +38,7 @@ UpgradeDecision FeedHub::upgrade(Request& req) {
   if (auto k = req.query.find("key"); k != req.query.end() && !k->second.empty()) auth_req.headers["authorization"] = "Bearer " + k->second;
   const Principal p = authenticate(ctx_.store, auth_req);
   if (p.kind == Principal::Kind::kDevice) return d.refuse = forbidden("device tokens may only upload summaries"), d;
-  if (p.kind == Principal::Kind::kNone && !(opt_.public_feed && !p.presented)) return d.refuse = unauthorized(), d;
+  if (p.kind == Principal::Kind::kNone && !(opt_.public_feed && !p.presented)) return d.refuse = unauthorized(p), d;
   Selection sel;
   SelectionError err;
   bool none = false;

@@ -87,11 +87,12 @@ DeviceRow device_from(db::Statement& s) {
   d.agent_version = s.opt_text(5);
   if (!s.is_null(6)) d.spool_depth = s.int64(6);
   if (!s.is_null(7)) d.drops = s.int64(7);
+  if (!s.is_null(8)) d.expires_ms = s.int64(8);
   return d;
 }
 
 const char* kDeviceSelect =
-    "SELECT device_id, car_id, created_ms, revoked_ms, last_seen_ms, agent_version, spool_depth, drops FROM devices";
+    "SELECT device_id, car_id, created_ms, revoked_ms, last_seen_ms, agent_version, spool_depth, drops, expires_ms FROM devices";
 
 std::int64_t now_ms() {
   return std::chrono::duration_cast<std::chrono::milliseconds>(std::chrono::system_clock::now().time_since_epoch()).count();
@@ -148,7 +149,7 @@ void Store::set_calibration(const std::string& car_id, const std::string& calibr
   if (writer_->changes() != 1) throw NotFound("no car '" + car_id + "'");
 }
 
-std::pair<DeviceRow, std::string> Store::create_device(const std::string& car_id) {
+std::pair<DeviceRow, std::string> Store::create_device(const std::string& car_id, std::optional<std::int64_t> expires_ms) {
   const std::string token = crypto::random_token(32);
   DeviceRow d;
   d.car_id = car_id;
@@ -156,6 +157,7 @@ std::pair<DeviceRow, std::string> Store::create_device(const std::string& car_id
   for (char& c : d.device_id)
     if (c == '_') c = '-';
   d.created_ms = now_ms();
+  d.expires_ms = expires_ms;
   std::lock_guard l(write_mu_);
   db::Transaction tx(*writer_);
   {
@@ -165,8 +167,13 @@ std::pair<DeviceRow, std::string> Store::create_device(const std::string& car_id
   }
   db::Statement r(*writer_, "UPDATE devices SET revoked_ms = ? WHERE car_id = ? AND revoked_ms IS NULL");
   r.bind(1, d.created_ms).bind(2, car_id).run();
-  db::Statement s(*writer_, "INSERT INTO devices(device_id, car_id, token_sha256, created_ms) VALUES (?,?,?,?)");
-  s.bind(1, d.device_id).bind(2, car_id).bind(3, crypto::sha256_hex(token)).bind(4, d.created_ms).run();
+  db::Statement s(*writer_, "INSERT INTO devices(device_id, car_id, token_sha256, created_ms, expires_ms) VALUES (?,?,?,?,?)");
+  s.bind(1, d.device_id).bind(2, car_id).bind(3, crypto::sha256_hex(token)).bind(4, d.created_ms);
+  if (expires_ms)
+    s.bind(5, *expires_ms);
+  else
+    s.bind_null(5);
+  s.run();
   tx.commit();
   return {d, token};
 }
@@ -211,7 +218,7 @@ std::string Store::create_api_key(Role role, const std::string& label) {
 
 std::optional<ApiKeyRow> Store::api_key(const std::string& key) {
   auto lease = read();
-  db::Statement s(*lease, "SELECT key_id, role, label, key_sha256 FROM api_keys WHERE key_sha256 = ? AND revoked_ms IS NULL");
+  db::Statement s(*lease, "SELECT key_id, role, label, key_sha256, expires_ms FROM api_keys WHERE key_sha256 = ? AND revoked_ms IS NULL");
   const std::string h = crypto::sha256_hex(key);
   s.bind(1, h);
   if (!s.step() || !crypto::constant_time_equal(s.text(3), h)) return std::nullopt;
@@ -219,6 +226,7 @@ std::optional<ApiKeyRow> Store::api_key(const std::string& key) {
   k.key_id = s.text(0);
   k.role = s.text(1) == "admin" ? Role::kAdmin : Role::kViewer;
   k.label = s.text(2);
+  if (!s.is_null(4)) k.expires_ms = s.int64(4);
   return k;
 }
 
@@ -441,12 +449,17 @@ std::vector<DeviceRow> Store::devices() {
   return out;
 }
 
-std::string Store::create_api_key_with_id(Role role, const std::string& label, std::string* key_id) {
+std::string Store::create_api_key_with_id(Role role, const std::string& label, std::string* key_id, std::optional<std::int64_t> expires_ms) {
   const std::string key = "pxk_" + crypto::random_token(32);
   *key_id = "key-" + crypto::random_token(9);
   std::lock_guard l(write_mu_);
-  db::Statement s(*writer_, "INSERT INTO api_keys(key_id, key_sha256, role, label, created_ms) VALUES (?,?,?,?,?)");
-  s.bind(1, *key_id).bind(2, crypto::sha256_hex(key)).bind(3, role == Role::kAdmin ? "admin" : "viewer").bind(4, label).bind(5, now_ms()).run();
+  db::Statement s(*writer_, "INSERT INTO api_keys(key_id, key_sha256, role, label, created_ms, expires_ms) VALUES (?,?,?,?,?,?)");
+  s.bind(1, *key_id).bind(2, crypto::sha256_hex(key)).bind(3, role == Role::kAdmin ? "admin" : "viewer").bind(4, label).bind(5, now_ms());
+  if (expires_ms)
+    s.bind(6, *expires_ms);
+  else
+    s.bind_null(6);
+  s.run();
   return key;
 }
 

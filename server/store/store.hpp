@@ -49,6 +49,7 @@ struct DeviceRow {
   std::optional<std::int64_t> revoked_ms, last_seen_ms;
   std::optional<std::string> agent_version;
   std::optional<std::int64_t> spool_depth, drops;
+  std::optional<std::int64_t> expires_ms;  // the token is refused from then on
 };
 
 enum class Role { kViewer, kAdmin };
@@ -56,6 +57,7 @@ enum class Role { kViewer, kAdmin };
 struct ApiKeyRow {
   std::string key_id, label;
   Role role = Role::kViewer;
+  std::optional<std::int64_t> expires_ms;  // the key is refused from then on
 };
 
 struct StoredSummary {
@@ -108,16 +110,19 @@ class Store {
   std::vector<DeviceRow> devices();
 
   // Devices: a new device for a car revokes the car's previous one. Returns {device, token}.
-  std::pair<DeviceRow, std::string> create_device(const std::string& car_id);
+  // Lookups by token return expired devices too (expires_ms says so); revoked ones never.
+  std::pair<DeviceRow, std::string> create_device(const std::string& car_id, std::optional<std::int64_t> expires_ms = std::nullopt);
   std::optional<DeviceRow> device_by_token(const std::string& token);
   std::vector<DeviceRow> devices_of_car(const std::string& car_id);
   void touch_device(const std::string& device_id, std::int64_t now_ms, const DeviceHealth& h);
 
-  // API keys. create_api_key returns the key itself (shown once).
+  // API keys. create_api_key returns the key itself (shown once). api_key() returns an expired
+  // key too (expires_ms says so); a revoked one never.
   std::string create_api_key(Role role, const std::string& label);
   std::optional<ApiKeyRow> api_key(const std::string& key);
   int api_key_count(Role role);
-  std::string create_api_key_with_id(Role role, const std::string& label, std::string* key_id);
+  std::string create_api_key_with_id(Role role, const std::string& label, std::string* key_id,
+                                     std::optional<std::int64_t> expires_ms = std::nullopt);
   void revoke_api_key(const std::string& key_id);
 
   // Trains: replaces the consist; every car must exist and not be in another train.

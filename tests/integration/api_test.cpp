@@ -5,6 +5,7 @@
 #include <thread>
 
 #include "common/summary/codec.hpp"
+#include "common/util/time.hpp"
 #include "server/store/store.hpp"
 #include "support/flat_summary.hpp"
 #include "integration/server_fixture.hpp"
@@ -242,4 +243,35 @@ TEST_CASE("server start-up refuses bad flags with one line and a non-zero exit",
   for (const char* flag : {"--listen", "--db", "--tls-cert", "--tls-key", "--self-signed", "--insecure-http", "--admin-key-file", "--web-root"})
     CHECK(log5.find(flag) != std::string::npos);
   std::filesystem::remove_all(dir);
+}
+
+TEST_CASE("credentials with an expiry are refused once it has passed", "[integration][api]") {
+  ServerFixture srv("api-expiry");
+  auto c = srv.client();
+  const std::map<std::string, std::string> admin{{"Authorization", "Bearer " + srv.admin_key()}};
+  REQUIRE(c->request("POST", "/api/v1/cars", R"({"car_id":"car-x","label":"x","car_class":"metro-zhou2009"})", "application/json", admin).status == 201);
+  const std::string soon = format_iso8601_ms(utc_now_ms() + 1500);
+  auto k = c->request("POST", "/api/v1/keys", R"({"role":"viewer","label":"short","expires":")" + soon + "\"}", "application/json", admin);
+  REQUIRE(k.status == 201);
+  CHECK(json::parse(k.body)["expires"] == soon);
+  const std::map<std::string, std::string> viewer{{"Authorization", "Bearer " + json::parse(k.body)["key"].get<std::string>()}};
+  auto d = c->request("POST", "/api/v1/cars/car-x/devices", R"({"expires":")" + soon + "\"}", "application/json", admin);
+  REQUIRE(d.status == 201);
+  const std::string dev = json::parse(d.body)["device_id"], tok = json::parse(d.body)["token"];
+  const std::map<std::string, std::string> device{{"Authorization", "Bearer " + tok}};
+  CHECK(c->get("/api/v1/cars", viewer).status == 200);
+  CHECK(c->request("POST", "/api/v1/summaries", wire_of(dev, "car-x", 1), kSummaryContentType, device).status == 200);
+  std::this_thread::sleep_for(std::chrono::milliseconds(1700));
+  auto r = c->get("/api/v1/cars", viewer);
+  CHECK(r.status == 401);
+  CHECK(code(r) == "credential_expired");
+  r = c->request("POST", "/api/v1/summaries", wire_of(dev, "car-x", 2), kSummaryContentType, device);
+  CHECK(r.status == 401);
+  CHECK(code(r) == "credential_expired");
+  CHECK(json::parse(c->get("/api/v1/devices", admin).body)["devices"][0]["expires"] == soon);
+  // Bad expiries are refused precisely.
+  CHECK(code(c->request("POST", "/api/v1/keys", R"({"role":"viewer","expires":"2001-01-01T00:00:00Z"})", "application/json", admin)) == "bad_field");
+  CHECK(code(c->request("POST", "/api/v1/keys", R"({"role":"viewer","expires_in_days":-1})", "application/json", admin)) == "bad_field");
+  CHECK(code(c->request("POST", "/api/v1/keys", R"({"role":"viewer","expires":"soon"})", "application/json", admin)) == "bad_field");
+  CHECK(c->request("POST", "/api/v1/keys", R"({"role":"viewer","expires_in_days":30})", "application/json", admin).status == 201);
 }
