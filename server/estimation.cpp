@@ -28,13 +28,24 @@ std::shared_ptr<const estimate::Estimator> EstimationService::estimator_for(cons
   return e;
 }
 
-std::optional<EstimateRow> EstimationService::on_summary(const PsdSummary& s, const CarRow& car) {
+std::vector<EstimateRow> EstimationService::on_batch(const std::vector<const PsdSummary*>& batch, const CarRow& car) {
+  std::vector<EstimateRow> out;
+  std::optional<EstimateRow> previous = store_.latest_estimate(car.car_id);
+  for (const PsdSummary* s : batch)
+    if (auto r = estimate_one(*s, car, previous)) {
+      previous = r;
+      out.push_back(std::move(*r));
+    }
+  if (!out.empty()) store_.insert_estimates(out);
+  return out;
+}
+
+std::optional<EstimateRow> EstimationService::estimate_one(const PsdSummary& s, const CarRow& car, const std::optional<EstimateRow>& prev) {
   const auto t0 = std::chrono::steady_clock::now();
   try {
     auto est = estimator_for(car);
     std::optional<estimate::Prior> prior;
-    if (auto prev = store_.latest_estimate(s.car_id); prev && prev->final && prev->ride_seq != s.ride_seq &&
-                                                       s.ride_start_ms - prev->ride_end_ms < 30 * 60 * 1000)
+    if (prev && prev->final && prev->ride_seq != s.ride_seq && s.ride_start_ms - prev->ride_end_ms < 30 * 60 * 1000)
       prior = estimate::Prior{prev->passengers, 0.5 * est->car().rated_capacity()};
     const estimate::Estimate e = est->estimate(s, prior);
     EstimateRow r;
@@ -53,7 +64,6 @@ std::optional<EstimateRow> EstimationService::on_summary(const PsdSummary& s, co
     r.occupancy_status = estimate::to_string(e.status);
     r.speed_kmh = e.speed_kmh;
     r.n_avg = e.n_avg;
-    store_.insert_estimate(r);
     metrics_.record_estimate(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), true);
     return r;
   } catch (const std::exception& ex) {

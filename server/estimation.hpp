@@ -21,10 +21,13 @@ namespace paxsense::server {
 class EstimationService {
  public:
   EstimationService(Store& store, Metrics& metrics) : store_(store), metrics_(metrics) {}
-  // car: its class and calibration decide the model.
-  std::optional<EstimateRow> on_summary(const PsdSummary& s, const CarRow& car);
+  // The summaries of one upload (of one car, in order), estimated in turn (each ride's prior
+  // from the estimate before it) and stored in one transaction. Returns those that got one.
+  std::vector<EstimateRow> on_batch(const std::vector<const PsdSummary*>& batch, const CarRow& car);
   // The estimator for a car (class, plus calibration when it has one). Throws on a bad class.
   std::shared_ptr<const estimate::Estimator> estimator_for(const CarRow& car);
+  // Estimates without storing; `previous` is the car's latest estimate so far (the prior).
+  std::optional<EstimateRow> estimate_one(const PsdSummary& s, const CarRow& car, const std::optional<EstimateRow>& previous);
   Store& store_;
   Metrics& metrics_;
   std::mutex mu_;

@@ -70,12 +70,14 @@ void add_summary_routes(Router& r, ApiContext& ctx) {
     ctx.metrics.add_ingested(stored, dup, 0);
     // Estimation on ingest, after the summaries are committed (the acknowledgement never
     // depends on the estimator).
-    bool published = false;
+    // The batch's estimates go in one transaction.
     if (stored > 0)
-      if (auto car = ctx.store.car(p.car_id))
+      if (auto car = ctx.store.car(p.car_id)) {
+        std::vector<const PsdSummary*> fresh;
         for (std::size_t i = 0; i < batch.size(); ++i)
-          if (results[i] == IngestResult::kStored && ctx.estimation.on_summary(batch[i], *car) && ctx.feed) published = true;
-    if (published) ctx.feed->publish_car(p.car_id);
+          if (results[i] == IngestResult::kStored) fresh.push_back(&batch[i]);
+        if (!ctx.estimation.on_batch(fresh, *car).empty() && ctx.feed) ctx.feed->publish_car(p.car_id);
+      }
     return json_response(200, {{"stored", stored}, {"duplicates", dup}, {"results", res}});
   }, kMaxBatch * kMaxSummaryBytes);
 }

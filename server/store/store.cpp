@@ -330,16 +330,23 @@ std::optional<StoredSummary> Store::summary(const std::string& car_id, std::uint
   return summary_from(s);
 }
 
-void Store::insert_estimate(const EstimateRow& e) {
+void Store::insert_estimate(const EstimateRow& e) { insert_estimates({e}); }
+
+void Store::insert_estimates(const std::vector<EstimateRow>& rows) {
   std::lock_guard l(write_mu_);
+  db::Transaction tx(*writer_);
   db::Statement s(*writer_,
                   "INSERT INTO estimates(car_id, device_id, seq, ride_seq, final, ride_start_ms, ride_end_ms, computed_ms, passengers,"
                   " passengers_low, passengers_high, load_percent, occupancy_status, speed_kmh, n_avg)"
                   " VALUES (?,?,?,?,?,?,?,?,?,?,?,?,?,?,?) ON CONFLICT(device_id, seq) DO NOTHING");
-  s.bind(1, e.car_id).bind(2, e.device_id).bind(3, static_cast<std::int64_t>(e.seq)).bind(4, static_cast<std::int64_t>(e.ride_seq));
-  s.bind(5, e.final ? 1 : 0).bind(6, e.ride_start_ms).bind(7, e.ride_end_ms).bind(8, e.computed_ms).bind(9, e.passengers);
-  s.bind(10, e.passengers_low).bind(11, e.passengers_high).bind(12, e.load_percent).bind(13, e.occupancy_status);
-  s.bind(14, e.speed_kmh).bind(15, static_cast<std::int64_t>(e.n_avg)).run();
+  for (const EstimateRow& e : rows) {
+    s.reset();
+    s.bind(1, e.car_id).bind(2, e.device_id).bind(3, static_cast<std::int64_t>(e.seq)).bind(4, static_cast<std::int64_t>(e.ride_seq));
+    s.bind(5, e.final ? 1 : 0).bind(6, e.ride_start_ms).bind(7, e.ride_end_ms).bind(8, e.computed_ms).bind(9, e.passengers);
+    s.bind(10, e.passengers_low).bind(11, e.passengers_high).bind(12, e.load_percent).bind(13, e.occupancy_status);
+    s.bind(14, e.speed_kmh).bind(15, static_cast<std::int64_t>(e.n_avg)).run();
+  }
+  tx.commit();
 }
 
 namespace {

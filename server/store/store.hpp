@@ -151,6 +151,8 @@ class Store {
 
   // Estimates: one per summary (a repeat for the same device and seq is ignored).
   void insert_estimate(const EstimateRow& e);
+  // Many in one transaction (one fsync).
+  void insert_estimates(const std::vector<EstimateRow>& rows);
   std::optional<EstimateRow> latest_estimate(const std::string& car_id);
   // Newest first, ride_end in [since_ms, until_ms], at most limit.
   std::vector<EstimateRow> estimates(const std::string& car_id, std::int64_t since_ms, std::int64_t until_ms, int limit);
