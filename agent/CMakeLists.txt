@@ -4,6 +4,9 @@ add_library(paxsense_agent STATIC
   imu/source.cpp
   imu/simulator_source.cpp
   imu/replay_source.cpp
+  imu/i2c_bus.cpp
+  imu/lsm9ds1.cpp
+  imu/lsm9ds1_source.cpp
   spool.cpp
   uploader.cpp
   agent.cpp

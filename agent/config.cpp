@@ -88,7 +88,18 @@ AgentConfig agent_config_from_json(const json& j) {
   } else if (c.source.type == "replay") {
     c.source.file = str(s, "file", true);
     c.source.realtime = boolean(s, "realtime", false);
-  } else if (c.source.type == "lsm9ds1" || c.source.type == "iio") {
+  } else if (c.source.type == "lsm9ds1") {
+    c.source.bus = str(s, "bus", false, c.source.bus);
+    c.source.odr_hz = static_cast<int>(num(s, "odr_hz", 119, 119, 952));
+    if (c.source.odr_hz != 119 && c.source.odr_hz != 238 && c.source.odr_hz != 476 && c.source.odr_hz != 952)
+      throw ConfigError("'source.odr_hz' must be 119, 238, 476 or 952");
+    c.source.accel_bw_hz = static_cast<int>(num(s, "accel_bw_hz", 50, 50, 408));
+    if (c.source.accel_bw_hz != 50 && c.source.accel_bw_hz != 105 && c.source.accel_bw_hz != 211 && c.source.accel_bw_hz != 408)
+      throw ConfigError("'source.accel_bw_hz' must be 50, 105, 211 or 408");
+    c.source.ag_address = static_cast<int>(num(s, "ag_address", 0x6A, 0x08, 0x77));
+    c.source.mag_address = static_cast<int>(num(s, "mag_address", 0x1C, 0x08, 0x77));
+    c.source.magnetometer = boolean(s, "magnetometer", true);
+  } else if (c.source.type == "iio") {
     throw ConfigError("'source.type' \"" + c.source.type + "\" is not available in this build yet (use simulator or replay)");
   } else {
     throw ConfigError("'source.type' must be simulator, replay, lsm9ds1 or iio");

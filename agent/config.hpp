@@ -42,6 +42,13 @@ struct SourceConfig {
   bool realtime = true;
   // replay
   std::string file;
+  // lsm9ds1
+  std::string bus = "/dev/i2c-1";
+  int odr_hz = 119;
+  int accel_bw_hz = 50;
+  int ag_address = 0x6A;
+  int mag_address = 0x1C;
+  bool magnetometer = true;
 };
 
 struct AgentConfig {

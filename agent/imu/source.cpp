@@ -3,6 +3,7 @@
 #include <chrono>
 #include <thread>
 
+#include "agent/imu/lsm9ds1_source.hpp"
 #include "agent/imu/replay_source.hpp"
 #include "agent/imu/simulator_source.hpp"
 #include "common/util/time.hpp"
@@ -12,6 +13,7 @@ namespace paxsense::agent {
 std::unique_ptr<ImuSource> make_source(const AgentConfig& cfg) {
   if (cfg.source.type == "simulator") return std::make_unique<SimulatorSource>(cfg);
   if (cfg.source.type == "replay") return std::make_unique<ReplaySource>(cfg);
+  if (cfg.source.type == "lsm9ds1") return std::make_unique<Lsm9ds1Source>(cfg);
   throw ConfigError("source type '" + cfg.source.type + "' is not available");
 }
 

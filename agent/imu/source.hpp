@@ -22,6 +22,8 @@ class ImuSource {
   virtual std::string describe() const = 0;
   // UTC time in ms of source time t (s).
   virtual std::int64_t utc_ms(double t) const = 0;
+  // Samples the source knows it lost (a live sensor's FIFO overrun); 0 for files and simulators.
+  virtual std::uint64_t dropped_samples() const { return 0; }
   void request_stop() { stop_ = true; }
 
  protected:
