@@ -9,6 +9,7 @@ add_library(paxsense_agent STATIC
   imu/lsm9ds1_source.cpp
   spool.cpp
   uploader.cpp
+  health.cpp
   agent.cpp
 )
 target_link_libraries(paxsense_agent PUBLIC paxsense_common PRIVATE paxsense_net)

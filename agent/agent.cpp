@@ -30,6 +30,28 @@ struct Agent::Impl {
   std::mutex mu;
   std::condition_variable cv;
   std::size_t made = 0;
+  std::atomic<double> last_sample_s{-1};
+  std::mutex status_mu;
+  std::string failure;  // guarded by status_mu
+
+  Health health() {
+    Health h;
+    h.dropped_samples = source->dropped_samples();
+    h.cpu_temp_c = read_cpu_temp_c();
+    std::lock_guard l(status_mu);
+    const double last = last_sample_s;
+    if (!failure.empty())
+      h.sensor_status = "failed: " + failure;
+    else if (source_done)
+      h.sensor_status = "ended";
+    else if (last < 0)
+      h.sensor_status = "starting";
+    else if (monotonic_s() - last > 5)
+      h.sensor_status = "no samples for " + std::to_string(static_cast<long>(monotonic_s() - last)) + " s";
+    else
+      h.sensor_status = "ok";
+    return h;
+  }
 
   void produce() {
     SummarizerOptions so;
@@ -58,10 +80,17 @@ struct Agent::Impl {
     });
     try {
       ImuSample s;
-      while (!stopping && source->read(&s)) summarizer.push(s);
+      while (!stopping && source->read(&s)) {
+        last_sample_s = monotonic_s();
+        summarizer.push(s);
+      }
       if (!stopping) summarizer.finish();  // end of a replay: close the last ride
     } catch (const std::exception& e) {
       log(std::string("source failed: ") + e.what());
+      {
+        std::lock_guard l(status_mu);
+        failure = e.what();
+      }
       source_failed = true;
     }
     source_done = true;
@@ -91,6 +120,7 @@ int Agent::run() {
       m.cfg.server_url);
   std::thread producer([&] { m.produce(); });
   Uploader up(m.cfg, *m.spool, kAgentVersion);
+  up.set_health([&m] { return m.health(); });
   std::mt19937_64 rng(std::random_device{}());
   double backoff = m.cfg.backoff_initial_s;
   double stop_deadline = -1;

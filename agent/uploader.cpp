@@ -39,6 +39,16 @@ UploadResult Uploader::upload_once() {
       {"X-Paxsense-Drops", std::to_string(spool_.drops())},
       {"X-Paxsense-Uptime-S", std::to_string(static_cast<long>(monotonic_s() - started_s_))},
   };
+  if (health_) {
+    const Health h = health_();
+    headers["X-Paxsense-Sensor"] = h.sensor_status.substr(0, 120);
+    headers["X-Paxsense-Dropped-Samples"] = std::to_string(h.dropped_samples);
+    if (h.cpu_temp_c) {
+      char t[16];
+      std::snprintf(t, sizeof t, "%.1f", *h.cpu_temp_c);
+      headers["X-Paxsense-Cpu-Temp-C"] = t;
+    }
+  }
   net::HttpResponse res;
   try {
     res = client_->request("POST", "/api/v1/summaries", body, kSummaryContentType, headers);

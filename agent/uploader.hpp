@@ -15,7 +15,10 @@
 #include <memory>
 #include <string>
 
+#include <functional>
+
 #include "agent/config.hpp"
+#include "agent/health.hpp"
 #include "agent/spool.hpp"
 
 namespace paxsense::net {
@@ -37,6 +40,8 @@ class Uploader {
   Uploader(const AgentConfig& cfg, Spool& spool, std::string agent_version);
   ~Uploader();
   UploadResult upload_once();
+  // Where the sensor's part of the health headers comes from (called once per batch).
+  void set_health(std::function<Health()> f) { health_ = std::move(f); }
 
  private:
   AgentConfig cfg_;
@@ -45,6 +50,7 @@ class Uploader {
   std::unique_ptr<net::HttpClient> client_;
   std::size_t isolate_left_ = 0;  // records of a refused batch still to send one at a time
   double started_s_;
+  std::function<Health()> health_;
 };
 
 }  // namespace paxsense::agent

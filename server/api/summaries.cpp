@@ -1,5 +1,6 @@
 // Ingest: POST /api/v1/summaries, a batch of wire-format summaries from one device.
 #include <chrono>
+#include <cstdlib>
 #include <nlohmann/json.hpp>
 #include <span>
 
@@ -59,6 +60,14 @@ void add_summary_routes(Router& r, ApiContext& ctx) {
     h.agent_version = req.header("x-paxsense-agent-version").substr(0, 64);
     h.spool_depth = header_int(req, "x-paxsense-spool-depth");
     h.drops = header_int(req, "x-paxsense-drops");
+    h.uptime_s = header_int(req, "x-paxsense-uptime-s");
+    h.dropped_samples = header_int(req, "x-paxsense-dropped-samples");
+    h.sensor_status = req.header("x-paxsense-sensor").substr(0, 120);
+    if (const std::string t = req.header("x-paxsense-cpu-temp-c"); !t.empty() && t.size() < 12) {
+      char* end = nullptr;
+      const double v = std::strtod(t.c_str(), &end);
+      if (end == t.c_str() + t.size() && v > -60 && v < 200) h.cpu_temp_c = v;
+    }
     ctx.store.touch_device(p.id, now, h);
     json res = json::array();
     std::int64_t stored = 0, dup = 0;

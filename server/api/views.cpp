@@ -26,7 +26,11 @@ json car_view(ApiContext& ctx, const CarRow& c, bool full) {
               {"agent_version", d.agent_version ? json(*d.agent_version) : json(nullptr)},
               {"spool_depth", d.spool_depth ? json(*d.spool_depth) : json(nullptr)},
               {"drops", d.drops ? json(*d.drops) : json(nullptr)},
-              {"expires", opt_time(d.expires_ms)}};
+              {"expires", opt_time(d.expires_ms)},
+              {"uptime_s", d.uptime_s ? json(*d.uptime_s) : json(nullptr)},
+              {"sensor_status", d.sensor_status ? json(*d.sensor_status) : json(nullptr)},
+              {"dropped_samples", d.dropped_samples ? json(*d.dropped_samples) : json(nullptr)},
+              {"cpu_temp_c", d.cpu_temp_c ? json(*d.cpu_temp_c) : json(nullptr)}};
   }
   j["device"] = device;
   auto latest = ctx.store.latest_summary(c.car_id);

@@ -88,11 +88,16 @@ DeviceRow device_from(db::Statement& s) {
   if (!s.is_null(6)) d.spool_depth = s.int64(6);
   if (!s.is_null(7)) d.drops = s.int64(7);
   if (!s.is_null(8)) d.expires_ms = s.int64(8);
+  if (!s.is_null(9)) d.uptime_s = s.int64(9);
+  d.sensor_status = s.opt_text(10);
+  if (!s.is_null(11)) d.dropped_samples = s.int64(11);
+  if (!s.is_null(12)) d.cpu_temp_c = s.real(12);
   return d;
 }
 
 const char* kDeviceSelect =
-    "SELECT device_id, car_id, created_ms, revoked_ms, last_seen_ms, agent_version, spool_depth, drops, expires_ms FROM devices";
+    "SELECT device_id, car_id, created_ms, revoked_ms, last_seen_ms, agent_version, spool_depth, drops, expires_ms, uptime_s, sensor_status,"
+    " dropped_samples, cpu_temp_c FROM devices";
 
 std::int64_t now_ms() {
   return std::chrono::duration_cast<std::chrono::milliseconds>(std::chrono::system_clock::now().time_since_epoch()).count();
@@ -200,7 +205,9 @@ void Store::touch_device(const std::string& device_id, std::int64_t now, const D
   std::lock_guard l(write_mu_);
   db::Statement s(*writer_,
                   "UPDATE devices SET last_seen_ms = ?, agent_version = COALESCE(?, agent_version), "
-                  "spool_depth = COALESCE(?, spool_depth), drops = COALESCE(?, drops) WHERE device_id = ?");
+                  "spool_depth = COALESCE(?, spool_depth), drops = COALESCE(?, drops), uptime_s = COALESCE(?, uptime_s), "
+                  "sensor_status = COALESCE(?, sensor_status), dropped_samples = COALESCE(?, dropped_samples), "
+                  "cpu_temp_c = COALESCE(?, cpu_temp_c) WHERE device_id = ?");
   s.bind(1, now);
   if (h.agent_version.empty()) s.bind_null(2);
   else s.bind(2, h.agent_version);
@@ -208,7 +215,15 @@ void Store::touch_device(const std::string& device_id, std::int64_t now, const D
   else s.bind(3, h.spool_depth);
   if (h.drops < 0) s.bind_null(4);
   else s.bind(4, h.drops);
-  s.bind(5, device_id).run();
+  if (h.uptime_s < 0) s.bind_null(5);
+  else s.bind(5, h.uptime_s);
+  if (h.sensor_status.empty()) s.bind_null(6);
+  else s.bind(6, h.sensor_status);
+  if (h.dropped_samples < 0) s.bind_null(7);
+  else s.bind(7, h.dropped_samples);
+  if (h.cpu_temp_c) s.bind(8, *h.cpu_temp_c);
+  else s.bind_null(8);
+  s.bind(9, device_id).run();
 }
 
 std::string Store::create_api_key(Role role, const std::string& label) {

@@ -50,6 +50,9 @@ struct DeviceRow {
   std::optional<std::string> agent_version;
   std::optional<std::int64_t> spool_depth, drops;
   std::optional<std::int64_t> expires_ms;  // the token is refused from then on
+  std::optional<std::int64_t> uptime_s, dropped_samples;
+  std::optional<std::string> sensor_status;
+  std::optional<double> cpu_temp_c;
 };
 
 enum class Role { kViewer, kAdmin };
@@ -84,10 +87,15 @@ struct EstimateRow {
   std::uint32_t n_avg = 0;
 };
 
+// From an upload's headers; empty / negative / nullopt: not sent (the stored value stays).
 struct DeviceHealth {
   std::string agent_version;
   std::int64_t spool_depth = -1;
   std::int64_t drops = -1;
+  std::int64_t uptime_s = -1;
+  std::int64_t dropped_samples = -1;
+  std::string sensor_status;
+  std::optional<double> cpu_temp_c;
 };
 
 class Store {

@@ -1,6 +1,12 @@
 #include "agent/config.hpp"
 
+#include <unistd.h>
+
 #include <catch2/catch.hpp>
+#include <filesystem>
+#include <fstream>
+
+#include "agent/health.hpp"
 #include <nlohmann/json.hpp>
 
 using namespace paxsense::agent;
@@ -48,4 +54,18 @@ TEST_CASE("agent config: defaults and validation naming the key", "[config]") {
   j = good();
   j["source"] = {{"type", "camera"}};
   CHECK(error_of(j).find("source.type") != std::string::npos);
+}
+
+TEST_CASE("CPU temperature from a thermal zone file, in °C; absent when unreadable", "[agent][health]") {
+  const auto p = std::filesystem::temp_directory_path() / ("paxsense-thermal-" + std::to_string(::getpid()));
+  {
+    std::ofstream(p) << "48312\n";
+  }
+  CHECK(paxsense::agent::read_cpu_temp_c(p.string()) == Approx(48.312));
+  {
+    std::ofstream(p) << "garbage\n";
+  }
+  CHECK_FALSE(paxsense::agent::read_cpu_temp_c(p.string()));
+  std::filesystem::remove(p);
+  CHECK_FALSE(paxsense::agent::read_cpu_temp_c(p.string()));
 }

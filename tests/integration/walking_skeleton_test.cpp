@@ -84,6 +84,11 @@ TEST_CASE("a simulated ride travels from the agent to the REST API and the web p
   CHECK(c->get("/api/v1/cars/car-101/estimates?since=yesterday", auth).status == 400);
   CHECK(car["device"]["agent_version"] == "0.1.0");
   CHECK(car["device"]["spool_depth"].is_number());
+  // The rest of the health headers: uptime, sensor status, samples the sensor lost.
+  CHECK(car["device"]["uptime_s"].is_number());
+  CHECK(car["device"]["dropped_samples"] == 0);
+  const std::string sensor = car["device"]["sensor_status"].get<std::string>();
+  CHECK((sensor == "ok" || sensor == "ended"));
 
   // Every summary the agent made reached the server exactly once.
   const std::size_t made = made_before_count(agent.log());
