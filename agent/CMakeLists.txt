@@ -7,6 +7,7 @@ add_library(paxsense_agent STATIC
   imu/i2c_bus.cpp
   imu/lsm9ds1.cpp
   imu/lsm9ds1_source.cpp
+  imu/iio_source.cpp
   spool.cpp
   uploader.cpp
   health.cpp

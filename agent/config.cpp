@@ -100,7 +100,8 @@ AgentConfig agent_config_from_json(const json& j) {
     c.source.mag_address = static_cast<int>(num(s, "mag_address", 0x1C, 0x08, 0x77));
     c.source.magnetometer = boolean(s, "magnetometer", true);
   } else if (c.source.type == "iio") {
-    throw ConfigError("'source.type' \"" + c.source.type + "\" is not available in this build yet (use simulator or replay)");
+    c.source.iio_device = str(s, "device", false, c.source.iio_device);
+    c.source.rate_hz = num(s, "rate_hz", 100, 10, 1000);
   } else {
     throw ConfigError("'source.type' must be simulator, replay, lsm9ds1 or iio");
   }

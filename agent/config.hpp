@@ -14,7 +14,10 @@
 //   "backoff_initial_s": 1, "backoff_max_s": 300
 // }
 // Source keys: simulator {"seed", "rides", "realtime" (default true), "time_scale" (1),
-// "car_class", "noise_ug_per_rthz"}; replay {"file", "realtime" (bool)}.
+// "car_class", "noise_ug_per_rthz"}; replay {"file", "realtime" (bool)}; lsm9ds1 {"bus"
+// ("/dev/i2c-1"), "odr_hz" (119|238|476|952), "accel_bw_hz" (50|105|211|408), "ag_address"
+// (0x6A), "mag_address" (0x1C), "magnetometer" (true)}; iio {"device" (a sysfs directory or a
+// device name, "lsm9ds1"), "rate_hz" (100)}. A live source's rate replaces fs_hz.
 // Errors: ConfigError naming the key.
 
 #include <cstdint>
@@ -49,6 +52,9 @@ struct SourceConfig {
   int ag_address = 0x6A;
   int mag_address = 0x1C;
   bool magnetometer = true;
+  // iio
+  std::string iio_device = "lsm9ds1";  // a sysfs directory or a device name
+  double rate_hz = 100.0;
 };
 
 struct AgentConfig {

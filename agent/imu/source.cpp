@@ -3,6 +3,7 @@
 #include <chrono>
 #include <thread>
 
+#include "agent/imu/iio_source.hpp"
 #include "agent/imu/lsm9ds1_source.hpp"
 #include "agent/imu/replay_source.hpp"
 #include "agent/imu/simulator_source.hpp"
@@ -14,6 +15,7 @@ std::unique_ptr<ImuSource> make_source(const AgentConfig& cfg) {
   if (cfg.source.type == "simulator") return std::make_unique<SimulatorSource>(cfg);
   if (cfg.source.type == "replay") return std::make_unique<ReplaySource>(cfg);
   if (cfg.source.type == "lsm9ds1") return std::make_unique<Lsm9ds1Source>(cfg);
+  if (cfg.source.type == "iio") return std::make_unique<IioSource>(cfg);
   throw ConfigError("source type '" + cfg.source.type + "' is not available");
 }
 
