@@ -11,9 +11,12 @@ add_library(paxsense_agent STATIC
   spool.cpp
   uploader.cpp
   health.cpp
+  daemon/systemd_notify.cpp
   agent.cpp
 )
-target_link_libraries(paxsense_agent PUBLIC paxsense_common PRIVATE paxsense_net)
+# sd_notify for Type=notify and the watchdog (Debian's libsystemd-dev).
+pkg_check_modules(SYSTEMD REQUIRED IMPORTED_TARGET libsystemd)
+target_link_libraries(paxsense_agent PUBLIC paxsense_common PRIVATE paxsense_net PkgConfig::SYSTEMD)
 
 add_executable(paxsense-agent main.cpp)
 target_link_libraries(paxsense-agent PRIVATE paxsense_agent)

@@ -31,6 +31,7 @@ struct Agent::Impl {
   std::condition_variable cv;
   std::size_t made = 0;
   std::atomic<double> last_sample_s{-1};
+  const double started_s = monotonic_s();
   std::mutex status_mu;
   std::string failure;  // guarded by status_mu
 
@@ -45,7 +46,9 @@ struct Agent::Impl {
     else if (source_done)
       h.sensor_status = "ended";
     else if (last < 0)
-      h.sensor_status = "starting";
+      h.sensor_status = monotonic_s() - started_s > 10
+                            ? "no samples for " + std::to_string(static_cast<long>(monotonic_s() - started_s)) + " s"
+                            : "starting";
     else if (monotonic_s() - last > 5)
       h.sensor_status = "no samples for " + std::to_string(static_cast<long>(monotonic_s() - last)) + " s";
     else
@@ -107,6 +110,15 @@ Agent::Agent(const AgentConfig& cfg, const AgentOptions& opt) : impl_(std::make_
 
 Agent::~Agent() = default;
 
+Health Agent::health() const { return impl_->health(); }
+
+std::string Agent::describe() const {
+  const Impl& m = *impl_;
+  return std::string("version ") + kAgentVersion + ", car " + m.cfg.car_id + ", device " + m.cfg.device_id + ", source " +
+         m.source->describe() + ", spool " + m.cfg.spool_dir + " (" + std::to_string(m.spool->depth()) + " pending), server " +
+         m.cfg.server_url;
+}
+
 void Agent::stop() {
   impl_->stopping = true;
   impl_->source->request_stop();
@@ -115,9 +127,7 @@ void Agent::stop() {
 
 int Agent::run() {
   Impl& m = *impl_;
-  log(std::string("version ") + kAgentVersion + ", car " + m.cfg.car_id + ", device " + m.cfg.device_id + ", source " +
-      m.source->describe() + ", spool " + m.cfg.spool_dir + " (" + std::to_string(m.spool->depth()) + " pending), server " +
-      m.cfg.server_url);
+  log(describe());
   std::thread producer([&] { m.produce(); });
   Uploader up(m.cfg, *m.spool, kAgentVersion);
   up.set_health([&m] { return m.health(); });

@@ -14,6 +14,7 @@
 #include <string>
 
 #include "agent/config.hpp"
+#include "agent/health.hpp"
 
 namespace paxsense::agent {
 
@@ -30,6 +31,9 @@ class Agent {
   ~Agent();
   int run();
   void stop();
+  // The sensor's health now (thread-safe): what the watchdog and the upload headers report.
+  Health health() const;
+  std::string describe() const;  // car, device, source, spool, server in one line
 
  private:
   struct Impl;

@@ -8,7 +8,7 @@ PACKAGES=(
   libboost1.81-dev libssl-dev openssl
   libsqlite3-dev sqlite3
   libeigen3-dev libfftw3-dev nlohmann-json3-dev catch2
-  libprotobuf-dev protobuf-compiler
+  libprotobuf-dev protobuf-compiler libsystemd-dev
   clang libclang-rt-14-dev
   curl procps
   chromium

@@ -37,7 +37,7 @@ paxsense_test(agent_tests
 # Tests that run the real executables.
 paxsense_test(integration_tests
   SOURCES integration/process.cpp integration/server_fixture.cpp integration/walking_skeleton_test.cpp integration/api_test.cpp
-          integration/calibration_api_test.cpp integration/durability_test.cpp integration/feed_test.cpp integration/gtfs_rt_test.cpp tools/cli_test.cpp support/flat_summary.cpp
+          integration/calibration_api_test.cpp integration/durability_test.cpp integration/feed_test.cpp integration/gtfs_rt_test.cpp integration/agent_daemon_test.cpp tools/cli_test.cpp support/flat_summary.cpp
   LIBS paxsense_server)
 add_dependencies(integration_tests paxsense-server paxsense-agent paxsense paxsense_web)
 
@@ -63,4 +63,10 @@ if(PAXSENSE_NODE)
   add_test(NAME browser_tests COMMAND ${PAXSENSE_NODE} ${PAXSENSE_ROOT}/tests/js/browser_test.mjs ${CMAKE_BINARY_DIR}
            WORKING_DIRECTORY ${PAXSENSE_ROOT})
   set_tests_properties(browser_tests PROPERTIES TIMEOUT 600)
+endif()
+
+# The agent's systemd unit passes systemd-analyze verify.
+find_program(PAXSENSE_SYSTEMD_ANALYZE systemd-analyze)
+if(PAXSENSE_SYSTEMD_ANALYZE)
+  add_test(NAME systemd_unit_verify COMMAND bash ${PAXSENSE_ROOT}/scripts/verify-unit.sh ${CMAKE_BINARY_DIR})
 endif()
