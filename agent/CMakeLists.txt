@@ -11,6 +11,7 @@ add_library(paxsense_agent STATIC
   spool.cpp
   uploader.cpp
   health.cpp
+  raw_recorder.cpp
   daemon/systemd_notify.cpp
   agent.cpp
 )

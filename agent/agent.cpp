@@ -7,6 +7,7 @@
 #include <thread>
 
 #include "agent/imu/source.hpp"
+#include "agent/raw_recorder.hpp"
 #include "agent/spool.hpp"
 #include "agent/uploader.hpp"
 #include "common/summary/codec.hpp"
@@ -82,9 +83,18 @@ struct Agent::Impl {
       cv.notify_all();
     });
     try {
+      std::unique_ptr<RawRecorder> recorder;
+      if (!cfg.record_dir.empty()) {
+        RecorderOptions ro;
+        ro.dir = cfg.record_dir;
+        ro.max_file_bytes = static_cast<std::uint64_t>(cfg.record_max_file_mb * 1048576.0);
+        ro.max_total_bytes = static_cast<std::uint64_t>(cfg.record_max_total_mb * 1048576.0);
+        recorder = std::make_unique<RawRecorder>(ro, so.to_utc_ms);
+      }
       ImuSample s;
       while (!stopping && source->read(&s)) {
         last_sample_s = monotonic_s();
+        if (recorder) recorder->write(s);
         summarizer.push(s);
       }
       if (!stopping) summarizer.finish();  // end of a replay: close the last ride

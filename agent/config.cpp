@@ -75,6 +75,13 @@ AgentConfig agent_config_from_json(const json& j) {
   c.backoff_initial_s = num(j, "backoff_initial_s", c.backoff_initial_s, 0.01, 3600);
   c.backoff_max_s = num(j, "backoff_max_s", c.backoff_max_s, c.backoff_initial_s, 86400);
 
+  if (j.contains("record")) {
+    if (!j["record"].is_object()) throw ConfigError("'record' must be an object");
+    const json& r = j["record"];
+    c.record_dir = str(r, "dir", true);
+    c.record_max_file_mb = num(r, "max_file_mb", 50, 0.01, 4096);
+    c.record_max_total_mb = num(r, "max_total_mb", 500, c.record_max_file_mb, 1e6);
+  }
   if (!j.contains("source") || !j["source"].is_object()) throw ConfigError("missing object 'source'");
   const json& s = j["source"];
   c.source.type = str(s, "type", true);

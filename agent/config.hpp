@@ -11,7 +11,8 @@
 //   "source": {"type": "simulator"|"replay"|"lsm9ds1"|"iio", …},
 //   "fs_hz": 100, "nperseg": 1024, "interim_s": 20, "position_m": 0,
 //   "batch_size": 50, "spool_max_records": 100000,
-//   "backoff_initial_s": 1, "backoff_max_s": 300
+//   "backoff_initial_s": 1, "backoff_max_s": 300,
+//   "record": {"dir": "/var/lib/paxsense/raw", "max_file_mb": 50, "max_total_mb": 500}   optional
 // }
 // Source keys: simulator {"seed", "rides", "realtime" (default true), "time_scale" (1),
 // "car_class", "noise_ug_per_rthz"}; replay {"file", "realtime" (bool)}; lsm9ds1 {"bus"
@@ -75,6 +76,9 @@ struct AgentConfig {
   std::int64_t spool_max_records = 100000;
   double backoff_initial_s = 1.0;
   double backoff_max_s = 300.0;
+  // "record": {"dir", "max_file_mb" (50), "max_total_mb" (500)}: raw samples to CSV; off without it.
+  std::string record_dir;
+  double record_max_file_mb = 50, record_max_total_mb = 500;
 };
 
 AgentConfig agent_config_from_json(const nlohmann::json& j);
