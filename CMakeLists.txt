@@ -3,6 +3,9 @@ project(paxsense VERSION 0.1.0 LANGUAGES CXX)
 
 option(PAXSENSE_BUILD_TESTS "Build the Catch2 test suite" ON)
 option(PAXSENSE_BUILD_BENCH "Build the benchmarks under bench/" ON)
+# The car's build (cross-compiled for the Raspberry Pi: scripts/cross-arm64.sh): common, the
+# agent and its tests only.
+option(PAXSENSE_AGENT_ONLY "Build only the agent (and its tests)" OFF)
 
 set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
@@ -33,8 +36,11 @@ pkg_check_modules(FFTW3 REQUIRED IMPORTED_TARGET fftw3)
 set(PAXSENSE_ROOT ${CMAKE_CURRENT_SOURCE_DIR})
 
 add_subdirectory(common)
-add_subdirectory(server)
 add_subdirectory(agent)
+if(PAXSENSE_AGENT_ONLY)
+  set(PAXSENSE_BUILD_BENCH OFF)
+else()
+add_subdirectory(server)
 add_subdirectory(tools)
 
 # The web pages with their bundled chart library, ready to serve: build/web.
@@ -46,6 +52,7 @@ add_custom_command(OUTPUT ${CMAKE_BINARY_DIR}/web/.bundled
   DEPENDS ${PAXSENSE_WEB_FILES} ${PAXSENSE_ROOT}/web/package-lock.json ${PAXSENSE_ROOT}/cmake/bundle_web.cmake
   COMMENT "Bundling the web pages into ${CMAKE_BINARY_DIR}/web")
 add_custom_target(paxsense_web ALL DEPENDS ${CMAKE_BINARY_DIR}/web/.bundled)
+endif()
 if(PAXSENSE_BUILD_BENCH)
   add_subdirectory(bench)
 endif()

@@ -1,9 +1,14 @@
 # Catch2 tests, mirroring the source tree; one executable per layer plus integration tests.
 find_package(Catch2 REQUIRED)
 
-set(PAXSENSE_SERVER_BIN $<TARGET_FILE:paxsense-server>)
+if(PAXSENSE_AGENT_ONLY)
+  set(PAXSENSE_SERVER_BIN "")
+  set(PAXSENSE_CLI_BIN "")
+else()
+  set(PAXSENSE_SERVER_BIN $<TARGET_FILE:paxsense-server>)
+  set(PAXSENSE_CLI_BIN $<TARGET_FILE:paxsense>)
+endif()
 set(PAXSENSE_AGENT_BIN $<TARGET_FILE:paxsense-agent>)
-set(PAXSENSE_CLI_BIN $<TARGET_FILE:paxsense>)
 configure_file(test_paths.hpp.in ${CMAKE_CURRENT_BINARY_DIR}/test_paths.hpp.gen @ONLY)
 file(GENERATE OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/include/test_paths.hpp INPUT ${CMAKE_CURRENT_BINARY_DIR}/test_paths.hpp.gen)
 
@@ -18,6 +23,7 @@ function(paxsense_test name)
   add_test(NAME ${name} COMMAND ${name} --order rand --rng-seed 20261213 WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
 endfunction()
 
+if(NOT PAXSENSE_AGENT_ONLY)
 paxsense_test(common_tests
   SOURCES common/io/csv_log_test.cpp common/util/time_test.cpp common/dsp/welch_test.cpp common/dsp/segmenter_test.cpp
           common/summary/codec_test.cpp common/track/track_test.cpp common/vehicle/car_class_test.cpp
@@ -30,9 +36,15 @@ paxsense_test(server_tests
           server/feed/feed_hub_test.cpp support/flat_summary.cpp
   LIBS paxsense_server)
 
+endif()
+
 paxsense_test(agent_tests
   SOURCES agent/spool_test.cpp agent/config_test.cpp agent/lsm9ds1_test.cpp agent/fake_lsm9ds1.cpp agent/iio_source_test.cpp agent/raw_recorder_test.cpp
   LIBS paxsense_agent)
+
+if(PAXSENSE_AGENT_ONLY)
+  return()
+endif()
 
 # Tests that run the real executables.
 paxsense_test(integration_tests
