@@ -73,7 +73,11 @@ struct Agent::Impl {
       const auto wire = encode_summary(o.summary);
       // next_seq/next_ride_seq after this one, persisted with it.
       const std::uint32_t next_ride = o.summary.final ? o.summary.ride_seq + 1 : o.summary.ride_seq;
-      spool->append(o.summary.seq, wire, o.summary.seq + 1, next_ride);
+      if (!spool->append(o.summary.seq, wire, o.summary.seq + 1, next_ride)) {
+        log("cannot store summary seq " + std::to_string(o.summary.seq) + ", counted as dropped (" + std::to_string(spool->drops()) +
+            " in all): " + spool->last_error());
+        return;
+      }
       ++made;
       char what[160];
       std::snprintf(what, sizeof what, "%s summary seq %llu ride %u: %.1f s, %u averages%s, %zu bytes", o.summary.final ? "ride" : "interim",
@@ -114,7 +118,8 @@ struct Agent::Impl {
 Agent::Agent(const AgentConfig& cfg, const AgentOptions& opt) : impl_(std::make_unique<Impl>()) {
   impl_->cfg = cfg;
   impl_->opt = opt;
-  impl_->spool = std::make_unique<Spool>(cfg.spool_dir, cfg.spool_max_records);
+  impl_->spool = std::make_unique<Spool>(cfg.spool_dir, cfg.spool_max_records,
+                                         static_cast<std::int64_t>(cfg.spool_max_mb * 1048576.0));
   impl_->source = make_source(cfg);
 }
 

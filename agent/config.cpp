@@ -72,6 +72,7 @@ AgentConfig agent_config_from_json(const json& j) {
   c.position_m = num(j, "position_m", c.position_m, -50, 50);
   c.batch_size = static_cast<int>(num(j, "batch_size", c.batch_size, 1, 500));
   c.spool_max_records = static_cast<std::int64_t>(num(j, "spool_max_records", 100000, 10, 1e8));
+  c.spool_max_mb = num(j, "spool_max_mb", 0, 0, 1e6);
   c.backoff_initial_s = num(j, "backoff_initial_s", c.backoff_initial_s, 0.01, 3600);
   c.backoff_max_s = num(j, "backoff_max_s", c.backoff_max_s, c.backoff_initial_s, 86400);
 

@@ -10,7 +10,7 @@
 //   "spool_dir": "/var/lib/paxsense",               required
 //   "source": {"type": "simulator"|"replay"|"lsm9ds1"|"iio", …},
 //   "fs_hz": 100, "nperseg": 1024, "interim_s": 20, "position_m": 0,
-//   "batch_size": 50, "spool_max_records": 100000,
+//   "batch_size": 50, "spool_max_records": 100000, "spool_max_mb": 0 (no cap),
 //   "backoff_initial_s": 1, "backoff_max_s": 300,
 //   "record": {"dir": "/var/lib/paxsense/raw", "max_file_mb": 50, "max_total_mb": 500}   optional
 // }
@@ -74,6 +74,7 @@ struct AgentConfig {
   double position_m = 0.0;
   int batch_size = 50;
   std::int64_t spool_max_records = 100000;
+  double spool_max_mb = 0;  // hard cap on the spool file (0: none); beyond it new summaries are dropped, counted
   double backoff_initial_s = 1.0;
   double backoff_max_s = 300.0;
   // "record": {"dir", "max_file_mb" (50), "max_total_mb" (500)}: raw samples to CSV; off without it.

@@ -61,3 +61,27 @@ TEST_CASE("a corrupt spool file is reported with its path", "[spool]") {
   CHECK_THROWS_WITH(Spool(dir, 10), Catch::Contains("spool.db"));
   std::filesystem::remove_all(dir);
 }
+
+TEST_CASE("a full spool (size cap or disk full) counts what it cannot store and recovers", "[spool]") {
+  const auto dir = temp_dir("full");
+  std::int64_t stored = 0, refused = 0;
+  {
+    Spool s(dir, 100000, 64 * 1024);  // 64 KiB: a few dozen 400-byte summaries
+    const std::vector<std::uint8_t> wire(400, 0x5a);
+    for (std::uint64_t i = 1; i <= 400; ++i) (s.append(i, wire, i + 1, 1) ? stored : refused)++;
+    CHECK(stored > 10);
+    CHECK(refused > 100);
+    CHECK(s.depth() == stored);
+    CHECK(s.drops() == refused);  // counted, in memory while nothing can be written
+    CHECK(s.last_error().find("full") != std::string::npos);
+    // Room again (the uploader removed some): the next store succeeds and persists the count.
+    std::vector<std::uint64_t> sent;
+    for (const auto& r : s.peek(20)) sent.push_back(r.seq);
+    s.remove(sent);
+    CHECK(s.append(401, wire, 402, 1));
+  }
+  Spool again(dir, 100000, 64 * 1024);
+  CHECK(again.drops() == refused);
+  CHECK(again.next_seq() == 402);
+  std::filesystem::remove_all(dir);
+}

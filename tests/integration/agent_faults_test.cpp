@@ -184,18 +184,15 @@ std::string write_standstill(const std::filesystem::path& dir) {
   return path;
 }
 
-// The seqs an agent's log says it made.
+// The seqs an agent's log says it made (stored in its spool: "ride|interim summary seq N").
 std::set<std::uint64_t> seqs_made(const std::string& log) {
   std::set<std::uint64_t> out;
-  for (std::size_t p = 0; (p = log.find(" summary seq ", p)) != std::string::npos; ++p) out.insert(std::stoull(log.substr(p + 13)));
+  for (const std::string key : {"ride summary seq ", "interim summary seq "})
+    for (std::size_t p = 0; (p = log.find(key, p)) != std::string::npos; ++p) out.insert(std::stoull(log.substr(p + key.size())));
   return out;
 }
 
-std::size_t summaries_made(const std::string& log) {
-  std::size_t n = 0;
-  for (std::size_t p = 0; (p = log.find(" summary seq ", p)) != std::string::npos; ++p) ++n;
-  return n;
-}
+std::size_t summaries_made(const std::string& log) { return seqs_made(log).size(); }
 
 struct World {
   std::filesystem::path dir = std::filesystem::temp_directory_path() / ("paxsense-faults-" + std::to_string(::getpid()));
@@ -208,13 +205,14 @@ struct World {
     rides = write_rides(dir);
   }
   ~World() { std::filesystem::remove_all(dir); }
-  std::string config(int port, const std::string& name, const std::string& replay = {}) {
+  std::string config(int port, const std::string& name, const std::string& replay = {}, const json& extra = json::object()) {
     const auto p = dir / (name + ".json");
-    std::ofstream(p) << json{{"server_url", "https://127.0.0.1:" + std::to_string(port)}, {"token", "t"}, {"ca_file", cert.cert_file},
+    json j = json{{"server_url", "https://127.0.0.1:" + std::to_string(port)}, {"token", "t"}, {"ca_file", cert.cert_file},
                              {"car_id", "car-f"}, {"device_id", "dev-f"}, {"spool_dir", (dir / "spool").string()}, {"batch_size", 2},
                              {"backoff_initial_s", 0.05}, {"backoff_max_s", 0.3},
-                             {"source", {{"type", "replay"}, {"file", replay.empty() ? rides : replay}, {"realtime", false}}}}
-                            .dump();
+                             {"source", {{"type", "replay"}, {"file", replay.empty() ? rides : replay}, {"realtime", false}}}};
+    j.update(extra);
+    std::ofstream(p) << j.dump();
     return p.string();
   }
 };
@@ -275,4 +273,33 @@ TEST_CASE("agent faults: SIGKILL mid-upload, restart: every summary exactly once
   std::lock_guard l(srv.mu);
   CHECK(before < made.size());  // the kill left summaries unsent…
   CHECK(srv.stored == made);    // …and after the restart every one made is there, once
+}
+
+TEST_CASE("agent faults: a full spool while the server is down; what could not be stored is counted", "[integration][agent][faults]") {
+  World w;
+  FaultServer srv(w.cert);
+  srv.plan.assign(25, 500);  // down for the first 25 attempts (backoff 0.05-0.3 s)
+  // Interim summaries every 2 s make ~100 summaries; a 20 KB spool holds only some of them.
+  Process agent({PAXSENSE_AGENT_BIN, "--config", w.config(srv.http->port(), "full", {}, {{"interim_s", 2}, {"spool_max_mb", 0.02}}),
+                 "--exit-when-drained"},
+                (w.dir / "agent.log").string());
+  const auto rc = agent.wait(120);
+  const std::string log = agent.log();
+  INFO(log);
+  REQUIRE(rc == std::optional<int>(0));
+  const std::set<std::uint64_t> made = seqs_made(log);
+  std::set<std::uint64_t> lost;
+  const std::string key = "cannot store summary seq ";
+  for (std::size_t p = 0; (p = log.find(key, p)) != std::string::npos; ++p) lost.insert(std::stoull(log.substr(p + key.size())));
+  const std::size_t refused = lost.size();
+  CHECK(refused > 0);
+  CHECK(log.find(std::to_string(refused) + " dropped") != std::string::npos);  // the final count says so
+  std::lock_guard l(srv.mu);
+  CHECK(srv.stored == made);                        // every stored summary arrived, once
+  // Each seq from 1 up is either stored or counted as dropped, never both.
+  std::set<std::uint64_t> all = made;
+  all.insert(lost.begin(), lost.end());
+  CHECK(all.size() == made.size() + refused);
+  CHECK(*all.begin() == 1);
+  CHECK(*all.rbegin() == all.size());
 }
