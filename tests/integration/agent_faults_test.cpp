@@ -21,6 +21,7 @@
 #include <thread>
 
 #include "common/io/csv_log.hpp"
+#include "common/db/sqlite.hpp"
 #include "common/net/tls.hpp"
 #include "common/sim/line_simulator.hpp"
 #include "common/summary/codec.hpp"
@@ -69,7 +70,12 @@ struct FaultServer {
       if (status == 503 || status == 429) res.headers["Retry-After"] = "1";
       return res;
     }
-    const auto batch = decode_batch(std::span<const std::uint8_t>(reinterpret_cast<const std::uint8_t*>(r.body.data()), r.body.size()), 500);
+    std::vector<PsdSummary> batch;
+    try {
+      batch = decode_batch(std::span<const std::uint8_t>(reinterpret_cast<const std::uint8_t*>(r.body.data()), r.body.size()), 500);
+    } catch (const SummaryDecodeError& e) {  // as the real server answers a bad summary
+      return server::error_response(400, std::string("bad_summary.") + to_string(e.code()), e.what());
+    }
     json results = json::array();
     std::int64_t st = 0, dup = 0;
     for (const auto& s : batch) {
@@ -302,4 +308,50 @@ TEST_CASE("agent faults: a full spool while the server is down; what could not b
   CHECK(all.size() == made.size() + refused);
   CHECK(*all.begin() == 1);
   CHECK(*all.rbegin() == all.size());
+}
+
+TEST_CASE("agent faults: a corrupt spool record is quarantined, the rest goes through", "[integration][agent][faults]") {
+  World w;
+  FaultServer srv(w.cert);
+  srv.plan.assign(1000, 503);  // down: everything stays in the spool
+  std::set<std::uint64_t> made;
+  {
+    Process agent({PAXSENSE_AGENT_BIN, "--config", w.config(srv.http->port(), "corrupt"), "--exit-when-drained"}, (w.dir / "a1.log").string());
+    const auto end = std::chrono::steady_clock::now() + std::chrono::seconds(60);
+    while (seqs_made(agent.log()).size() < 4 && std::chrono::steady_clock::now() < end)
+      std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    std::this_thread::sleep_for(std::chrono::seconds(2));  // the replay finishes making its summaries
+    agent.signal(SIGTERM);
+    REQUIRE(agent.wait(15));
+    made = seqs_made(agent.log());
+  }
+  REQUIRE(made.size() >= 3);
+  {  // Flip bytes inside summary 2's stored wire bytes (its CRC no longer matches).
+    db::Database d((w.dir / "spool" / "spool.db").string());
+    std::vector<std::uint8_t> wire;
+    {
+      db::Statement q(d, "SELECT wire FROM records WHERE seq = 2");
+      REQUIRE(q.step());
+      wire = q.blob(0);
+    }
+    for (std::size_t i = 40; i < 60 && i < wire.size(); ++i) wire[i] ^= 0xA5;
+    db::Statement s(d, "UPDATE records SET wire = ? WHERE seq = 2");
+    s.bind_blob(1, wire.data(), wire.size()).run();
+    REQUIRE(d.changes() == 1);
+  }
+  {
+    std::lock_guard l(srv.mu);
+    srv.plan.clear();
+    srv.requests = 0;
+  }
+  Process again({PAXSENSE_AGENT_BIN, "--config", w.config(srv.http->port(), "corrupt", write_standstill(w.dir)), "--exit-when-drained"},
+                (w.dir / "a2.log").string());
+  const auto rc = again.wait(60);
+  INFO(again.log());
+  REQUIRE(rc == std::optional<int>(0));
+  CHECK(again.log().find("1 quarantined") != std::string::npos);
+  std::set<std::uint64_t> expect = made;
+  expect.erase(2);
+  std::lock_guard l(srv.mu);
+  CHECK(srv.stored == expect);
 }
