@@ -10,6 +10,8 @@
 // magnetometer continuous at 10 Hz, ±4 gauss (0.14 mgauss/LSB).
 // read_fifo() takes every sample the FIFO holds (FIFO_SRC FSS) and reports an overrun (OVRN:
 // the FIFO filled and the oldest samples were overwritten) so the caller can count drops.
+// Run the bus at 400 kHz (dtparam=i2c_arm_baudrate=400000 on a Raspberry Pi): a burst of 32
+// samples is 64 register reads of 6 bytes, about 10 ms at 400 kHz and 40 ms at 100 kHz.
 // Errors: std::runtime_error (a wrong WHO_AM_I names the address and the value found).
 
 #include <cstdint>
