@@ -32,34 +32,52 @@ class Fit {
     m_.resize(nb);
   }
 
-  // Expected Welch values without level and noise, into m_.
-  void model(double n, double v) {
+  // The per-wheel responses interpolated at n, kept while n stays the same (speed scans and
+  // refinements in V evaluate many speeds at one load).
+  const std::complex<double>* responses_at(double n) {
+    if (n == hn_n_) return hn_.data();
     const std::size_t mf = bank_.fine_size();
     double u = std::clamp((n - bank_.n_lo()) / bank_.n_step(), 0.0, static_cast<double>(bank_.grid_size() - 1));
     std::size_t g = std::min(static_cast<std::size_t>(u), bank_.grid_size() - 2);
     const double t = u - static_cast<double>(g);
     const std::complex<double>* A = bank_.grid_row(g);
     const std::complex<double>* B = bank_.grid_row(g + 1);
+    hn_.resize(4 * mf);
+    for (std::size_t k = 0; k < 4 * mf; ++k) hn_[k] = A[k] + t * (B[k] - A[k]);
+    hn_n_ = n;
+    return hn_.data();
+  }
+
+  // Expected Welch values without level and noise, into m_.
+  void model(double n, double v) {
+    const std::size_t mf = bank_.fine_size();
+    const std::complex<double>* H = responses_at(n);
     const double w0 = 2 * std::numbers::pi * bank_.fine_f(0);
     const double dw = 2 * std::numbers::pi * (bank_.fine_f(1) - bank_.fine_f(0));
-    std::complex<double> ph[4], rot[4];
+    // Wheel phases e^{-iωτ_w} by recurrence along the fine grid, in plain real arithmetic
+    // (std::complex products carry NaN/inf handling that costs several times the arithmetic).
+    double pr[4], pi[4], rr[4], ri[4];
     for (int w = 0; w < 4; ++w) {
       const double tau = bank_.wheel_offset(w) / v;
-      ph[w] = std::polar(1.0, -w0 * tau);
-      rot[w] = std::polar(1.0, -dw * tau);
+      pr[w] = std::cos(-w0 * tau), pi[w] = std::sin(-w0 * tau);
+      rr[w] = std::cos(-dw * tau), ri[w] = std::sin(-dw * tau);
     }
     const double oc2 = track::kOmegaC * track::kOmegaC, or2 = track::kOmegaR * track::kOmegaR;
-    for (std::size_t j = 0; j < mf; ++j) {
-      const std::complex<double>* a = A + 4 * j;
-      const std::complex<double>* b = B + 4 * j;
-      std::complex<double> sum = 0;
+    const double c_shape = 2 * std::numbers::pi / v * oc2;
+    const double* h = reinterpret_cast<const double*>(H);  // (re, im) pairs, 4 wheels per fine point
+    for (std::size_t j = 0; j < mf; ++j, h += 8) {
+      double sr = 0, si = 0;
       for (int w = 0; w < 4; ++w) {
-        sum += (a[w] + t * (b[w] - a[w])) * ph[w];
-        ph[w] *= rot[w];
+        const double hr = h[2 * w], hi = h[2 * w + 1];
+        sr += hr * pr[w] - hi * pi[w];
+        si += hr * pi[w] + hi * pr[w];
+        const double npr = pr[w] * rr[w] - pi[w] * ri[w];
+        pi[w] = pr[w] * ri[w] + pi[w] * rr[w];
+        pr[w] = npr;
       }
       const double om = (w0 + dw * static_cast<double>(j)) / v;
-      const double shape = 2 * std::numbers::pi / v * oc2 / ((om * om + or2) * (om * om + oc2));
-      fine_[j] = std::norm(sum) * shape;
+      const double om2 = om * om;
+      fine_[j] = (sr * sr + si * si) * c_shape / ((om2 + or2) * (om2 + oc2));
     }
     const auto& ker = bank_.kernel();
     const std::size_t taps = ker.size();
@@ -134,6 +152,8 @@ class Fit {
   double k_, n0_;
   std::optional<Prior> prior_;
   std::vector<double> p_, fine_, m_, acc_;
+  std::vector<std::complex<double>> hn_;
+  double hn_n_ = std::numeric_limits<double>::quiet_NaN();
   double ride_s_ = 0, ramp_accel_ = 0;
 };
 
