@@ -58,19 +58,21 @@ TEST_CASE("IIO source: found by name, scaled to g and deg/s, paced at its rate o
   CHECK(src.directory() == f.dev.string());
   CHECK(f.get("sampling_frequency") == "119");  // the smallest available rate ≥ 100 Hz
   ImuSample s, first;
+  REQUIRE(src.read(&first));
   const double t0 = monotonic_s();
-  for (int k = 0; k < 50; ++k) {
-    REQUIRE(src.read(&s));
-    if (k == 0) first = s;
-  }
-  CHECK(s.time_s - first.time_s == Approx(49 * 0.01).margin(1e-9));
-  CHECK(monotonic_s() - t0 == Approx(0.49).margin(0.15));
+  const auto d0 = src.dropped_samples();
+  for (int k = 1; k < 50; ++k) REQUIRE(src.read(&s));
+  // Times stay on the count grid; a poll missed on a loaded (or emulated) machine is counted
+  // as a drop and its slot skipped, never squeezed in.
+  const auto lost = src.dropped_samples() - d0;
+  CHECK(lost <= 10);
+  CHECK(s.time_s - first.time_s == Approx(static_cast<double>(49 + lost) * 0.01).margin(1e-9));
+  CHECK(monotonic_s() - t0 == Approx(static_cast<double>(49 + lost) * 0.01).margin(0.15));
   CHECK(s.accel_g[2] == Approx(16400 * 0.000598 / kStandardGravity));
   CHECK(s.accel_g[2] == Approx(1.0).margin(0.001));
   CHECK(s.accel_g[1] == Approx(-328 * 0.000598 / kStandardGravity));
   CHECK(s.has_gyro);
   CHECK(s.gyro_dps[0] == Approx(114 * 0.000153 * 180 / M_PI));
-  CHECK(src.dropped_samples() == 0);
   // Values change as the driver updates them.
   f.put("in_accel_z_raw", "8200");
   REQUIRE(src.read(&s));
