@@ -199,7 +199,6 @@ ServerApp::ServerApp(const ServerConfig& cfg) : impl_(std::make_unique<Impl>()) 
   impl_->estimation = std::make_unique<EstimationService>(*impl_->store, impl_->metrics);
   impl_->ctx = std::make_unique<ApiContext>(ApiContext{*impl_->store, impl_->metrics, api, *impl_->estimation});
   FeedOptions fo;
-  fo.public_feed = cfg.public_feed;
   fo.heartbeat_s = cfg.feed_heartbeat_s;
   impl_->feed = std::make_unique<FeedHub>(*impl_->ctx, fo);
   impl_->ctx->feed = impl_->feed.get();

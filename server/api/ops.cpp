@@ -20,13 +20,10 @@ void add_ops_routes(Router& r, ApiContext& ctx) {
     Response res;
     res.content_type = "text/plain; version=0.0.4; charset=utf-8";
     std::map<std::string, double> gauges{{"paxsense_summaries_stored", static_cast<double>(ctx.store.summary_count())}};
-    if (ctx.feed) {
-      const auto s = ctx.feed->stats();
-      gauges["paxsense_websocket_clients"] = static_cast<double>(s.clients);
-    }
+    const auto s = ctx.feed ? ctx.feed->stats() : FeedHub::Stats{};
+    if (ctx.feed) gauges["paxsense_websocket_clients"] = static_cast<double>(s.clients);
     res.body = ctx.metrics.render(gauges);
     if (ctx.feed) {
-      const auto s = ctx.feed->stats();
       res.body += "# HELP paxsense_feed_messages_total Feed messages handed to websocket connections.\n"
                   "# TYPE paxsense_feed_messages_total counter\npaxsense_feed_messages_total " + std::to_string(s.messages) +
                   "\n# HELP paxsense_feed_coalesced_total Feed updates replaced by a newer one before a slow client took them.\n"

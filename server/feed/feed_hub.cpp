@@ -1,11 +1,9 @@
 #include "server/feed/feed_hub.hpp"
 
-#include <algorithm>
 #include <chrono>
 #include <iostream>
 #include <vector>
 
-#include "server/auth/auth.hpp"
 #include "server/feed/messages.hpp"
 
 namespace paxsense::server {
@@ -36,9 +34,7 @@ UpgradeDecision FeedHub::upgrade(Request& req) {
   UpgradeDecision d;
   Request auth_req = req;
   if (auto k = req.query.find("key"); k != req.query.end() && !k->second.empty()) auth_req.headers["authorization"] = "Bearer " + k->second;
-  const Principal p = authenticate(ctx_.store, auth_req);
-  if (p.kind == Principal::Kind::kDevice) return d.refuse = forbidden("device tokens may only upload summaries"), d;
-  if (p.kind == Principal::Kind::kNone && !(opt_.public_feed && !p.presented)) return d.refuse = unauthorized(p), d;
+  if (auto deny = require_feed_reader(ctx_, auth_req)) return d.refuse = std::move(deny), d;
   Selection sel;
   SelectionError err;
   bool none = false;
@@ -73,10 +69,7 @@ void FeedHub::subscribe(const std::shared_ptr<Client>& c, Selection s) {
   // (an update may arrive just before the snapshot; the snapshot already holds it).
   {
     std::lock_guard l(mu_);
-    for (const auto& t : c->sel.all ? std::vector<std::string>{"*"} : c->sel.trains) {
-      auto it = by_train_.find(t);
-      if (it != by_train_.end() && (it->second.erase(c.get()), it->second.empty())) by_train_.erase(it);
-    }
+    unindex(c.get());
     c->sel = s;
     c->subscribed = true;
     if (c->sel.all)
@@ -123,11 +116,7 @@ void FeedHub::deliver(const std::shared_ptr<Client>& c, const std::string& key, 
     messages_++;
     c->peer->send(*now);
   }
-  if (drop) {
-    slow_++;
-    std::cerr << "paxsense-server: feed client " << c->peer->remote_address() << " fell behind; disconnected\n";
-    c->peer->close(1013, "too slow: fell behind the feed");
-  }
+  if (drop) close_slow(c);
 }
 
 void FeedHub::on_sent(const std::shared_ptr<Client>& c) {
@@ -148,11 +137,21 @@ void FeedHub::remove(Client* c) {
   auto it = clients_.find(c);
   if (it == clients_.end()) return;
   keep = it->second;
-  for (const auto& t : c->sel.all ? std::vector<std::string>{"*"} : c->sel.trains) {
-    auto bt = by_train_.find(t);
-    if (bt != by_train_.end() && (bt->second.erase(c), bt->second.empty())) by_train_.erase(bt);
-  }
+  unindex(c);
   clients_.erase(it);
+}
+
+void FeedHub::unindex(Client* c) {
+  for (const auto& t : c->sel.all ? std::vector<std::string>{"*"} : c->sel.trains) {
+    auto it = by_train_.find(t);
+    if (it != by_train_.end() && (it->second.erase(c), it->second.empty())) by_train_.erase(it);
+  }
+}
+
+void FeedHub::close_slow(const std::shared_ptr<Client>& c) {
+  slow_++;
+  std::cerr << "paxsense-server: feed client " << c->peer->remote_address() << " fell behind; disconnected\n";
+  c->peer->close(1013, "too slow: fell behind the feed");
 }
 
 void FeedHub::fan_out(const std::string& train_key, const std::string& key, const Outbox::Message& m) {
@@ -177,14 +176,7 @@ void FeedHub::publish_car(const std::string& car_id) {
 
 void FeedHub::publish_train(const std::string& train_id) {
   auto t = ctx_.store.train(train_id);
-  const Outbox::Message m = text(t ? feed::train_update(ctx_, *t) : feed::train_removed(train_id));
-  if (t) {  // whole-fleet clients follow new trains too
-    std::lock_guard l(mu_);
-    if (auto it = by_train_.find("*"); it != by_train_.end())
-      for (Client* c : it->second)
-        if (std::find(c->sel.trains.begin(), c->sel.trains.end(), train_id) == c->sel.trains.end()) c->sel.trains.push_back(train_id);
-  }
-  fan_out(train_id, "train:" + train_id, m);
+  fan_out(train_id, "train:" + train_id, text(t ? feed::train_update(ctx_, *t) : feed::train_removed(train_id)));
 }
 
 void FeedHub::tick() {
@@ -217,10 +209,7 @@ void FeedHub::tick() {
       drop = !c->closing && c->outbox.behind(now);
       if (drop) c->closing = true;
     }
-    if (drop) {
-      slow_++;
-      c->peer->close(1013, "too slow: fell behind the feed");
-    }
+    if (drop) close_slow(c);
   }
 }
 

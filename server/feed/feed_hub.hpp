@@ -5,6 +5,8 @@
 // from a lost one. Each client has an Outbox: a slow client gets coalesced updates and is
 // disconnected (1013) if it stays behind for max_behind_s; publishing never waits for a client.
 //
+// Who may connect is the API's feed rule (require_feed_reader: a viewer or admin key, or none
+// in public signage mode).
 // Thread-safety: every method may be called from any thread. publish_*() builds each message
 // once and hands it to the subscribed clients' connections without blocking.
 
@@ -24,7 +26,6 @@
 namespace paxsense::server {
 
 struct FeedOptions {
-  bool public_feed = false;         // no key needed (read-only public signage)
   std::size_t max_in_flight = 16;   // messages handed to a connection before coalescing starts
   double max_behind_s = 15;         // a backlog older than this disconnects the client
   double heartbeat_s = 10;
@@ -57,6 +58,8 @@ class FeedHub {
   void deliver(const std::shared_ptr<Client>& c, const std::string& key, const Outbox::Message& m);
   void on_sent(const std::shared_ptr<Client>& c);
   void remove(Client* c);
+  void unindex(Client* c);  // takes c out of by_train_; mu_ held
+  void close_slow(const std::shared_ptr<Client>& c);
   void fan_out(const std::string& train_key, const std::string& key, const Outbox::Message& m);
 
   ApiContext& ctx_;

@@ -18,11 +18,8 @@ json train(ApiContext& ctx, const TrainRow& t) {
   json cars = json::array();
   for (const auto& id : t.cars)
     if (auto c = ctx.store.car(id)) cars.push_back(car(ctx, *c));
-  json line = nullptr;
-  for (const auto& l : ctx.store.lines())
-    for (const auto& tid : l.trains)
-      if (tid == t.train_id) line = l.line_id;
-  return {{"train_id", t.train_id}, {"line_id", line}, {"updated", format_iso8601_ms(t.updated_ms)}, {"cars", cars}};
+  const auto line = ctx.store.line_of_train(t.train_id);
+  return {{"train_id", t.train_id}, {"line_id", line ? json(*line) : json(nullptr)}, {"updated", format_iso8601_ms(t.updated_ms)}, {"cars", cars}};
 }
 
 json envelope(const std::string& type) {

@@ -553,6 +553,14 @@ std::vector<Store::LineRow> Store::lines() {
   return out;
 }
 
+std::optional<std::string> Store::line_of_train(const std::string& train_id) {
+  auto lease = read();
+  db::Statement s(*lease, "SELECT line_id FROM line_trains WHERE train_id = ?");
+  s.bind(1, train_id);
+  if (!s.step()) return std::nullopt;
+  return s.text(0);
+}
+
 int Store::schema_version() {
   std::lock_guard l(write_mu_);
   return static_cast<int>(db::pragma_int(*writer_, "user_version"));

@@ -148,6 +148,8 @@ class Store {
   LineRow put_line(const std::string& line_id, const std::string& name, const std::vector<std::string>& trains);
   std::optional<LineRow> line(const std::string& line_id);
   std::vector<LineRow> lines();
+  // The line a train runs on, if any.
+  std::optional<std::string> line_of_train(const std::string& train_id);
 
   // Summaries: all of a batch in one transaction, deduplicated by (device, seq).
   std::vector<IngestResult> insert_summaries(const std::string& device_id, const std::vector<PsdSummary>& batch,

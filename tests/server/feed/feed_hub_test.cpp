@@ -96,9 +96,10 @@ TEST_CASE("feed hub: keys, selections and refusals", "[feed]") {
   c.h.on_closed();
   CHECK(hub.stats().clients == 0);
 
-  FeedOptions pub;
+  ApiOptions pub;
   pub.public_feed = true;
-  FeedHub open_hub(w.ctx, pub);
+  ApiContext open_ctx{w.store, w.metrics, pub, w.estimation};
+  FeedHub open_hub(open_ctx, FeedOptions{});
   connect(open_hub, "", {{"train", "T1"}}, &st);
   CHECK(st == 101);
   connect(open_hub, "pxk_nonsense_but_long", {{"train", "T1"}}, &st);
