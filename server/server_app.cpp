@@ -20,6 +20,7 @@
 #include <algorithm>
 #include <condition_variable>
 #include <functional>
+#include <vector>
 #include <thread>
 
 namespace paxsense::server {
@@ -145,17 +146,39 @@ void backup_database(const std::string& db_path, const std::string& out_path) {
 struct ServerApp::Impl {
   std::unique_ptr<Store> store;
   std::unique_ptr<RateLimiter> per_address, per_token;
-  std::thread retention;
+  // Periodic work beside the server (retention, feed ticks), each on its own thread.
+  std::vector<std::thread> background;
   std::mutex stop_mu;
   std::condition_variable stop_cv;
   bool stopping = false;
+
+  // Runs fn every `period` (first at once when `now`) until stop_background().
+  void every(std::chrono::milliseconds period, bool now, std::function<void()> fn) {
+    background.emplace_back([this, period, now, fn = std::move(fn)] {
+      std::unique_lock l(stop_mu);
+      for (bool first = now; first || !stop_cv.wait_for(l, period, [this] { return stopping; }); first = false) {
+        l.unlock();
+        fn();
+        l.lock();
+      }
+    });
+  }
+  void stop_background() {
+    {
+      std::lock_guard l(stop_mu);
+      stopping = true;
+    }
+    stop_cv.notify_all();
+    for (auto& t : background)
+      if (t.joinable()) t.join();
+    background.clear();
+  }
   std::int64_t retention_ms = 0;
   Metrics metrics;
   Router router;
   std::unique_ptr<EstimationService> estimation;
   std::unique_ptr<ApiContext> ctx;
   std::unique_ptr<FeedHub> feed;
-  std::thread feed_ticker;
   double tick_s = 1;
   std::unique_ptr<HttpServer> http;
 };
@@ -243,49 +266,24 @@ ServerApp::ServerApp(const ServerConfig& cfg) : impl_(std::make_unique<Impl>()) 
             << " (database " << cfg.db_path << ", schema v" << impl_->store->schema_version() << ")\n";
 }
 
-ServerApp::~ServerApp() {
-  {
-    std::lock_guard l(impl_->stop_mu);
-    impl_->stopping = true;
-  }
-  impl_->stop_cv.notify_all();
-  if (impl_->retention.joinable()) impl_->retention.join();
-  if (impl_->feed_ticker.joinable()) impl_->feed_ticker.join();
-}
+ServerApp::~ServerApp() { impl_->stop_background(); }
 unsigned short ServerApp::port() const { return impl_->http->port(); }
 void ServerApp::run() {
   Impl* m = impl_.get();
   const std::int64_t keep_ms = m->retention_ms;
   // Retention: delete raw summaries past their age, at start and every 10 minutes.
-  impl_->retention = std::thread([m, keep_ms] {
-    std::unique_lock l(m->stop_mu);
-    do {
-      l.unlock();
-      try {
-        const auto n = m->store->delete_summaries_received_before(utc_now_ms() - keep_ms);
-        if (n > 0) std::cerr << "paxsense-server: retention deleted " << n << " summaries\n";
-      } catch (const std::exception& e) {
-        std::cerr << "paxsense-server: retention failed: " << e.what() << "\n";
-      }
-      l.lock();
-    } while (!m->stop_cv.wait_for(l, std::chrono::minutes(10), [m] { return m->stopping; }));
-  });
-  // Feed heartbeats and slow-client checks, once a second (or at half the heartbeat period).
-  impl_->feed_ticker = std::thread([m] {
-    std::unique_lock l(m->stop_mu);
-    const auto every = std::chrono::milliseconds(static_cast<long>(m->tick_s * 1000));
-    while (!m->stop_cv.wait_for(l, every, [m] { return m->stopping; })) {
-      l.unlock();
-      m->feed->tick();
-      l.lock();
+  m->every(std::chrono::minutes(10), true, [m, keep_ms] {
+    try {
+      const auto n = m->store->delete_summaries_received_before(utc_now_ms() - keep_ms);
+      if (n > 0) std::cerr << "paxsense-server: retention deleted " << n << " summaries\n";
+    } catch (const std::exception& e) {
+      std::cerr << "paxsense-server: retention failed: " << e.what() << "\n";
     }
   });
-  impl_->http->run();
-  {
-    std::lock_guard l(m->stop_mu);
-    m->stopping = true;
-  }
-  m->stop_cv.notify_all();
+  // Feed heartbeats and slow-client checks, once a second (or at half the heartbeat period).
+  m->every(std::chrono::milliseconds(static_cast<long>(m->tick_s * 1000)), false, [m] { m->feed->tick(); });
+  m->http->run();
+  m->stop_background();
 }
 void ServerApp::stop() { impl_->http->stop(); }
 
