@@ -12,12 +12,10 @@
 
 namespace paxsense::agent {
 
-namespace {
-std::string hex(unsigned v) {
+std::string hex_byte(unsigned v) {
   static const char* d = "0123456789abcdef";
   return std::string("0x") + d[(v >> 4) & 15] + d[v & 15];
 }
-}  // namespace
 
 LinuxI2cBus::LinuxI2cBus(const std::string& device) : device_(device) {
   fd_ = ::open(device.c_str(), O_RDWR | O_CLOEXEC);
@@ -33,14 +31,14 @@ void LinuxI2cBus::write_reg(std::uint8_t addr, std::uint8_t reg, std::uint8_t va
   i2c_msg msg{addr, 0, 2, buf};
   i2c_rdwr_ioctl_data data{&msg, 1};
   if (::ioctl(fd_, I2C_RDWR, &data) < 0)
-    throw std::runtime_error("I2C write " + device_ + " addr " + hex(addr) + " reg " + hex(reg) + ": " + std::strerror(errno));
+    throw std::runtime_error("I2C write " + device_ + " addr " + hex_byte(addr) + " reg " + hex_byte(reg) + ": " + std::strerror(errno));
 }
 
 void LinuxI2cBus::read_regs(std::uint8_t addr, std::uint8_t reg, std::uint8_t* out, std::size_t n) {
   i2c_msg msgs[2] = {{addr, 0, 1, &reg}, {addr, I2C_M_RD, static_cast<std::uint16_t>(n), out}};
   i2c_rdwr_ioctl_data data{msgs, 2};
   if (::ioctl(fd_, I2C_RDWR, &data) < 0)
-    throw std::runtime_error("I2C read " + device_ + " addr " + hex(addr) + " reg " + hex(reg) + ": " + std::strerror(errno));
+    throw std::runtime_error("I2C read " + device_ + " addr " + hex_byte(addr) + " reg " + hex_byte(reg) + ": " + std::strerror(errno));
 }
 
 }  // namespace paxsense::agent

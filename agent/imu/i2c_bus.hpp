@@ -23,6 +23,9 @@ class I2cBus {
   }
 };
 
+// "0x6a": how addresses, registers and register values are named in errors.
+std::string hex_byte(unsigned v);
+
 class LinuxI2cBus : public I2cBus {
  public:
   explicit LinuxI2cBus(const std::string& device);  // "/dev/i2c-1"; throws when it cannot open

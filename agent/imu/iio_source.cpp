@@ -75,7 +75,6 @@ IioSource::IioSource(const AgentConfig& cfg, const std::string& root) : rate_(cf
   accel_scale_ = scale_of(d / "in_accel_scale");
   if (gyro_fd_[0] >= 0 && fs::exists(d / "in_anglvel_scale")) gyro_scale_ = scale_of(d / "in_anglvel_scale");
   set_rate(d, rate_);
-  utc_offset_ms_ = utc_now_ms() - static_cast<std::int64_t>(std::llround(monotonic_s() * 1000.0));
 }
 
 IioSource::~IioSource() {
@@ -88,8 +87,6 @@ IioSource::~IioSource() {
 std::string IioSource::describe() const {
   return "IIO " + dir_ + " polled at " + std::to_string(static_cast<int>(rate_)) + " Hz (" + std::to_string(dropped_) + " samples dropped)";
 }
-
-std::int64_t IioSource::utc_ms(double t) const { return utc_offset_ms_ + static_cast<std::int64_t>(std::llround(t * 1000.0)); }
 
 double IioSource::read_value(int fd, const char* what) const {
   char buf[32];

@@ -24,7 +24,7 @@ class IioSource : public ImuSource {
   bool read(ImuSample* out) override;
   double fs_hz() const override { return rate_; }
   std::string describe() const override;
-  std::int64_t utc_ms(double t) const override;
+  std::int64_t utc_ms(double t) const override { return utc_.utc_ms(t); }
   std::uint64_t dropped_samples() const override { return dropped_; }
   const std::string& directory() const { return dir_; }
 
@@ -36,7 +36,7 @@ class IioSource : public ImuSource {
   double accel_scale_ = 0, gyro_scale_ = 0;
   std::uint64_t count_ = 0, dropped_ = 0;
   double t_start_ = -1;
-  std::int64_t utc_offset_ms_ = 0;
+  MonotonicUtc utc_;
 };
 
 }  // namespace paxsense::agent

@@ -31,10 +31,6 @@ std::uint8_t bw_code(int hz) {
 using namespace lsm9ds1;
 
 namespace {
-std::string hex(unsigned v) {
-  static const char* d = "0123456789abcdef";
-  return std::string("0x") + d[(v >> 4) & 15] + d[v & 15];
-}
 double s16(const std::uint8_t* b) { return static_cast<double>(static_cast<std::int16_t>(static_cast<std::uint16_t>(b[0] | (b[1] << 8)))); }
 }  // namespace
 
@@ -47,11 +43,11 @@ Lsm9ds1::Lsm9ds1(I2cBus& bus, const Lsm9ds1Options& opt) : bus_(bus), opt_(opt) 
 void Lsm9ds1::init() {
   const std::uint8_t who = bus_.read_reg(opt_.ag_address, kWhoAmI);
   if (who != kWhoAmIAg)
-    throw std::runtime_error("LSM9DS1: no accelerometer/gyro at " + hex(opt_.ag_address) + " (WHO_AM_I " + hex(who) + ", expected 0x68)");
+    throw std::runtime_error("LSM9DS1: no accelerometer/gyro at " + hex_byte(opt_.ag_address) + " (WHO_AM_I " + hex_byte(who) + ", expected 0x68)");
   if (opt_.magnetometer) {
     const std::uint8_t m = bus_.read_reg(opt_.mag_address, kWhoAmI);
     if (m != kWhoAmIMag)
-      throw std::runtime_error("LSM9DS1: no magnetometer at " + hex(opt_.mag_address) + " (WHO_AM_I " + hex(m) + ", expected 0x3d)");
+      throw std::runtime_error("LSM9DS1: no magnetometer at " + hex_byte(opt_.mag_address) + " (WHO_AM_I " + hex_byte(m) + ", expected 0x3d)");
   }
   bus_.write_reg(opt_.ag_address, kCtrlReg8, 0x05);          // SW_RESET, keep IF_ADD_INC
   std::this_thread::sleep_for(std::chrono::milliseconds(10));

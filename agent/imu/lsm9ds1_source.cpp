@@ -28,15 +28,12 @@ Lsm9ds1Source::Lsm9ds1Source(const AgentConfig& cfg) : Lsm9ds1Source(std::make_u
 Lsm9ds1Source::Lsm9ds1Source(std::unique_ptr<I2cBus> bus, const Lsm9ds1Options& opt)
     : bus_(std::move(bus)), opt_(opt), dev_(*bus_, opt), bus_name_("(injected bus)") {
   dev_.init();
-  utc_offset_ms_ = utc_now_ms() - static_cast<std::int64_t>(std::llround(monotonic_s() * 1000.0));
 }
 
 std::string Lsm9ds1Source::describe() const {
   return "LSM9DS1 on " + bus_name_ + " at " + std::to_string(opt_.odr_hz) + " Hz (" + std::to_string(dropped_) + " samples dropped, " +
          std::to_string(overruns_) + " FIFO overruns)";
 }
-
-std::int64_t Lsm9ds1Source::utc_ms(double t) const { return utc_offset_ms_ + static_cast<std::int64_t>(std::llround(t * 1000.0)); }
 
 bool Lsm9ds1Source::refill() {
   const double dt = 1.0 / static_cast<double>(opt_.odr_hz);

@@ -23,7 +23,7 @@ class Lsm9ds1Source : public ImuSource {
   bool read(ImuSample* out) override;
   double fs_hz() const override { return static_cast<double>(opt_.odr_hz); }
   std::string describe() const override;
-  std::int64_t utc_ms(double t) const override;
+  std::int64_t utc_ms(double t) const override { return utc_.utc_ms(t); }
   std::uint64_t dropped_samples() const override { return dropped_; }
   std::uint64_t overruns() const { return overruns_; }
 
@@ -37,7 +37,7 @@ class Lsm9ds1Source : public ImuSource {
   std::uint64_t count_ = 0;  // samples stamped so far (the index of the next one)
   double t_start_ = -1;      // monotonic time of sample 0
   std::uint64_t dropped_ = 0, overruns_ = 0;
-  std::int64_t utc_offset_ms_ = 0;  // UTC − monotonic, taken once at start
+  MonotonicUtc utc_;
   std::string bus_name_;
 };
 

@@ -1,6 +1,7 @@
 #include "agent/imu/source.hpp"
 
 #include <chrono>
+#include <cmath>
 #include <thread>
 
 #include "agent/imu/iio_source.hpp"
@@ -18,6 +19,10 @@ std::unique_ptr<ImuSource> make_source(const AgentConfig& cfg) {
   if (cfg.source.type == "iio") return std::make_unique<IioSource>(cfg);
   throw ConfigError("source type '" + cfg.source.type + "' is not available");
 }
+
+MonotonicUtc::MonotonicUtc() : offset_ms_(utc_now_ms() - static_cast<std::int64_t>(std::llround(monotonic_s() * 1000.0))) {}
+
+std::int64_t MonotonicUtc::utc_ms(double t) const { return offset_ms_ + static_cast<std::int64_t>(std::llround(t * 1000.0)); }
 
 bool Pacer::wait_until(double t, const std::atomic<bool>* stop) {
   const double now = monotonic_s();

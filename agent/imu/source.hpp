@@ -36,6 +36,18 @@ class ImuSource {
 // Throws ConfigError / std::runtime_error when the source cannot be opened.
 std::unique_ptr<ImuSource> make_source(const AgentConfig& cfg);
 
+// UTC for live sources whose sample times are CLOCK_MONOTONIC seconds: the offset is taken
+// once, at construction, so a later wall-clock step (NTP, a fake hwclock at boot) never moves
+// the times of rides.
+class MonotonicUtc {
+ public:
+  MonotonicUtc();
+  std::int64_t utc_ms(double monotonic_t) const;
+
+ private:
+  std::int64_t offset_ms_;
+};
+
 // Sleeps so that source time t is reached at wall time start + (t − t0)/scale; returns early
 // (false) when stop becomes true. Shared by the paced sources.
 class Pacer {
