@@ -6,7 +6,7 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 B=${1:-build-arm64}
-PKGS=(crossbuild-essential-arm64 qemu-user libboost1.81-dev:arm64 libssl-dev:arm64 libsqlite3-dev:arm64 libfftw3-dev:arm64
+PKGS=(crossbuild-essential-arm64 qemu-user file libboost1.81-dev:arm64 libssl-dev:arm64 libsqlite3-dev:arm64 libfftw3-dev:arm64
       libsystemd-dev:arm64)
 SUDO=""
 if [ "$(id -u)" -ne 0 ]; then SUDO="sudo"; fi
