@@ -23,12 +23,18 @@
 using namespace paxsense;
 
 namespace {
+const estimate::EstimatorOptions kExact = [] {
+  estimate::EstimatorOptions o;
+  o.search = estimate::EstimatorOptions::Search::kExact;
+  return o;
+}();
+
 struct Row {
   int n;
   double kmh, length, x, cruise_s;
   int track;
   bool air;
-  double est, lo, hi, est_full, crb_sd, speed_est;
+  double est, lo, hi, est_full, est_exact, crb_sd, speed_est;
   std::uint32_t k;
 };
 
@@ -60,7 +66,7 @@ double crb_sd(const estimate::Estimator& est, const PsdSummary& s, double n, dou
 
 struct Stats {
   int count = 0, covered = 0;
-  double abs = 0, sum = 0, sq = 0, abs_full = 0, crb2 = 0;
+  double abs = 0, sum = 0, sq = 0, abs_full = 0, abs_exact = 0, crb2 = 0;
   void add(const Row& r) {
     const double e = r.est - r.n;
     ++count;
@@ -68,19 +74,20 @@ struct Stats {
     sum += e;
     sq += e * e;
     abs_full += std::fabs(r.est_full - r.n);
+    abs_exact += std::fabs(r.est_exact - r.n);
     crb2 += r.crb_sd * r.crb_sd;
     covered += (r.lo <= r.n && r.n <= r.hi);
   }
 };
 
 void print_group(const char* title, const std::map<std::string, Stats>& g) {
-  std::printf("\n%s\n%-22s %5s %7s %7s %7s %7s %9s %9s %8s\n", title, "condition", "rides", "MAE", "bias", "RMSE", "CRB", "RMSE/CRB",
-              "cover95", "dMAE_q");
+  std::printf("\n%s\n%-22s %5s %7s %7s %7s %7s %9s %9s %8s %8s\n", title, "condition", "rides", "MAE", "bias", "RMSE", "CRB", "RMSE/CRB",
+              "cover95", "dMAE_q", "dMAE_s");
   for (const auto& [name, s] : g) {
     if (!s.count) continue;
     const double rmse = std::sqrt(s.sq / s.count), crb = std::sqrt(s.crb2 / s.count);
-    std::printf("%-22s %5d %7.2f %+7.2f %7.2f %7.2f %9.2f %8.1f%% %+8.2f\n", name.c_str(), s.count, s.abs / s.count, s.sum / s.count, rmse,
-                crb, rmse / crb, 100.0 * s.covered / s.count, (s.abs - s.abs_full) / s.count);
+    std::printf("%-22s %5d %7.2f %+7.2f %7.2f %7.2f %9.2f %8.1f%% %+8.2f %+8.2f\n", name.c_str(), s.count, s.abs / s.count, s.sum / s.count,
+                rmse, crb, rmse / crb, 100.0 * s.covered / s.count, (s.abs - s.abs_full) / s.count, (s.abs - s.abs_exact) / s.count);
   }
 }
 
@@ -119,7 +126,7 @@ double g_est_seconds = 0;
 int g_est_calls = 0;
 
 // Estimates a simulated ride with `used` (decoded and full precision) and its CRB under `truth`.
-bool evaluate(const estimate::Estimator& used, const estimate::Estimator& truth, const CarClass& real, Row& r, std::mt19937_64& rng,
+bool evaluate(const estimate::Estimator& used, const estimate::Estimator& reference, const estimate::Estimator& truth, const CarClass& real, Row& r, std::mt19937_64& rng,
               const estimate::Estimator* uncalibrated, double* uncal_err) {
   PsdSummary full;
   double vc = 0;
@@ -134,6 +141,7 @@ bool evaluate(const estimate::Estimator& used, const estimate::Estimator& truth,
     r.lo = e.passengers_low;
     r.hi = e.passengers_high;
     r.est_full = used.estimate(full).passengers;
+    r.est_exact = reference.estimate(decoded).passengers;
     r.speed_est = e.speed_kmh;
     r.k = e.n_avg;
     r.crb_sd = crb_sd(truth, decoded, r.n, vc);
@@ -174,7 +182,8 @@ void report(const char* heading, const std::vector<Row>& rows) {
   }
   std::printf("\n=== %s: %zu rides ===\n", heading, rows.size());
   std::printf("MAE/bias/RMSE in passengers, from decoded wire summaries; CRB = rms Cramer-Rao sd of n (true car model);\n"
-              "cover95 = rides whose 95%% interval holds the truth; dMAE_q = MAE(decoded) - MAE(full precision)\n");
+              "cover95 = rides whose 95%% interval holds the truth; dMAE_q = MAE(decoded) - MAE(full precision);\n"
+              "dMAE_s = MAE(table search, shipped) - MAE(exact search, reference)\n");
   print_group("Overall", all);
   print_group("Target condition (MAE <= 3)", centre_long);
   print_group("By sensor position", pos);
@@ -198,11 +207,12 @@ int main(int argc, char** argv) {
   // 1. Model known: every simulated car is exactly its class.
   {
     const estimate::Estimator est_steel(steel), est_air(air);
+  const estimate::Estimator ref_steel(steel, kExact), ref_air(air, kExact);
     std::vector<Row> rows;
     for (int i = 0; i < rides; ++i) {
       Row r = random_row(rng, i, steel.bogie_half_distance_m);
       const auto& est = r.air ? est_air : est_steel;
-      if (evaluate(est, est, r.air ? air : steel, r, rng, nullptr, nullptr)) rows.push_back(r);
+      if (evaluate(est, r.air ? ref_air : ref_steel, est, r.air ? air : steel, r, rng, nullptr, nullptr)) rows.push_back(r);
     }
     report("Model known (car = its class)", rows);
   }
@@ -241,12 +251,13 @@ int main(int argc, char** argv) {
       }
       std::printf("car %d (%s): true mass offset %+.0f kg, EI x%.3f; calibrated %+.0f kg, EI x%.3f on %zu rides\n", c,
                   cls.name.c_str(), dm, es, cal.carbody_mass_offset_kg, cal.bending_stiffness_scale, labelled.size());
-      const estimate::Estimator used(estimate::apply_calibration(cls, cal)), truth(real), raw(cls);
+      const estimate::Estimator used(estimate::apply_calibration(cls, cal)), used_exact(estimate::apply_calibration(cls, cal), kExact),
+          truth(real), raw(cls);
       for (int i = 0; i < per_car; ++i) {
         Row r = random_row(rng, i, cls.bogie_half_distance_m);
         r.air = c % 2;
         double ue = 0;
-        if (evaluate(used, truth, real, r, rng, &raw, &ue)) {
+        if (evaluate(used, used_exact, truth, real, r, rng, &raw, &ue)) {
           rows.push_back(r);
           uncal_sum += ue;
           ++uncal_n;
@@ -256,6 +267,8 @@ int main(int argc, char** argv) {
     report("Calibrated cars (each car differs from its class; calibrated on 6 labelled rides)", rows);
     std::printf("same rides without calibration (class model): MAE %.2f\n", uncal_sum / std::max(1, uncal_n));
   }
-  std::printf("estimator time: %.2f ms per estimate (mean of %d, one core, banks warm)\n", 1e3 * g_est_seconds / g_est_calls, g_est_calls);
+  std::printf("estimator time: %.2f ms per estimate (mean of %d incl. building each car's tables; bench/estimator_bench "
+              "measures the speed)\n",
+              1e3 * g_est_seconds / g_est_calls, g_est_calls);
   return 0;
 }

@@ -30,6 +30,8 @@ add_library(paxsense_common STATIC
   db/sqlite.cpp
   estimate/occupancy.cpp
   estimate/model_bank.cpp
+  estimate/welch_model.cpp
+  estimate/speed_table.cpp
   estimate/estimator.cpp
   estimate/calibration.cpp
   ${CMAKE_CURRENT_BINARY_DIR}/embedded_car_classes.cpp
@@ -52,3 +54,8 @@ target_include_directories(paxsense_net PUBLIC ${PAXSENSE_ROOT})
 target_compile_definitions(paxsense_net PUBLIC BOOST_ASIO_SEPARATE_COMPILATION BOOST_BEAST_SEPARATE_COMPILATION
                                                BOOST_ASIO_NO_DEPRECATED)
 target_link_libraries(paxsense_net PUBLIC Boost::headers OpenSSL::SSL OpenSSL::Crypto Threads::Threads)
+
+# The estimator's per-bin likelihood loops are written for `#pragma omp simd` (reductions the
+# compiler may reorder; no OpenMP runtime is used) and need -fno-trapping-math to be vectorised
+# at -O2 (nothing here relies on floating-point traps).
+set_source_files_properties(estimate/estimator.cpp PROPERTIES COMPILE_OPTIONS "-fopenmp-simd;-fno-trapping-math")

@@ -6,6 +6,7 @@
 #include <fstream>
 #include <iostream>
 
+#include "common/estimate/speed_table.hpp"
 #include "common/net/tls.hpp"
 #include "common/util/flags.hpp"
 #include "common/util/time.hpp"
@@ -47,6 +48,10 @@ std::unique_ptr<ServerConfig> parse_server_flags(int argc, char** argv) {
       .value("rate-limit-per-address", "R", "requests per second per client address, burst 2R; 0 = off", "1000")
       .value("rate-limit-per-token", "R", "requests per second per API key or device token, burst 2R; 0 = off", "50")
       .value("retention-days", "N", "delete raw summaries older than N days (estimates are kept)", "90")
+      .value("estimator-cache-mb", "MB",
+             "memory for the estimator's precomputed tables, about 95 MB per car class or calibration and sensor position; "
+             "tables beyond it are rebuilt when needed (about 1 s each)",
+             "1024")
       .value("backup-to", "FILE", "copy the database (--db) to FILE with SQLite's online backup and exit")
       .toggle("help", "show this help");
   f.parse(argc, argv);
@@ -75,6 +80,8 @@ std::unique_ptr<ServerConfig> parse_server_flags(int argc, char** argv) {
   if (c->rate_per_address < 0 || c->rate_per_token < 0) throw FlagError("rate limits must be >= 0");
   c->retention_days = static_cast<int>(f.integer("retention-days", 90));
   if (c->retention_days < 1 || c->retention_days > 36500) throw FlagError("--retention-days must be 1-36500");
+  c->estimator_cache_mb = static_cast<int>(f.integer("estimator-cache-mb", 1024));
+  if (c->estimator_cache_mb < 100 || c->estimator_cache_mb > 1 << 20) throw FlagError("--estimator-cache-mb must be 100-1048576");
   c->backup_to = f.get("backup-to");
   if (!c->backup_to.empty()) return c;  // a backup needs no listener
   const int modes = (!c->tls_cert.empty() || !c->tls_key.empty()) + !c->self_signed_dir.empty() + c->insecure_http;
@@ -231,6 +238,7 @@ ServerApp::ServerApp(const ServerConfig& cfg) : impl_(std::make_unique<Impl>()) 
   impl_->per_address = std::make_unique<RateLimiter>(cfg.rate_per_address, 2 * cfg.rate_per_address);
   impl_->per_token = std::make_unique<RateLimiter>(cfg.rate_per_token, 2 * cfg.rate_per_token);
   impl_->retention_ms = static_cast<std::int64_t>(cfg.retention_days) * 86400000LL;
+  estimate::set_speed_table_budget(static_cast<std::size_t>(cfg.estimator_cache_mb) << 20);
   Impl* m = impl_.get();
   auto limited = [m](Request& req) -> std::optional<Response> {
     double wait = m->per_address->take(req.remote_address);

@@ -1,26 +1,66 @@
 #include "common/estimate/estimator.hpp"
 
 #include <algorithm>
+#include <bit>
+#include <cstdint>
 #include <cmath>
 #include <limits>
 #include <nlohmann/json.hpp>
 #include <numbers>
 
 #include "common/io/imu_sample.hpp"
-#include "common/track/track_psd.hpp"
+#include "common/estimate/welch_model.hpp"
 
 namespace paxsense::estimate {
 namespace {
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
 
+double prior_term(const Prior& p, double n) { return 0.5 * (n - p.mean) * (n - p.mean) / (p.sd * p.sd); }
+
+// Σ_k [ln(a m_k + N0) + P_k/(a m_k + N0)] minimised over the level a (Newton in ln a, started
+// from start when that is positive, else from the noise-corrected ratio of sums).
+double profiled_level_nll(const double* m, const double* p, std::size_t nb, double n0, double start, double* level) {
+  double la;
+  if (start > 0) {
+    la = std::log(start);
+  } else {
+    double num = 0, den = 0;
+    for (std::size_t b = 0; b < nb; ++b) {
+      num += std::max(p[b] - n0, 0.1 * p[b]);
+      den += m[b];
+    }
+    la = std::log(std::max(num / den, 1e-300));
+  }
+  for (int it = 0; it < 8; ++it) {
+    const double a = std::exp(la);
+    double g = 0, h = 0;
+    for (std::size_t b = 0; b < nb; ++b) {
+      const double c = a * m[b], e = c + n0, r = p[b];
+      g += c * (e - r) / (e * e);
+      h += c * (e - r) / (e * e) + c * c / (e * e) - 2 * c * c * (e - r) / (e * e * e);
+    }
+    double step = h > 0 ? -g / h : -std::copysign(0.5, g);
+    step = std::clamp(step, -2.0, 2.0);
+    la += step;
+    if (std::fabs(step) < 1e-5) break;  // 1e-5 in ln a: far below what moves −ℓ
+  }
+  const double a = std::exp(la);
+  double nll = 0;
+  for (std::size_t b = 0; b < nb; ++b) {
+    const double e = a * m[b] + n0;
+    nll += std::log(e) + p[b] / e;
+  }
+  if (level) *level = a;
+  return nll;
+}
+
 // One summary against one bank: evaluates −ℓ(n, V) with the track level profiled out.
 class Fit {
  public:
   Fit(const ModelBank& bank, const PsdSummary& s, double noise_floor, const std::optional<Prior>& prior, double ramp_accel = 0)
-      : bank_(bank), k_(static_cast<double>(s.n_avg)), n0_(noise_floor), prior_(prior) {
-    // A PSD over the whole ride (not only its cruise) mixes speeds: model it as the time average
-    // over ramps at ramp_accel up to the cruise speed, the cruise, and the braking ramp.
+      : model_(bank), k_(static_cast<double>(s.n_avg)), n0_(noise_floor), prior_(prior) {
+    // A PSD over the whole ride (not only its cruise) mixes speeds (WelchModel::over_ride).
     if (!s.cruise_only && ramp_accel > 0) {
       ride_s_ = static_cast<double>(s.ride_end_ms - s.ride_start_ms) / 1000.0;
       ramp_accel_ = ramp_accel;
@@ -28,132 +68,27 @@ class Fit {
     const std::size_t nb = bank.bin_hi() - bank.bin_lo() + 1;
     p_.resize(nb);
     for (std::size_t b = 0; b < nb; ++b) p_[b] = s.psd[bank.bin_lo() + b - s.first_bin];
-    fine_.resize(bank.fine_size());
-    m_.resize(nb);
-  }
-
-  // The per-wheel responses interpolated at n, kept while n stays the same (speed scans and
-  // refinements in V evaluate many speeds at one load).
-  const std::complex<double>* responses_at(double n) {
-    if (n == hn_n_) return hn_.data();
-    const std::size_t mf = bank_.fine_size();
-    double u = std::clamp((n - bank_.n_lo()) / bank_.n_step(), 0.0, static_cast<double>(bank_.grid_size() - 1));
-    std::size_t g = std::min(static_cast<std::size_t>(u), bank_.grid_size() - 2);
-    const double t = u - static_cast<double>(g);
-    const std::complex<double>* A = bank_.grid_row(g);
-    const std::complex<double>* B = bank_.grid_row(g + 1);
-    hn_.resize(4 * mf);
-    for (std::size_t k = 0; k < 4 * mf; ++k) hn_[k] = A[k] + t * (B[k] - A[k]);
-    hn_n_ = n;
-    return hn_.data();
-  }
-
-  // Expected Welch values without level and noise, into m_.
-  void model(double n, double v) {
-    const std::size_t mf = bank_.fine_size();
-    const std::complex<double>* H = responses_at(n);
-    const double w0 = 2 * std::numbers::pi * bank_.fine_f(0);
-    const double dw = 2 * std::numbers::pi * (bank_.fine_f(1) - bank_.fine_f(0));
-    // Wheel phases e^{-iωτ_w} by recurrence along the fine grid, in plain real arithmetic
-    // (std::complex products carry NaN/inf handling that costs several times the arithmetic).
-    double pr[4], pi[4], rr[4], ri[4];
-    for (int w = 0; w < 4; ++w) {
-      const double tau = bank_.wheel_offset(w) / v;
-      pr[w] = std::cos(-w0 * tau), pi[w] = std::sin(-w0 * tau);
-      rr[w] = std::cos(-dw * tau), ri[w] = std::sin(-dw * tau);
-    }
-    const double oc2 = track::kOmegaC * track::kOmegaC, or2 = track::kOmegaR * track::kOmegaR;
-    const double c_shape = 2 * std::numbers::pi / v * oc2;
-    const double* h = reinterpret_cast<const double*>(H);  // (re, im) pairs, 4 wheels per fine point
-    for (std::size_t j = 0; j < mf; ++j, h += 8) {
-      double sr = 0, si = 0;
-      for (int w = 0; w < 4; ++w) {
-        const double hr = h[2 * w], hi = h[2 * w + 1];
-        sr += hr * pr[w] - hi * pi[w];
-        si += hr * pi[w] + hi * pr[w];
-        const double npr = pr[w] * rr[w] - pi[w] * ri[w];
-        pi[w] = pr[w] * ri[w] + pi[w] * rr[w];
-        pr[w] = npr;
-      }
-      const double om = (w0 + dw * static_cast<double>(j)) / v;
-      const double om2 = om * om;
-      fine_[j] = (sr * sr + si * si) * c_shape / ((om2 + or2) * (om2 + oc2));
-    }
-    const auto& ker = bank_.kernel();
-    const std::size_t taps = ker.size();
-    for (std::size_t bb = 0; bb < m_.size(); ++bb) {
-      const double* f = &fine_[bb * ModelBank::kFine];
-      double acc = 0;
-      for (std::size_t i = 0; i < taps; ++i) acc += ker[i] * f[i];
-      m_[bb] = acc;
-    }
   }
 
   // Expected Welch values for a cruise speed v, averaged over the ride's speed profile when the
   // spectrum is of the whole ride.
-  void profile_model(double n, double v) {
-    if (ride_s_ <= 0) return model(n, v);
-    double ta = v / ramp_accel_, tc = ride_s_ - 2 * ta;
-    double vc = v;
-    if (tc < 0) {  // triangular: the peak speed follows from the duration
-      ta = ride_s_ / 2;
-      tc = 0;
-      vc = std::min(v, ramp_accel_ * ta);
-    }
-    acc_.assign(m_.size(), 0.0);
-    auto add = [&](double vv, double w) {
-      model(n, std::max(vv, 1.0));
-      for (std::size_t b = 0; b < m_.size(); ++b) acc_[b] += w * m_[b];
-    };
-    if (tc > 0) add(vc, tc / ride_s_);
-    constexpr int kRamp = 6;
-    for (int i = 0; i < kRamp; ++i) add(vc * (i + 0.5) / kRamp, 2 * ta / ride_s_ / kRamp);
-    m_ = acc_;
+  const std::vector<double>& profile_model(double n, double v) {
+    return ride_s_ > 0 ? model_.over_ride(n, v, ride_s_, ramp_accel_) : model_.at(n, v);
   }
 
   // −ℓ with the level a profiled out (Newton in ln a).
   double eval(double n, double v, double* level = nullptr) {
-    profile_model(n, v);
-    double num = 0, den = 0;
-    for (std::size_t b = 0; b < m_.size(); ++b) {
-      num += std::max(p_[b] - n0_, 0.1 * p_[b]);
-      den += m_[b];
-    }
-    double la = std::log(std::max(num / den, 1e-300));
-    for (int it = 0; it < 8; ++it) {
-      const double a = std::exp(la);
-      double g = 0, h = 0;
-      for (std::size_t b = 0; b < m_.size(); ++b) {
-        const double c = a * m_[b], e = c + n0_, r = p_[b];
-        g += c * (e - r) / (e * e);
-        h += c * (e - r) / (e * e) + c * c / (e * e) - 2 * c * c * (e - r) / (e * e * e);
-      }
-      double step = h > 0 ? -g / h : -std::copysign(0.5, g);
-      step = std::clamp(step, -2.0, 2.0);
-      la += step;
-      if (std::fabs(step) < 1e-5) break;  // 1e-5 in ln a: far below what moves −ℓ
-    }
-    const double a = std::exp(la);
-    double nll = 0;
-    for (std::size_t b = 0; b < m_.size(); ++b) {
-      const double e = a * m_[b] + n0_;
-      nll += std::log(e) + p_[b] / e;
-    }
-    nll *= k_;
-    if (prior_) nll += 0.5 * (n - prior_->mean) * (n - prior_->mean) / (prior_->sd * prior_->sd);
-    if (level) *level = a;
+    const std::vector<double>& m = profile_model(n, v);
+    double nll = k_ * profiled_level_nll(m.data(), p_.data(), m.size(), n0_, 0.0, level);
+    if (prior_) nll += prior_term(*prior_, n);
     return nll;
   }
 
-  const std::vector<double>& m() const { return m_; }
-
  private:
-  const ModelBank& bank_;
+  WelchModel model_;
   double k_, n0_;
   std::optional<Prior> prior_;
-  std::vector<double> p_, fine_, m_, acc_;
-  std::vector<std::complex<double>> hn_;
-  double hn_n_ = std::numeric_limits<double>::quiet_NaN();
+  std::vector<double> p_;
   double ride_s_ = 0, ramp_accel_ = 0;
 };
 
@@ -195,16 +130,54 @@ const PsdSummary& pick(const std::vector<PsdSummary>& ride) {
 
 Estimator::Estimator(const CarClass& car, const EstimatorOptions& opt) : car_(car), opt_(opt) {
   if (car.model != VehicleModel::kHalfCar) throw EstimateError("car class '" + car.name + "' is not a half_car class");
+  car_json_ = car_class_to_json(car_).dump();
 }
 
-std::shared_ptr<const ModelBank> Estimator::bank_for(const PsdSummary& s) const {
+BankKey Estimator::key_for(const PsdSummary& s) const {
   if (s.n_avg == 0) throw EstimateError("summary has no Welch averages");
-  const BankKey key = bank_key(car_, s, opt_);
   if (std::fabs(s.position_m) > car_.carbody_length_m / 2) throw EstimateError("sensor position is off the carbody");
-  auto bank = get_model_bank(car_, key);
-  if (bank->bin_lo() < s.first_bin || bank->bin_hi() >= s.first_bin + s.psd.size())
+  BankKey key;
+  key.car_class_json = car_json_;
+  key.position_m = s.position_m;
+  key.fs_hz = s.fs_hz;
+  key.nperseg = s.nperseg;
+  key.band_low_hz = opt_.band_low_hz;
+  key.band_high_hz = opt_.band_high_hz;
+  return key;
+}
+
+namespace {
+void check_covers(const ModelBank& bank, const PsdSummary& s) {
+  if (bank.bin_lo() < s.first_bin || bank.bin_hi() >= s.first_bin + s.psd.size())
     throw EstimateError("summary spectrum does not cover the estimator band");
+}
+}  // namespace
+
+std::shared_ptr<const ModelBank> Estimator::bank_for(const PsdSummary& s) const {
+  auto bank = get_model_bank(car_, key_for(s));
+  check_covers(*bank, s);
   return bank;
+}
+
+std::shared_ptr<const SpeedTable> Estimator::table_for(const PsdSummary& s) const {
+  if (s.n_avg == 0) throw EstimateError("summary has no Welch averages");
+  auto same = [&](const BankKey& k) { return k.position_m == s.position_m && k.fs_hz == s.fs_hz && k.nperseg == s.nperseg; };
+  {
+    std::lock_guard l(tables_mu_);
+    for (const auto& [k, w] : tables_)
+      if (same(k))
+        if (auto t = w.lock()) {
+          check_covers(t->bank(), s);
+          return t;
+        }
+  }
+  const BankKey key = key_for(s);
+  auto table = get_speed_table(car_, key, opt_.min_speed_kmh / 3.6, opt_.max_speed_kmh / 3.6, opt_.table_phase_step_rad);
+  check_covers(table->bank(), s);
+  std::lock_guard l(tables_mu_);
+  std::erase_if(tables_, [&](const auto& e) { return same(e.first) || e.second.expired(); });
+  tables_.emplace_back(key, table);
+  return table;
 }
 
 double Estimator::neg_log_likelihood(const PsdSummary& s, double n, double v, double* level) const {
@@ -234,14 +207,21 @@ std::vector<double> Estimator::model_psd(const PsdSummary& s, double n, double v
   auto bank = bank_for(s);
   const double nd = opt_.noise_ug_per_rthz * 1e-6 * kStandardGravity;
   Fit fit(*bank, s, nd * nd, std::nullopt, opt_.ramp_accel_mps2);
-  fit.profile_model(n, v);
-  std::vector<double> out = fit.m();
+  std::vector<double> out = fit.profile_model(n, v);
   for (double& x : out) x = level * x + nd * nd;
   return out;
 }
 
 Estimate Estimator::estimate(const std::vector<PsdSummary>& ride, const std::optional<Prior>& prior) const {
   const PsdSummary& s = pick(ride);
+  Estimate e = opt_.search == EstimatorOptions::Search::kTable ? estimate_table(s, prior) : estimate_exact(s, prior);
+  e.n_avg = s.n_avg;
+  e.load_percent = load_percent(e.passengers, car_.seated_capacity, car_.standing_capacity);
+  e.status = occupancy_status(e.passengers, car_.seated_capacity, car_.standing_capacity);
+  return e;
+}
+
+Estimate Estimator::estimate_exact(const PsdSummary& s, const std::optional<Prior>& prior) const {
   auto bank = bank_for(s);
   const double nd = opt_.noise_ug_per_rthz * 1e-6 * kStandardGravity;
   Fit fit(*bank, s, nd * nd, prior, opt_.ramp_accel_mps2);
@@ -314,10 +294,412 @@ Estimate Estimator::estimate(const std::vector<PsdSummary>& ride, const std::opt
   e.speed_kmh = best_v * 3.6;
   fit.eval(best_n, best_v, &e.track_level);
   e.neg_log_likelihood = best;
-  e.n_avg = s.n_avg;
   e.at_bound = best_n < 0.5 || best_n > nmax - 0.5;
-  e.load_percent = load_percent(best_n, car_.seated_capacity, car_.standing_capacity);
-  e.status = occupancy_status(best_n, car_.seated_capacity, car_.standing_capacity);
+  return e;
+}
+
+namespace {
+
+// −ℓ terms of one spectrum at level a from x_k = 1/m_k: Σ_k [ln E_k + P_k/E_k] with
+// E_k = a/x_k + N0, and its first two derivatives in ln a. Written around one division per bin
+// (q = 1/(a + N0 x), u = a q = a m/E, w = P x q = P/E) and one logarithm per call: Σ ln u is the
+// logarithm of a running product of the u ∈ (0, 1], renormalised by its binary exponent every 8
+// bins. So that it vectorises (double, for the exact likelihood; level_terms_f below for scans).
+struct LevelTerms {
+  double nll, g, h;
+};
+
+
+#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
+#define PAXSENSE_SIMD_CLONES __attribute__((target_clones("arch=x86-64-v3", "default")))
+#else
+#define PAXSENSE_SIMD_CLONES
+#endif
+
+template <typename T>
+[[gnu::always_inline]] inline LevelTerms level_terms(const float* x, const T* p, std::size_t nb, double a_d, double n0_d, double sum_ln_m) {
+  const T a = static_cast<T>(a_d), n0 = static_cast<T>(n0_d);
+  double sw = 0, g = 0, h = 0, prod_all = 1;
+  long exp2 = 0;
+  for (std::size_t c0 = 0; c0 < nb; c0 += 8) {
+    const std::size_t c1 = std::min(nb, c0 + 8);
+    T csw = 0, cg = 0, ch = 0, prod = 1;
+#pragma omp simd reduction(+ : csw, cg, ch) reduction(* : prod)
+    for (std::size_t b = c0; b < c1; ++b) {
+      const T xb = x[b];
+      const T q = T(1) / (a + n0 * xb);
+      const T u = a * q, w = p[b] * xb * q, sres = T(1) - w;
+      csw += w;
+      cg += u * sres;
+      ch += u * sres + u * u * (T(1) - T(2) * sres);
+      prod *= u;
+    }
+    sw += csw, g += cg, h += ch;
+    // A product of 8 u stays far inside the double range for any u the model gives; the running
+    // product is brought back to [0.5, 1) by its exponent.
+    prod_all = std::max(prod_all * static_cast<double>(prod), std::numeric_limits<double>::min());
+    const auto bits = std::bit_cast<std::uint64_t>(prod_all);
+    exp2 += static_cast<long>((bits >> 52) & 0x7ff) - 1022;
+    prod_all = std::bit_cast<double>((bits & ~(std::uint64_t{0x7ff} << 52)) | (std::uint64_t{1022} << 52));
+  }
+  const double lu = std::log(prod_all) + static_cast<double>(exp2) * std::numbers::ln2;
+  return {static_cast<double>(nb) * std::log(a_d) - lu + sum_ln_m + sw, g, h};
+}
+
+LevelTerms level_terms_d(const float* x, const double* p, std::size_t nb, double a, double n0, double sum_ln_m) {
+  return level_terms<double>(x, p, nb, a, n0, sum_ln_m);
+}
+
+// ln x for a positive normal float, vectorisable: x = m·2^e with m in [√½, √2), ln m by a
+// degree-7 polynomial in t = m − 1 (interpolated at Chebyshev nodes; |error| < 2.6e-7).
+[[gnu::always_inline]] inline float fast_log(float x) {
+  const auto bits = std::bit_cast<std::uint32_t>(x);
+  float e = static_cast<float>(static_cast<int>(bits >> 23) - 127);
+  float m = std::bit_cast<float>((bits & 0x007fffffu) | 0x3f800000u);
+  const float big = m > 1.41421356f ? 1.0f : 0.0f;
+  m *= 1.0f - 0.5f * big;
+  e += big;
+  const float t = m - 1.0f;
+  const float poly =
+      3.5902293e-08f +
+      t * (1.0000042f + t * (-0.50001428f + t * (0.33298300f + t * (-0.24902803f + t * (0.20690040f + t * (-0.18732522f + t * 0.11324219f))))));
+  return poly + e * 0.69314718f;
+}
+
+// The float variant for scans: one pass, Σ ln u by fast_log (AVX2 clone on x86-64). x and p
+// are padded with zeros to ns ≥ nb entries (a multiple of 8): a padded bin gives u = 1, w = 0,
+// so it adds nothing but 1 to g, which is taken off again.
+PAXSENSE_SIMD_CLONES LevelTerms level_terms_f(const float* x, const float* p, std::size_t nb, std::size_t ns, double a_d, double n0_d,
+                                              double sum_ln_m) {
+  const float a = static_cast<float>(a_d), n0 = static_cast<float>(n0_d);
+  float sw = 0, g = 0, h = 0, lu = 0;
+#pragma omp simd reduction(+ : sw, g, h, lu)
+  for (std::size_t b = 0; b < ns; ++b) {
+    const float xb = x[b];
+    const float q = 1.0f / (a + n0 * xb);
+    const float u = a * q, w = p[b] * xb * q, sres = 1.0f - w;
+    sw += w;
+    g += u * sres;
+    h += u * sres + u * u * (1.0f - 2.0f * sres);
+    lu += fast_log(u > 1e-30f ? u : 1e-30f);
+  }
+  return {static_cast<double>(nb) * std::log(a_d) - static_cast<double>(lu) + sum_ln_m + static_cast<double>(sw),
+          static_cast<double>(g) - static_cast<double>(ns - nb), h};
+}
+
+// One summary against one speed table: −ℓ on the table's grid points.
+class TableFit {
+ public:
+  TableFit(const SpeedTable& t, const PsdSummary& s, double noise_floor, const std::optional<Prior>& prior, double ramp_accel)
+      : t_(t), nb_(t.bins()), ns_(t.row_stride()), k_(static_cast<double>(s.n_avg)), n0_(noise_floor) {
+    const std::size_t lo = t.bank().bin_lo();
+    p_.resize(nb_);
+    pf_.assign(ns_, 0.0f);
+    pc_.resize(nb_);
+    x_.assign(ns_, 0.0f);
+    for (std::size_t b = 0; b < nb_; ++b) {
+      p_[b] = s.psd[lo + b - s.first_bin];
+      pf_[b] = static_cast<float>(p_[b]);
+      pc_[b] = std::max(p_[b] - n0_, 0.1 * p_[b]);
+    }
+    if (!s.cruise_only && ramp_accel > 0) {
+      ride_s_ = static_cast<double>(s.ride_end_ms - s.ride_start_ms) / 1000.0;
+      ramp_accel_ = ramp_accel;
+    }
+    prior_at_.resize(t.loads(), 0.0);
+    if (prior)
+      for (std::size_t j = 0; j < t.loads(); ++j) prior_at_[j] = prior_term(*prior, t.load(j));
+  }
+
+  // Starts a scan: the level from the noise-corrected spectrum in closed form at (i, j).
+  void restart(std::size_t i, std::size_t j, bool coarse = false) {
+    const float* x = row(i, j, coarse);
+    double q = 0;
+    for (std::size_t b = 0; b < nb_; ++b) q += pc_[b] * x[b];
+    level_ = std::max(q / static_cast<double>(nb_), 1e-300);
+  }
+
+  // −ℓ with the level profiled by Newton steps in float from the level of the previous call
+  // (which it then updates), stopped once a step is below 0.5 in ln a and finished by that
+  // step's quadratic: for scans along the grid, where the level changes little between points
+  // and one step is the rule (measured: the same estimates as with a 0.05 stop).
+  double approx(std::size_t i, std::size_t j, bool coarse = false) {
+    const float* x = row(i, j, coarse);
+    double nll = 0;
+    for (int it = 0; it < 8; ++it) {
+      const LevelTerms t = level_terms_f(x, pf_.data(), nb_, ns_, level_, n0_, sum_ln_m_);
+      nll = t.nll;
+      const double step = t.h > 0 ? std::clamp(-t.g / t.h, -1.0, 1.0) : -std::copysign(0.5, t.g);
+      level_ *= std::exp(step);
+      if (t.h > 0 && std::fabs(step) < 0.5) {
+        nll -= 0.5 * t.g * t.g / t.h;
+        break;
+      }
+    }
+    return k_ * nll + prior_at_[j];
+  }
+
+  // −ℓ with the level profiled out by Newton to convergence (warm-started from the last level).
+  double exact(std::size_t i, std::size_t j, double* level = nullptr) {
+    const float* x = row(i, j);
+    double la = std::log(level_), nll = 0;
+    for (int it = 0; it < 16; ++it) {
+      const LevelTerms t = level_terms_d(x, p_.data(), nb_, std::exp(la), n0_, sum_ln_m_);
+      const double step = t.h > 0 ? std::clamp(-t.g / t.h, -2.0, 2.0) : -std::copysign(0.5, t.g);
+      if (t.h > 0 && std::fabs(step) < 1e-3) {
+        // Converged: the Newton step's own quadratic gives the minimum (its error, of order
+        // h·step³, is far below what moves the estimate).
+        nll = t.nll - 0.5 * t.g * t.g / t.h;
+        la += step;
+        break;
+      }
+      nll = t.nll;
+      la += step;
+    }
+    level_ = std::exp(la);
+    if (level) *level = level_;
+    return k_ * nll + prior_at_[j];
+  }
+
+ private:
+  // 1/m_k at grid point (i, j), with sum_ln_m_ = Σ ln m_k.
+  const float* row(std::size_t i, std::size_t j, bool coarse = false) {
+    if (ride_s_ <= 0) {
+      sum_ln_m_ = coarse ? t_.coarse_sum_log(i, j) : t_.sum_log(i, j);
+      return coarse ? t_.coarse_inv(i, j) : t_.inv(i, j);
+    }
+    if (coarse) i *= SpeedTable::kCoarse;
+    // A whole ride at cruise speed index i (WelchModel::over_ride on the table's grid; a ride
+    // too short to reach a speed below the table's lowest uses the lowest).
+    const double v = t_.speed(i);
+    double ta = v / ramp_accel_, tc = ride_s_ - 2 * ta;
+    std::size_t ic = i;
+    if (tc < 0) {
+      ta = ride_s_ / 2;
+      tc = 0;
+      ic = static_cast<std::size_t>(std::lround(t_.speed_index(std::min(v, ramp_accel_ * ta))));
+    }
+    const double wc = tc / ride_s_, wr = 2 * ta / ride_s_;
+    const std::size_t cc = (ic + SpeedTable::kCoarse / 2) / SpeedTable::kCoarse;
+    const float* inv = coarse && cc < t_.coarse_speeds() ? t_.coarse_inv(cc, j) : t_.inv(ic, j);
+    const float* ramp = t_.ramp(ic, j);
+    // Σ ln m from products of 8 (m ≥ 1e-30 keeps a product of 8 inside the double range),
+    // renormalised by the binary exponent like level_terms.
+    double prod_all = 1;
+    long exp2 = 0;
+    for (std::size_t c0 = 0; c0 < nb_; c0 += 8) {
+      double prod = 1;
+      for (std::size_t b = c0; b < std::min(nb_, c0 + 8); ++b) {
+        const double m = std::max(wc / static_cast<double>(inv[b]) + wr * static_cast<double>(ramp[b]), 1e-30);
+        x_[b] = static_cast<float>(1.0 / m);
+        prod *= m;
+      }
+      prod_all *= prod;
+      const auto bits = std::bit_cast<std::uint64_t>(prod_all);
+      exp2 += static_cast<long>((bits >> 52) & 0x7ff) - 1022;
+      prod_all = std::bit_cast<double>((bits & ~(std::uint64_t{0x7ff} << 52)) | (std::uint64_t{1022} << 52));
+    }
+    sum_ln_m_ = std::log(prod_all) + static_cast<double>(exp2) * std::numbers::ln2;
+    return x_.data();
+  }
+
+  const SpeedTable& t_;
+  std::size_t nb_, ns_;
+  double k_, n0_;
+  std::vector<double> p_, pc_, prior_at_;
+  std::vector<float> pf_, x_;
+  double ride_s_ = 0, ramp_accel_ = 0, level_ = 1, sum_ln_m_ = 0;
+};
+
+// Vertex of the parabola through (−1, a), (0, b), (1, c): offset in [−1, 1] and value.
+std::pair<double, double> parabola_min(double a, double b, double c) {
+  const double den = a - 2 * b + c;
+  if (!(den > 0)) return a < c ? std::pair{-1.0, std::min(a, b)} : std::pair{1.0, std::min(b, c)};
+  const double x = std::clamp(0.5 * (a - c) / den, -1.0, 1.0);
+  return {x, b + 0.5 * (c - a) * x + 0.5 * den * x * x};
+}
+
+}  // namespace
+
+Estimate Estimator::estimate_table(const PsdSummary& s, const std::optional<Prior>& prior) const {
+  auto table = table_for(s);
+  const SpeedTable& t = *table;
+  const double nd = opt_.noise_ug_per_rthz * 1e-6 * kStandardGravity;
+  TableFit fit(t, s, nd * nd, prior, opt_.ramp_accel_mps2);
+  const std::size_t nv = t.speeds(), nn = t.loads();
+  const double n_step = t.load(1) - t.load(0);
+  auto clamp_i = [&](long i) { return static_cast<std::size_t>(std::clamp<long>(i, 0, static_cast<long>(nv) - 1)); };
+  auto clamp_j = [&](long j) { return static_cast<std::size_t>(std::clamp<long>(j, 0, static_cast<long>(nn) - 1)); };
+
+  // 1. Coarse speed scans at a light, a middle and a heavy load: the wheel-delay comb pins the
+  //    speed; the best three local minima of each scan, each refined on the fine speeds of its
+  //    cell, become candidates.
+  struct Cand {
+    double val;
+    std::size_t i, j;
+  };
+  std::vector<Cand> cands;
+  const std::size_t nc = t.coarse_speeds(), C = SpeedTable::kCoarse;
+  std::vector<double> scan(nc);
+  std::vector<std::pair<double, std::size_t>> minima;
+  for (std::size_t j : {nn / 6, nn / 2, 5 * nn / 6}) {
+    fit.restart(0, j, true);
+    for (std::size_t c = 0; c < nc; ++c) scan[c] = fit.approx(c, j, true);
+    minima.clear();
+    for (std::size_t c = 0; c < nc; ++c)
+      if ((c == 0 || scan[c] <= scan[c - 1]) && (c + 1 == nc || scan[c] <= scan[c + 1])) minima.emplace_back(scan[c], c);
+    std::sort(minima.begin(), minima.end());
+    for (std::size_t m = 0; m < minima.size() && m < 3; ++m) {
+      const std::size_t c = minima[m].second;
+      Cand best_fine{kInf, c * C, j};
+      fit.restart(clamp_i(static_cast<long>(c * C) - static_cast<long>(C)), j);
+      for (long d = -static_cast<long>(C); d <= static_cast<long>(C); ++d) {
+        const std::size_t i = clamp_i(static_cast<long>(c * C) + d);
+        const double e = fit.approx(i, j);
+        if (e < best_fine.val) best_fine = {e, i, j};
+      }
+      // The same speed found again (at another load): keep the better fit of the two.
+      auto dup = std::find_if(cands.begin(), cands.end(), [&](const Cand& k) { return k.i + 2 >= best_fine.i && k.i <= best_fine.i + 2; });
+      if (dup == cands.end()) {
+        cands.push_back(best_fine);
+      } else if (best_fine.val < dup->val) {
+        *dup = best_fine;
+      }
+    }
+  }
+  // Candidates at different loads compare poorly: keep every speed, but order by value so that
+  // the likeliest are refined first.
+  std::sort(cands.begin(), cands.end(), [](const Cand& x, const Cand& y) { return x.val < y.val; });
+
+  // 2. For each candidate: a load scan every ~10 passengers, then alternate refinements of the
+  //    speed and the load on the fine grid; the candidates are compared by the exact likelihood.
+  double best = kInf;
+  std::size_t bi = cands.empty() ? nv / 2 : cands[0].i, bj = nn / 2;
+  const long jstep = std::max<long>(1, std::lround(10.0 / n_step));
+  for (const Cand& cand : cands) {
+    std::size_t i = cand.i, j = 0;
+    double val = kInf;
+    fit.restart(i, 0);
+    for (std::size_t jj = 0; jj < nn; jj += jstep) {
+      const double e = fit.approx(i, jj);
+      if (e < val) val = e, j = jj;
+    }
+    // A candidate whose load scan is already far behind the best refined one (e^-100 in
+    // likelihood) is not refined.
+    if (val > best + 100.0) continue;
+    for (int round = 0; round < 3; ++round) {
+      const long wi = round == 0 ? 4 : 2, wj = round == 0 ? jstep + 1 : 2;
+      const std::size_t i0 = i, j0 = j;
+      for (long d = -wi; d <= wi; ++d) {
+        const std::size_t ii = clamp_i(static_cast<long>(i0) + d);
+        const double e = fit.approx(ii, j0);
+        if (e < val) val = e, i = ii;
+      }
+      for (long d = -wj; d <= wj; ++d) {
+        const std::size_t jj = clamp_j(static_cast<long>(j0) + d);
+        const double e = fit.approx(i, jj);
+        if (e < val) val = e, j = jj;
+      }
+      if (i == i0 && j == j0) break;
+    }
+    val = fit.exact(i, j);
+    if (val < best) best = val, bi = i, bj = j;
+  }
+
+  // 3. The exact likelihood around the best grid point, profiled over speed: at each load grid
+  //    point, a parabola through three speed points (moved along while its minimum is at an end).
+  struct Point {
+    double nll, speed_index;
+  };
+  std::vector<Point> prof(nn, Point{kInf, 0});
+  std::vector<char> done(nn, 0);
+  std::size_t ridge = bi;
+  auto profile = [&](std::size_t j) -> const Point& {
+    if (done[j]) return prof[j];
+    std::size_t c = std::clamp<std::size_t>(ridge, 1, nv - 2);
+    double a = fit.exact(c - 1, j), b = fit.exact(c, j), d = fit.exact(c + 1, j);
+    for (int moves = 0; moves < 6; ++moves) {
+      if (a < b && c > 1) {
+        --c, d = b, b = a, a = fit.exact(c - 1, j);
+      } else if (d < b && c + 2 < nv) {
+        ++c, a = b, b = d, d = fit.exact(c + 1, j);
+      } else {
+        break;
+      }
+    }
+    const auto [x, v] = parabola_min(a, b, d);
+    ridge = c;
+    done[j] = 1;
+    return prof[j] = Point{v, static_cast<double>(c) + x};
+  };
+  const double threshold = s.cruise_only ? opt_.interval_threshold : opt_.interval_threshold_whole_ride;
+  std::size_t jm = bj;
+  profile(jm);
+  // Walk down and up from the best load until the profile rises past the threshold; a lower
+  // value found on the way becomes the centre, and the walk goes on from it.
+  long lo = static_cast<long>(jm), hi = static_cast<long>(jm);
+  for (int guard = 0; guard < static_cast<int>(nn) * 2; ++guard) {
+    const double floor = prof[jm].nll;
+    bool grew = false;
+    if (lo > 0 && prof[lo].nll - floor <= threshold + 1.0) {
+      ridge = static_cast<std::size_t>(std::lround(prof[lo].speed_index));
+      if (profile(static_cast<std::size_t>(--lo)).nll < prof[jm].nll) jm = static_cast<std::size_t>(lo);
+      grew = true;
+    }
+    if (hi + 1 < static_cast<long>(nn) && prof[hi].nll - floor <= threshold + 1.0) {
+      ridge = static_cast<std::size_t>(std::lround(prof[hi].speed_index));
+      if (profile(static_cast<std::size_t>(++hi)).nll < prof[jm].nll) jm = static_cast<std::size_t>(hi);
+      grew = true;
+    }
+    if (!grew) break;
+  }
+
+  // 4. Estimate: the vertex of the parabola through the profile's three lowest grid points;
+  //    interval: where the profile crosses vertex + threshold, by a parabola through the points
+  //    around each crossing (linear where that fails), or the bound when it never crosses.
+  Estimate e;
+  double vertex = prof[jm].nll, n_hat = t.load(jm), speed_index = prof[jm].speed_index;
+  if (jm > 0 && jm + 1 < nn && done[jm - 1] && done[jm + 1]) {
+    const auto [x, v] = parabola_min(prof[jm - 1].nll, prof[jm].nll, prof[jm + 1].nll);
+    vertex = v;
+    n_hat = t.load(jm) + x * n_step;
+    const std::size_t side = x < 0 ? jm - 1 : jm + 1;
+    speed_index += std::fabs(x) * (prof[side].speed_index - prof[jm].speed_index);
+  }
+  const double level_at = vertex + threshold;
+  auto crossing = [&](int dir) {
+    long j = static_cast<long>(jm);
+    while (true) {
+      const long nj = j + dir;
+      if (nj < lo || nj > hi) return dir < 0 ? t.load(static_cast<std::size_t>(lo)) : t.load(static_cast<std::size_t>(hi));
+      if (prof[nj].nll > level_at) break;
+      j = nj;
+    }
+    // Crossing between j (inside) and j + dir (outside).
+    const double yi = prof[j].nll, yo = prof[j + dir].nll;
+    double x = (level_at - yi) / (yo - yi);  // linear, in [0, 1]
+    const long jb = j - dir;                 // a third point further inside, when there is one
+    if (jb >= lo && jb <= hi && jb >= 0 && jb < static_cast<long>(nn)) {
+      // Parabola through (−1, yb), (0, yi), (1, yo): y = yi + β x + γ x².
+      const double yb = prof[jb].nll;
+      const double gam = 0.5 * (yo + yb) - yi, beta = 0.5 * (yo - yb);
+      if (gam > 0) {
+        const double disc = beta * beta + 4 * gam * (level_at - yi);
+        if (disc >= 0) {
+          const double r = (-beta + std::sqrt(disc)) / (2 * gam);
+          if (r >= 0 && r <= 1) x = r;
+        }
+      }
+    }
+    return t.load(static_cast<std::size_t>(j)) + dir * x * n_step;
+  };
+  e.passengers = std::clamp(n_hat, t.load(0), t.load(nn - 1));
+  e.passengers_low = std::min(crossing(-1), e.passengers);
+  e.passengers_high = std::max(crossing(+1), e.passengers);
+  e.speed_kmh = t.speed_at(speed_index) * 3.6;
+  fit.exact(static_cast<std::size_t>(std::lround(prof[jm].speed_index)), jm, &e.track_level);
+  e.neg_log_likelihood = vertex;
+  e.at_bound = e.passengers < 0.5 || e.passengers > t.load(nn - 1) - 0.5;
   return e;
 }
 

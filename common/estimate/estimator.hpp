@@ -3,27 +3,40 @@
 //
 // Method: a Whittle-likelihood fit of the half-car model to the measured Welch PSD P_k over the
 // band (default 6–16 Hz, around the first bending mode, where nearly all the information is):
-//   E_k(n, V, a) = a · Σ_j K(f_k − f_j) |Σ_w H_w(f_j; n) e^{−iω_j τ_w(V)}|² S_shape(f_j; V) + N0
+//   E_k(n, V, a) = a · m_k(n, V) + N0,   m_k = Σ_j K(f_k − f_j) |Σ_w H_w(f_j; n) e^{−iω_j τ_w(V)}|² S_shape(f_j; V)
 //   −ℓ(n, V, a)  = K_avg · Σ_k [ ln E_k + P_k / E_k ]
 // with H_w the per-wheelset responses (ModelBank), τ_w = (x_0 − x_w)/V the wheel delays, K the
 // Hann kernel (so E_k is the expected Welch value, comb included), S_shape the FRA spectral
-// shape at speed V, a the track level (a nuisance, profiled out by Newton's method) and N0 the
-// sensor noise floor (known from the calibration: noise density in µg/√Hz). Speed V (20–110
-// km/h) is a second nuisance, found by a scan, then refined together with n.
+// shape at speed V (WelchModel), a the track level (a nuisance, profiled out by Newton's method)
+// and N0 the sensor noise floor (known from the calibration: noise density in µg/√Hz). Speed V
+// (20–110 km/h) is a second nuisance.
+//
+// Search (Search::kTable, the default): on a precomputed (speed, load) table (SpeedTable), speed
+// scans at three loads with the noise-free closed-form profile find speed candidates; each is
+// refined on the grid; then the exact likelihood (noise floor, Newton for a) is evaluated on
+// the grid around the best point, profiled over speed by a parabola through three speed points,
+// and the estimate and the interval come from parabolas through the profile's grid values.
+// Search::kExact does a similar search with model evaluations at continuous n and V (golden
+// sections): about 130× slower; kept as the reference the table search is measured against
+// (bench/estimator_accuracy, column dMAE_s; tests/common/estimate/estimator_test.cpp).
 // The 95 % interval is the profile-likelihood interval in n with the χ² threshold inflated (see
 // EstimatorOptions) for what the likelihood leaves out.
 //
-// Thread-safe (const); one estimate costs a few milliseconds (see bench/estimator_bench).
+// Thread-safe (const). Cost per estimate: bench/estimator_bench (about 140 µs for a cruise
+// spectrum with the table; a table is built once per car class or calibration, sensor position
+// and Welch grid, about 1.2 s, and cached: get_speed_table).
 // Errors: EstimateError for a summary the model cannot explain (no averages, band outside the
 // spectrum, another sample rate than the bank).
 
 #include <memory>
+#include <mutex>
 #include <optional>
 #include <stdexcept>
 #include <string>
 #include <vector>
 
 #include "common/estimate/model_bank.hpp"
+#include "common/estimate/speed_table.hpp"
 #include "common/estimate/occupancy.hpp"
 #include "common/summary/summary.hpp"
 
@@ -50,6 +63,11 @@ struct EstimatorOptions {
   // A spectrum of the whole ride (cruise_only false: the cruise was too short) is modelled as
   // the time average over traction and braking ramps of this acceleration; 0 disables that.
   double ramp_accel_mps2 = 1.0;
+  enum class Search { kTable, kExact };
+  Search search = Search::kTable;
+  // Table search: the largest wheel-delay phase step between neighbouring table speeds (rad, at
+  // the band's top frequency, widest wheel pair).
+  double table_phase_step_rad = 0.25;
 };
 
 // Prior from the previous ride: passengers change only at stops, so it is broad.
@@ -89,8 +107,17 @@ class Estimator {
 
  private:
   std::shared_ptr<const ModelBank> bank_for(const PsdSummary& s) const;
+  BankKey key_for(const PsdSummary& s) const;
+  std::shared_ptr<const SpeedTable> table_for(const PsdSummary& s) const;
+  Estimate estimate_exact(const PsdSummary& s, const std::optional<Prior>& prior) const;
+  Estimate estimate_table(const PsdSummary& s, const std::optional<Prior>& prior) const;
   CarClass car_;
   EstimatorOptions opt_;
+  std::string car_json_;  // the class as BankKey wants it, serialised once
+  // The tables this estimator used, by summary geometry (a car has one or two sensor
+  // positions); not owned: get_speed_table's cache decides how long they live.
+  mutable std::mutex tables_mu_;
+  mutable std::vector<std::pair<BankKey, std::weak_ptr<const SpeedTable>>> tables_;
 };
 
 // The bank key for a summary (sensor position, Welch grid) under these options.

@@ -72,3 +72,35 @@ TEST_CASE("estimator refuses what it cannot use", "[estimate]") {
   CHECK_THROWS_AS(est.estimate(s), estimate::EstimateError);
   CHECK_THROWS_AS(est.estimate(std::vector<PsdSummary>{}), estimate::EstimateError);
 }
+
+TEST_CASE("table search agrees with the exact search", "[estimate]") {
+  const CarClass car = builtin_car_class("metro-zhou2009");
+  estimate::EstimatorOptions exact_opt;
+  exact_opt.search = estimate::EstimatorOptions::Search::kExact;
+  const estimate::Estimator table(car), exact(car, exact_opt);
+  struct Case {
+    int n;
+    double kmh;
+    int track;
+    double x;
+    double length;
+  };
+  // Long rides (cruise spectra), a bogie mount, and a short ride whose spectrum is of the whole
+  // ride (traction and braking ramps modelled).
+  for (const Case c : {Case{30, 45, 5, 0.0, 1800}, Case{160, 80, 4, 0.0, 1800}, Case{100, 35, 6, 8.75, 1800}, Case{200, 60, 3, 0.0, 420}}) {
+    const PsdSummary s = testing::simulated_ride_summary(car, {c.length, c.track, static_cast<std::uint64_t>(c.n), c.kmh, c.n}, c.x,
+                                                         static_cast<std::uint64_t>(c.n + 50));
+    const auto t = table.estimate(s), x = exact.estimate(s);
+    INFO("truth " << c.n << " at " << c.kmh << " km/h, cruise_only " << s.cruise_only << ": table " << t.passengers << " ["
+                  << t.passengers_low << ", " << t.passengers_high << "] at " << t.speed_kmh << " km/h; exact " << x.passengers << " ["
+                  << x.passengers_low << ", " << x.passengers_high << "] at " << x.speed_kmh << " km/h");
+    CHECK(std::fabs(t.passengers - x.passengers) <= 2.0);
+    CHECK(std::fabs(t.speed_kmh - x.speed_kmh) <= 0.5);
+    CHECK(std::fabs(t.passengers_low - x.passengers_low) <= 2.5);
+    CHECK(std::fabs(t.passengers_high - x.passengers_high) <= 2.5);
+    // Same model for cruise spectra, so the same optimum; for a whole ride the table takes the
+    // ramps at the nearest coarse speed, a slightly different model.
+    if (s.cruise_only) CHECK(t.neg_log_likelihood == Approx(x.neg_log_likelihood).margin(3.0));
+    if (c.length < 1000) CHECK_FALSE(s.cruise_only);
+  }
+}

@@ -1,0 +1,121 @@
+// Estimator speed: microseconds per estimate on one core, tables warm, for the table search
+// (shipped) and the exact search (reference), over simulated rides of both car classes at both
+// sensor positions; plus what a table costs to build and hold. Prints figures; asserts nothing.
+//   build/bench/estimator_bench [rides=24] [repeats=50]
+#include <algorithm>
+#include <cmath>
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <random>
+#include <vector>
+
+#include "common/estimate/estimator.hpp"
+#include "common/estimate/speed_table.hpp"
+#include "common/io/imu_sample.hpp"
+#include "common/sim/line_simulator.hpp"
+#include "common/summary/codec.hpp"
+#include "common/summary/ride_summarizer.hpp"
+#include "common/vehicle/car_class.hpp"
+
+using namespace paxsense;
+using Clock = std::chrono::steady_clock;
+
+namespace {
+
+struct Ride {
+  PsdSummary summary;
+  bool air;
+};
+
+bool simulate(const CarClass& car, int n, double kmh, double length, int track, double x, std::uint64_t seed, PsdSummary* out) {
+  sim::Line line;
+  line.dwell_s = 15;
+  line.segments.push_back({length, track, seed, kmh, n});
+  sim::SimOptions o;
+  o.sensor_x_m = x;
+  o.seed = seed + 1;
+  sim::LineSimulator s(car, line, o);
+  SummarizerOptions so;
+  so.position_m = x;
+  so.epoch_ms = 1796000000000;
+  std::vector<PsdSummary> got;
+  RideSummarizer rs(so, [&](const RideOutput& ro) { got.push_back(ro.summary); });
+  ImuSample smp;
+  while (s.next(&smp)) rs.push(smp);
+  rs.finish();
+  if (got.size() != 1) return false;
+  *out = decode_summary(encode_summary(got[0]));
+  return true;
+}
+
+double seconds(Clock::time_point a, Clock::time_point b) { return std::chrono::duration<double>(b - a).count(); }
+
+void time_search(const char* name, const std::vector<Ride>& rides, const estimate::Estimator& steel, const estimate::Estimator& air,
+                 int repeats, bool cruise) {
+  std::vector<double> us;
+  for (int r = 0; r < repeats; ++r)
+    for (const auto& ride : rides) {
+      if (ride.summary.cruise_only != cruise) continue;
+      const auto t0 = Clock::now();
+      const auto e = (ride.air ? air : steel).estimate(ride.summary);
+      const auto t1 = Clock::now();
+      if (e.n_avg == 0) std::abort();
+      us.push_back(1e6 * seconds(t0, t1));
+    }
+  if (us.empty()) return;
+  std::sort(us.begin(), us.end());
+  double sum = 0;
+  for (double u : us) sum += u;
+  std::printf("%-8s %-12s %6zu estimates: mean %9.1f us  p50 %9.1f us  p99 %9.1f us\n", name, cruise ? "cruise" : "whole ride", us.size(),
+              sum / static_cast<double>(us.size()), us[us.size() / 2], us[std::min(us.size() - 1, us.size() * 99 / 100)]);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  const int n_rides = argc > 1 ? std::atoi(argv[1]) : 24;
+  const int repeats = argc > 2 ? std::atoi(argv[2]) : 50;
+  const CarClass steel = builtin_car_class("metro-zhou2009"), air = builtin_car_class("metro-zhou2009-air");
+  std::mt19937_64 rng(424242);
+  std::uniform_real_distribution<double> U(0, 1);
+  std::vector<Ride> rides;
+  for (int i = 0; i < n_rides; ++i) {
+    const bool is_air = (i / 2) % 2;
+    const double x = (i % 2) ? steel.bogie_half_distance_m : 0.0;
+    // Every sixth ride short (whole-ride spectrum), the others 600–3000 m.
+    const double length = i % 6 == 5 ? 500 : 600 + 2400 * U(rng);
+    Ride r{{}, is_air};
+    if (simulate(is_air ? air : steel, static_cast<int>(std::lround(250 * U(rng))), 30 + 60 * U(rng), length, 3 + i % 4, x, rng(), &r.summary))
+      rides.push_back(r);
+  }
+  int whole = 0;
+  for (const auto& r : rides) whole += !r.summary.cruise_only;
+  std::printf("%zu simulated rides (%d whole-ride spectra), both classes, centre and bogie mounts\n", rides.size(), whole);
+
+  estimate::EstimatorOptions table_opt, exact_opt;
+  exact_opt.search = estimate::EstimatorOptions::Search::kExact;
+  const estimate::Estimator steel_t(steel, table_opt), air_t(air, table_opt), steel_x(steel, exact_opt), air_x(air, exact_opt);
+
+  // Table build for one class and position (bank included), and its size.
+  {
+    const auto t0 = Clock::now();
+    const auto bank = estimate::get_model_bank(steel, estimate::bank_key(steel, rides[0].summary, table_opt));
+    const auto t1 = Clock::now();
+    const estimate::SpeedTable table(bank, table_opt.min_speed_kmh / 3.6, table_opt.max_speed_kmh / 3.6, table_opt.table_phase_step_rad);
+    const auto t2 = Clock::now();
+    table.ramp(0, 0);
+    const auto t3 = Clock::now();
+    std::printf("table (one class, one sensor position): %zu speeds x %zu loads x %zu bins, %.1f MB; build %.2f s (+ model bank %.2f s); "
+                "ramp part %.2f s on first whole-ride spectrum\n",
+                table.speeds(), table.loads(), table.bins(), static_cast<double>(table.bytes()) / 1e6, seconds(t1, t2), seconds(t0, t1), seconds(t2, t3));
+  }
+  // Warm every table and bank the timed loops use.
+  for (const auto& r : rides) {
+    (r.air ? air_t : steel_t).estimate(r.summary);
+    (r.air ? air_x : steel_x).estimate(r.summary);
+  }
+  for (bool cruise : {true, false}) time_search("table", rides, steel_t, air_t, repeats, cruise);
+  for (bool cruise : {true, false}) time_search("exact", rides, steel_x, air_x, 1, cruise);
+  return 0;
+}

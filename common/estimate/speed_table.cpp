@@ -1,0 +1,160 @@
+#include "common/estimate/speed_table.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <map>
+#include <numbers>
+#include <stdexcept>
+#include <tuple>
+
+#include "common/estimate/welch_model.hpp"
+
+namespace paxsense::estimate {
+
+SpeedTable::SpeedTable(std::shared_ptr<const ModelBank> bank, double v_lo, double v_hi, double max_phase_rad, std::size_t load_stride)
+    : bank_(std::move(bank)), stride_(load_stride) {
+  if (!(v_lo > 0) || !(v_hi > v_lo) || !(max_phase_rad > 0) || load_stride == 0)
+    throw std::invalid_argument("speed table: bad speed range, phase step or load stride");
+  double dx_lo = 0, dx_hi = 0;
+  for (int w = 0; w < 4; ++w) dx_lo = std::min(dx_lo, bank_->wheel_offset(w)), dx_hi = std::max(dx_hi, bank_->wheel_offset(w));
+  const double f_top = bank_->fine_f(bank_->fine_size() - 1);
+  const double du_max = max_phase_rad / (2 * std::numbers::pi * f_top * std::max(dx_hi - dx_lo, 1e-3));
+  u_max_ = 1.0 / v_lo;
+  const double span = 1.0 / v_lo - 1.0 / v_hi;
+  nv_ = static_cast<std::size_t>(std::ceil(span / du_max)) + 1;
+  du_ = span / static_cast<double>(nv_ - 1);
+  nn_ = (bank_->grid_size() - 1) / stride_ + 1;
+  nb_ = bank_->bin_hi() - bank_->bin_lo() + 1;
+  ns_ = (nb_ + kPad - 1) / kPad * kPad;
+  inv_.resize(nn_ * nv_ * ns_);
+  sum_log_.resize(nn_ * nv_);
+  WelchModel model(*bank_);
+  for (std::size_t j = 0; j < nn_; ++j)
+    for (std::size_t i = 0; i < nv_; ++i) {
+      const auto& m = model.at(load(j), speed(i));
+      float* out = &inv_[(j * nv_ + i) * ns_];
+      double sl = 0;
+      for (std::size_t b = 0; b < nb_; ++b) {
+        const double mb = std::max(m[b], 1e-300);
+        out[b] = static_cast<float>(1.0 / mb);
+        sl += std::log(mb);
+      }
+      sum_log_[j * nv_ + i] = sl;
+    }
+  nc_ = (nv_ - 1) / kCoarse + 1;
+  coarse_inv_.resize(nn_ * nc_ * ns_);
+  coarse_sum_log_.resize(nn_ * nc_);
+  std::vector<double> acc(nb_);
+  const long C = static_cast<long>(kCoarse);
+  for (std::size_t j = 0; j < nn_; ++j)
+    for (std::size_t c = 0; c < nc_; ++c) {
+      std::fill(acc.begin(), acc.end(), 0.0);
+      double wsum = 0;
+      for (long d = -C + 1; d < C; ++d) {
+        const long i = static_cast<long>(c) * C + d;
+        if (i < 0 || i >= static_cast<long>(nv_)) continue;
+        const double w = static_cast<double>(C - std::labs(d));
+        const float* x = &inv_[(j * nv_ + static_cast<std::size_t>(i)) * ns_];
+        for (std::size_t b = 0; b < nb_; ++b) acc[b] += w / static_cast<double>(x[b]);
+        wsum += w;
+      }
+      float* out = &coarse_inv_[(j * nc_ + c) * ns_];
+      double sl = 0;
+      for (std::size_t b = 0; b < nb_; ++b) {
+        const double mb = acc[b] / wsum;
+        out[b] = static_cast<float>(1.0 / mb);
+        sl += std::log(mb);
+      }
+      coarse_sum_log_[j * nc_ + c] = sl;
+    }
+}
+
+double SpeedTable::speed_index(double v) const {
+  return std::clamp((u_max_ - 1.0 / v) / du_, 0.0, static_cast<double>(nv_ - 1));
+}
+
+const float* SpeedTable::ramp(std::size_t i, std::size_t j) const {
+  std::call_once(ramp_once_, [this] {
+    std::vector<float> r(nn_ * nc_ * nb_);
+    WelchModel model(*bank_);
+    for (std::size_t jj = 0; jj < nn_; ++jj)
+      for (std::size_t c = 0; c < nc_; ++c) {
+        const auto& m = model.ramp_mean(load(jj), speed(c * kCoarse));
+        std::copy(m.begin(), m.end(), &r[(jj * nc_ + c) * nb_]);
+      }
+    ramp_ = std::move(r);
+  });
+  const std::size_t c = std::min(nc_ - 1, (i + kCoarse / 2) / kCoarse);
+  return &ramp_[(j * nc_ + c) * nb_];
+}
+
+std::size_t SpeedTable::bytes() const {
+  return (inv_.size() + 2 * coarse_inv_.size()) * sizeof(float) + (sum_log_.size() + coarse_sum_log_.size()) * sizeof(double);
+}
+
+namespace {
+struct TableCache {
+  std::mutex mu;
+  std::size_t budget = std::size_t{1} << 30;
+  std::size_t bytes = 0;
+  std::uint64_t tick = 0;
+  struct Entry {
+    std::shared_ptr<const SpeedTable> table;
+    std::uint64_t used;
+  };
+  std::map<std::tuple<BankKey, double, double, double>, Entry> entries;
+  // Drops least recently used tables until the cache fits its budget (the newest always stays).
+  void trim() {
+    while (bytes > budget && entries.size() > 1) {
+      auto lru = entries.begin();
+      for (auto it = entries.begin(); it != entries.end(); ++it)
+        if (it->second.used < lru->second.used) lru = it;
+      bytes -= lru->second.table->bytes();
+      entries.erase(lru);
+    }
+  }
+};
+TableCache& cache() {
+  static TableCache c;
+  return c;
+}
+}  // namespace
+
+void set_speed_table_budget(std::size_t bytes) {
+  auto& c = cache();
+  std::lock_guard l(c.mu);
+  c.budget = bytes;
+  c.trim();
+}
+
+std::size_t speed_table_cache_bytes() {
+  auto& c = cache();
+  std::lock_guard l(c.mu);
+  return c.bytes;
+}
+
+std::shared_ptr<const SpeedTable> get_speed_table(const CarClass& car, const BankKey& key, double v_lo, double v_hi, double max_phase_rad) {
+  auto& c = cache();
+  auto k = std::make_tuple(key, v_lo, v_hi, max_phase_rad);
+  {
+    std::lock_guard l(c.mu);
+    auto it = c.entries.find(k);
+    if (it != c.entries.end()) {
+      it->second.used = ++c.tick;
+      return it->second.table;
+    }
+  }
+  // Built outside the lock (about a second): another thread may build the same table at once;
+  // the first one stored wins.
+  auto table = std::make_shared<const SpeedTable>(get_model_bank(car, key), v_lo, v_hi, max_phase_rad);
+  std::lock_guard l(c.mu);
+  auto [it, fresh] = c.entries.emplace(k, TableCache::Entry{table, ++c.tick});
+  if (fresh) {
+    c.bytes += table->bytes();
+    c.trim();
+  }
+  return it->second.table;
+}
+
+}  // namespace paxsense::estimate

@@ -1,0 +1,85 @@
+#pragma once
+// The model's expected Welch values precomputed on a (speed, load) grid, so that the estimator's
+// search costs a dot product per point instead of a model evaluation (fine grid × 4 wheelsets ×
+// Hann kernel, ~10 µs).
+//
+// Speeds v_lo … v_hi lie on a grid uniform in slowness 1/V: the wheel-delay phases ω·Δx/V are
+// linear in 1/V, so one step moves the phase of the widest wheel pair at the band's top
+// frequency by the same max_phase_rad everywhere. Loads are every load_stride-th point of the
+// bank's grid. Per grid point the table holds 1/m_k in float (m_k: WelchModel::at) and Σ_k ln m_k,
+// which is all the noise-free, level-profiled likelihood needs:
+//   min_a Σ_k [ln(a m_k) + P_k/(a m_k)] = B ln(Σ_k P_k/m_k / B) + Σ_k ln m_k + B   (B bins)
+// A coarse copy for the first scan holds every kCoarse-th speed with m_k averaged over the
+// neighbouring fine speeds (triangular weights over ±kCoarse steps): the model of a speed known
+// only to within a coarse step, whose comb is blurred where the fine grid resolves it, so that
+// a scan of the coarse speeds does not step over a narrow minimum.
+// For spectra of whole rides, ramp() holds the ramp-averaged m_k (WelchModel::ramp_mean) at the
+// coarse speeds (a ramp sweeps through speeds, so its comb is blurred anyway); it is built on
+// first use (six model evaluations per point, about a second).
+//
+// Size and build time for the default car: bench/estimator_bench prints them. Immutable after construction (the lazy ramp part is built
+// once under a lock); shareable between threads.
+
+#include <cstddef>
+#include <memory>
+#include <mutex>
+#include <vector>
+
+#include "common/estimate/model_bank.hpp"
+
+namespace paxsense::estimate {
+
+class SpeedTable {
+ public:
+  SpeedTable(std::shared_ptr<const ModelBank> bank, double v_lo_mps, double v_hi_mps, double max_phase_rad = 0.25,
+             std::size_t load_stride = 1);
+
+  const ModelBank& bank() const { return *bank_; }
+  std::size_t speeds() const { return nv_; }
+  std::size_t loads() const { return nn_; }
+  std::size_t bins() const { return nb_; }
+  // Speed i (ascending, m/s) and load j (passengers).
+  double speed(std::size_t i) const { return 1.0 / (u_max_ - static_cast<double>(i) * du_); }
+  double load(std::size_t j) const { return bank_->n_lo() + static_cast<double>(j * stride_) * bank_->n_step(); }
+  // Fractional speed index of v (in slowness), clamped to the grid.
+  double speed_index(double v) const;
+  // Speed at a fractional index (linear in slowness).
+  double speed_at(double index) const { return 1.0 / (u_max_ - index * du_); }
+  // Rows of 1/m_k are padded with zeros to a multiple of kPad floats (row_stride()), so that
+  // vector loops over them need no scalar tail.
+  static constexpr std::size_t kPad = 8;
+  std::size_t row_stride() const { return ns_; }
+  const float* inv(std::size_t i, std::size_t j) const { return &inv_[(j * nv_ + i) * ns_]; }
+  double sum_log(std::size_t i, std::size_t j) const { return sum_log_[j * nv_ + i]; }
+  // The coarse copy: coarse speed c is fine speed c·kCoarse.
+  static constexpr std::size_t kCoarse = 8;
+  std::size_t coarse_speeds() const { return nc_; }
+  const float* coarse_inv(std::size_t c, std::size_t j) const { return &coarse_inv_[(j * nc_ + c) * ns_]; }
+  double coarse_sum_log(std::size_t c, std::size_t j) const { return coarse_sum_log_[j * nc_ + c]; }
+  // Ramp-averaged m_k at cruise speed i (the nearest coarse speed), load j (built on the first call).
+  const float* ramp(std::size_t i, std::size_t j) const;
+  // Bytes held, the ramp part included (as if built).
+  std::size_t bytes() const;
+
+ private:
+  std::shared_ptr<const ModelBank> bank_;
+  std::size_t nv_, nn_, nb_, ns_, stride_, nc_;
+  double u_max_, du_;
+  std::vector<float> inv_;
+  std::vector<double> sum_log_;
+  std::vector<float> coarse_inv_;
+  std::vector<double> coarse_sum_log_;
+  mutable std::once_flag ramp_once_;
+  mutable std::vector<float> ramp_;
+};
+
+// Shared, cached tables (thread-safe), one per bank key, speed range and phase step. The cache
+// keeps the most recently used tables within a byte budget (default 1 GiB, about ten tables:
+// each car class or calibration and sensor position has its own); a table dropped from it is
+// freed once no estimate uses it, and built again when next needed.
+std::shared_ptr<const SpeedTable> get_speed_table(const CarClass& car, const BankKey& key, double v_lo_mps, double v_hi_mps,
+                                                  double max_phase_rad = 0.25);
+void set_speed_table_budget(std::size_t bytes);
+std::size_t speed_table_cache_bytes();
+
+}  // namespace paxsense::estimate

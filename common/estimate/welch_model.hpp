@@ -1,0 +1,43 @@
+#pragma once
+// The expected Welch PSD of the half-car model over the estimator band, before the track level
+// and the sensor noise floor are applied:
+//   m_k(n, V) = Σ_j K(f_k − f_j) |Σ_w H_w(f_j; n) e^{−iω_j τ_w(V)}|² S_shape(f_j; V)
+// (ModelBank holds H_w and the Hann kernel K; S_shape is the FRA spectral shape at speed V).
+// A spectrum of a whole ride (not only its cruise) mixes speeds; over_ride() models it as the
+// time average over a traction ramp at a constant acceleration up to the cruise speed, the
+// cruise, and the braking ramp.
+//
+// Holds scratch buffers: one WelchModel per thread. The bank must outlive it.
+
+#include <complex>
+#include <cstddef>
+#include <vector>
+
+#include "common/estimate/model_bank.hpp"
+
+namespace paxsense::estimate {
+
+class WelchModel {
+ public:
+  explicit WelchModel(const ModelBank& bank);
+  // m_k for n passengers at speed v (m/s), one value per band bin (bank.bin_lo() … bin_hi()).
+  const std::vector<double>& at(double n, double v);
+  // The same averaged over a ride of ride_s seconds: ramps at ramp_accel (m/s²) up to v, the
+  // cruise, the braking ramp (triangular when the ride is too short to reach v).
+  const std::vector<double>& over_ride(double n, double v, double ride_s, double ramp_accel);
+  // The six ramp speeds' mean m_k, each weighted equally: the ramp part of over_ride() at cruise v.
+  const std::vector<double>& ramp_mean(double n, double v);
+  std::size_t bins() const { return m_.size(); }
+  const ModelBank& bank() const { return bank_; }
+
+  static constexpr int kRampPoints = 6;
+
+ private:
+  const std::complex<double>* responses_at(double n);
+  const ModelBank& bank_;
+  std::vector<double> fine_, m_, acc_, ramp_;
+  std::vector<std::complex<double>> hn_;
+  double hn_n_;
+};
+
+}  // namespace paxsense::estimate
