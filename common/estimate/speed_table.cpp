@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <future>
 #include <map>
 #include <numbers>
 #include <stdexcept>
@@ -100,17 +101,19 @@ struct TableCache {
   std::size_t bytes = 0;
   std::uint64_t tick = 0;
   struct Entry {
-    std::shared_ptr<const SpeedTable> table;
+    std::shared_future<std::shared_ptr<const SpeedTable>> table;  // ready once built
+    std::size_t bytes;                                             // 0 while building
     std::uint64_t used;
   };
   std::map<std::tuple<BankKey, double, double, double>, Entry> entries;
-  // Drops least recently used tables until the cache fits its budget (the newest always stays).
+  // Drops least recently used built tables until the cache fits its budget (the newest stays).
   void trim() {
-    while (bytes > budget && entries.size() > 1) {
-      auto lru = entries.begin();
+    while (bytes > budget) {
+      auto lru = entries.end();
       for (auto it = entries.begin(); it != entries.end(); ++it)
-        if (it->second.used < lru->second.used) lru = it;
-      bytes -= lru->second.table->bytes();
+        if (it->second.bytes > 0 && it->second.used != tick && (lru == entries.end() || it->second.used < lru->second.used)) lru = it;
+      if (lru == entries.end()) return;
+      bytes -= lru->second.bytes;
       entries.erase(lru);
     }
   }
@@ -137,24 +140,38 @@ std::size_t speed_table_cache_bytes() {
 std::shared_ptr<const SpeedTable> get_speed_table(const CarClass& car, const BankKey& key, double v_lo, double v_hi, double max_phase_rad) {
   auto& c = cache();
   auto k = std::make_tuple(key, v_lo, v_hi, max_phase_rad);
+  std::promise<std::shared_ptr<const SpeedTable>> promise;
   {
-    std::lock_guard l(c.mu);
+    std::unique_lock l(c.mu);
     auto it = c.entries.find(k);
     if (it != c.entries.end()) {
       it->second.used = ++c.tick;
-      return it->second.table;
+      auto f = it->second.table;
+      l.unlock();
+      return f.get();  // waits while another thread builds it (about a second)
     }
+    c.entries.emplace(k, TableCache::Entry{promise.get_future().share(), 0, ++c.tick});
   }
-  // Built outside the lock (about a second): another thread may build the same table at once;
-  // the first one stored wins.
-  auto table = std::make_shared<const SpeedTable>(get_model_bank(car, key), v_lo, v_hi, max_phase_rad);
+  // Built outside the lock, once: requests for the same table meanwhile wait on the entry.
+  std::shared_ptr<const SpeedTable> table;
+  try {
+    table = std::make_shared<const SpeedTable>(get_model_bank(car, key), v_lo, v_hi, max_phase_rad);
+  } catch (...) {
+    promise.set_exception(std::current_exception());
+    std::lock_guard l(c.mu);
+    c.entries.erase(k);
+    throw;
+  }
+  promise.set_value(table);
   std::lock_guard l(c.mu);
-  auto [it, fresh] = c.entries.emplace(k, TableCache::Entry{table, ++c.tick});
-  if (fresh) {
+  auto it = c.entries.find(k);
+  if (it != c.entries.end() && it->second.bytes == 0) {
+    it->second.bytes = table->bytes();
+    it->second.used = ++c.tick;
     c.bytes += table->bytes();
     c.trim();
   }
-  return it->second.table;
+  return table;
 }
 
 }  // namespace paxsense::estimate

@@ -52,10 +52,6 @@ void add_summary_routes(Router& r, ApiContext& ctx) {
       wire.emplace_back(b, b + len);
       off += len;
     }
-    const std::int64_t now = utc_now_ms();
-    const auto t0 = std::chrono::steady_clock::now();
-    const auto results = ctx.store.insert_summaries(p.id, batch, wire, now);
-    ctx.metrics.record_db(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
     DeviceHealth h;
     h.agent_version = req.header("x-paxsense-agent-version").substr(0, 64);
     h.spool_depth = header_int(req, "x-paxsense-spool-depth");
@@ -68,7 +64,10 @@ void add_summary_routes(Router& r, ApiContext& ctx) {
       const double v = std::strtod(t.c_str(), &end);
       if (end == t.c_str() + t.size() && v > -60 && v < 200) h.cpu_temp_c = v;
     }
-    ctx.store.touch_device(p.id, now, h);
+    const std::int64_t now = utc_now_ms();
+    const auto t0 = std::chrono::steady_clock::now();
+    const auto results = ctx.store.insert_summaries(p.id, batch, wire, now, &h);
+    ctx.metrics.record_db(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
     json res = json::array();
     std::int64_t stored = 0, dup = 0;
     for (std::size_t i = 0; i < batch.size(); ++i) {

@@ -203,6 +203,10 @@ std::vector<DeviceRow> Store::devices_of_car(const std::string& car_id) {
 
 void Store::touch_device(const std::string& device_id, std::int64_t now, const DeviceHealth& h) {
   std::lock_guard l(write_mu_);
+  touch_device_locked(device_id, now, h);
+}
+
+void Store::touch_device_locked(const std::string& device_id, std::int64_t now, const DeviceHealth& h) {
   db::Statement s(*writer_,
                   "UPDATE devices SET last_seen_ms = ?, agent_version = COALESCE(?, agent_version), "
                   "spool_depth = COALESCE(?, spool_depth), drops = COALESCE(?, drops), uptime_s = COALESCE(?, uptime_s), "
@@ -309,7 +313,8 @@ std::vector<TrainRow> Store::trains() {
 }
 
 std::vector<IngestResult> Store::insert_summaries(const std::string& device_id, const std::vector<PsdSummary>& batch,
-                                                  const std::vector<std::vector<std::uint8_t>>& wire, std::int64_t now) {
+                                                  const std::vector<std::vector<std::uint8_t>>& wire, std::int64_t now,
+                                                  const DeviceHealth* health) {
   std::vector<IngestResult> out;
   out.reserve(batch.size());
   std::lock_guard l(write_mu_);
@@ -326,6 +331,7 @@ std::vector<IngestResult> Store::insert_summaries(const std::string& device_id, 
     out.push_back(writer_->changes() == 1 ? IngestResult::kStored : IngestResult::kDuplicate);
     ins.reset();
   }
+  if (health) touch_device_locked(device_id, now, *health);
   tx.commit();
   return out;
 }

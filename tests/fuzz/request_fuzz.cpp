@@ -11,6 +11,7 @@
 #include <nlohmann/json.hpp>
 #include <string>
 
+#include "common/estimate/speed_table.hpp"
 #include "server/api/api.hpp"
 
 using namespace paxsense::server;
@@ -24,6 +25,9 @@ struct World {
   Router router;
   std::string admin, device_token, device_id;
   World() {
+    // Fuzzed sensor positions and calibrations each want their own estimator table (~97 MB):
+    // keep two, well inside the fuzzer's RSS limit.
+    paxsense::estimate::set_speed_table_budget(std::size_t{200} << 20);
     add_all_routes(router, ctx);
     admin = store.create_api_key(Role::kAdmin, "fuzz");
     store.create_car("car-1", "Car 1", "metro-zhou2009");
