@@ -240,7 +240,7 @@ int main(int argc, char** argv) {
         r.track = 3 + static_cast<int>(4 * U(rng)) % 4;
         PsdSummary full;
         double vc;
-        if (simulate(real, r, rng, &full, &vc)) labelled.push_back({decode_summary(encode_summary(full)), static_cast<double>(r.n)});
+        if (simulate(real, r, rng, &full, &vc)) labelled.push_back({decode_summary(encode_summary(full)), static_cast<double>(r.n), {}});
       }
       estimate::Calibration cal;
       try {

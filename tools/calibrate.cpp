@@ -15,8 +15,9 @@ namespace paxsense::cli {
 int run_calibrate(int argc, char** argv) {
   Flags f("paxsense calibrate [--car-class F] --labels LABELS.csv --out CAL.json",
           "Fits the car's carbody mass offset and bending-stiffness scale by maximum likelihood from labelled rides.\n"
-          "LABELS.csv has the header file,passengers (an optional segment column is accepted), one ride per file,\n"
-          "paths relative to the labels file. Use an empty run and counted runs at different loads.");
+          "LABELS.csv has the header file,passengers or file,passengers,segment, one ride per file,\n"
+          "paths relative to the labels file. Use an empty run and counted runs at different loads. Rides with a\n"
+          "segment teach the calibration that segment's track level (paxsense estimate --segment ID uses it).");
   f.value("car-class", "NAME|FILE", "car class", kDefaultCarClass)
       .value("labels", "FILE", "labels CSV")
       .value("out", "FILE", "calibration JSON to write")
@@ -37,7 +38,11 @@ int run_calibrate(int argc, char** argv) {
   std::ifstream in(labels);
   if (!in) throw UsageError("cannot open labels file '" + labels.string() + "'");
   std::string line;
-  if (!std::getline(in, line) || (line.rfind("file,passengers", 0) != 0)) throw UsageError(labels.string() + ": header must be file,passengers");
+  if (!std::getline(in, line)) throw UsageError(labels.string() + ": empty; the header must be file,passengers[,segment]");
+  if (!line.empty() && line.back() == '\r') line.pop_back();
+  if (line != "file,passengers" && line != "file,passengers,segment")
+    throw UsageError(labels.string() + ": header must be file,passengers or file,passengers,segment, got '" + line + "'");
+  const bool has_segment = line == "file,passengers,segment";
   std::vector<estimate::LabelledRide> rides;
   int lineno = 1;
   while (std::getline(in, line)) {
@@ -45,9 +50,12 @@ int run_calibrate(int argc, char** argv) {
     if (!line.empty() && line.back() == '\r') line.pop_back();
     if (line.empty()) continue;
     std::stringstream ss(line);
-    std::string file, pax;
+    std::string file, pax, segment, extra;
     std::getline(ss, file, ',');
     std::getline(ss, pax, ',');
+    if (has_segment) std::getline(ss, segment, ',');
+    if (std::getline(ss, extra, ','))
+      throw UsageError(labels.string() + ": line " + std::to_string(lineno) + ": more columns than the header");
     char* end = nullptr;
     const double n = std::strtod(pax.c_str(), &end);
     if (file.empty() || pax.empty() || *end != '\0' || !(n >= 0))
@@ -57,7 +65,7 @@ int run_calibrate(int argc, char** argv) {
     const auto found = ride_summaries(read_log(path.string()), pos, 1024);
     if (found.size() != 1)
       throw UsageError(path.string() + ": expected exactly one ride, found " + std::to_string(found.size()));
-    rides.push_back({found[0].summary, n});
+    rides.push_back({found[0].summary, n, segment});
   }
   try {
     const auto cal = estimate::calibrate(car, rides, noise);

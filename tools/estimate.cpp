@@ -13,13 +13,16 @@
 namespace paxsense::cli {
 
 int run_estimate(int argc, char** argv) {
-  Flags f("paxsense estimate [--car-class F] [--calibration F] [--position-m X] [--noise-ug D] [FILE|-]",
+  Flags f("paxsense estimate [--car-class F] [--calibration F] [--segment ID] [--position-m X] [--noise-ug D] [FILE|-]",
           "Estimates the passengers of every ride in a CSV log: JSON {\"rides\":[{start_s, end_s, passengers,\n"
           "passengers_low, passengers_high (95 %), load_percent, occupancy_status, speed_kmh, n_avg}]}.\n"
           "The estimate is made from the decoded wire-format summary, exactly as the server makes it; each ride\n"
-          "after the first takes the previous ride's estimate as a broad prior (sd = half the rated capacity).");
+          "after the first takes the previous ride's estimate as a broad prior (sd = half the rated capacity).\n"
+          "--segment ID: the log's rides ran on track segment ID, whose track level the calibration learned from\n"
+          "labelled rides (paxsense calibrate, labels with a segment column); it sharpens the estimates.");
   f.value("car-class", "NAME|FILE", "car class", kDefaultCarClass)
       .value("calibration", "FILE", "the car's calibration (from paxsense calibrate)")
+      .value("segment", "ID", "track segment of the log's rides (needs --calibration with that segment)")
       .value("position-m", "X", "sensor position from the body centre (m)", "0")
       .value("noise-ug", "D", "sensor noise density, ug/sqrt(Hz)", "150")
       .value("nperseg", "N", "Welch segment length", "1024");
@@ -37,11 +40,23 @@ int run_estimate(int argc, char** argv) {
     throw UsageError(e.what());
   }
   if (car.model != VehicleModel::kHalfCar) throw UsageError("car class '" + car.name + "' is not a half_car class");
+  std::optional<estimate::TrackPrior> track;
+  if (f.has("segment") && !f.has("calibration")) throw UsageError("--segment needs --calibration (the segment's track level is learned there)");
   if (f.has("calibration")) {
     try {
       const auto cal = estimate::load_calibration_file(f.get("calibration"));
       car = estimate::apply_calibration(car, cal);
       if (!f.has("noise-ug")) eo.noise_ug_per_rthz = cal.noise_ug_per_rthz;
+      if (f.has("segment")) {
+        const auto it = cal.segments.find(f.get("segment"));
+        if (it == cal.segments.end()) {
+          std::string known;
+          for (const auto& [id, t] : cal.segments) known += (known.empty() ? "" : ", ") + id;
+          throw UsageError("segment '" + f.get("segment") + "' is not in the calibration (" +
+                           (known.empty() ? std::string("it has no segments: calibrate with a segment column") : "segments: " + known) + ")");
+        }
+        track = it->second;
+      }
     } catch (const estimate::CalibrationError& e) {
       throw UsageError(e.what());
     }
@@ -54,7 +69,7 @@ int run_estimate(int argc, char** argv) {
   std::optional<estimate::Prior> prior;
   for (const RideOutput& r : ride_summaries(samples, so.position_m, so.nperseg)) {
     try {
-      const auto e = est.estimate(r.summary, prior);
+      const auto e = est.estimate(r.summary, prior, track);
       prior = estimate::Prior{e.passengers, 0.5 * car.rated_capacity()};
       auto r1 = [](double v) { return std::round(v * 10) / 10; };
       rides.push_back({{"start_s", r.start_s}, {"end_s", r.end_s}, {"passengers", r1(e.passengers)}, {"passengers_low", r1(e.passengers_low)},
@@ -66,7 +81,9 @@ int run_estimate(int argc, char** argv) {
     }
   }
   if (rides.empty()) throw UsageError(failure.empty() ? "no ride found in the log" : "no ride could be estimated: " + failure);
-  std::cout << nlohmann::json{{"rides", rides}, {"car_class", car.name}}.dump(2) << "\n";
+  nlohmann::json out{{"rides", rides}, {"car_class", car.name}};
+  if (track) out["segment"] = f.get("segment");
+  std::cout << out.dump(2) << "\n";
   return 0;
 }
 

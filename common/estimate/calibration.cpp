@@ -3,6 +3,7 @@
 #include <cmath>
 #include <fstream>
 #include <nlohmann/json.hpp>
+#include <map>
 #include <set>
 
 #include "common/estimate/estimator.hpp"
@@ -123,8 +124,40 @@ Calibration calibrate(const CarClass& car, const std::vector<LabelledRide>& ride
   validate(c, car);
   if (std::fabs(dm) > 0.29 * car.carbody_mass_kg || c.bending_stiffness_scale < 0.61 || c.bending_stiffness_scale > 1.59)
     throw CalibrationError("calibration ran into the physical bounds: the rides do not fit this car class");
+  // Segments: each tagged ride's track level under the calibrated car, at its labelled load.
+  std::map<std::string, std::vector<double>> levels;
+  const CarClass calibrated = apply_calibration(car, c);
+  std::vector<double> v_fit(rides.size());
+  objective(calibrated, rides, v, noise, &v_fit);
+  for (std::size_t i = 0; i < rides.size(); ++i) {
+    if (rides[i].segment.empty()) continue;
+    EstimatorOptions o;
+    o.noise_ug_per_rthz = noise;
+    const ModelBank bank(calibrated, bank_key(calibrated, rides[i].summary, o), rides[i].passengers, 1.0, 2);
+    double a = 0;
+    whittle_neg_log_likelihood(bank, rides[i].summary, rides[i].passengers, v_fit[i], noise, &a);
+    levels[rides[i].segment].push_back(std::log(a));
+  }
+  for (const auto& [id, ls_] : levels) {
+    double mean = 0;
+    for (double x : ls_) mean += x;
+    mean /= static_cast<double>(ls_.size());
+    double var = 0;
+    for (double x : ls_) var += (x - mean) * (x - mean);
+    const double sd = ls_.size() > 1 ? std::max(kMinLevelSd, std::sqrt(var / static_cast<double>(ls_.size() - 1))) : kSingleRideLevelSd;
+    c.segments[id] = TrackPrior{mean, sd, static_cast<int>(ls_.size())};
+  }
   return c;
 }
+
+namespace {
+json segments_to_json(const std::map<std::string, TrackPrior>& segments) {
+  json j = json::object();
+  for (const auto& [id, t] : segments)
+    j[id] = {{"log_track_level", t.log_level_mean}, {"log_track_level_sd", t.log_level_sd}, {"rides", t.rides}};
+  return j;
+}
+}  // namespace
 
 json calibration_to_json(const Calibration& c) {
   return {{"car_class", c.car_class},
@@ -132,7 +165,8 @@ json calibration_to_json(const Calibration& c) {
           {"bending_stiffness_scale", c.bending_stiffness_scale},
           {"noise_ug_per_rthz", c.noise_ug_per_rthz},
           {"rides", c.rides},
-          {"neg_log_likelihood", c.neg_log_likelihood}};
+          {"neg_log_likelihood", c.neg_log_likelihood},
+          {"segments", segments_to_json(c.segments)}};
 }
 
 Calibration calibration_from_json(const json& j) {
@@ -144,6 +178,13 @@ Calibration calibration_from_json(const json& j) {
     c.noise_ug_per_rthz = j.value("noise_ug_per_rthz", 150.0);
     c.rides = j.value("rides", 0);
     c.neg_log_likelihood = j.value("neg_log_likelihood", 0.0);
+    if (j.contains("segments"))
+      for (const auto& [id, t] : j.at("segments").items()) {
+        TrackPrior p{t.at("log_track_level").get<double>(), t.at("log_track_level_sd").get<double>(), t.value("rides", 0)};
+        if (!std::isfinite(p.log_level_mean) || !(p.log_level_sd > 0) || !std::isfinite(p.log_level_sd))
+          throw CalibrationError("calibration: segment '" + id + "' has a non-finite track level or sd <= 0");
+        c.segments[id] = p;
+      }
   } catch (const json::exception& e) {
     throw CalibrationError(std::string("calibration: ") + e.what());
   }

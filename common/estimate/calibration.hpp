@@ -8,18 +8,26 @@
 // Rides at two or more loads separate them (f² ∝ EI / (m + n·m_p)). At least two rides with
 // different counts are required, one of them ideally empty.
 //
+// Segments: labelled rides may name the track segment they ran on. For each segment the fitted
+// track level a of its rides (at the labelled load, the calibrated car, speed refined) becomes a
+// TrackPrior on ln a: the mean of their ln a, sd their sample sd but at least kMinLevelSd (one
+// ride: kSingleRideLevelSd). Later rides on that segment are estimated with it.
+//
 // JSON (the file `paxsense calibrate` writes, the estimator and server read):
 //   {"car_class": "metro-zhou2009", "carbody_mass_offset_kg": -350.0, "bending_stiffness_scale":
-//    1.021, "noise_ug_per_rthz": 150, "rides": 6, "neg_log_likelihood": …}
+//    1.021, "noise_ug_per_rthz": 150, "rides": 6, "neg_log_likelihood": …,
+//    "segments": {"A-B": {"log_track_level": -0.21, "log_track_level_sd": 0.1, "rides": 3}}}
 // Validation: a fitted value outside the physical range (|offset| > 30 % of the class mass,
 // EI scale outside 0.6–1.6) is refused with CalibrationError, never silently used.
 
 #include <stdexcept>
+#include <map>
 #include <string>
 #include <vector>
 
 #include <nlohmann/json_fwd.hpp>
 
+#include "common/estimate/estimator.hpp"
 #include "common/summary/summary.hpp"
 #include "common/vehicle/car_class.hpp"
 
@@ -37,11 +45,16 @@ struct Calibration {
   double noise_ug_per_rthz = 150;
   int rides = 0;
   double neg_log_likelihood = 0;
+  std::map<std::string, TrackPrior> segments;  // by segment id
 };
+
+inline constexpr double kMinLevelSd = 0.1;
+inline constexpr double kSingleRideLevelSd = 0.25;
 
 struct LabelledRide {
   PsdSummary summary;  // one ride (its final summary)
   double passengers = 0;
+  std::string segment;  // optional: the track segment it ran on
 };
 
 // Checks ranges against the class; throws CalibrationError.

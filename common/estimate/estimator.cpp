@@ -18,20 +18,26 @@ constexpr double kInf = std::numeric_limits<double>::infinity();
 
 double prior_term(const Prior& p, double n) { return 0.5 * (n - p.mean) * (n - p.mean) / (p.sd * p.sd); }
 
-// Σ_k [ln(a m_k + N0) + P_k/(a m_k + N0)] minimised over the level a (Newton in ln a, started
-// from start when that is positive, else from the noise-corrected ratio of sums).
-double profiled_level_nll(const double* m, const double* p, std::size_t nb, double n0, double start, double* level) {
-  double la;
-  if (start > 0) {
-    la = std::log(start);
-  } else {
-    double num = 0, den = 0;
-    for (std::size_t b = 0; b < nb; ++b) {
-      num += std::max(p[b] - n0, 0.1 * p[b]);
-      den += m[b];
-    }
-    la = std::log(std::max(num / den, 1e-300));
+// The track-level prior's part of the objective in ln a: 0.5 (ln a − μ)²/σ², with gradient
+// and curvature; nothing without a prior.
+struct LevelPrior {
+  double mu = 0, iv = 0;  // iv = 1/σ² (0: no prior)
+  explicit LevelPrior(const std::optional<TrackPrior>& t) {
+    if (t) mu = t->log_level_mean, iv = 1.0 / (t->log_level_sd * t->log_level_sd);
   }
+  double value(double la) const { return 0.5 * iv * (la - mu) * (la - mu); }
+  double grad(double la) const { return iv * (la - mu); }
+};
+
+// K Σ_k [ln(a m_k + N0) + P_k/(a m_k + N0)] + the level prior, minimised over the level a
+// (Newton in ln a, started from the noise-corrected ratio of sums).
+double profiled_level_nll(const double* m, const double* p, std::size_t nb, double n0, double k, const LevelPrior& lp, double* level) {
+  double num = 0, den = 0;
+  for (std::size_t b = 0; b < nb; ++b) {
+    num += std::max(p[b] - n0, 0.1 * p[b]);
+    den += m[b];
+  }
+  double la = std::log(std::max(num / den, 1e-300));
   for (int it = 0; it < 8; ++it) {
     const double a = std::exp(la);
     double g = 0, h = 0;
@@ -40,7 +46,8 @@ double profiled_level_nll(const double* m, const double* p, std::size_t nb, doub
       g += c * (e - r) / (e * e);
       h += c * (e - r) / (e * e) + c * c / (e * e) - 2 * c * c * (e - r) / (e * e * e);
     }
-    double step = h > 0 ? -g / h : -std::copysign(0.5, g);
+    const double G = k * g + lp.grad(la), H = k * h + lp.iv;
+    double step = H > 0 ? -G / H : -std::copysign(0.5, G);
     step = std::clamp(step, -2.0, 2.0);
     la += step;
     if (std::fabs(step) < 1e-5) break;  // 1e-5 in ln a: far below what moves −ℓ
@@ -52,14 +59,15 @@ double profiled_level_nll(const double* m, const double* p, std::size_t nb, doub
     nll += std::log(e) + p[b] / e;
   }
   if (level) *level = a;
-  return nll;
+  return k * nll + lp.value(la);
 }
 
 // One summary against one bank: evaluates −ℓ(n, V) with the track level profiled out.
 class Fit {
  public:
-  Fit(const ModelBank& bank, const PsdSummary& s, double noise_floor, const std::optional<Prior>& prior, double ramp_accel = 0)
-      : model_(bank), k_(static_cast<double>(s.n_avg)), n0_(noise_floor), prior_(prior) {
+  Fit(const ModelBank& bank, const PsdSummary& s, double noise_floor, const std::optional<Prior>& prior, double ramp_accel = 0,
+      const std::optional<TrackPrior>& track = std::nullopt)
+      : model_(bank), k_(static_cast<double>(s.n_avg)), n0_(noise_floor), prior_(prior), level_prior_(track) {
     // A PSD over the whole ride (not only its cruise) mixes speeds (WelchModel::over_ride).
     if (!s.cruise_only && ramp_accel > 0) {
       ride_s_ = static_cast<double>(s.ride_end_ms - s.ride_start_ms) / 1000.0;
@@ -79,7 +87,7 @@ class Fit {
   // −ℓ with the level a profiled out (Newton in ln a).
   double eval(double n, double v, double* level = nullptr) {
     const std::vector<double>& m = profile_model(n, v);
-    double nll = k_ * profiled_level_nll(m.data(), p_.data(), m.size(), n0_, 0.0, level);
+    double nll = profiled_level_nll(m.data(), p_.data(), m.size(), n0_, k_, level_prior_, level);
     if (prior_) nll += prior_term(*prior_, n);
     return nll;
   }
@@ -88,6 +96,7 @@ class Fit {
   WelchModel model_;
   double k_, n0_;
   std::optional<Prior> prior_;
+  LevelPrior level_prior_;
   std::vector<double> p_;
   double ride_s_ = 0, ramp_accel_ = 0;
 };
@@ -212,19 +221,21 @@ std::vector<double> Estimator::model_psd(const PsdSummary& s, double n, double v
   return out;
 }
 
-Estimate Estimator::estimate(const std::vector<PsdSummary>& ride, const std::optional<Prior>& prior) const {
+Estimate Estimator::estimate(const std::vector<PsdSummary>& ride, const std::optional<Prior>& prior,
+                             const std::optional<TrackPrior>& track) const {
   const PsdSummary& s = pick(ride);
-  Estimate e = opt_.search == EstimatorOptions::Search::kTable ? estimate_table(s, prior) : estimate_exact(s, prior);
+  Estimate e = opt_.search == EstimatorOptions::Search::kTable ? estimate_table(s, prior, track) : estimate_exact(s, prior, track);
   e.n_avg = s.n_avg;
   e.load_percent = load_percent(e.passengers, car_.seated_capacity, car_.standing_capacity);
   e.status = occupancy_status(e.passengers, car_.seated_capacity, car_.standing_capacity);
   return e;
 }
 
-Estimate Estimator::estimate_exact(const PsdSummary& s, const std::optional<Prior>& prior) const {
+Estimate Estimator::estimate_exact(const PsdSummary& s, const std::optional<Prior>& prior,
+                                   const std::optional<TrackPrior>& track) const {
   auto bank = bank_for(s);
   const double nd = opt_.noise_ug_per_rthz * 1e-6 * kStandardGravity;
-  Fit fit(*bank, s, nd * nd, prior, opt_.ramp_accel_mps2);
+  Fit fit(*bank, s, nd * nd, prior, opt_.ramp_accel_mps2, track);
   const double nmax = bank->max_passengers();
   const double v_lo = opt_.min_speed_kmh / 3.6, v_hi = opt_.max_speed_kmh / 3.6;
 
@@ -390,8 +401,9 @@ PAXSENSE_SIMD_CLONES LevelTerms level_terms_f(const float* x, const float* p, st
 // One summary against one speed table: −ℓ on the table's grid points.
 class TableFit {
  public:
-  TableFit(const SpeedTable& t, const PsdSummary& s, double noise_floor, const std::optional<Prior>& prior, double ramp_accel)
-      : t_(t), nb_(t.bins()), ns_(t.row_stride()), k_(static_cast<double>(s.n_avg)), n0_(noise_floor) {
+  TableFit(const SpeedTable& t, const PsdSummary& s, double noise_floor, const std::optional<Prior>& prior, double ramp_accel,
+           const std::optional<TrackPrior>& track)
+      : t_(t), nb_(t.bins()), ns_(t.row_stride()), k_(static_cast<double>(s.n_avg)), n0_(noise_floor), lp_(track) {
     const std::size_t lo = t.bank().bin_lo();
     p_.resize(nb_);
     pf_.assign(ns_, 0.0f);
@@ -425,40 +437,43 @@ class TableFit {
   // and one step is the rule (measured: the same estimates as with a 0.05 stop).
   double approx(std::size_t i, std::size_t j, bool coarse = false) {
     const float* x = row(i, j, coarse);
-    double nll = 0;
+    double total = 0;
     for (int it = 0; it < 8; ++it) {
       const LevelTerms t = level_terms_f(x, pf_.data(), nb_, ns_, level_, n0_, sum_ln_m_);
-      nll = t.nll;
-      const double step = t.h > 0 ? std::clamp(-t.g / t.h, -1.0, 1.0) : -std::copysign(0.5, t.g);
+      const double la = lp_.iv > 0 ? std::log(level_) : 0.0;
+      const double G = k_ * t.g + lp_.grad(la), H = k_ * t.h + lp_.iv;
+      total = k_ * t.nll + lp_.value(la);
+      const double step = H > 0 ? std::clamp(-G / H, -1.0, 1.0) : -std::copysign(0.5, G);
       level_ *= std::exp(step);
-      if (t.h > 0 && std::fabs(step) < 0.5) {
-        nll -= 0.5 * t.g * t.g / t.h;
+      if (H > 0 && std::fabs(step) < 0.5) {
+        total -= 0.5 * G * G / H;
         break;
       }
     }
-    return k_ * nll + prior_at_[j];
+    return total + prior_at_[j];
   }
 
   // −ℓ with the level profiled out by Newton to convergence (warm-started from the last level).
   double exact(std::size_t i, std::size_t j, double* level = nullptr) {
     const float* x = row(i, j);
-    double la = std::log(level_), nll = 0;
+    double la = std::log(level_), total = 0;
     for (int it = 0; it < 16; ++it) {
       const LevelTerms t = level_terms_d(x, p_.data(), nb_, std::exp(la), n0_, sum_ln_m_);
-      const double step = t.h > 0 ? std::clamp(-t.g / t.h, -2.0, 2.0) : -std::copysign(0.5, t.g);
-      if (t.h > 0 && std::fabs(step) < 1e-3) {
+      const double G = k_ * t.g + lp_.grad(la), H = k_ * t.h + lp_.iv;
+      const double step = H > 0 ? std::clamp(-G / H, -2.0, 2.0) : -std::copysign(0.5, G);
+      total = k_ * t.nll + lp_.value(la);
+      if (H > 0 && std::fabs(step) < 1e-3) {
         // Converged: the Newton step's own quadratic gives the minimum (its error, of order
         // h·step³, is far below what moves the estimate).
-        nll = t.nll - 0.5 * t.g * t.g / t.h;
+        total -= 0.5 * G * G / H;
         la += step;
         break;
       }
-      nll = t.nll;
       la += step;
     }
     level_ = std::exp(la);
     if (level) *level = level_;
-    return k_ * nll + prior_at_[j];
+    return total + prior_at_[j];
   }
 
  private:
@@ -506,6 +521,7 @@ class TableFit {
   const SpeedTable& t_;
   std::size_t nb_, ns_;
   double k_, n0_;
+  LevelPrior lp_;
   std::vector<double> p_, pc_, prior_at_;
   std::vector<float> pf_, x_;
   double ride_s_ = 0, ramp_accel_ = 0, level_ = 1, sum_ln_m_ = 0;
@@ -521,11 +537,12 @@ std::pair<double, double> parabola_min(double a, double b, double c) {
 
 }  // namespace
 
-Estimate Estimator::estimate_table(const PsdSummary& s, const std::optional<Prior>& prior) const {
+Estimate Estimator::estimate_table(const PsdSummary& s, const std::optional<Prior>& prior,
+                                   const std::optional<TrackPrior>& track) const {
   auto table = table_for(s);
   const SpeedTable& t = *table;
   const double nd = opt_.noise_ug_per_rthz * 1e-6 * kStandardGravity;
-  TableFit fit(t, s, nd * nd, prior, opt_.ramp_accel_mps2);
+  TableFit fit(t, s, nd * nd, prior, opt_.ramp_accel_mps2, track);
   const std::size_t nv = t.speeds(), nn = t.loads();
   const double n_step = t.load(1) - t.load(0);
   auto clamp_i = [&](long i) { return static_cast<std::size_t>(std::clamp<long>(i, 0, static_cast<long>(nv) - 1)); };

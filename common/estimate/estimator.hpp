@@ -76,6 +76,15 @@ struct Prior {
   double sd = 1e9;
 };
 
+// What a track segment's history says about its track level a (learned by calibrate() from
+// labelled rides tagged with the segment): a Gaussian prior on ln a. Sharper than profiling a
+// freely, it narrows the interval on that segment.
+struct TrackPrior {
+  double log_level_mean = 0;
+  double log_level_sd = 1;
+  int rides = 0;  // rides it was learned from
+};
+
 struct Estimate {
   double passengers = 0;
   double passengers_low = 0;
@@ -94,9 +103,12 @@ class Estimator {
   Estimator(const CarClass& car, const EstimatorOptions& opt = {});
   // Estimates from the summaries of one ride (interim ones included: the one with the most
   // averages, the latest, is used). Throws EstimateError.
-  Estimate estimate(const std::vector<PsdSummary>& ride, const std::optional<Prior>& prior = std::nullopt) const;
-  Estimate estimate(const PsdSummary& s, const std::optional<Prior>& prior = std::nullopt) const {
-    return estimate(std::vector<PsdSummary>{s}, prior);
+  // With track, the ride is on a segment whose track level is known from its history.
+  Estimate estimate(const std::vector<PsdSummary>& ride, const std::optional<Prior>& prior = std::nullopt,
+                    const std::optional<TrackPrior>& track = std::nullopt) const;
+  Estimate estimate(const PsdSummary& s, const std::optional<Prior>& prior = std::nullopt,
+                    const std::optional<TrackPrior>& track = std::nullopt) const {
+    return estimate(std::vector<PsdSummary>{s}, prior, track);
   }
   // −ℓ at given (n, V) with the level profiled out (for tests, benchmarks, the CRB).
   double neg_log_likelihood(const PsdSummary& s, double n, double speed_mps, double* level = nullptr) const;
@@ -109,8 +121,8 @@ class Estimator {
   std::shared_ptr<const ModelBank> bank_for(const PsdSummary& s) const;
   BankKey key_for(const PsdSummary& s) const;
   std::shared_ptr<const SpeedTable> table_for(const PsdSummary& s) const;
-  Estimate estimate_exact(const PsdSummary& s, const std::optional<Prior>& prior) const;
-  Estimate estimate_table(const PsdSummary& s, const std::optional<Prior>& prior) const;
+  Estimate estimate_exact(const PsdSummary& s, const std::optional<Prior>& prior, const std::optional<TrackPrior>& track) const;
+  Estimate estimate_table(const PsdSummary& s, const std::optional<Prior>& prior, const std::optional<TrackPrior>& track) const;
   CarClass car_;
   EstimatorOptions opt_;
   std::string car_json_;  // the class as BankKey wants it, serialised once

@@ -129,7 +129,7 @@ void add_car_routes(Router& r, ApiContext& ctx) {
       const auto seq = ride["seq"].get<std::uint64_t>();
       auto s = ctx.store.summary(car->car_id, seq);
       if (!s) return error_response(400, "bad_field", "no summary " + std::to_string(seq) + " for this car");
-      rides.push_back({s->summary, ride["passengers"].get<double>()});
+      rides.push_back({s->summary, ride["passengers"].get<double>(), {}});  // uploads carry no segment id
     }
     try {
       const auto cal = estimate::calibrate(builtin_car_class(car->car_class), rides);

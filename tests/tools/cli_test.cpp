@@ -121,6 +121,32 @@ TEST_CASE("CLI: calibrate writes a calibration that estimate accepts; bad labels
     labels << "file,passengers\nr0.csv,0\n";
   }
   CHECK(run({"calibrate", "--labels", dir + "/one.csv", "--out", dir + "/x.json"}).rc == 2);
+  // --segment without a calibration, or one the calibration has not learned: refused.
+  r = run({"estimate", "--segment", "A-B", dir + "/r1.csv"});
+  CHECK(r.rc == 2);
+  CHECK(r.out.find("--segment needs --calibration") != std::string::npos);
+  r = run({"estimate", "--calibration", dir + "/cal.json", "--segment", "A-B", dir + "/r1.csv"});
+  CHECK(r.rc == 2);
+  CHECK(r.out.find("segment 'A-B' is not in the calibration") != std::string::npos);
+  // Labels with a segment column: the calibration learns the segment; estimate uses it.
+  {
+    std::ofstream labels(dir + "/seg.csv");
+    labels << "file,passengers,segment\nr0.csv,0,A-B\nr1.csv,120,C-D\n";
+  }
+  r = run({"calibrate", "--labels", dir + "/seg.csv", "--out", dir + "/seg.json"});
+  INFO(r.out);
+  REQUIRE(r.rc == 0);
+  CHECK(r.out.find("\"A-B\"") != std::string::npos);
+  r = run({"estimate", "--calibration", dir + "/seg.json", "--segment", "C-D", dir + "/r1.csv"});
+  CHECK(r.rc == 0);
+  CHECK(r.out.find("\"segment\": \"C-D\"") != std::string::npos);
+  {
+    std::ofstream labels(dir + "/badhdr.csv");
+    labels << "file,passengers,track\nr0.csv,0,x\n";
+  }
+  r = run({"calibrate", "--labels", dir + "/badhdr.csv", "--out", dir + "/x.json"});
+  CHECK(r.rc == 2);
+  CHECK(r.out.find("header must be") != std::string::npos);
   std::filesystem::remove_all(dir);
 }
 

@@ -23,7 +23,7 @@ TEST_CASE("calibration from labelled rides removes the bias of a car that differ
   real.bending_stiffness_Nm2 *= 0.96;
   std::vector<estimate::LabelledRide> labelled;
   int k = 0;
-  for (int n : {0, 60, 150}) labelled.push_back({ride(real, n, 45 + 10 * k, 11 + k), static_cast<double>(n)}), ++k;
+  for (int n : {0, 60, 150}) labelled.push_back({ride(real, n, 45 + 10 * k, 11 + k), static_cast<double>(n), {}}), ++k;
   const auto cal = estimate::calibrate(cls, labelled);
   CHECK(cal.rides == 3);
   CHECK(cal.car_class == cls.name);
@@ -46,8 +46,8 @@ TEST_CASE("calibration from labelled rides removes the bias of a car that differ
 TEST_CASE("calibration refuses too little, inconsistent or foreign input", "[calibration]") {
   const CarClass cls = builtin_car_class("metro-zhou2009");
   const PsdSummary s = ride(cls, 50, 50, 3);
-  CHECK_THROWS_AS(estimate::calibrate(cls, {{s, 50}}), estimate::CalibrationError);
-  CHECK_THROWS_AS(estimate::calibrate(cls, {{s, 50}, {s, 50}}), estimate::CalibrationError);
+  CHECK_THROWS_AS(estimate::calibrate(cls, {{s, 50, {}}}), estimate::CalibrationError);
+  CHECK_THROWS_AS(estimate::calibrate(cls, {{s, 50, {}}, {s, 50, {}}}), estimate::CalibrationError);
   estimate::Calibration c;
   c.car_class = "metro-zhou2009-air";
   CHECK_THROWS_WITH(estimate::apply_calibration(cls, c), Catch::Contains("not 'metro-zhou2009'"));
@@ -55,4 +55,58 @@ TEST_CASE("calibration refuses too little, inconsistent or foreign input", "[cal
   c.bending_stiffness_scale = 3.0;
   CHECK_THROWS_WITH(estimate::apply_calibration(cls, c), Catch::Contains("non-physical"));
   CHECK_THROWS_AS(estimate::calibration_from_json(nlohmann::json{{"car_class", "x"}}), estimate::CalibrationError);
+}
+
+TEST_CASE("a segment's track level is learned from its labelled rides and sharpens later estimates on it", "[calibration]") {
+  const CarClass cls = builtin_car_class("metro-zhou2009");
+  // Segment "S" is one piece of FRA class 5 track (same realisation seed); "T" class 3.
+  auto on = [&](std::uint64_t track_seed, int track_class, int n, double kmh, std::uint64_t seed) {
+    return testing::simulated_ride_summary(cls, {1800, track_class, track_seed, kmh, n}, 0.0, seed);
+  };
+  std::vector<estimate::LabelledRide> labelled;
+  labelled.push_back({on(42, 5, 0, 45, 1), 0, "S"});
+  labelled.push_back({on(42, 5, 80, 60, 2), 80, "S"});
+  labelled.push_back({on(42, 5, 160, 70, 3), 160, "S"});
+  labelled.push_back({on(7, 3, 40, 55, 4), 40, "T"});
+  labelled.push_back({on(9, 4, 120, 50, 5), 120, ""});
+  const auto cal = estimate::calibrate(cls, labelled);
+  REQUIRE(cal.segments.size() == 2);
+  const auto& s = cal.segments.at("S");
+  const auto& t = cal.segments.at("T");
+  CHECK(s.rides == 3);
+  CHECK(s.log_level_sd >= estimate::kMinLevelSd);
+  CHECK(t.rides == 1);
+  CHECK(t.log_level_sd == estimate::kSingleRideLevelSd);
+  // Class 3 track is rougher than class 5: a higher level.
+  CHECK(t.log_level_mean > s.log_level_mean + 1.0);
+  // JSON round trip keeps the segments.
+  const auto back = estimate::calibration_from_json(estimate::calibration_to_json(cal));
+  REQUIRE(back.segments.count("S") == 1);
+  CHECK(back.segments.at("S").log_level_mean == Approx(s.log_level_mean));
+  CHECK(back.segments.at("S").log_level_sd == Approx(s.log_level_sd));
+  // A new ride on S: its freely fitted level agrees with what S learned; with S's prior the
+  // estimate stays right and the interval is no wider.
+  const estimate::Estimator est(estimate::apply_calibration(cls, cal));
+  for (const auto& [n, kmh, seed] : {std::tuple{110, 55.0, 50}, std::tuple{30, 40.0, 51}}) {
+    const PsdSummary ride = on(42, 5, n, kmh, static_cast<std::uint64_t>(seed));
+    const auto free = est.estimate(ride);
+    const auto with = est.estimate(ride, std::nullopt, s);
+    INFO("truth " << n << ": free " << free.passengers << " [" << free.passengers_low << ", " << free.passengers_high << "] ln a "
+                  << std::log(free.track_level) << "; with segment " << with.passengers << " [" << with.passengers_low << ", "
+                  << with.passengers_high << "] ln a " << std::log(with.track_level) << "; segment ln a " << s.log_level_mean << " sd "
+                  << s.log_level_sd);
+    CHECK(std::fabs(std::log(free.track_level) - s.log_level_mean) < 3 * s.log_level_sd);
+    CHECK(std::fabs(with.passengers - n) <= 8);
+    CHECK(with.passengers_high - with.passengers_low <= free.passengers_high - free.passengers_low + 0.5);
+    CHECK(std::fabs(std::log(with.track_level) - s.log_level_mean) <= std::fabs(std::log(free.track_level) - s.log_level_mean) + 1e-6);
+  }
+  // A tight prior far from the ride's level pulls the level towards it (the prior is used; a
+  // long ride's own spectrum pins ln a to a few hundredths, so it does not get all the way).
+  const PsdSummary ride = on(42, 5, 110, 55, 50);
+  const auto pulled = est.estimate(ride, std::nullopt, estimate::TrackPrior{s.log_level_mean + 2, 0.05, 1});
+  CHECK(std::log(pulled.track_level) > std::log(est.estimate(ride).track_level) + 0.2);
+  // A segment with a non-positive sd in a calibration file is refused.
+  auto j = estimate::calibration_to_json(cal);
+  j["segments"]["S"]["log_track_level_sd"] = 0;
+  CHECK_THROWS_AS(estimate::calibration_from_json(j), estimate::CalibrationError);
 }
