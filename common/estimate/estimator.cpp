@@ -142,17 +142,23 @@ Estimator::Estimator(const CarClass& car, const EstimatorOptions& opt) : car_(ca
   car_json_ = car_class_to_json(car_).dump();
 }
 
-BankKey Estimator::key_for(const PsdSummary& s) const {
-  if (s.n_avg == 0) throw EstimateError("summary has no Welch averages");
-  if (std::fabs(s.position_m) > car_.carbody_length_m / 2) throw EstimateError("sensor position is off the carbody");
+namespace {
+BankKey make_key(std::string car_class_json, const PsdSummary& s, const EstimatorOptions& opt) {
   BankKey key;
-  key.car_class_json = car_json_;
+  key.car_class_json = std::move(car_class_json);
   key.position_m = s.position_m;
   key.fs_hz = s.fs_hz;
   key.nperseg = s.nperseg;
-  key.band_low_hz = opt_.band_low_hz;
-  key.band_high_hz = opt_.band_high_hz;
+  key.band_low_hz = opt.band_low_hz;
+  key.band_high_hz = opt.band_high_hz;
   return key;
+}
+}  // namespace
+
+BankKey Estimator::key_for(const PsdSummary& s) const {
+  if (s.n_avg == 0) throw EstimateError("summary has no Welch averages");
+  if (std::fabs(s.position_m) > car_.carbody_length_m / 2) throw EstimateError("sensor position is off the carbody");
+  return make_key(car_json_, s, opt_);
 }
 
 namespace {
@@ -194,14 +200,7 @@ double Estimator::neg_log_likelihood(const PsdSummary& s, double n, double v, do
 }
 
 BankKey bank_key(const CarClass& car, const PsdSummary& s, const EstimatorOptions& opt) {
-  BankKey key;
-  key.car_class_json = car_class_to_json(car).dump();
-  key.position_m = s.position_m;
-  key.fs_hz = s.fs_hz;
-  key.nperseg = s.nperseg;
-  key.band_low_hz = opt.band_low_hz;
-  key.band_high_hz = opt.band_high_hz;
-  return key;
+  return make_key(car_class_to_json(car).dump(), s, opt);
 }
 
 double whittle_neg_log_likelihood(const ModelBank& bank, const PsdSummary& s, double n, double v, double noise_ug, double* level) {

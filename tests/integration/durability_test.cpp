@@ -47,12 +47,13 @@ TEST_CASE("kill -9 during ingest loses no acknowledged summary", "[integration][
       seq += 5;
     }
   });
-  // Let some batches through, then kill the server without warning.
+  // Let some batches through, then kill the server without warning. (The first batch waits for
+  // the car's estimator table to be built, about a second, longer on a loaded machine.)
   auto count = [&] {
     std::lock_guard l(mu);
     return acked.size();
   };
-  for (int i = 0; i < 200 && count() < 50; ++i) std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  for (int i = 0; i < 3000 && count() < 50; ++i) std::this_thread::sleep_for(std::chrono::milliseconds(10));
   srv.process().signal(SIGKILL);
   stop = true;
   uploader.join();
