@@ -28,15 +28,14 @@ std::shared_ptr<const estimate::Estimator> EstimationService::estimator_for(cons
   return e;
 }
 
-std::vector<EstimateRow> EstimationService::on_batch(const std::vector<const PsdSummary*>& batch, const CarRow& car) {
+std::vector<EstimateRow> EstimationService::estimate_batch(const std::vector<PsdSummary>& batch, const CarRow& car) {
   std::vector<EstimateRow> out;
   std::optional<EstimateRow> previous = store_.latest_estimate(car.car_id);
-  for (const PsdSummary* s : batch)
-    if (auto r = estimate_one(*s, car, previous)) {
+  for (const PsdSummary& s : batch)
+    if (auto r = estimate_one(s, car, previous)) {
       previous = r;
       out.push_back(std::move(*r));
     }
-  if (!out.empty()) store_.insert_estimates(out);
   return out;
 }
 

@@ -1,6 +1,6 @@
 #pragma once
-// Estimation on ingest: runs the common estimator on every newly stored summary with the car's
-// class and stores the estimate. The previous ride's final estimate, when recent, is a broad
+// Estimation on ingest: runs the common estimator on every uploaded summary with the car's class
+// (and calibration); the estimates are committed with the summaries. The previous ride's final estimate, when recent, is a broad
 // prior (σ = half the rated capacity): passengers change at stops, so it only breaks ties.
 // Estimators (and their model banks) are built once per car class and shared. Thread-safe.
 // A summary the model cannot use (e.g. too short for the band) gets no estimate; that is logged
@@ -22,8 +22,10 @@ class EstimationService {
  public:
   EstimationService(Store& store, Metrics& metrics) : store_(store), metrics_(metrics) {}
   // The summaries of one upload (of one car, in order), estimated in turn (each ride's prior
-  // from the estimate before it) and stored in one transaction. Returns those that got one.
-  std::vector<EstimateRow> on_batch(const std::vector<const PsdSummary*>& batch, const CarRow& car);
+  // from the estimate before it, the first's from the car's latest stored one). Stores nothing:
+  // the caller commits them with the summaries (Store::insert_summaries). Returns those that got
+  // one.
+  std::vector<EstimateRow> estimate_batch(const std::vector<PsdSummary>& batch, const CarRow& car);
   // The estimator for a car (class, plus calibration when it has one). Throws on a bad class.
   std::shared_ptr<const estimate::Estimator> estimator_for(const CarRow& car);
   // Estimates without storing; `previous` is the car's latest estimate so far (the prior).

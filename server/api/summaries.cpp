@@ -1,4 +1,5 @@
 // Ingest: POST /api/v1/summaries, a batch of wire-format summaries from one device.
+#include <algorithm>
 #include <chrono>
 #include <cstdlib>
 #include <nlohmann/json.hpp>
@@ -64,9 +65,15 @@ void add_summary_routes(Router& r, ApiContext& ctx) {
       const double v = std::strtod(t.c_str(), &end);
       if (end == t.c_str() + t.size() && v > -60 && v < 200) h.cpu_temp_c = v;
     }
+    // Estimation on ingest, before the commit, so that a batch's summaries, the device's health and
+    // the estimates of the summaries stored go in one transaction (one fsync per upload; a crash
+    // leaves both or neither). An estimate that fails leaves its summary without one; the
+    // acknowledgement never depends on the estimator.
+    std::vector<EstimateRow> estimates;
+    if (auto car = ctx.store.car(p.car_id)) estimates = ctx.estimation.estimate_batch(batch, *car);
     const std::int64_t now = utc_now_ms();
     const auto t0 = std::chrono::steady_clock::now();
-    const auto results = ctx.store.insert_summaries(p.id, batch, wire, now, &h);
+    const auto results = ctx.store.insert_summaries(p.id, batch, wire, now, &h, &estimates);
     ctx.metrics.record_db(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
     json res = json::array();
     std::int64_t stored = 0, dup = 0;
@@ -76,16 +83,11 @@ void add_summary_routes(Router& r, ApiContext& ctx) {
       res.push_back({{"seq", batch[i].seq}, {"status", st ? "stored" : "duplicate"}});
     }
     ctx.metrics.add_ingested(stored, dup, 0);
-    // Estimation on ingest, after the summaries are committed (the acknowledgement never
-    // depends on the estimator).
-    // The batch's estimates go in one transaction.
-    if (stored > 0)
-      if (auto car = ctx.store.car(p.car_id)) {
-        std::vector<const PsdSummary*> fresh;
-        for (std::size_t i = 0; i < batch.size(); ++i)
-          if (results[i] == IngestResult::kStored) fresh.push_back(&batch[i]);
-        if (!ctx.estimation.on_batch(fresh, *car).empty() && ctx.feed) ctx.feed->publish_car(p.car_id);
-      }
+    bool estimated = false;
+    for (std::size_t i = 0; i < batch.size(); ++i)
+      if (results[i] == IngestResult::kStored)
+        estimated |= std::any_of(estimates.begin(), estimates.end(), [&](const EstimateRow& e) { return e.seq == batch[i].seq; });
+    if (estimated && ctx.feed) ctx.feed->publish_car(p.car_id);
     return json_response(200, {{"stored", stored}, {"duplicates", dup}, {"results", res}});
   }, kMaxBatch * kMaxSummaryBytes);
 }

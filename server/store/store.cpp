@@ -1,5 +1,7 @@
 #include "server/store/store.hpp"
 
+#include <set>
+
 #include <sqlite3.h>
 
 #include <chrono>
@@ -314,7 +316,7 @@ std::vector<TrainRow> Store::trains() {
 
 std::vector<IngestResult> Store::insert_summaries(const std::string& device_id, const std::vector<PsdSummary>& batch,
                                                   const std::vector<std::vector<std::uint8_t>>& wire, std::int64_t now,
-                                                  const DeviceHealth* health) {
+                                                  const DeviceHealth* health, const std::vector<EstimateRow>* estimates) {
   std::vector<IngestResult> out;
   out.reserve(batch.size());
   std::lock_guard l(write_mu_);
@@ -332,6 +334,12 @@ std::vector<IngestResult> Store::insert_summaries(const std::string& device_id, 
     ins.reset();
   }
   if (health) touch_device_locked(device_id, now, *health);
+  if (estimates) {
+    std::set<std::uint64_t> stored;
+    for (std::size_t i = 0; i < batch.size(); ++i)
+      if (out[i] == IngestResult::kStored) stored.insert(batch[i].seq);
+    insert_estimates_locked(*estimates, &stored);
+  }
   tx.commit();
   return out;
 }
@@ -356,18 +364,23 @@ void Store::insert_estimate(const EstimateRow& e) { insert_estimates({e}); }
 void Store::insert_estimates(const std::vector<EstimateRow>& rows) {
   std::lock_guard l(write_mu_);
   db::Transaction tx(*writer_);
+  insert_estimates_locked(rows, nullptr);
+  tx.commit();
+}
+
+void Store::insert_estimates_locked(const std::vector<EstimateRow>& rows, const std::set<std::uint64_t>* only_seqs) {
   db::Statement s(*writer_,
                   "INSERT INTO estimates(car_id, device_id, seq, ride_seq, final, ride_start_ms, ride_end_ms, computed_ms, passengers,"
                   " passengers_low, passengers_high, load_percent, occupancy_status, speed_kmh, n_avg)"
                   " VALUES (?,?,?,?,?,?,?,?,?,?,?,?,?,?,?) ON CONFLICT(device_id, seq) DO NOTHING");
   for (const EstimateRow& e : rows) {
+    if (only_seqs && !only_seqs->count(e.seq)) continue;
     s.reset();
     s.bind(1, e.car_id).bind(2, e.device_id).bind(3, static_cast<std::int64_t>(e.seq)).bind(4, static_cast<std::int64_t>(e.ride_seq));
     s.bind(5, e.final ? 1 : 0).bind(6, e.ride_start_ms).bind(7, e.ride_end_ms).bind(8, e.computed_ms).bind(9, e.passengers);
     s.bind(10, e.passengers_low).bind(11, e.passengers_high).bind(12, e.load_percent).bind(13, e.occupancy_status);
     s.bind(14, e.speed_kmh).bind(15, static_cast<std::int64_t>(e.n_avg)).run();
   }
-  tx.commit();
 }
 
 namespace {

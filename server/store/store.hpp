@@ -13,6 +13,7 @@
 #include <mutex>
 #include <optional>
 #include <stdexcept>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -151,12 +152,13 @@ class Store {
   // The line a train runs on, if any.
   std::optional<std::string> line_of_train(const std::string& train_id);
 
-  // Summaries: all of a batch in one transaction, deduplicated by (device, seq); with health,
-  // the device's last-seen time and health (touch_device) go in the same transaction (one
-  // commit, one fsync, per upload).
+  // Summaries: all of a batch in one transaction, deduplicated by (device, seq). With health,
+  // the device's last-seen time and health (touch_device), and with estimates, the estimates of
+  // the summaries this call stored (by seq; those of duplicates are dropped), go in the same
+  // transaction: one commit, one fsync, per upload.
   std::vector<IngestResult> insert_summaries(const std::string& device_id, const std::vector<PsdSummary>& batch,
                                              const std::vector<std::vector<std::uint8_t>>& wire, std::int64_t now_ms,
-                                             const DeviceHealth* health = nullptr);
+                                             const DeviceHealth* health = nullptr, const std::vector<EstimateRow>* estimates = nullptr);
   // The most recently received summary / computed estimate of a car.
   std::optional<StoredSummary> latest_summary(const std::string& car_id);
   std::optional<StoredSummary> summary(const std::string& car_id, std::uint64_t seq);
@@ -177,6 +179,7 @@ class Store {
 
  private:
   void touch_device_locked(const std::string& device_id, std::int64_t now_ms, const DeviceHealth& h);  // write_mu_ held
+  void insert_estimates_locked(const std::vector<EstimateRow>& rows, const std::set<std::uint64_t>* only_seqs);  // write_mu_ held
   class ReadLease;
   ReadLease read();
   std::string path_;
