@@ -312,9 +312,9 @@ namespace {
 
 // −ℓ terms of one spectrum at level a from x_k = 1/m_k: Σ_k [ln E_k + P_k/E_k] with
 // E_k = a/x_k + N0, and its first two derivatives in ln a. Written around one division per bin
-// (q = 1/(a + N0 x), u = a q = a m/E, w = P x q = P/E) and one logarithm per call: Σ ln u is the
-// logarithm of a running product of the u ∈ (0, 1], renormalised by its binary exponent every 8
-// bins. So that it vectorises (double, for the exact likelihood; level_terms_f below for scans).
+// (q = 1/(a + N0 x), u = a q = a m/E, w = P x q = P/E) and one logarithm per call: Σ ln u by
+// LogProduct over products of 8 bins of the u ∈ (0, 1]. So that it vectorises (double, for the
+// exact likelihood; level_terms_f below for scans).
 struct LevelTerms {
   double nll, g, h;
 };
@@ -326,38 +326,44 @@ struct LevelTerms {
 #define PAXSENSE_SIMD_CLONES
 #endif
 
-template <typename T>
-[[gnu::always_inline]] inline LevelTerms level_terms(const float* x, const T* p, std::size_t nb, double a_d, double n0_d, double sum_ln_m) {
-  const T a = static_cast<T>(a_d), n0 = static_cast<T>(n0_d);
-  double sw = 0, g = 0, h = 0, prod_all = 1;
-  long exp2 = 0;
+// Σ ln of many positive factors as the logarithm of their running product, brought back to
+// [0.5, 1) by its binary exponent after each multiplication: one logarithm in all. Each factor
+// multiplied in must stay inside the double range (callers multiply in products of 8 bins).
+class LogProduct {
+ public:
+  void mul(double factor) {
+    const double p = std::max(mant_ * factor, std::numeric_limits<double>::min());
+    const auto bits = std::bit_cast<std::uint64_t>(p);
+    exp2_ += static_cast<long>((bits >> 52) & 0x7ff) - 1022;
+    mant_ = std::bit_cast<double>((bits & ~(std::uint64_t{0x7ff} << 52)) | (std::uint64_t{1022} << 52));
+  }
+  double log() const { return std::log(mant_) + static_cast<double>(exp2_) * std::numbers::ln2; }
+
+ private:
+  double mant_ = 1;
+  long exp2_ = 0;
+};
+
+LevelTerms level_terms_d(const float* x, const double* p, std::size_t nb, double a, double n0, double sum_ln_m) {
+  double sw = 0, g = 0, h = 0;
+  LogProduct lu;
   for (std::size_t c0 = 0; c0 < nb; c0 += 8) {
     const std::size_t c1 = std::min(nb, c0 + 8);
-    T csw = 0, cg = 0, ch = 0, prod = 1;
+    double csw = 0, cg = 0, ch = 0, prod = 1;
 #pragma omp simd reduction(+ : csw, cg, ch) reduction(* : prod)
     for (std::size_t b = c0; b < c1; ++b) {
-      const T xb = x[b];
-      const T q = T(1) / (a + n0 * xb);
-      const T u = a * q, w = p[b] * xb * q, sres = T(1) - w;
+      const double xb = x[b];
+      const double q = 1.0 / (a + n0 * xb);
+      const double u = a * q, w = p[b] * xb * q, sres = 1.0 - w;
       csw += w;
       cg += u * sres;
-      ch += u * sres + u * u * (T(1) - T(2) * sres);
+      ch += u * sres + u * u * (1.0 - 2.0 * sres);
       prod *= u;
     }
     sw += csw, g += cg, h += ch;
-    // A product of 8 u stays far inside the double range for any u the model gives; the running
-    // product is brought back to [0.5, 1) by its exponent.
-    prod_all = std::max(prod_all * static_cast<double>(prod), std::numeric_limits<double>::min());
-    const auto bits = std::bit_cast<std::uint64_t>(prod_all);
-    exp2 += static_cast<long>((bits >> 52) & 0x7ff) - 1022;
-    prod_all = std::bit_cast<double>((bits & ~(std::uint64_t{0x7ff} << 52)) | (std::uint64_t{1022} << 52));
+    lu.mul(prod);  // a product of 8 u stays far inside the double range for any u the model gives
   }
-  const double lu = std::log(prod_all) + static_cast<double>(exp2) * std::numbers::ln2;
-  return {static_cast<double>(nb) * std::log(a_d) - lu + sum_ln_m + sw, g, h};
-}
-
-LevelTerms level_terms_d(const float* x, const double* p, std::size_t nb, double a, double n0, double sum_ln_m) {
-  return level_terms<double>(x, p, nb, a, n0, sum_ln_m);
+  return {static_cast<double>(nb) * std::log(a) - lu.log() + sum_ln_m + sw, g, h};
 }
 
 // ln x for a positive normal float, vectorisable: x = m·2^e with m in [√½, √2), ln m by a
@@ -485,35 +491,23 @@ class TableFit {
     if (coarse) i *= SpeedTable::kCoarse;
     // A whole ride at cruise speed index i (WelchModel::over_ride on the table's grid; a ride
     // too short to reach a speed below the table's lowest uses the lowest).
-    const double v = t_.speed(i);
-    double ta = v / ramp_accel_, tc = ride_s_ - 2 * ta;
-    std::size_t ic = i;
-    if (tc < 0) {
-      ta = ride_s_ / 2;
-      tc = 0;
-      ic = static_cast<std::size_t>(std::lround(t_.speed_index(std::min(v, ramp_accel_ * ta))));
-    }
-    const double wc = tc / ride_s_, wr = 2 * ta / ride_s_;
+    const RideProfile prof = ride_profile(t_.speed(i), ride_s_, ramp_accel_);
+    const auto ic = static_cast<std::size_t>(std::lround(t_.speed_index(prof.peak_mps)));
     const std::size_t cc = (ic + SpeedTable::kCoarse / 2) / SpeedTable::kCoarse;
     const float* inv = coarse && cc < t_.coarse_speeds() ? t_.coarse_inv(cc, j) : t_.inv(ic, j);
     const float* ramp = t_.ramp(ic, j);
-    // Σ ln m from products of 8 (m ≥ 1e-30 keeps a product of 8 inside the double range),
-    // renormalised by the binary exponent like level_terms.
-    double prod_all = 1;
-    long exp2 = 0;
+    // Σ ln m from products of 8 (m ≥ 1e-30 keeps a product of 8 inside the double range).
+    LogProduct sl;
     for (std::size_t c0 = 0; c0 < nb_; c0 += 8) {
       double prod = 1;
       for (std::size_t b = c0; b < std::min(nb_, c0 + 8); ++b) {
-        const double m = std::max(wc / static_cast<double>(inv[b]) + wr * static_cast<double>(ramp[b]), 1e-30);
+        const double m = std::max(prof.cruise_share / static_cast<double>(inv[b]) + prof.ramp_share * static_cast<double>(ramp[b]), 1e-30);
         x_[b] = static_cast<float>(1.0 / m);
         prod *= m;
       }
-      prod_all *= prod;
-      const auto bits = std::bit_cast<std::uint64_t>(prod_all);
-      exp2 += static_cast<long>((bits >> 52) & 0x7ff) - 1022;
-      prod_all = std::bit_cast<double>((bits & ~(std::uint64_t{0x7ff} << 52)) | (std::uint64_t{1022} << 52));
+      sl.mul(prod);
     }
-    sum_ln_m_ = std::log(prod_all) + static_cast<double>(exp2) * std::numbers::ln2;
+    sum_ln_m_ = sl.log();
     return x_.data();
   }
 

@@ -82,19 +82,24 @@ const std::vector<double>& WelchModel::ramp_mean(double n, double v) {
   return m_;
 }
 
-const std::vector<double>& WelchModel::over_ride(double n, double v, double ride_s, double ramp_accel) {
+RideProfile ride_profile(double v, double ride_s, double ramp_accel) {
   double ta = v / ramp_accel, tc = ride_s - 2 * ta;
-  double vc = v;
+  double peak = v;
   if (tc < 0) {  // triangular: the peak speed follows from the duration
     ta = ride_s / 2;
     tc = 0;
-    vc = std::min(v, ramp_accel * ta);
+    peak = std::min(v, ramp_accel * ta);
   }
-  ramp_mean(n, vc);
-  if (tc <= 0) return m_;
+  return {peak, tc / ride_s, 2 * ta / ride_s};
+}
+
+const std::vector<double>& WelchModel::over_ride(double n, double v, double ride_s, double ramp_accel) {
+  const RideProfile p = ride_profile(v, ride_s, ramp_accel);
+  ramp_mean(n, p.peak_mps);
+  if (p.cruise_share <= 0) return m_;
   ramp_ = m_;
-  at(n, std::max(vc, 1.0));
-  for (std::size_t b = 0; b < m_.size(); ++b) m_[b] = (tc / ride_s) * m_[b] + (2 * ta / ride_s) * ramp_[b];
+  at(n, std::max(p.peak_mps, 1.0));
+  for (std::size_t b = 0; b < m_.size(); ++b) m_[b] = p.cruise_share * m_[b] + p.ramp_share * ramp_[b];
   return m_;
 }
 

@@ -17,6 +17,14 @@
 
 namespace paxsense::estimate {
 
+// The speed profile over_ride() assumes for a ride of ride_s seconds at cruise speed v with ramps
+// at ramp_accel: the peak speed reached (v, or less when the ride is too short: triangular), and
+// the time shares of the cruise and of the two ramps together.
+struct RideProfile {
+  double peak_mps, cruise_share, ramp_share;
+};
+RideProfile ride_profile(double v, double ride_s, double ramp_accel);
+
 class WelchModel {
  public:
   explicit WelchModel(const ModelBank& bank);
