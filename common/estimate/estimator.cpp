@@ -9,6 +9,7 @@
 #include <numbers>
 
 #include "common/io/imu_sample.hpp"
+#include "common/estimate/level_terms.hpp"
 #include "common/estimate/welch_model.hpp"
 
 namespace paxsense::estimate {
@@ -310,105 +311,12 @@ Estimate Estimator::estimate_exact(const PsdSummary& s, const std::optional<Prio
 
 namespace {
 
-// −ℓ terms of one spectrum at level a from x_k = 1/m_k: Σ_k [ln E_k + P_k/E_k] with
-// E_k = a/x_k + N0, and its first two derivatives in ln a. Written around one division per bin
-// (q = 1/(a + N0 x), u = a q = a m/E, w = P x q = P/E) and one logarithm per call: Σ ln u by
-// LogProduct over products of 8 bins of the u ∈ (0, 1]. So that it vectorises (double, for the
-// exact likelihood; level_terms_f below for scans).
-struct LevelTerms {
-  double nll, g, h;
-};
-
-
-#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
-#define PAXSENSE_SIMD_CLONES __attribute__((target_clones("arch=x86-64-v3", "default")))
-#else
-#define PAXSENSE_SIMD_CLONES
-#endif
-
-// Σ ln of many positive factors as the logarithm of their running product, brought back to
-// [0.5, 1) by its binary exponent after each multiplication: one logarithm in all. Each factor
-// multiplied in must stay inside the double range (callers multiply in products of 8 bins).
-class LogProduct {
- public:
-  void mul(double factor) {
-    const double p = std::max(mant_ * factor, std::numeric_limits<double>::min());
-    const auto bits = std::bit_cast<std::uint64_t>(p);
-    exp2_ += static_cast<long>((bits >> 52) & 0x7ff) - 1022;
-    mant_ = std::bit_cast<double>((bits & ~(std::uint64_t{0x7ff} << 52)) | (std::uint64_t{1022} << 52));
-  }
-  double log() const { return std::log(mant_) + static_cast<double>(exp2_) * std::numbers::ln2; }
-
- private:
-  double mant_ = 1;
-  long exp2_ = 0;
-};
-
-LevelTerms level_terms_d(const float* x, const double* p, std::size_t nb, double a, double n0, double sum_ln_m) {
-  double sw = 0, g = 0, h = 0;
-  LogProduct lu;
-  for (std::size_t c0 = 0; c0 < nb; c0 += 8) {
-    const std::size_t c1 = std::min(nb, c0 + 8);
-    double csw = 0, cg = 0, ch = 0, prod = 1;
-#pragma omp simd reduction(+ : csw, cg, ch) reduction(* : prod)
-    for (std::size_t b = c0; b < c1; ++b) {
-      const double xb = x[b];
-      const double q = 1.0 / (a + n0 * xb);
-      const double u = a * q, w = p[b] * xb * q, sres = 1.0 - w;
-      csw += w;
-      cg += u * sres;
-      ch += u * sres + u * u * (1.0 - 2.0 * sres);
-      prod *= u;
-    }
-    sw += csw, g += cg, h += ch;
-    lu.mul(prod);  // a product of 8 u stays far inside the double range for any u the model gives
-  }
-  return {static_cast<double>(nb) * std::log(a) - lu.log() + sum_ln_m + sw, g, h};
-}
-
-// ln x for a positive normal float, vectorisable: x = m·2^e with m in [√½, √2), ln m by a
-// degree-7 polynomial in t = m − 1 (interpolated at Chebyshev nodes; |error| < 2.6e-7).
-[[gnu::always_inline]] inline float fast_log(float x) {
-  const auto bits = std::bit_cast<std::uint32_t>(x);
-  float e = static_cast<float>(static_cast<int>(bits >> 23) - 127);
-  float m = std::bit_cast<float>((bits & 0x007fffffu) | 0x3f800000u);
-  const float big = m > 1.41421356f ? 1.0f : 0.0f;
-  m *= 1.0f - 0.5f * big;
-  e += big;
-  const float t = m - 1.0f;
-  const float poly =
-      3.5902293e-08f +
-      t * (1.0000042f + t * (-0.50001428f + t * (0.33298300f + t * (-0.24902803f + t * (0.20690040f + t * (-0.18732522f + t * 0.11324219f))))));
-  return poly + e * 0.69314718f;
-}
-
-// The float variant for scans: one pass, Σ ln u by fast_log (AVX2 clone on x86-64). x and p
-// are padded with zeros to ns ≥ nb entries (a multiple of 8): a padded bin gives u = 1, w = 0,
-// so it adds nothing but 1 to g, which is taken off again.
-PAXSENSE_SIMD_CLONES LevelTerms level_terms_f(const float* x, const float* p, std::size_t nb, std::size_t ns, double a_d, double n0_d,
-                                              double sum_ln_m) {
-  const float a = static_cast<float>(a_d), n0 = static_cast<float>(n0_d);
-  float sw = 0, g = 0, h = 0, lu = 0;
-#pragma omp simd reduction(+ : sw, g, h, lu)
-  for (std::size_t b = 0; b < ns; ++b) {
-    const float xb = x[b];
-    const float q = 1.0f / (a + n0 * xb);
-    const float u = a * q, w = p[b] * xb * q, sres = 1.0f - w;
-    sw += w;
-    g += u * sres;
-    h += u * sres + u * u * (1.0f - 2.0f * sres);
-    lu += fast_log(u > 1e-30f ? u : 1e-30f);
-  }
-  return {static_cast<double>(nb) * std::log(a_d) - static_cast<double>(lu) + sum_ln_m + static_cast<double>(sw),
-          static_cast<double>(g) - static_cast<double>(ns - nb), h};
-}
-
 // One summary against one speed table: −ℓ on the table's grid points.
 class TableFit {
  public:
   TableFit(const SpeedTable& t, const PsdSummary& s, double noise_floor, const std::optional<Prior>& prior, double ramp_accel,
            const std::optional<TrackPrior>& track)
-      : t_(t), nb_(t.bins()), ns_(t.row_stride()), k_(static_cast<double>(s.n_avg)), n0_(noise_floor), lp_(track) {
+      : t_(t), nb_(t.bins()), ns_(t.row_stride()), cnb_(t.coarse_bins()), cns_(t.coarse_row_stride()), k_(static_cast<double>(s.n_avg)), n0_(noise_floor), lp_(track) {
     const std::size_t lo = t.bank().bin_lo();
     p_.resize(nb_);
     pf_.assign(ns_, 0.0f);
@@ -418,6 +326,15 @@ class TableFit {
       p_[b] = s.psd[lo + b - s.first_bin];
       pf_[b] = static_cast<float>(p_[b]);
       pc_[b] = std::max(p_[b] - n0_, 0.1 * p_[b]);
+    }
+    // The coarse rows' bin pairs.
+    pf2_.assign(cns_, 0.0f);
+    pc2_.resize(cnb_);
+    xc_.assign(cns_, 0.0f);
+    for (std::size_t k = 0; k < cnb_; ++k) {
+      const double pm = 0.5 * (p_[2 * k] + p_[2 * k + 1]);
+      pf2_[k] = static_cast<float>(pm);
+      pc2_[k] = std::max(pm - n0_, 0.1 * pm);
     }
     if (!s.cruise_only && ramp_accel > 0) {
       ride_s_ = static_cast<double>(s.ride_end_ms - s.ride_start_ms) / 1000.0;
@@ -431,9 +348,11 @@ class TableFit {
   // Starts a scan: the level from the noise-corrected spectrum in closed form at (i, j).
   void restart(std::size_t i, std::size_t j, bool coarse = false) {
     const float* x = row(i, j, coarse);
+    const std::size_t nb = coarse ? cnb_ : nb_;
+    const double* pc = coarse ? pc2_.data() : pc_.data();
     double q = 0;
-    for (std::size_t b = 0; b < nb_; ++b) q += pc_[b] * x[b];
-    level_ = std::max(q / static_cast<double>(nb_), 1e-300);
+    for (std::size_t b = 0; b < nb; ++b) q += pc[b] * x[b];
+    la_ = std::log(std::max(q / static_cast<double>(nb), 1e-300));
   }
 
   // −ℓ with the level profiled by Newton steps in float from the level of the previous call
@@ -444,12 +363,13 @@ class TableFit {
     const float* x = row(i, j, coarse);
     double total = 0;
     for (int it = 0; it < 8; ++it) {
-      const LevelTerms t = level_terms_f(x, pf_.data(), nb_, ns_, level_, n0_, sum_ln_m_);
-      const double la = lp_.iv > 0 ? std::log(level_) : 0.0;
-      const double G = k_ * t.g + lp_.grad(la), H = k_ * t.h + lp_.iv;
-      total = k_ * t.nll + lp_.value(la);
+      const LevelTerms t = coarse ? level_terms_f(x, pf2_.data(), cnb_, cns_, la_, n0_, sum_ln_m_)
+                                  : level_terms_f(x, pf_.data(), nb_, ns_, la_, n0_, sum_ln_m_);
+      const double k = coarse ? 2 * k_ : k_;  // a pair's mean has twice the Welch averages
+      const double G = k * t.g + lp_.grad(la_), H = k * t.h + lp_.iv;
+      total = k * t.nll + lp_.value(la_);
       const double step = H > 0 ? std::clamp(-G / H, -1.0, 1.0) : -std::copysign(0.5, G);
-      level_ *= std::exp(step);
+      la_ += step;
       if (H > 0 && std::fabs(step) < 0.5) {
         total -= 0.5 * G * G / H;
         break;
@@ -461,7 +381,7 @@ class TableFit {
   // −ℓ with the level profiled out by Newton to convergence (warm-started from the last level).
   double exact(std::size_t i, std::size_t j, double* level = nullptr) {
     const float* x = row(i, j);
-    double la = std::log(level_), total = 0;
+    double la = la_, total = 0;
     for (int it = 0; it < 16; ++it) {
       const LevelTerms t = level_terms_d(x, p_.data(), nb_, std::exp(la), n0_, sum_ln_m_);
       const double G = k_ * t.g + lp_.grad(la), H = k_ * t.h + lp_.iv;
@@ -476,8 +396,8 @@ class TableFit {
       }
       la += step;
     }
-    level_ = std::exp(la);
-    if (level) *level = level_;
+    la_ = la;
+    if (level) *level = std::exp(la);
     return total + prior_at_[j];
   }
 
@@ -493,31 +413,35 @@ class TableFit {
     // too short to reach a speed below the table's lowest uses the lowest).
     const RideProfile prof = ride_profile(t_.speed(i), ride_s_, ramp_accel_);
     const auto ic = static_cast<std::size_t>(std::lround(t_.speed_index(prof.peak_mps)));
-    const std::size_t cc = (ic + SpeedTable::kCoarse / 2) / SpeedTable::kCoarse;
-    const float* inv = coarse && cc < t_.coarse_speeds() ? t_.coarse_inv(cc, j) : t_.inv(ic, j);
     const float* ramp = t_.ramp(ic, j);
+    const float* inv = coarse ? t_.coarse_inv(std::min(t_.coarse_speeds() - 1, (ic + SpeedTable::kCoarse / 2) / SpeedTable::kCoarse), j)
+                              : t_.inv(ic, j);
+    // Coarse rows are of bin pairs: the ramp part is averaged over each pair.
+    const std::size_t nb = coarse ? t_.coarse_bins() : nb_;
+    float* out = coarse ? xc_.data() : x_.data();
     // Σ ln m from products of 8 (m ≥ 1e-30 keeps a product of 8 inside the double range).
     LogProduct sl;
-    for (std::size_t c0 = 0; c0 < nb_; c0 += 8) {
+    for (std::size_t c0 = 0; c0 < nb; c0 += 8) {
       double prod = 1;
-      for (std::size_t b = c0; b < std::min(nb_, c0 + 8); ++b) {
-        const double m = std::max(prof.cruise_share / static_cast<double>(inv[b]) + prof.ramp_share * static_cast<double>(ramp[b]), 1e-30);
-        x_[b] = static_cast<float>(1.0 / m);
+      for (std::size_t b = c0; b < std::min(nb, c0 + 8); ++b) {
+        const double r = coarse ? 0.5 * (static_cast<double>(ramp[2 * b]) + static_cast<double>(ramp[2 * b + 1])) : static_cast<double>(ramp[b]);
+        const double m = std::max(prof.cruise_share / static_cast<double>(inv[b]) + prof.ramp_share * r, 1e-30);
+        out[b] = static_cast<float>(1.0 / m);
         prod *= m;
       }
       sl.mul(prod);
     }
     sum_ln_m_ = sl.log();
-    return x_.data();
+    return out;
   }
 
   const SpeedTable& t_;
-  std::size_t nb_, ns_;
+  std::size_t nb_, ns_, cnb_, cns_;
   double k_, n0_;
   LevelPrior lp_;
-  std::vector<double> p_, pc_, prior_at_;
-  std::vector<float> pf_, x_;
-  double ride_s_ = 0, ramp_accel_ = 0, level_ = 1, sum_ln_m_ = 0;
+  std::vector<double> p_, pc_, pc2_, prior_at_;
+  std::vector<float> pf_, x_, pf2_, xc_;
+  double ride_s_ = 0, ramp_accel_ = 0, la_ = 0, sum_ln_m_ = 0;  // la_: ln of the current level
 };
 
 // Vertex of the parabola through (−1, a), (0, b), (1, c): offset in [−1, 1] and value.

@@ -44,7 +44,9 @@ SpeedTable::SpeedTable(std::shared_ptr<const ModelBank> bank, double v_lo, doubl
       sum_log_[j * nv_ + i] = sl;
     }
   nc_ = (nv_ - 1) / kCoarse + 1;
-  coarse_inv_.resize(nn_ * nc_ * ns_);
+  cnb_ = nb_ / 2;
+  cns_ = (cnb_ + kPad - 1) / kPad * kPad;
+  coarse_inv_.assign(nn_ * nc_ * cns_, 0.0f);
   coarse_sum_log_.resize(nn_ * nc_);
   std::vector<double> acc(nb_);
   const long C = static_cast<long>(kCoarse);
@@ -60,11 +62,11 @@ SpeedTable::SpeedTable(std::shared_ptr<const ModelBank> bank, double v_lo, doubl
         for (std::size_t b = 0; b < nb_; ++b) acc[b] += w / static_cast<double>(x[b]);
         wsum += w;
       }
-      float* out = &coarse_inv_[(j * nc_ + c) * ns_];
+      float* out = &coarse_inv_[(j * nc_ + c) * cns_];
       double sl = 0;
-      for (std::size_t b = 0; b < nb_; ++b) {
-        const double mb = acc[b] / wsum;
-        out[b] = static_cast<float>(1.0 / mb);
+      for (std::size_t k = 0; k < cnb_; ++k) {
+        const double mb = 0.5 * (acc[2 * k] + acc[2 * k + 1]) / wsum;
+        out[k] = static_cast<float>(1.0 / mb);
         sl += std::log(mb);
       }
       coarse_sum_log_[j * nc_ + c] = sl;
@@ -91,7 +93,7 @@ const float* SpeedTable::ramp(std::size_t i, std::size_t j) const {
 }
 
 std::size_t SpeedTable::bytes() const {
-  return (inv_.size() + 2 * coarse_inv_.size()) * sizeof(float) + (sum_log_.size() + coarse_sum_log_.size()) * sizeof(double);
+  return (inv_.size() + coarse_inv_.size() + nn_ * nc_ * nb_) * sizeof(float) + (sum_log_.size() + coarse_sum_log_.size()) * sizeof(double);
 }
 
 namespace {

@@ -12,7 +12,10 @@
 // A coarse copy for the first scan holds every kCoarse-th speed with m_k averaged over the
 // neighbouring fine speeds (triangular weights over ±kCoarse steps): the model of a speed known
 // only to within a coarse step, whose comb is blurred where the fine grid resolves it, so that
-// a scan of the coarse speeds does not step over a narrow minimum.
+// a scan of the coarse speeds does not step over a narrow minimum. Its bins are pairs of the
+// fine bins (m averaged over bins 2k and 2k+1; an odd last bin is left out): the blurred model
+// varies little from one bin to the next, and a pair's mean of P is a Welch value with twice
+// the averages, so the scan costs half.
 // For spectra of whole rides, ramp() holds the ramp-averaged m_k (WelchModel::ramp_mean) at the
 // coarse speeds (a ramp sweeps through speeds, so its comb is blurred anyway); it is built on
 // first use (six model evaluations per point, about a second).
@@ -51,10 +54,12 @@ class SpeedTable {
   std::size_t row_stride() const { return ns_; }
   const float* inv(std::size_t i, std::size_t j) const { return &inv_[(j * nv_ + i) * ns_]; }
   double sum_log(std::size_t i, std::size_t j) const { return sum_log_[j * nv_ + i]; }
-  // The coarse copy: coarse speed c is fine speed c·kCoarse.
+  // The coarse copy: coarse speed c is fine speed c·kCoarse; coarse bin k is fine bins 2k, 2k+1.
   static constexpr std::size_t kCoarse = 8;
   std::size_t coarse_speeds() const { return nc_; }
-  const float* coarse_inv(std::size_t c, std::size_t j) const { return &coarse_inv_[(j * nc_ + c) * ns_]; }
+  std::size_t coarse_bins() const { return cnb_; }
+  std::size_t coarse_row_stride() const { return cns_; }
+  const float* coarse_inv(std::size_t c, std::size_t j) const { return &coarse_inv_[(j * nc_ + c) * cns_]; }
   double coarse_sum_log(std::size_t c, std::size_t j) const { return coarse_sum_log_[j * nc_ + c]; }
   // Ramp-averaged m_k at cruise speed i (the nearest coarse speed), load j (built on the first call).
   const float* ramp(std::size_t i, std::size_t j) const;
@@ -63,7 +68,7 @@ class SpeedTable {
 
  private:
   std::shared_ptr<const ModelBank> bank_;
-  std::size_t nv_, nn_, nb_, ns_, stride_, nc_;
+  std::size_t nv_, nn_, nb_, ns_, stride_, nc_, cnb_ = 0, cns_ = 0;
   double u_max_, du_;
   std::vector<float> inv_;
   std::vector<double> sum_log_;

@@ -52,18 +52,27 @@ TEST_CASE("speed table holds the model on a grid uniform in slowness", "[estimat
       }
       CHECK(t.sum_log(i, j) == Approx(sl).epsilon(1e-12));
     }
-  // The coarse copy: every kCoarse-th speed, the comb blurred by averaging neighbours.
+  // The coarse copy: every kCoarse-th speed, the comb blurred by averaging neighbours, on pairs
+  // of bins (m averaged over bins 2k, 2k + 1), padded with zeros.
   const std::size_t C = estimate::SpeedTable::kCoarse;
   CHECK(t.coarse_speeds() == (t.speeds() - 1) / C + 1);
+  CHECK(t.coarse_bins() == t.bins() / 2);
+  CHECK(t.coarse_row_stride() % estimate::SpeedTable::kPad == 0);
+  CHECK(t.coarse_row_stride() >= t.coarse_bins());
   const std::size_t c = 5;
-  double num = 0, wsum = 0;
+  double num = 0, wsum = 0, sl_c = 0;
   const std::size_t b = t.bins() / 2;
+  const std::size_t k = b / 2;
   for (long d = -static_cast<long>(C) + 1; d < static_cast<long>(C); ++d) {
     const double w = static_cast<double>(static_cast<long>(C) - std::labs(d));
-    num += w / t.inv(static_cast<std::size_t>(static_cast<long>(c * C) + d), 1)[b];
+    const auto i = static_cast<std::size_t>(static_cast<long>(c * C) + d);
+    num += w * 0.5 * (1.0 / t.inv(i, 1)[2 * k] + 1.0 / t.inv(i, 1)[2 * k + 1]);
     wsum += w;
   }
-  CHECK(1.0 / t.coarse_inv(c, 1)[b] == Approx(num / wsum).epsilon(1e-5));
+  CHECK(1.0 / t.coarse_inv(c, 1)[k] == Approx(num / wsum).epsilon(1e-5));
+  for (std::size_t kk = 0; kk < t.coarse_bins(); ++kk) sl_c -= std::log(static_cast<double>(t.coarse_inv(c, 1)[kk]));
+  CHECK(t.coarse_sum_log(c, 1) == Approx(sl_c).epsilon(1e-6));
+  for (std::size_t kk = t.coarse_bins(); kk < t.coarse_row_stride(); ++kk) CHECK(t.coarse_inv(c, 1)[kk] == 0.0f);
   // The ramp part: the mean of the model at the six ramp speeds of the nearest coarse speed.
   const auto& r = model.ramp_mean(t.load(1), t.speed(c * C));
   CHECK(t.ramp(c * C + 1, 1)[b] == Approx(r[b]).epsilon(1e-6));
