@@ -318,7 +318,7 @@ class TableFit {
            const std::optional<TrackPrior>& track)
       : t_(t), nb_(t.bins()), ns_(t.row_stride()), cnb_(t.coarse_bins()), cns_(t.coarse_row_stride()), k_(static_cast<double>(s.n_avg)), n0_(noise_floor), lp_(track) {
     const std::size_t lo = t.bank().bin_lo();
-    p_.resize(nb_);
+    p_.assign(ns_, 0.0);
     pf_.assign(ns_, 0.0f);
     pc_.resize(nb_);
     x_.assign(ns_, 0.0f);
@@ -383,7 +383,7 @@ class TableFit {
     const float* x = row(i, j);
     double la = la_, total = 0;
     for (int it = 0; it < 16; ++it) {
-      const LevelTerms t = level_terms_d(x, p_.data(), nb_, std::exp(la), n0_, sum_ln_m_);
+      const LevelTerms t = level_terms_d(x, p_.data(), nb_, ns_, la, n0_, sum_ln_m_);
       const double G = k_ * t.g + lp_.grad(la), H = k_ * t.h + lp_.iv;
       const double step = H > 0 ? std::clamp(-G / H, -2.0, 2.0) : -std::copysign(0.5, G);
       total = k_ * t.nll + lp_.value(la);

@@ -44,11 +44,11 @@ class LogProduct {
   long exp2_ = 0;
 };
 
-// x and p hold nb bins; sum_ln_m = Σ ln m_k of the row.
-LevelTerms level_terms_d(const float* x, const double* p, std::size_t nb, double a, double n0, double sum_ln_m);
+// Both take nb bins padded with zeros to ns ≥ nb entries, ns a multiple of 8 (a padded bin gives
+// u = 1, w = 0: it adds nothing but 1 to g, which is taken off again), the level as ln a, and
+// sum_ln_m = Σ ln m_k of the row.
+LevelTerms level_terms_d(const float* x, const double* p, std::size_t nb, std::size_t ns, double log_a, double n0, double sum_ln_m);
 
-// x and p are padded with zeros to ns ≥ nb entries, ns a multiple of 8 (a padded bin gives
-// u = 1, w = 0: it adds nothing but 1 to g, which is taken off again). The level comes as ln a.
 // Float accuracy (a relative 1e-6 per term): for locating minima, not for the reported −ℓ.
 LevelTerms level_terms_f(const float* x, const float* p, std::size_t nb, std::size_t ns, double log_a, double n0, double sum_ln_m);
 

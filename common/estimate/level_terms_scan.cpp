@@ -51,7 +51,8 @@ struct Lanes {
   v8f sw{}, su{}, suw{}, sh{}, pr = v8f{} + 1.0f;
   v8u ex{};
 };
-[[gnu::always_inline]] inline void add_bins(Lanes& s, const float* x, const float* p, v8f a, v8f n0) {
+[[gnu::always_inline]] inline void add_bins(Lanes& s, const float* x, const float* p, float a_s, float n0_s) {
+  const v8f a = v8f{} + a_s, n0 = v8f{} + n0_s;
   v8f xb, pb;
   std::memcpy(&xb, x, sizeof xb);
   std::memcpy(&pb, p, sizeof pb);
@@ -76,7 +77,7 @@ struct Lanes {
 __attribute__((target_clones("arch=x86-64-v3", "default")))
 #endif
 LevelTerms level_terms_f(const float* x, const float* p, std::size_t nb, std::size_t ns, double log_a, double n0_d, double sum_ln_m) {
-  const v8f a = v8f{} + static_cast<float>(exp_level(log_a)), n0 = v8f{} + static_cast<float>(n0_d);
+  const float a = static_cast<float>(exp_level(log_a)), n0 = static_cast<float>(n0_d);
   Lanes A, B;
   std::size_t c0 = 0;
   for (; c0 + 16 <= ns; c0 += 16) {

@@ -35,7 +35,7 @@ Row make_row(std::size_t nb, std::size_t ns, double a_true, double n0, std::uint
   Row r;
   r.x.assign(ns, 0.0f);
   r.pf.assign(ns, 0.0f);
-  r.p.assign(nb, 0.0);
+  r.p.assign(ns, 0.0);
   for (std::size_t b = 0; b < nb; ++b) {
     const double m = 1e-6 * std::pow(10.0, 3 * U(rng));
     r.x[b] = static_cast<float>(1.0 / m);
@@ -53,7 +53,7 @@ TEST_CASE("likelihood kernels agree with the definition", "[estimate]") {
       const Row r = make_row(nb, ns, 2.0, n0, nb * 7 + static_cast<std::uint64_t>(-std::log10(n0)));
       for (const double a : {0.3, 2.0, 40.0}) {
         const auto ref = reference(r.x, r.p, nb, a, n0, r.sum_ln_m);
-        const auto d = estimate::level_terms_d(r.x.data(), r.p.data(), nb, a, n0, r.sum_ln_m);
+        const auto d = estimate::level_terms_d(r.x.data(), r.p.data(), nb, ns, std::log(a), n0, r.sum_ln_m);
         CHECK(d.nll == Approx(ref.nll).epsilon(1e-12).margin(1e-9));
         CHECK(d.g == Approx(ref.g).epsilon(1e-12).margin(1e-9));
         const auto f = estimate::level_terms_f(r.x.data(), r.pf.data(), nb, ns, std::log(a), n0, r.sum_ln_m);
@@ -64,8 +64,8 @@ TEST_CASE("likelihood kernels agree with the definition", "[estimate]") {
         CHECK(std::fabs(f.g - ref.g) < 2e-6 * static_cast<double>(nb));
         // h = dg / d ln a, by a central difference of the double kernel's g.
         const double s = 1e-5;
-        const double fd = (estimate::level_terms_d(r.x.data(), r.p.data(), nb, a * std::exp(s), n0, r.sum_ln_m).g -
-                           estimate::level_terms_d(r.x.data(), r.p.data(), nb, a * std::exp(-s), n0, r.sum_ln_m).g) / (2 * s);
+        const double fd = (estimate::level_terms_d(r.x.data(), r.p.data(), nb, ns, std::log(a * std::exp(s)), n0, r.sum_ln_m).g -
+                           estimate::level_terms_d(r.x.data(), r.p.data(), nb, ns, std::log(a * std::exp(-s)), n0, r.sum_ln_m).g) / (2 * s);
         CHECK(d.h == Approx(fd).epsilon(1e-6).margin(1e-6));
         CHECK(std::fabs(f.h - fd) < 2e-6 * static_cast<double>(nb) + 1e-5 * std::fabs(fd));
       }
@@ -81,7 +81,7 @@ TEST_CASE("likelihood kernels keep the product of many tiny factors", "[estimate
   for (std::size_t b = 0; b < 102; ++b) r.p[b] = 1.0, r.pf[b] = 1.0f;
   r.sum_ln_m = 102 * std::log(1e-9);
   const auto ref = reference(r.x, r.p, 102, 1.0, 1.0, r.sum_ln_m);
-  const auto d = estimate::level_terms_d(r.x.data(), r.p.data(), 102, 1.0, 1.0, r.sum_ln_m);
+  const auto d = estimate::level_terms_d(r.x.data(), r.p.data(), 102, 104, 0.0, 1.0, r.sum_ln_m);
   const auto f = estimate::level_terms_f(r.x.data(), r.pf.data(), 102, 104, 0.0, 1.0, r.sum_ln_m);
   CHECK(d.nll == Approx(ref.nll).margin(1e-6));
   CHECK(f.nll == Approx(ref.nll).margin(1e-3));
