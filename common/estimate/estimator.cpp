@@ -413,25 +413,10 @@ class TableFit {
     // too short to reach a speed below the table's lowest uses the lowest).
     const RideProfile prof = ride_profile(t_.speed(i), ride_s_, ramp_accel_);
     const auto ic = static_cast<std::size_t>(std::lround(t_.speed_index(prof.peak_mps)));
-    const float* ramp = t_.ramp(ic, j);
-    const float* inv = coarse ? t_.coarse_inv(std::min(t_.coarse_speeds() - 1, (ic + SpeedTable::kCoarse / 2) / SpeedTable::kCoarse), j)
-                              : t_.inv(ic, j);
-    // Coarse rows are of bin pairs: the ramp part is averaged over each pair.
-    const std::size_t nb = coarse ? t_.coarse_bins() : nb_;
+    const std::size_t cc = std::min(t_.coarse_speeds() - 1, (ic + SpeedTable::kCoarse / 2) / SpeedTable::kCoarse);
     float* out = coarse ? xc_.data() : x_.data();
-    // Σ ln m from products of 8 (m ≥ 1e-30 keeps a product of 8 inside the double range).
-    LogProduct sl;
-    for (std::size_t c0 = 0; c0 < nb; c0 += 8) {
-      double prod = 1;
-      for (std::size_t b = c0; b < std::min(nb, c0 + 8); ++b) {
-        const double r = coarse ? 0.5 * (static_cast<double>(ramp[2 * b]) + static_cast<double>(ramp[2 * b + 1])) : static_cast<double>(ramp[b]);
-        const double m = std::max(prof.cruise_share / static_cast<double>(inv[b]) + prof.ramp_share * r, 1e-30);
-        out[b] = static_cast<float>(1.0 / m);
-        prod *= m;
-      }
-      sl.mul(prod);
-    }
-    sum_ln_m_ = sl.log();
+    sum_ln_m_ = coarse ? ride_row_f(t_.coarse_inv(cc, j), t_.coarse_ramp(ic, j), cns_, prof.cruise_share, prof.ramp_share, out)
+                       : ride_row_f(t_.inv(ic, j), t_.ramp(ic, j), ns_, prof.cruise_share, prof.ramp_share, out);
     return out;
   }
 

@@ -52,4 +52,10 @@ LevelTerms level_terms_d(const float* x, const double* p, std::size_t nb, std::s
 // Float accuracy (a relative 1e-6 per term): for locating minima, not for the reported −ℓ.
 LevelTerms level_terms_f(const float* x, const float* p, std::size_t nb, std::size_t ns, double log_a, double n0, double sum_ln_m);
 
+// A whole ride's model row (WelchModel::over_ride on a table's grid): m_k = c/x_k + r·ramp_k
+// (c, r: the cruise and ramp time shares), written as out_k = 1/m_k over ns entries (0 where
+// x_k = 0, the padding); returns Σ ln m_k over the bins with x_k > 0. m_k is kept ≥ 1e-30.
+// Float, with Σ ln m to about 1e-5 absolute.
+double ride_row_f(const float* x, const float* ramp, std::size_t ns, double cruise_share, double ramp_share, float* out);
+
 }  // namespace paxsense::estimate

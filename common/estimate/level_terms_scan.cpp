@@ -100,4 +100,32 @@ LevelTerms level_terms_f(const float* x, const float* p, std::size_t nb, std::si
           static_cast<double>(h)};
 }
 
+#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
+__attribute__((target_clones("arch=x86-64-v3", "default")))
+#endif
+double ride_row_f(const float* x, const float* ramp, std::size_t ns, double cruise_share, double ramp_share, float* out) {
+  const v8f c = v8f{} + static_cast<float>(cruise_share), r = v8f{} + static_cast<float>(ramp_share);
+  v8f pr = v8f{} + 1.0f;
+  v8u ex{};
+  for (std::size_t c0 = 0; c0 < ns; c0 += 8) {
+    v8f xb, rb;
+    std::memcpy(&xb, x + c0, sizeof xb);
+    std::memcpy(&rb, ramp + c0, sizeof rb);
+    const auto valid = xb > 0.0f;
+    const v8f xs = valid ? xb : v8f{} + 1.0f;
+    v8f m = c / xs + r * rb;
+    m = m > 1e-30f ? m : v8f{} + 1e-30f;
+    const v8f o = valid ? 1.0f / m : v8f{};
+    std::memcpy(out + c0, &o, sizeof o);
+    // pr in [1, 2) times m in [1e-30, 1e30] (any row the model gives) stays a normal float.
+    const v8u bits = reinterpret_cast<v8u>(pr * (valid ? m : v8f{} + 1.0f));
+    ex += bits >> 23;
+    pr = reinterpret_cast<v8f>((bits & 0x007fffffu) | 0x3f800000u);
+  }
+  float prod = 1;  // 8 factors in [1, 2)
+  std::int64_t e = -127 * static_cast<std::int64_t>(ns);
+  for (int l = 0; l < 8; ++l) prod *= pr[l], e += ex[l];
+  return static_cast<double>(fast_log(prod)) + static_cast<double>(e) * std::numbers::ln2;
+}
+
 }  // namespace paxsense::estimate

@@ -61,8 +61,10 @@ class SpeedTable {
   std::size_t coarse_row_stride() const { return cns_; }
   const float* coarse_inv(std::size_t c, std::size_t j) const { return &coarse_inv_[(j * nc_ + c) * cns_]; }
   double coarse_sum_log(std::size_t c, std::size_t j) const { return coarse_sum_log_[j * nc_ + c]; }
-  // Ramp-averaged m_k at cruise speed i (the nearest coarse speed), load j (built on the first call).
+  // Ramp-averaged m_k at cruise speed i (the nearest coarse speed), load j (built on the first
+  // call), padded with zeros like the rows of 1/m_k; coarse_ramp() on the coarse copy's bin pairs.
   const float* ramp(std::size_t i, std::size_t j) const;
+  const float* coarse_ramp(std::size_t i, std::size_t j) const;
   // Bytes held, the ramp part included (as if built).
   std::size_t bytes() const;
 
@@ -74,8 +76,9 @@ class SpeedTable {
   std::vector<double> sum_log_;
   std::vector<float> coarse_inv_;
   std::vector<double> coarse_sum_log_;
+  void build_ramp() const;
   mutable std::once_flag ramp_once_;
-  mutable std::vector<float> ramp_;
+  mutable std::vector<float> ramp_, coarse_ramp_;
 };
 
 // Shared, cached tables (thread-safe), one per bank key, speed range and phase step. The cache

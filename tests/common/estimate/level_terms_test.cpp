@@ -98,3 +98,20 @@ TEST_CASE("LogProduct sums the logarithms of its factors", "[estimate]") {
   }
   CHECK(lp.log() == Approx(sum).epsilon(1e-12));
 }
+
+TEST_CASE("a whole ride's model row mixes the cruise and the ramps", "[estimate]") {
+  const Row r = make_row(102, 104, 1.0, 0.0, 11);
+  std::vector<float> ramp(104, 0.0f), out(104, -1.0f);
+  for (std::size_t b = 0; b < 102; ++b) ramp[b] = static_cast<float>(2e-5 * (1 + 0.01 * static_cast<double>(b)));
+  const double c = 0.7, rs = 0.3;
+  const double sl = estimate::ride_row_f(r.x.data(), ramp.data(), 104, c, rs, out.data());
+  double ref = 0;
+  for (std::size_t b = 0; b < 102; ++b) {
+    const double m = c / static_cast<double>(r.x[b]) + rs * static_cast<double>(ramp[b]);
+    CHECK(out[b] == Approx(1.0 / m).epsilon(1e-6));
+    ref += std::log(m);
+  }
+  CHECK(sl == Approx(ref).margin(1e-5));
+  CHECK(out[102] == 0.0f);  // padding stays padding
+  CHECK(out[103] == 0.0f);
+}

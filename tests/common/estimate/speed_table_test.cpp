@@ -76,6 +76,8 @@ TEST_CASE("speed table holds the model on a grid uniform in slowness", "[estimat
   // The ramp part: the mean of the model at the six ramp speeds of the nearest coarse speed.
   const auto& r = model.ramp_mean(t.load(1), t.speed(c * C));
   CHECK(t.ramp(c * C + 1, 1)[b] == Approx(r[b]).epsilon(1e-6));
+  CHECK(t.coarse_ramp(c * C + 1, 1)[k] == Approx(0.5 * (r[2 * k] + r[2 * k + 1])).epsilon(1e-6));
+  CHECK(t.ramp(c * C, 1)[t.row_stride() - 1] == 0.0f);  // padded like the rows of 1/m
   CHECK_THROWS_AS(estimate::SpeedTable(bank, 30 / 3.6, 20 / 3.6), std::invalid_argument);
 }
 
