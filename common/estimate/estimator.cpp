@@ -401,6 +401,12 @@ class TableFit {
     return total + prior_at_[j];
   }
 
+  void prefetch(std::size_t i, std::size_t j) const {
+    if (ride_s_ > 0) return;
+    const char* r = reinterpret_cast<const char*>(t_.inv(i, j));
+    for (std::size_t b = 0; b < ns_ * sizeof(float); b += 64) __builtin_prefetch(r + b);
+  }
+
  private:
   // 1/m_k at grid point (i, j), with sum_ln_m_ = Σ ln m_k.
   const float* row(std::size_t i, std::size_t j, bool coarse = false) {
@@ -471,11 +477,22 @@ Estimate Estimator::estimate_table(const PsdSummary& s, const std::optional<Prio
     for (std::size_t m = 0; m < minima.size() && m < 3; ++m) {
       const std::size_t c = minima[m].second;
       Cand best_fine{kInf, c * C, j};
+      // Every fourth fine speed of the cell, then steps of 2 and 1 around the best.
       fit.restart(clamp_i(static_cast<long>(c * C) - static_cast<long>(C)), j);
-      for (long d = -static_cast<long>(C); d <= static_cast<long>(C); ++d) {
+      long fs = std::max<long>(1, static_cast<long>(C) / 4);
+      for (long d = -static_cast<long>(C); d <= static_cast<long>(C); d += fs) {
         const std::size_t i = clamp_i(static_cast<long>(c * C) + d);
         const double e = fit.approx(i, j);
         if (e < best_fine.val) best_fine = {e, i, j};
+      }
+      while (fs > 1) {
+        fs /= 2;
+        const std::size_t i0 = best_fine.i;
+        for (long d : {-fs, fs}) {
+          const std::size_t i = clamp_i(static_cast<long>(i0) + d);
+          const double e = fit.approx(i, j);
+          if (e < best_fine.val) best_fine = {e, i, j};
+        }
       }
       // The same speed found again (at another load): keep the better fit of the two.
       auto dup = std::find_if(cands.begin(), cands.end(), [&](const Cand& k) { return k.i + 2 >= best_fine.i && k.i <= best_fine.i + 2; });
@@ -490,11 +507,11 @@ Estimate Estimator::estimate_table(const PsdSummary& s, const std::optional<Prio
   // the likeliest are refined first.
   std::sort(cands.begin(), cands.end(), [](const Cand& x, const Cand& y) { return x.val < y.val; });
 
-  // 2. For each candidate: a load scan every ~10 passengers, then alternate refinements of the
+  // 2. For each candidate: a load scan every ~20 passengers, then alternate refinements of the
   //    speed and the load on the fine grid; the candidates are compared by the exact likelihood.
   double best = kInf;
   std::size_t bi = cands.empty() ? nv / 2 : cands[0].i, bj = nn / 2;
-  const long jstep = std::max<long>(1, std::lround(10.0 / n_step));
+  const long jstep = std::max<long>(1, std::lround(20.0 / n_step));
   for (const Cand& cand : cands) {
     std::size_t i = cand.i, j = 0;
     double val = kInf;

@@ -79,13 +79,16 @@ double SpeedTable::speed_index(double v) const {
 
 void SpeedTable::build_ramp() const {
   std::call_once(ramp_once_, [this] {
-    std::vector<float> r(nn_ * nc_ * ns_, 0.0f), rc(nn_ * nc_ * cns_, 0.0f);
+    const std::size_t nr = ramp_speeds();
+    std::vector<float> r(nn_ * nr * ns_, 0.0f), rc(nn_ * nc_ * cns_, 0.0f);
     WelchModel model(*bank_);
     for (std::size_t jj = 0; jj < nn_; ++jj)
-      for (std::size_t c = 0; c < nc_; ++c) {
-        const auto& m = model.ramp_mean(load(jj), speed(c * kCoarse));
-        std::copy(m.begin(), m.end(), &r[(jj * nc_ + c) * ns_]);
-        for (std::size_t k = 0; k < cnb_; ++k) rc[(jj * nc_ + c) * cns_ + k] = static_cast<float>(0.5 * (m[2 * k] + m[2 * k + 1]));
+      for (std::size_t c = 0; c < nr; ++c) {
+        const auto& m = model.ramp_mean(load(jj), speed(c * kRampStep));
+        std::copy(m.begin(), m.end(), &r[(jj * nr + c) * ns_]);
+        if ((c * kRampStep) % kCoarse == 0)
+          for (std::size_t k = 0; k < cnb_; ++k)
+            rc[(jj * nc_ + c * kRampStep / kCoarse) * cns_ + k] = static_cast<float>(0.5 * (m[2 * k] + m[2 * k + 1]));
       }
     ramp_ = std::move(r);
     coarse_ramp_ = std::move(rc);
@@ -94,8 +97,9 @@ void SpeedTable::build_ramp() const {
 
 const float* SpeedTable::ramp(std::size_t i, std::size_t j) const {
   build_ramp();
-  const std::size_t c = std::min(nc_ - 1, (i + kCoarse / 2) / kCoarse);
-  return &ramp_[(j * nc_ + c) * ns_];
+  const std::size_t nr = ramp_speeds();
+  const std::size_t c = std::min(nr - 1, (i + kRampStep / 2) / kRampStep);
+  return &ramp_[(j * nr + c) * ns_];
 }
 
 const float* SpeedTable::coarse_ramp(std::size_t i, std::size_t j) const {
@@ -105,7 +109,7 @@ const float* SpeedTable::coarse_ramp(std::size_t i, std::size_t j) const {
 }
 
 std::size_t SpeedTable::bytes() const {
-  return (inv_.size() + coarse_inv_.size() + nn_ * nc_ * (ns_ + cns_)) * sizeof(float) + (sum_log_.size() + coarse_sum_log_.size()) * sizeof(double);
+  return (inv_.size() + coarse_inv_.size() + nn_ * (ramp_speeds() * ns_ + nc_ * cns_)) * sizeof(float) + (sum_log_.size() + coarse_sum_log_.size()) * sizeof(double);
 }
 
 namespace {

@@ -16,9 +16,10 @@
 // fine bins (m averaged over bins 2k and 2k+1; an odd last bin is left out): the blurred model
 // varies little from one bin to the next, and a pair's mean of P is a Welch value with twice
 // the averages, so the scan costs half.
-// For spectra of whole rides, ramp() holds the ramp-averaged m_k (WelchModel::ramp_mean) at the
-// coarse speeds (a ramp sweeps through speeds, so its comb is blurred anyway); it is built on
-// first use (six model evaluations per point, about a second).
+// For spectra of whole rides, ramp() holds the ramp-averaged m_k (WelchModel::ramp_mean) at every
+// kRampStep-th speed (a ramp sweeps through speeds, so its comb is blurred anyway), and
+// coarse_ramp() the same on the coarse copy's speeds and bin pairs; built on first use (six
+// model evaluations per point, about half a second).
 //
 // Size and build time for the default car: bench/estimator_bench prints them. Immutable after construction (the lazy ramp part is built
 // once under a lock); shareable between threads.
@@ -55,14 +56,20 @@ class SpeedTable {
   const float* inv(std::size_t i, std::size_t j) const { return &inv_[(j * nv_ + i) * ns_]; }
   double sum_log(std::size_t i, std::size_t j) const { return sum_log_[j * nv_ + i]; }
   // The coarse copy: coarse speed c is fine speed c·kCoarse; coarse bin k is fine bins 2k, 2k+1.
-  static constexpr std::size_t kCoarse = 8;
+  // 16 (0.25 rad steps: ±4 rad of blur at the band's top); 32 loses the speed on some rides
+  // (docs/accuracy.md).
+  static constexpr std::size_t kCoarse = 16;
   std::size_t coarse_speeds() const { return nc_; }
   std::size_t coarse_bins() const { return cnb_; }
   std::size_t coarse_row_stride() const { return cns_; }
   const float* coarse_inv(std::size_t c, std::size_t j) const { return &coarse_inv_[(j * nc_ + c) * cns_]; }
   double coarse_sum_log(std::size_t c, std::size_t j) const { return coarse_sum_log_[j * nc_ + c]; }
-  // Ramp-averaged m_k at cruise speed i (the nearest coarse speed), load j (built on the first
-  // call), padded with zeros like the rows of 1/m_k; coarse_ramp() on the coarse copy's bin pairs.
+  // Ramp-averaged m_k at cruise speed i (the nearest multiple of kRampStep), load j (built on the
+  // first call), padded with zeros like the rows of 1/m_k; coarse_ramp() at the nearest coarse
+  // speed, on the coarse copy's bin pairs.
+  static constexpr std::size_t kRampStep = 8;
+  static_assert(kCoarse % kRampStep == 0);
+  std::size_t ramp_speeds() const { return (nv_ - 1) / kRampStep + 1; }
   const float* ramp(std::size_t i, std::size_t j) const;
   const float* coarse_ramp(std::size_t i, std::size_t j) const;
   // Bytes held, the ramp part included (as if built).
