@@ -21,6 +21,7 @@ add_library(paxsense_server STATIC
   http/http_server.cpp
   store/migrations.cpp
   store/store.cpp
+  store/commit_group.cpp
   auth/auth.cpp
   api/api.cpp
   api/views.cpp

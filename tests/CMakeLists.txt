@@ -28,11 +28,11 @@ paxsense_test(common_tests
   SOURCES common/io/csv_log_test.cpp common/util/time_test.cpp common/dsp/welch_test.cpp common/dsp/segmenter_test.cpp
           common/summary/codec_test.cpp common/track/track_test.cpp common/vehicle/car_class_test.cpp
           common/vehicle/two_dof_test.cpp common/vehicle/half_car_test.cpp common/sim/line_simulator_test.cpp
-          common/estimate/estimator_test.cpp common/estimate/level_terms_test.cpp common/estimate/speed_table_test.cpp common/estimate/calibration_test.cpp support/simulated_ride.cpp
+          common/estimate/estimator_test.cpp common/estimate/level_terms_test.cpp common/estimate/speed_table_test.cpp common/estimate/calibration_test.cpp common/db/sqlite_test.cpp support/simulated_ride.cpp
   LIBS paxsense_common)
 
 paxsense_test(server_tests
-  SOURCES server/store_test.cpp server/router_test.cpp server/openapi_test.cpp server/feed/outbox_test.cpp
+  SOURCES server/store_test.cpp server/store/commit_group_test.cpp server/router_test.cpp server/openapi_test.cpp server/feed/outbox_test.cpp
           server/feed/feed_hub_test.cpp support/flat_summary.cpp
   LIBS paxsense_server)
 

@@ -2,8 +2,22 @@
 
 #include <sqlite3.h>
 
+#include <mutex>
+
 namespace paxsense::db {
 namespace {
+// Once per process, before the first connection: no memory statistics. With them on (SQLite's
+// default) every allocation inside SQLite takes one process-wide mutex, which serialises the
+// server's threads on it (each connection here is used by one thread at a time and opened with
+// SQLITE_OPEN_NOMUTEX, so nothing else needs that mutex).
+void configure_once() {
+  static std::once_flag once;
+  std::call_once(once, [] {
+    sqlite3_config(SQLITE_CONFIG_MEMSTATUS, 0);  // SQLITE_MISUSE if SQLite was initialised already: then it stays on
+    sqlite3_initialize();
+  });
+}
+
 [[noreturn]] void fail(sqlite3* db, int rc, const std::string& ctx) {
   const int ext = db ? sqlite3_extended_errcode(db) : rc;
   throw SqliteError(ext, ctx + ": " + (db ? sqlite3_errmsg(db) : sqlite3_errstr(rc)));
@@ -11,6 +25,7 @@ namespace {
 }  // namespace
 
 Database::Database(const std::string& path, const OpenOptions& opt) : path_(path) {
+  configure_once();
   int flags = opt.read_only ? SQLITE_OPEN_READONLY : SQLITE_OPEN_READWRITE;
   if (opt.create && !opt.read_only) flags |= SQLITE_OPEN_CREATE;
   flags |= SQLITE_OPEN_NOMUTEX;
@@ -28,7 +43,40 @@ Database::Database(const std::string& path, const OpenOptions& opt) : path_(path
   if (!opt.read_only) exec(std::string("PRAGMA synchronous=") + opt.synchronous);
 }
 
-Database::~Database() { sqlite3_close_v2(db_); }
+Database::~Database() {
+  for (auto& [sql, v] : cache_)
+    for (sqlite3_stmt* st : v) sqlite3_finalize(st);
+  sqlite3_close_v2(db_);
+}
+
+sqlite3_stmt* Database::take_prepared(const std::string& sql) {
+  if (auto it = cache_.find(sql); it != cache_.end() && !it->second.empty()) {
+    sqlite3_stmt* st = it->second.back();
+    it->second.pop_back();
+    --cached_;
+    return st;
+  }
+  sqlite3_stmt* st = nullptr;
+  const int rc = sqlite3_prepare_v3(db_, sql.c_str(), static_cast<int>(sql.size()), SQLITE_PREPARE_PERSISTENT, &st, nullptr);
+  if (rc != SQLITE_OK) {
+    sqlite3_finalize(st);
+    fail(db_, rc, "prepare");
+  }
+  return st;
+}
+
+void Database::give_back(std::string&& sql, sqlite3_stmt* st) {
+  sqlite3_reset(st);
+  sqlite3_clear_bindings(st);
+  if (cached_ >= kMaxCached) {
+    sqlite3_finalize(st);
+    return;
+  }
+  cache_[std::move(sql)].push_back(st);
+  ++cached_;
+}
+
+void Database::run(const std::string& sql) { Statement(*this, sql).run(); }
 
 void Database::exec(const std::string& sql) {
   char* err = nullptr;
@@ -43,12 +91,9 @@ void Database::exec(const std::string& sql) {
 std::int64_t Database::last_insert_rowid() const { return sqlite3_last_insert_rowid(db_); }
 int Database::changes() const { return sqlite3_changes(db_); }
 
-Statement::Statement(Database& db, const std::string& sql) : db_(db) {
-  const int rc = sqlite3_prepare_v3(db.handle(), sql.c_str(), static_cast<int>(sql.size()), SQLITE_PREPARE_PERSISTENT, &st_, nullptr);
-  if (rc != SQLITE_OK) fail(db.handle(), rc, "prepare");
-}
+Statement::Statement(Database& db, const std::string& sql) : db_(db), sql_(sql), st_(db.take_prepared(sql)) {}
 
-Statement::~Statement() { sqlite3_finalize(st_); }
+Statement::~Statement() { db_.give_back(std::move(sql_), st_); }
 
 Statement& Statement::bind(int i, std::int64_t v) {
   if (int rc = sqlite3_bind_int64(st_, i, v); rc != SQLITE_OK) fail(db_.handle(), rc, "bind");
@@ -98,17 +143,17 @@ std::vector<std::uint8_t> Statement::blob(int c) const {
   return p ? std::vector<std::uint8_t>(p, p + n) : std::vector<std::uint8_t>();
 }
 
-Transaction::Transaction(Database& db, bool immediate) : db_(db) { db_.exec(immediate ? "BEGIN IMMEDIATE" : "BEGIN"); }
+Transaction::Transaction(Database& db, bool immediate) : db_(db) { db_.run(immediate ? "BEGIN IMMEDIATE" : "BEGIN"); }
 Transaction::~Transaction() {
   if (!done_) {
     try {
-      db_.exec("ROLLBACK");
+      db_.run("ROLLBACK");
     } catch (...) {
     }
   }
 }
 void Transaction::commit() {
-  db_.exec("COMMIT");
+  db_.run("COMMIT");
   done_ = true;
 }
 

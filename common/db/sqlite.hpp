@@ -12,6 +12,7 @@
 #include <optional>
 #include <stdexcept>
 #include <string>
+#include <unordered_map>
 #include <string_view>
 #include <vector>
 
@@ -47,14 +48,25 @@ class Database {
   Database& operator=(const Database&) = delete;
 
   void exec(const std::string& sql);  // one or more statements, no results
+  void run(const std::string& sql);   // one statement, no results, prepared once (the cache below)
   std::int64_t last_insert_rowid() const;
   int changes() const;
   sqlite3* handle() const { return db_; }
   const std::string& path() const { return path_; }
 
  private:
+  friend class Statement;
+  // Prepared statements are kept per connection by their SQL text and reused: preparing costs
+  // tens of microseconds, a fifth of an ingest request's database time. A connection is used by
+  // one thread at a time (the writer under the store's lock, readers leased from a pool), so the
+  // cache needs no lock. At most kMaxCached statements are kept.
+  static constexpr std::size_t kMaxCached = 128;
+  sqlite3_stmt* take_prepared(const std::string& sql);
+  void give_back(std::string&& sql, sqlite3_stmt* st);
   sqlite3* db_ = nullptr;
   std::string path_;
+  std::unordered_map<std::string, std::vector<sqlite3_stmt*>> cache_;
+  std::size_t cached_ = 0;
 };
 
 class Statement {
@@ -92,6 +104,7 @@ class Statement {
 
  private:
   Database& db_;
+  std::string sql_;
   sqlite3_stmt* st_ = nullptr;
 };
 

@@ -154,7 +154,7 @@ void FeedHub::close_slow(const std::shared_ptr<Client>& c) {
   c->peer->close(1013, "too slow: fell behind the feed");
 }
 
-void FeedHub::fan_out(const std::string& train_key, const std::string& key, const Outbox::Message& m) {
+void FeedHub::fan_out(const std::string& train_key, const std::string& key, const std::function<Outbox::Message()>& message) {
   std::vector<std::shared_ptr<Client>> to;
   {
     std::lock_guard l(mu_);
@@ -165,18 +165,20 @@ void FeedHub::fan_out(const std::string& train_key, const std::string& key, cons
       for (Client* c : it->second) to.push_back(clients_.at(c));
     }
   }
+  if (to.empty()) return;  // nobody selects this train: the message is not even built
+  const Outbox::Message m = message();
   for (const auto& c : to) deliver(c, key, m);
 }
 
 void FeedHub::publish_car(const std::string& car_id) {
   auto car = ctx_.store.car(car_id);
   if (!car) return;
-  fan_out(car->train_id.value_or(""), "car:" + car_id, text(feed::car_update(ctx_, *car)));
+  fan_out(car->train_id.value_or(""), "car:" + car_id, [&] { return text(feed::car_update(ctx_, *car)); });
 }
 
 void FeedHub::publish_train(const std::string& train_id) {
   auto t = ctx_.store.train(train_id);
-  fan_out(train_id, "train:" + train_id, text(t ? feed::train_update(ctx_, *t) : feed::train_removed(train_id)));
+  fan_out(train_id, "train:" + train_id, [&] { return text(t ? feed::train_update(ctx_, *t) : feed::train_removed(train_id)); });
 }
 
 void FeedHub::tick() {

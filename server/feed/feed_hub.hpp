@@ -12,6 +12,7 @@
 
 #include <atomic>
 #include <cstdint>
+#include <functional>
 #include <map>
 #include <memory>
 #include <mutex>
@@ -60,7 +61,9 @@ class FeedHub {
   void remove(Client* c);
   void unindex(Client* c);  // takes c out of by_train_; mu_ held
   void close_slow(const std::shared_ptr<Client>& c);
-  void fan_out(const std::string& train_key, const std::string& key, const Outbox::Message& m);
+  // Delivers message() to the clients that select train_key (or all trains); builds it only when
+  // there is one.
+  void fan_out(const std::string& train_key, const std::string& key, const std::function<Outbox::Message()>& message);
 
   ApiContext& ctx_;
   FeedOptions opt_;

@@ -56,6 +56,7 @@ Store::Store(const std::string& path) : path_(path) {
   o.synchronous = "FULL";
   writer_ = std::make_unique<db::Database>(path, o);
   apply_migrations(*writer_);
+  ingest_group_ = std::make_unique<CommitGroup>(*writer_, write_mu_);
 }
 
 Store::~Store() = default;
@@ -318,29 +319,29 @@ std::vector<IngestResult> Store::insert_summaries(const std::string& device_id, 
                                                   const std::vector<std::vector<std::uint8_t>>& wire, std::int64_t now,
                                                   const DeviceHealth* health, const std::vector<EstimateRow>* estimates) {
   std::vector<IngestResult> out;
-  out.reserve(batch.size());
-  std::lock_guard l(write_mu_);
-  db::Transaction tx(*writer_);
-  db::Statement ins(*writer_,
-                    "INSERT INTO summaries(device_id, seq, car_id, ride_seq, final, ride_start_ms, ride_end_ms, received_ms, "
-                    "n_avg, rms_mps2, wire) VALUES (?,?,?,?,?,?,?,?,?,?,?) ON CONFLICT(device_id, seq) DO NOTHING");
-  for (std::size_t i = 0; i < batch.size(); ++i) {
-    const PsdSummary& s = batch[i];
-    ins.bind(1, device_id).bind(2, static_cast<std::int64_t>(s.seq)).bind(3, s.car_id).bind(4, static_cast<std::int64_t>(s.ride_seq));
-    ins.bind(5, s.final ? 1 : 0).bind(6, s.ride_start_ms).bind(7, s.ride_end_ms).bind(8, now);
-    ins.bind(9, static_cast<std::int64_t>(s.n_avg)).bind(10, s.rms_mps2).bind_blob(11, wire[i].data(), wire[i].size());
-    ins.run();
-    out.push_back(writer_->changes() == 1 ? IngestResult::kStored : IngestResult::kDuplicate);
-    ins.reset();
-  }
-  if (health) touch_device_locked(device_id, now, *health);
-  if (estimates) {
-    std::set<std::uint64_t> stored;
-    for (std::size_t i = 0; i < batch.size(); ++i)
-      if (out[i] == IngestResult::kStored) stored.insert(batch[i].seq);
-    insert_estimates_locked(*estimates, &stored);
-  }
-  tx.commit();
+  ingest_group_->run([&] {
+    out.clear();
+    out.reserve(batch.size());
+    db::Statement ins(*writer_,
+                      "INSERT INTO summaries(device_id, seq, car_id, ride_seq, final, ride_start_ms, ride_end_ms, received_ms, "
+                      "n_avg, rms_mps2, wire) VALUES (?,?,?,?,?,?,?,?,?,?,?) ON CONFLICT(device_id, seq) DO NOTHING");
+    for (std::size_t i = 0; i < batch.size(); ++i) {
+      const PsdSummary& s = batch[i];
+      ins.bind(1, device_id).bind(2, static_cast<std::int64_t>(s.seq)).bind(3, s.car_id).bind(4, static_cast<std::int64_t>(s.ride_seq));
+      ins.bind(5, s.final ? 1 : 0).bind(6, s.ride_start_ms).bind(7, s.ride_end_ms).bind(8, now);
+      ins.bind(9, static_cast<std::int64_t>(s.n_avg)).bind(10, s.rms_mps2).bind_blob(11, wire[i].data(), wire[i].size());
+      ins.run();
+      out.push_back(writer_->changes() == 1 ? IngestResult::kStored : IngestResult::kDuplicate);
+      ins.reset();
+    }
+    if (health) touch_device_locked(device_id, now, *health);
+    if (estimates) {
+      std::set<std::uint64_t> stored;
+      for (std::size_t i = 0; i < batch.size(); ++i)
+        if (out[i] == IngestResult::kStored) stored.insert(batch[i].seq);
+      insert_estimates_locked(*estimates, &stored);
+    }
+  });
   return out;
 }
 

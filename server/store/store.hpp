@@ -18,6 +18,7 @@
 #include <vector>
 
 #include "common/db/sqlite.hpp"
+#include "server/store/commit_group.hpp"
 #include "common/summary/summary.hpp"
 
 namespace paxsense::server {
@@ -155,7 +156,8 @@ class Store {
   // Summaries: all of a batch in one transaction, deduplicated by (device, seq). With health,
   // the device's last-seen time and health (touch_device), and with estimates, the estimates of
   // the summaries this call stored (by seq; those of duplicates are dropped), go in the same
-  // transaction: one commit, one fsync, per upload.
+  // transaction. Concurrent uploads share a commit (CommitGroup): one fsync for all of them;
+  // each call returns once its own data is committed.
   std::vector<IngestResult> insert_summaries(const std::string& device_id, const std::vector<PsdSummary>& batch,
                                              const std::vector<std::vector<std::uint8_t>>& wire, std::int64_t now_ms,
                                              const DeviceHealth* health = nullptr, const std::vector<EstimateRow>* estimates = nullptr);
@@ -185,6 +187,7 @@ class Store {
   std::string path_;
   std::mutex write_mu_;
   std::unique_ptr<db::Database> writer_;
+  std::unique_ptr<CommitGroup> ingest_group_;
   std::mutex pool_mu_;
   std::vector<std::unique_ptr<db::Database>> pool_;
 };

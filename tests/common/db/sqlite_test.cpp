@@ -1,0 +1,48 @@
+#include "common/db/sqlite.hpp"
+
+#include <catch2/catch.hpp>
+
+using namespace paxsense;
+
+TEST_CASE("sqlite: a reused prepared statement starts clean", "[db]") {
+  db::Database d(":memory:");
+  d.exec("CREATE TABLE t(a INTEGER, b TEXT)");
+  for (int i = 0; i < 3; ++i) db::Statement(d, "INSERT INTO t VALUES (?, ?)").bind(1, i).bind(2, "x" + std::to_string(i)).run();
+  {
+    // Left mid-iteration: the next use of the same SQL must not continue from here.
+    db::Statement s(d, "SELECT a FROM t ORDER BY a");
+    REQUIRE(s.step());
+    CHECK(s.int64(0) == 0);
+  }
+  db::Statement s(d, "SELECT a FROM t ORDER BY a");
+  REQUIRE(s.step());
+  CHECK(s.int64(0) == 0);
+  // The same SQL twice at once on one connection: two statements.
+  db::Statement s2(d, "SELECT a FROM t ORDER BY a");
+  REQUIRE(s2.step());
+  REQUIRE(s.step());
+  CHECK(s.int64(0) == 1);
+  CHECK(s2.int64(0) == 0);
+  {
+    // Bindings do not carry over: an unbound parameter is NULL.
+    db::Statement q(d, "SELECT count(*) FROM t WHERE a = ?");
+    q.bind(1, 2);
+    REQUIRE(q.step());
+    CHECK(q.int64(0) == 1);
+  }
+  db::Statement q(d, "SELECT count(*) FROM t WHERE a = ?");
+  REQUIRE(q.step());
+  CHECK(q.int64(0) == 0);
+}
+
+TEST_CASE("sqlite: run() executes one statement, errors are thrown", "[db]") {
+  db::Database d(":memory:");
+  d.run("CREATE TABLE t(a INTEGER PRIMARY KEY)");
+  d.run("INSERT INTO t VALUES (1)");
+  CHECK_THROWS_AS(d.run("INSERT INTO t VALUES (1)"), db::SqliteError);
+  CHECK_THROWS_AS(d.run("INSERT INTO nowhere VALUES (1)"), db::SqliteError);
+  d.run("INSERT INTO t VALUES (2)");  // the failed statement left nothing behind
+  db::Statement s(d, "SELECT count(*) FROM t");
+  REQUIRE(s.step());
+  CHECK(s.int64(0) == 2);
+}

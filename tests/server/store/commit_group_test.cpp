@@ -1,0 +1,105 @@
+#include "server/store/commit_group.hpp"
+
+#include <catch2/catch.hpp>
+#include <atomic>
+#include <chrono>
+#include <filesystem>
+#include <stdexcept>
+#include <thread>
+#include <vector>
+
+using namespace paxsense;
+using namespace paxsense::server;
+
+namespace {
+struct TempDb {
+  std::filesystem::path path = std::filesystem::temp_directory_path() / ("paxsense-cg-" + std::to_string(::getpid()) + ".db");
+  TempDb() { std::filesystem::remove(path); }
+  ~TempDb() {
+    for (const char* ext : {"", "-wal", "-shm"}) std::filesystem::remove(path.string() + ext);
+  }
+};
+std::int64_t count(db::Database& d, const std::string& sql) {
+  db::Statement s(d, sql);
+  return s.step() ? s.int64(0) : -1;
+}
+}  // namespace
+
+TEST_CASE("commit group: concurrent writes share commits, each returns once committed", "[store]") {
+  TempDb t;
+  db::OpenOptions o;
+  o.synchronous = "FULL";
+  db::Database d(t.path.string(), o);
+  d.exec("CREATE TABLE r(thread INTEGER, i INTEGER)");
+  std::mutex mu;
+  CommitGroup g(d, mu);
+  constexpr int kThreads = 8, kEach = 40;
+  std::atomic<int> visible_after_return{0};
+  std::vector<std::thread> ts;
+  for (int k = 0; k < kThreads; ++k)
+    ts.emplace_back([&, k] {
+      db::OpenOptions ro;
+      ro.read_only = true;
+      db::Database reader(t.path.string(), ro);  // another connection sees only committed rows
+      for (int i = 0; i < kEach; ++i) {
+        g.run([&] { db::Statement(d, "INSERT INTO r VALUES (" + std::to_string(k) + "," + std::to_string(i) + ")").run(); });
+        if (count(reader, "SELECT count(*) FROM r WHERE thread = " + std::to_string(k) + " AND i = " + std::to_string(i)) == 1)
+          ++visible_after_return;
+      }
+    });
+  for (auto& th : ts) th.join();
+  CHECK(visible_after_return == kThreads * kEach);
+  CHECK(count(d, "SELECT count(*) FROM r") == kThreads * kEach);
+  CHECK(g.writes() == static_cast<std::size_t>(kThreads * kEach));
+  CHECK(g.commits() <= g.writes());
+  INFO("commits " << g.commits() << " for " << g.writes() << " writes");
+  CHECK(g.commits() >= 1);
+}
+
+TEST_CASE("commit group: a failing write is rolled back alone; a failed commit fails the group", "[store]") {
+  TempDb t;
+  db::Database d(t.path.string());
+  d.exec("CREATE TABLE p(id INTEGER PRIMARY KEY);"
+         "CREATE TABLE c(p INTEGER REFERENCES p(id) DEFERRABLE INITIALLY DEFERRED, v INTEGER)");
+  std::mutex mu;
+  CommitGroup g(d, mu);
+  // A write that throws after changing rows: its rows go, the exception reaches its caller.
+  CHECK_THROWS_WITH(g.run([&] {
+    d.run("INSERT INTO p VALUES (1)");
+    throw std::runtime_error("bad upload");
+  }),
+                    "bad upload");
+  g.run([&] { d.run("INSERT INTO p VALUES (2)"); });
+  CHECK(count(d, "SELECT count(*) FROM p") == 1);
+  CHECK(count(d, "SELECT id FROM p") == 2);
+  // Writes whose transaction cannot commit (a deferred foreign key, checked at COMMIT): the
+  // writes grouped with it fail with it, and nothing of the group is stored. A first write holds
+  // its commit open until two more are queued behind it; those two then form one group.
+  std::atomic<int> failed{0};
+  std::atomic<bool> leading{false};
+  std::thread first([&] {
+    g.run([&] {
+      leading = true;
+      const auto end = std::chrono::steady_clock::now() + std::chrono::seconds(10);
+      while (g.queued() < 2 && std::chrono::steady_clock::now() < end) std::this_thread::sleep_for(std::chrono::milliseconds(1));
+    });
+  });
+  while (!leading) std::this_thread::yield();  // first is inside its write, its group taken
+  auto attempt = [&](const char* sql) {
+    try {
+      g.run([&] { d.run(sql); });
+    } catch (const db::SqliteError& e) {
+      CHECK(e.is_constraint());
+      ++failed;
+    }
+  };
+  std::thread a([&] { attempt("INSERT INTO c VALUES (99, 1)"); });  // no parent 99
+  std::thread b([&] { attempt("INSERT INTO p VALUES (3)"); });
+  first.join();
+  a.join();
+  b.join();
+  CHECK(g.commits() == 4);  // the two before, the first's, and one for a and b together
+  CHECK(failed == 2);
+  CHECK(count(d, "SELECT count(*) FROM p WHERE id = 3") == 0);
+  CHECK(count(d, "SELECT count(*) FROM c") == 0);
+}
