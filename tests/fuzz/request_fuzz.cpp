@@ -25,7 +25,7 @@ struct World {
   Router router;
   std::string admin, device_token, device_id;
   World() {
-    // Fuzzed sensor positions and calibrations each want their own estimator table (~97 MB):
+    // Fuzzed sensor positions and calibrations each want their own estimator table (~92 MB):
     // keep two, well inside the fuzzer's RSS limit.
     paxsense::estimate::set_speed_table_budget(std::size_t{200} << 20);
     add_all_routes(router, ctx);
