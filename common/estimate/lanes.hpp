@@ -1,0 +1,116 @@
+#pragma once
+// Internal to the likelihood kernels (level_terms_scan.cpp, level_terms_exact.cpp): 32-byte
+// vectors of T (8 floats or 4 doubles; GCC/Clang vector extensions: AVX registers in the
+// x86-64-v3 clones, pairs of SSE or NEON registers otherwise) and the per-bin work of
+// level_terms.hpp for one group of lanes. In an anonymous namespace on purpose: each kernel's
+// translation unit is built with its own floating-point flags and keeps its own copy.
+
+#include <cstddef>
+#include <cstdint>
+#include <cstring>
+#include <type_traits>
+
+namespace paxsense::estimate {
+namespace {
+
+template <class T>
+struct Vec;
+template <>
+struct Vec<float> {
+  typedef float V __attribute__((vector_size(32)));
+  typedef std::uint32_t U __attribute__((vector_size(32)));
+  static constexpr int kMantBits = 23, kBias = 127;
+  static constexpr float kTiny = 1e-30f;  // pr in [1, 2) times kTiny stays a normal float
+};
+template <>
+struct Vec<double> {
+  typedef double V __attribute__((vector_size(32)));
+  typedef std::uint64_t U __attribute__((vector_size(32)));
+  static constexpr int kMantBits = 52, kBias = 1023;
+  static constexpr double kTiny = 1e-300;
+};
+
+template <class T>
+struct Lanes {
+  using V = typename Vec<T>::V;
+  using U = typename Vec<T>::U;
+  using Bits = std::remove_reference_t<decltype(U{}[0])>;
+  static constexpr std::size_t kWidth = 32 / sizeof(T);
+
+  // Sums of w, u, u·w and u²(2w − 1), and the running product of u with its binary exponents.
+  V sw{}, su{}, suw{}, sh{}, pr = V{} + T(1);
+  U ex{};
+
+  // kWidth entries of x (float) as T. (Vectors go by pointer and reference, not by value: a
+  // 32-byte vector passed by value has a different ABI with and without AVX.)
+  [[gnu::always_inline]] static void load(const float* x, V* v) {
+    if constexpr (sizeof(T) == sizeof(float)) {
+      std::memcpy(v, x, sizeof *v);
+    } else {
+      typedef float F __attribute__((vector_size(16)));
+      F f;
+      std::memcpy(&f, x, sizeof f);
+      *v = __builtin_convertvector(f, V);
+    }
+  }
+
+  // pr ← pr·f, brought back to [1, 2) by its binary exponent, which goes to ex (raw: the bias,
+  // kBias per call and lane, is taken off by the caller). f ≥ kTiny, pr·f below T's maximum.
+  [[gnu::always_inline]] void mul(const V& f) {
+    const U bits = reinterpret_cast<U>(pr * f);
+    ex += bits >> Vec<T>::kMantBits;
+    constexpr Bits mant = (Bits{1} << Vec<T>::kMantBits) - 1, one = Bits{Vec<T>::kBias} << Vec<T>::kMantBits;
+    pr = reinterpret_cast<V>((bits & mant) | one);
+  }
+
+  // The bins x[0, kWidth), p[0, kWidth) at level a above the noise floor n0.
+  [[gnu::always_inline]] void add_bins(const float* x, const T* p, T a_s, T n0_s) {
+    const V a = V{} + a_s, n0 = V{} + n0_s;
+    V pb, xb;
+    std::memcpy(&pb, p, sizeof pb);
+    load(x, &xb);
+    const V q = T(1) / (a + n0 * xb);
+    const V u = a * q, w = pb * xb * q;
+    sw += w;
+    su += u;
+    suw += u * w;
+    sh += u * u * (T(2) * w - T(1));
+    mul(u > Vec<T>::kTiny ? u : V{} + Vec<T>::kTiny);
+  }
+};
+
+// Two groups of lanes taking alternate blocks of bins (so that each sum's chain of additions is
+// half as long) over ns bins, combined: Σ w, g = Σ u(1 − w), h = g + Σ u²(2w − 1), and Σ ln u
+// as prod · 2^exp2 (prod in [1, 4^kWidth)).
+template <class T>
+struct LevelSums {
+  double w, g, h;
+  T prod;
+  std::int64_t exp2;
+};
+template <class T>
+[[gnu::always_inline]] inline LevelSums<T> level_sums(const float* x, const T* p, std::size_t ns, T a, T n0) {
+  constexpr std::size_t W = Lanes<T>::kWidth;
+  Lanes<T> A, B;
+  std::size_t c0 = 0;
+  for (; c0 + 2 * W <= ns; c0 += 2 * W) {
+    A.add_bins(x + c0, p + c0, a, n0);
+    B.add_bins(x + c0 + W, p + c0 + W, a, n0);
+  }
+  if (c0 < ns) A.add_bins(x + c0, p + c0, a, n0);
+  LevelSums<T> s{0, 0, 0, T(1), -Vec<T>::kBias * static_cast<std::int64_t>(ns)};  // the bias, once per bin
+  using V = typename Lanes<T>::V;
+  const V sw = A.sw + B.sw, sg = (A.su - A.suw) + (B.su - B.suw), sh = A.sh + B.sh, pr = A.pr * B.pr;
+  const typename Lanes<T>::U ex = A.ex + B.ex;
+  T w = 0, g = 0, h = 0;
+  for (std::size_t l = 0; l < W; ++l) {
+    w += sw[l], g += sg[l], h += sh[l];
+    s.prod *= pr[l];
+    s.exp2 += static_cast<std::int64_t>(ex[l]);
+  }
+  s.w = static_cast<double>(w), s.g = static_cast<double>(g), s.h = static_cast<double>(h) + s.g;
+  return s;
+}
+
+}  // namespace
+}  // namespace paxsense::estimate
