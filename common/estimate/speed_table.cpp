@@ -27,6 +27,7 @@ SpeedTable::SpeedTable(std::shared_ptr<const ModelBank> bank, double v_lo, doubl
   du_ = span / static_cast<double>(nv_ - 1);
   nn_ = (bank_->grid_size() - 1) / stride_ + 1;
   nb_ = bank_->bin_hi() - bank_->bin_lo() + 1;
+  if (nb_ < 2) throw std::invalid_argument("speed table: the estimator band holds fewer than two bins");
   ns_ = (nb_ + kPad - 1) / kPad * kPad;
   inv_.resize(nn_ * nv_ * ns_);
   sum_log_.resize(nn_ * nv_);

@@ -17,6 +17,7 @@ estimate::BankKey key_for(const CarClass& car, double x) {
   s.position_m = x;
   return estimate::bank_key(car, s, estimate::EstimatorOptions{});
 }
+CarClass steel_for_narrow_band() { return builtin_car_class("metro-zhou2009"); }
 }  // namespace
 
 TEST_CASE("speed table holds the model on a grid uniform in slowness", "[estimate]") {
@@ -79,6 +80,13 @@ TEST_CASE("speed table holds the model on a grid uniform in slowness", "[estimat
   CHECK(t.coarse_ramp(c * C + 1, 1)[k] == Approx(0.5 * (r[2 * k] + r[2 * k + 1])).epsilon(1e-6));
   CHECK(t.ramp(c * C, 1)[t.row_stride() - 1] == 0.0f);  // padded like the rows of 1/m
   CHECK_THROWS_AS(estimate::SpeedTable(bank, 30 / 3.6, 20 / 3.6), std::invalid_argument);
+  // A band of one bin has no bin pairs for the coarse copy: refused, not scanned over nothing.
+  estimate::BankKey narrow = key_for(steel_for_narrow_band(), 0.0);
+  narrow.band_low_hz = 10.0;
+  narrow.band_high_hz = 10.1;  // bin 103 (10.06 Hz) only
+  const auto one_bin = estimate::get_model_bank(steel_for_narrow_band(), narrow);
+  REQUIRE(one_bin->bin_hi() == one_bin->bin_lo());
+  CHECK_THROWS_AS(estimate::SpeedTable(one_bin, 30 / 3.6, 40 / 3.6), std::invalid_argument);
 }
 
 TEST_CASE("speed table cache keeps within its byte budget", "[estimate]") {
