@@ -21,7 +21,6 @@
 #include <algorithm>
 #include <condition_variable>
 #include <functional>
-#include <thread>
 #include <vector>
 #include <thread>
 

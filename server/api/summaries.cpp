@@ -66,9 +66,9 @@ void add_summary_routes(Router& r, ApiContext& ctx) {
       if (end == t.c_str() + t.size() && v > -60 && v < 200) h.cpu_temp_c = v;
     }
     // Estimation on ingest, before the commit, so that a batch's summaries, the device's health and
-    // the estimates of the summaries stored go in one transaction (one fsync per upload; a crash
-    // leaves both or neither). An estimate that fails leaves its summary without one; the
-    // acknowledgement never depends on the estimator.
+    // the estimates of the summaries stored go in one transaction (shared with the uploads that
+    // commit at the same time; a crash leaves both or neither). An estimate that fails leaves its
+    // summary without one; the acknowledgement never depends on the estimator.
     std::vector<EstimateRow> estimates;
     if (auto car = ctx.store.car(p.car_id)) estimates = ctx.estimation.estimate_batch(batch, *car);
     const std::int64_t now = utc_now_ms();

@@ -26,6 +26,10 @@ Result run(std::vector<std::string> args) {
   return r;
 }
 std::string tmp(const std::string& name) { return (std::filesystem::temp_directory_path() / ("paxsense-cli-" + std::to_string(::getpid()) + "-" + name)).string(); }
+void write_text(const std::string& path, const std::string& text) {
+  std::ofstream f(path);
+  f << text;
+}
 }  // namespace
 
 TEST_CASE("CLI: simulate, rides, psd and summarize agree on one ride", "[cli]") {
@@ -109,17 +113,11 @@ TEST_CASE("CLI: calibrate writes a calibration that estimate accepts; bad labels
   CHECK(std::filesystem::exists(dir + "/cal.json"));
   CHECK(run({"estimate", "--calibration", dir + "/cal.json", dir + "/r1.csv"}).rc == 0);
   CHECK(run({"estimate", "--car-class", "metro-zhou2009-air", "--calibration", dir + "/cal.json", dir + "/r1.csv"}).rc == 2);
-  {
-    std::ofstream labels(dir + "/bad.csv");
-    labels << "file,passengers\nmissing.csv,10\nr0.csv,0\n";
-  }
+  write_text(dir + "/bad.csv", "file,passengers\nmissing.csv,10\nr0.csv,0\n");
   r = run({"calibrate", "--labels", dir + "/bad.csv", "--out", dir + "/x.json"});
   CHECK(r.rc == 2);
   CHECK(r.out.find("no such file") != std::string::npos);
-  {
-    std::ofstream labels(dir + "/one.csv");
-    labels << "file,passengers\nr0.csv,0\n";
-  }
+  write_text(dir + "/one.csv", "file,passengers\nr0.csv,0\n");
   CHECK(run({"calibrate", "--labels", dir + "/one.csv", "--out", dir + "/x.json"}).rc == 2);
   // --segment without a calibration, or one the calibration has not learned: refused.
   r = run({"estimate", "--segment", "A-B", dir + "/r1.csv"});
@@ -129,10 +127,7 @@ TEST_CASE("CLI: calibrate writes a calibration that estimate accepts; bad labels
   CHECK(r.rc == 2);
   CHECK(r.out.find("segment 'A-B' is not in the calibration") != std::string::npos);
   // Labels with a segment column: the calibration learns the segment; estimate uses it.
-  {
-    std::ofstream labels(dir + "/seg.csv");
-    labels << "file,passengers,segment\nr0.csv,0,A-B\nr1.csv,120,C-D\n";
-  }
+  write_text(dir + "/seg.csv", "file,passengers,segment\nr0.csv,0,A-B\nr1.csv,120,C-D\n");
   r = run({"calibrate", "--labels", dir + "/seg.csv", "--out", dir + "/seg.json"});
   INFO(r.out);
   REQUIRE(r.rc == 0);
@@ -140,10 +135,7 @@ TEST_CASE("CLI: calibrate writes a calibration that estimate accepts; bad labels
   r = run({"estimate", "--calibration", dir + "/seg.json", "--segment", "C-D", dir + "/r1.csv"});
   CHECK(r.rc == 0);
   CHECK(r.out.find("\"segment\": \"C-D\"") != std::string::npos);
-  {
-    std::ofstream labels(dir + "/badhdr.csv");
-    labels << "file,passengers,track\nr0.csv,0,x\n";
-  }
+  write_text(dir + "/badhdr.csv", "file,passengers,track\nr0.csv,0,x\n");
   r = run({"calibrate", "--labels", dir + "/badhdr.csv", "--out", dir + "/x.json"});
   CHECK(r.rc == 2);
   CHECK(r.out.find("header must be") != std::string::npos);
@@ -152,13 +144,9 @@ TEST_CASE("CLI: calibrate writes a calibration that estimate accepts; bad labels
 
 TEST_CASE("CLI: bad input exits 2 with one line", "[cli]") {
   const std::string bad = tmp("bad.csv");
-  auto write = [&](const std::string& text) {
-    std::ofstream f(bad);
-    f << text;
-  };
   for (const std::string& text : {std::string(""), std::string("a,b,c\n1,2,3\n"), std::string("time_s,accel_x_g,accel_y_g,accel_z_g\n0,0,0,x\n"),
                                    std::string("time_s,accel_x_g,accel_y_g,accel_z_g\n1,0,0,1\n0.5,0,0,1\n")}) {
-    write(text);
+    write_text(bad, text);
     for (const char* cmd : {"psd", "rides", "summarize", "estimate"}) {
       auto r = run({cmd, bad});
       INFO(cmd << " on '" << text << "': " << r.out);
