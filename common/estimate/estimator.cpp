@@ -467,6 +467,7 @@ Estimate Estimator::estimate_table(const PsdSummary& s, const std::optional<Prio
   const std::size_t nc = t.coarse_speeds(), C = SpeedTable::kCoarse;
   std::vector<double> scan(nc);
   std::vector<std::pair<double, std::size_t>> minima;
+  std::vector<std::size_t> refined;  // coarse cells already refined (at another scan's load)
   for (std::size_t j : {nn / 6, nn / 2, 5 * nn / 6}) {
     fit.restart(0, j, true);
     for (std::size_t c = 0; c < nc; ++c) scan[c] = fit.approx(c, j, true);
@@ -476,6 +477,10 @@ Estimate Estimator::estimate_table(const PsdSummary& s, const std::optional<Prio
     std::sort(minima.begin(), minima.end());
     for (std::size_t m = 0; m < minima.size() && m < 3; ++m) {
       const std::size_t c = minima[m].second;
+      // A cell found again at another load is not refined again: step 2 scans the loads and
+      // refines the speed of every candidate anyway.
+      if (std::find(refined.begin(), refined.end(), c) != refined.end()) continue;
+      refined.push_back(c);
       Cand best_fine{kInf, c * C, j};
       // Every fourth fine speed of the cell, then steps of 2 and 1 around the best.
       fit.restart(clamp_i(static_cast<long>(c * C) - static_cast<long>(C)), j);
@@ -523,18 +528,29 @@ Estimate Estimator::estimate_table(const PsdSummary& s, const std::optional<Prio
     // A candidate whose load scan is already far behind the best refined one (e^-100 in
     // likelihood) is not refined.
     if (val > best + 100.0) continue;
+    // Rounds of halving steps along the speed, then the load, from the best point so far (val
+    // is −ℓ there): first 4, 2, 1 speeds and S, S/2, …, 1 loads (S the largest power of two
+    // ≤ the load scan's step, so that ±(2S − 1) covers the scan's cell), then 2, 1 on both.
+    const long s_load = static_cast<long>(std::bit_floor(static_cast<unsigned long>(jstep)));
     for (int round = 0; round < 3; ++round) {
-      const long wi = round == 0 ? 4 : 2, wj = round == 0 ? jstep + 1 : 2;
       const std::size_t i0 = i, j0 = j;
-      for (long d = -wi; d <= wi; ++d) {
-        const std::size_t ii = clamp_i(static_cast<long>(i0) + d);
-        const double e = fit.approx(ii, j0);
-        if (e < val) val = e, i = ii;
+      for (long step = round == 0 ? 4 : 2; step >= 1; step /= 2) {
+        const std::size_t ic = i;
+        for (long d : {-step, step}) {
+          const std::size_t ii = clamp_i(static_cast<long>(ic) + d);
+          if (ii == ic) continue;
+          const double e = fit.approx(ii, j);
+          if (e < val) val = e, i = ii;
+        }
       }
-      for (long d = -wj; d <= wj; ++d) {
-        const std::size_t jj = clamp_j(static_cast<long>(j0) + d);
-        const double e = fit.approx(i, jj);
-        if (e < val) val = e, j = jj;
+      for (long step = round == 0 ? s_load : 2; step >= 1; step /= 2) {
+        const std::size_t jc = j;
+        for (long d : {-step, step}) {
+          const std::size_t jj = clamp_j(static_cast<long>(jc) + d);
+          if (jj == jc) continue;
+          const double e = fit.approx(i, jj);
+          if (e < val) val = e, j = jj;
+        }
       }
       if (i == i0 && j == j0) break;
     }
