@@ -16,6 +16,7 @@ namespace paxsense::estimate {
 namespace {
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
+constexpr std::size_t kMinimaPerScan = 2;  // coarse scan minima refined into candidates, per scan
 
 double prior_term(const Prior& p, double n) { return 0.5 * (n - p.mean) * (n - p.mean) / (p.sd * p.sd); }
 
@@ -457,8 +458,9 @@ Estimate Estimator::estimate_table(const PsdSummary& s, const std::optional<Prio
   auto clamp_j = [&](long j) { return static_cast<std::size_t>(std::clamp<long>(j, 0, static_cast<long>(nn) - 1)); };
 
   // 1. Coarse speed scans at a light, a middle and a heavy load: the wheel-delay comb pins the
-  //    speed; the best three local minima of each scan, each refined on the fine speeds of its
-  //    cell, become candidates.
+  //    speed; the best two local minima of each scan, each refined on the fine speeds of its
+  //    cell, become candidates (a third per scan cost a fifth of the time and gained nothing
+  //    in estimator_accuracy: docs/accuracy.md).
   struct Cand {
     double val;
     std::size_t i, j;
@@ -475,7 +477,7 @@ Estimate Estimator::estimate_table(const PsdSummary& s, const std::optional<Prio
     for (std::size_t c = 0; c < nc; ++c)
       if ((c == 0 || scan[c] <= scan[c - 1]) && (c + 1 == nc || scan[c] <= scan[c + 1])) minima.emplace_back(scan[c], c);
     std::sort(minima.begin(), minima.end());
-    for (std::size_t m = 0; m < minima.size() && m < 3; ++m) {
+    for (std::size_t m = 0; m < minima.size() && m < kMinimaPerScan; ++m) {
       const std::size_t c = minima[m].second;
       // A cell found again at another load is not refined again: step 2 scans the loads and
       // refines the speed of every candidate anyway.
