@@ -331,7 +331,7 @@ class TableFit {
     // The coarse rows' bin pairs.
     pf2_.assign(cns_, 0.0f);
     pc2_.resize(cnb_);
-    xc_.assign(cns_, 0.0f);
+    xc_.assign(3 * cns_, 0.0f);
     for (std::size_t k = 0; k < cnb_; ++k) {
       const double pm = 0.5 * (p_[2 * k] + p_[2 * k + 1]);
       pf2_[k] = static_cast<float>(pm);
@@ -362,21 +362,42 @@ class TableFit {
   // and one step is the rule (measured: the same estimates as with a 0.05 stop).
   double approx(std::size_t i, std::size_t j, bool coarse = false) {
     const float* x = row(i, j, coarse);
+    return newton_f(x, sum_ln_m_, coarse, nullptr, &la_) + prior_at_[j];
+  }
+
+  // The coarse scans at three loads at once: −ℓ at coarse speed c and loads j[0..2] into
+  // out[0..2], as approx(c, j[r], true) would give with each load's level carried from that
+  // load's previous call (the first Newton step of the three in one level_terms_f3 call).
+  void restart_coarse3(const std::size_t (&j)[3]) {
+    for (int r = 0; r < 3; ++r) restart(0, j[r], true), la3_[r] = la_;
+  }
+  void approx_coarse3(std::size_t c, const std::size_t (&j)[3], double (&out)[3]) {
+    const float* x[3];
+    double sl[3];
+    for (int r = 0; r < 3; ++r) x[r] = row(c, j[r], true, static_cast<std::size_t>(r)), sl[r] = sum_ln_m_;
+    LevelTerms t[3];
+    level_terms_f3(x, pf2_.data(), cnb_, cns_, la3_, n0_, sl, t);
+    for (int r = 0; r < 3; ++r) out[r] = newton_f(x[r], sl[r], true, &t[r], &la3_[r]) + prior_at_[j[r]];
+  }
+
+  // Newton in ln a on a float row from *la (updated), the first step's terms given or not.
+  double newton_f(const float* x, double sum_ln_m, bool coarse, const LevelTerms* first, double* la) const {
+    const double k = coarse ? 2 * k_ : k_;  // a pair's mean has twice the Welch averages
     double total = 0;
     for (int it = 0; it < 8; ++it) {
-      const LevelTerms t = coarse ? level_terms_f(x, pf2_.data(), cnb_, cns_, la_, n0_, sum_ln_m_)
-                                  : level_terms_f(x, pf_.data(), nb_, ns_, la_, n0_, sum_ln_m_);
-      const double k = coarse ? 2 * k_ : k_;  // a pair's mean has twice the Welch averages
-      const double G = k * t.g + lp_.grad(la_), H = k * t.h + lp_.iv;
-      total = k * t.nll + lp_.value(la_);
+      const LevelTerms t = it == 0 && first ? *first
+                           : coarse         ? level_terms_f(x, pf2_.data(), cnb_, cns_, *la, n0_, sum_ln_m)
+                                            : level_terms_f(x, pf_.data(), nb_, ns_, *la, n0_, sum_ln_m);
+      const double G = k * t.g + lp_.grad(*la), H = k * t.h + lp_.iv;
+      total = k * t.nll + lp_.value(*la);
       const double step = H > 0 ? std::clamp(-G / H, -1.0, 1.0) : -std::copysign(0.5, G);
-      la_ += step;
+      *la += step;
       if (H > 0 && std::fabs(step) < 0.5) {
         total -= 0.5 * G * G / H;
         break;
       }
     }
-    return total + prior_at_[j];
+    return total;
   }
 
   // −ℓ with the level profiled out by Newton to convergence (warm-started from the last level).
@@ -402,15 +423,10 @@ class TableFit {
     return total + prior_at_[j];
   }
 
-  void prefetch(std::size_t i, std::size_t j) const {
-    if (ride_s_ > 0) return;
-    const char* r = reinterpret_cast<const char*>(t_.inv(i, j));
-    for (std::size_t b = 0; b < ns_ * sizeof(float); b += 64) __builtin_prefetch(r + b);
-  }
-
  private:
-  // 1/m_k at grid point (i, j), with sum_ln_m_ = Σ ln m_k.
-  const float* row(std::size_t i, std::size_t j, bool coarse = false) {
+  // 1/m_k at grid point (i, j), with sum_ln_m_ = Σ ln m_k; a whole ride's coarse rows are made
+  // in buffer `slot` (0-2: the three loads of the coarse scans).
+  const float* row(std::size_t i, std::size_t j, bool coarse = false, std::size_t slot = 0) {
     if (ride_s_ <= 0) {
       sum_ln_m_ = coarse ? t_.coarse_sum_log(i, j) : t_.sum_log(i, j);
       return coarse ? t_.coarse_inv(i, j) : t_.inv(i, j);
@@ -421,7 +437,7 @@ class TableFit {
     const RideProfile prof = ride_profile(t_.speed(i), ride_s_, ramp_accel_);
     const auto ic = static_cast<std::size_t>(std::lround(t_.speed_index(prof.peak_mps)));
     const std::size_t cc = std::min(t_.coarse_speeds() - 1, (ic + SpeedTable::kCoarse / 2) / SpeedTable::kCoarse);
-    float* out = coarse ? xc_.data() : x_.data();
+    float* out = coarse ? xc_.data() + slot * cns_ : x_.data();
     sum_ln_m_ = coarse ? ride_row_f(t_.coarse_inv(cc, j), t_.coarse_ramp(ic, j), cns_, prof.cruise_share, prof.ramp_share, out)
                        : ride_row_f(t_.inv(ic, j), t_.ramp(ic, j), ns_, prof.cruise_share, prof.ramp_share, out);
     return out;
@@ -434,6 +450,7 @@ class TableFit {
   std::vector<double> p_, pc_, pc2_, prior_at_;
   std::vector<float> pf_, x_, pf2_, xc_;
   double ride_s_ = 0, ramp_accel_ = 0, la_ = 0, sum_ln_m_ = 0;  // la_: ln of the current level
+  double la3_[3] = {0, 0, 0};  // the coarse scans' levels
 };
 
 // Vertex of the parabola through (−1, a), (0, b), (1, c): offset in [−1, 1] and value.
@@ -467,12 +484,19 @@ Estimate Estimator::estimate_table(const PsdSummary& s, const std::optional<Prio
   };
   std::vector<Cand> cands;
   const std::size_t nc = t.coarse_speeds(), C = SpeedTable::kCoarse;
-  std::vector<double> scan(nc);
+  const std::size_t scan_j[3] = {nn / 6, nn / 2, 5 * nn / 6};
+  std::vector<double> scans(3 * nc);  // scans[r * nc + c]: load scan_j[r], coarse speed c
+  fit.restart_coarse3(scan_j);
+  for (std::size_t c = 0; c < nc; ++c) {
+    double e[3];
+    fit.approx_coarse3(c, scan_j, e);
+    for (std::size_t r = 0; r < 3; ++r) scans[r * nc + c] = e[r];
+  }
   std::vector<std::pair<double, std::size_t>> minima;
   std::vector<std::size_t> refined;  // coarse cells already refined (at another scan's load)
-  for (std::size_t j : {nn / 6, nn / 2, 5 * nn / 6}) {
-    fit.restart(0, j, true);
-    for (std::size_t c = 0; c < nc; ++c) scan[c] = fit.approx(c, j, true);
+  for (std::size_t r = 0; r < 3; ++r) {
+    const std::size_t j = scan_j[r];
+    const double* scan = &scans[r * nc];
     minima.clear();
     for (std::size_t c = 0; c < nc; ++c)
       if ((c == 0 || scan[c] <= scan[c - 1]) && (c + 1 == nc || scan[c] <= scan[c + 1])) minima.emplace_back(scan[c], c);

@@ -79,15 +79,31 @@ struct Lanes {
   }
 };
 
-// Two groups of lanes taking alternate blocks of bins (so that each sum's chain of additions is
-// half as long) over ns bins, combined: Σ w, g = Σ u(1 − w), h = g + Σ u²(2w − 1), and Σ ln u
-// as prod · 2^exp2 (prod in [1, 4^kWidth)).
+// Over ns bins: Σ w, g = Σ u(1 − w), h = g + Σ u²(2w − 1), and Σ ln u as prod · 2^exp2 (prod
+// in [1, 4^kWidth)).
 template <class T>
 struct LevelSums {
   double w, g, h;
   T prod;
   std::int64_t exp2;
 };
+// The lanes' sums combined into one LevelSums over ns bins.
+template <class T>
+[[gnu::always_inline]] inline LevelSums<T> combine(const typename Lanes<T>::V& sw, const typename Lanes<T>::V& sg, const typename Lanes<T>::V& sh,
+                                                   const typename Lanes<T>::V& pr, const typename Lanes<T>::U& ex, std::size_t ns) {
+  LevelSums<T> s{0, 0, 0, T(1), -Vec<T>::kBias * static_cast<std::int64_t>(ns)};  // the bias, once per bin
+  T w = 0, g = 0, h = 0;
+  for (std::size_t l = 0; l < Lanes<T>::kWidth; ++l) {
+    w += sw[l], g += sg[l], h += sh[l];
+    s.prod *= pr[l];
+    s.exp2 += static_cast<std::int64_t>(ex[l]);
+  }
+  s.w = static_cast<double>(w), s.g = static_cast<double>(g), s.h = static_cast<double>(h) + s.g;
+  return s;
+}
+
+// One row: two groups of lanes taking alternate blocks of bins (so that each sum's chain of
+// additions is half as long), combined.
 template <class T>
 [[gnu::always_inline]] inline LevelSums<T> level_sums(const float* x, const T* p, std::size_t ns, T a, T n0) {
   constexpr std::size_t W = Lanes<T>::kWidth;
@@ -98,18 +114,18 @@ template <class T>
     B.add_bins(x + c0 + W, p + c0 + W, a, n0);
   }
   if (c0 < ns) A.add_bins(x + c0, p + c0, a, n0);
-  LevelSums<T> s{0, 0, 0, T(1), -Vec<T>::kBias * static_cast<std::int64_t>(ns)};  // the bias, once per bin
-  using V = typename Lanes<T>::V;
-  const V sw = A.sw + B.sw, sg = (A.su - A.suw) + (B.su - B.suw), sh = A.sh + B.sh, pr = A.pr * B.pr;
-  const typename Lanes<T>::U ex = A.ex + B.ex;
-  T w = 0, g = 0, h = 0;
-  for (std::size_t l = 0; l < W; ++l) {
-    w += sw[l], g += sg[l], h += sh[l];
-    s.prod *= pr[l];
-    s.exp2 += static_cast<std::int64_t>(ex[l]);
-  }
-  s.w = static_cast<double>(w), s.g = static_cast<double>(g), s.h = static_cast<double>(h) + s.g;
-  return s;
+  return combine<T>(A.sw + B.sw, (A.su - A.suw) + (B.su - B.suw), A.sh + B.sh, A.pr * B.pr, A.ex + B.ex, ns);
+}
+
+// R rows x[r] against the same p, row r at its own level a[r]: one group of lanes per row, so
+// that the rows' chains of additions run side by side (and p is read once for all).
+template <class T, int R>
+[[gnu::always_inline]] inline void level_sums_rows(const float* const* x, const T* p, std::size_t ns, const T* a, T n0, LevelSums<T>* out) {
+  constexpr std::size_t W = Lanes<T>::kWidth;
+  Lanes<T> L[R];
+  for (std::size_t c0 = 0; c0 < ns; c0 += W)
+    for (int r = 0; r < R; ++r) L[r].add_bins(x[r] + c0, p + c0, a[r], n0);
+  for (int r = 0; r < R; ++r) out[r] = combine<T>(L[r].sw, L[r].su - L[r].suw, L[r].sh, L[r].pr, L[r].ex, ns);
 }
 
 }  // namespace

@@ -9,7 +9,7 @@
 // (one logarithm per call, not one per bin).
 //
 // Two variants: level_terms_d in double, for the likelihood compared between candidates and
-// profiled for the interval; level_terms_f in float, for the scans (about a thousand calls per
+// profiled for the interval; level_terms_f in float, for the scans (about 400 calls per
 // estimate), built with fast-math flags in its own translation unit and, on x86-64 with GCC, as
 // an AVX2 clone beside the default one.
 
@@ -51,6 +51,12 @@ LevelTerms level_terms_d(const float* x, const double* p, std::size_t nb, std::s
 
 // Float accuracy (a relative 1e-6 per term): for locating minima, not for the reported −ℓ.
 LevelTerms level_terms_f(const float* x, const float* p, std::size_t nb, std::size_t ns, double log_a, double n0, double sum_ln_m);
+
+// Three rows x[0..2] against the same spectrum, row r at level log_a[r] with sum_ln_m[r], into
+// out[0..2]: level_terms_f of each (to float rounding: the bins are summed in another order),
+// in less time than three calls, because the three rows' work interleaves.
+void level_terms_f3(const float* const* x, const float* p, std::size_t nb, std::size_t ns, const double* log_a, double n0, const double* sum_ln_m,
+                    LevelTerms* out);
 
 // A whole ride's model row (WelchModel::over_ride on a table's grid): m_k = c/x_k + r·ramp_k
 // (c, r: the cruise and ramp time shares), written as out_k = 1/m_k over ns entries (0 where

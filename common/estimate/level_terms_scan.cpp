@@ -39,15 +39,29 @@ namespace {
   return e * std::bit_cast<double>(static_cast<std::uint64_t>(k + 1023) << 52);
 }
 
+[[gnu::always_inline]] inline LevelTerms terms(const LevelSums<float>& s, std::size_t nb, std::size_t ns, double log_a, double sum_ln_m) {
+  const double lu = static_cast<double>(fast_log(s.prod)) + static_cast<double>(s.exp2) * std::numbers::ln2;
+  return {static_cast<double>(nb) * log_a - lu + sum_ln_m + s.w, s.g - static_cast<double>(ns - nb), s.h};
+}
+
 }  // namespace
 
 #if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
 __attribute__((target_clones("arch=x86-64-v3", "default")))
 #endif
 LevelTerms level_terms_f(const float* x, const float* p, std::size_t nb, std::size_t ns, double log_a, double n0, double sum_ln_m) {
-  const auto s = level_sums<float>(x, p, ns, static_cast<float>(exp_level(log_a)), static_cast<float>(n0));
-  const double lu = static_cast<double>(fast_log(s.prod)) + static_cast<double>(s.exp2) * std::numbers::ln2;
-  return {static_cast<double>(nb) * log_a - lu + sum_ln_m + s.w, s.g - static_cast<double>(ns - nb), s.h};
+  return terms(level_sums<float>(x, p, ns, static_cast<float>(exp_level(log_a)), static_cast<float>(n0)), nb, ns, log_a, sum_ln_m);
+}
+
+#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
+__attribute__((target_clones("arch=x86-64-v3", "default")))
+#endif
+void level_terms_f3(const float* const* x, const float* p, std::size_t nb, std::size_t ns, const double* log_a, double n0, const double* sum_ln_m,
+                    LevelTerms* out) {
+  const float a[3] = {static_cast<float>(exp_level(log_a[0])), static_cast<float>(exp_level(log_a[1])), static_cast<float>(exp_level(log_a[2]))};
+  LevelSums<float> s[3];
+  level_sums_rows<float, 3>(x, p, ns, a, static_cast<float>(n0), s);
+  for (int r = 0; r < 3; ++r) out[r] = terms(s[r], nb, ns, log_a[r], sum_ln_m[r]);
 }
 
 #if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)

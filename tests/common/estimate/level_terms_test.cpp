@@ -73,6 +73,36 @@ TEST_CASE("likelihood kernels agree with the definition", "[estimate]") {
   }
 }
 
+TEST_CASE("the three-row float kernel gives each row's level_terms_f", "[estimate]") {
+  for (const auto& [nb, ns] : {std::pair<std::size_t, std::size_t>{102, 104}, {51, 56}, {5, 8}}) {
+    const double n0 = 1e-6;
+    const Row rows[3] = {make_row(nb, ns, 2.0, n0, 11), make_row(nb, ns, 0.5, n0, 12), make_row(nb, ns, 9.0, n0, 13)};
+    const float* x[3] = {rows[0].x.data(), rows[1].x.data(), rows[2].x.data()};
+    const double log_a[3] = {std::log(1.7), std::log(0.4), std::log(12.0)};  // each row its own level
+    const double sl[3] = {rows[0].sum_ln_m, rows[1].sum_ln_m, rows[2].sum_ln_m};
+    // The rows must share one spectrum: use row 0's.
+    estimate::LevelTerms t[3];
+    estimate::level_terms_f3(x, rows[0].pf.data(), nb, ns, log_a, n0, sl, t);
+    for (int r = 0; r < 3; ++r) {
+      const auto one = estimate::level_terms_f(x[r], rows[0].pf.data(), nb, ns, log_a[r], n0, sl[r]);
+      // Both float sums of the same terms in different orders: about 1e-6 of the magnitudes.
+      double scale = 0;
+      for (std::size_t b = 0; b < nb; ++b) scale += std::fabs(std::log(std::exp(log_a[r]) / x[r][b] + n0)) + 1;
+      CHECK(std::fabs(t[r].nll - one.nll) < 2e-6 * scale);
+      CHECK(std::fabs(t[r].g - one.g) < 2e-6 * static_cast<double>(nb) * (1 + std::fabs(one.g)));
+      CHECK(std::fabs(t[r].h - one.h) < 2e-6 * static_cast<double>(nb) * (1 + std::fabs(one.h)));
+    }
+    // Rows swapped, results swapped: nothing leaks from one row into another.
+    const float* xs[3] = {x[2], x[0], x[1]};
+    const double las[3] = {log_a[2], log_a[0], log_a[1]}, sls[3] = {sl[2], sl[0], sl[1]};
+    estimate::LevelTerms u[3];
+    estimate::level_terms_f3(xs, rows[0].pf.data(), nb, ns, las, n0, sls, u);
+    CHECK(u[0].nll == t[2].nll);
+    CHECK(u[1].g == t[0].g);
+    CHECK(u[2].h == t[1].h);
+  }
+}
+
 TEST_CASE("likelihood kernels keep the product of many tiny factors", "[estimate]") {
   // Every bin far below the noise floor: u ≈ 1e-9 each, a product of 1e-918 over 102 bins, far
   // outside float and double; the running product's exponent keeps it.
