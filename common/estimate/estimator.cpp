@@ -331,7 +331,7 @@ class TableFit {
     // The coarse rows' bin pairs.
     pf2_.assign(cns_, 0.0f);
     pc2_.resize(cnb_);
-    xc_.assign(3 * cns_, 0.0f);
+    xc_.assign(cns_, 0.0f);
     for (std::size_t k = 0; k < cnb_; ++k) {
       const double pm = 0.5 * (p_[2 * k] + p_[2 * k + 1]);
       pf2_[k] = static_cast<float>(pm);
@@ -360,7 +360,15 @@ class TableFit {
   // (which it then updates), stopped once a step is below 0.5 in ln a and finished by that
   // step's quadratic: for scans along the grid, where the level changes little between points
   // and one step is the rule (measured: the same estimates as with a 0.05 stop).
+  // A whole ride's rows are not made: the kernel mixes them bin by bin (level_terms_ride_f).
   double approx(std::size_t i, std::size_t j, bool coarse = false) {
+    if (ride_s_ > 0) {
+      const RideRows rr = ride_rows(i, j, coarse);
+      const float* p = coarse ? pf2_.data() : pf_.data();
+      const std::size_t nb = coarse ? cnb_ : nb_, ns = coarse ? cns_ : ns_;
+      return newton(coarse, nullptr, &la_, [&](double la) { return level_terms_ride_f(rr.x, rr.ramp, rr.cruise_share, rr.ramp_share, p, nb, ns, la, n0_); }) +
+             prior_at_[j];
+    }
     const float* x = row(i, j, coarse);
     return newton_f(x, sum_ln_m_, coarse, nullptr, &la_) + prior_at_[j];
   }
@@ -372,9 +380,17 @@ class TableFit {
     for (int r = 0; r < 3; ++r) restart(0, j[r], true), la3_[r] = la_;
   }
   void approx_coarse3(std::size_t c, const std::size_t (&j)[3], double (&out)[3]) {
+    if (ride_s_ > 0) {
+      for (int r = 0; r < 3; ++r) {
+        std::swap(la_, la3_[r]);
+        out[r] = approx(c, j[r], true);
+        std::swap(la_, la3_[r]);
+      }
+      return;
+    }
     const float* x[3];
     double sl[3];
-    for (int r = 0; r < 3; ++r) x[r] = row(c, j[r], true, static_cast<std::size_t>(r)), sl[r] = sum_ln_m_;
+    for (int r = 0; r < 3; ++r) x[r] = row(c, j[r], true), sl[r] = sum_ln_m_;
     LevelTerms t[3];
     level_terms_f3(x, pf2_.data(), cnb_, cns_, la3_, n0_, sl, t);
     for (int r = 0; r < 3; ++r) out[r] = newton_f(x[r], sl[r], true, &t[r], &la3_[r]) + prior_at_[j[r]];
@@ -382,12 +398,17 @@ class TableFit {
 
   // Newton in ln a on a float row from *la (updated), the first step's terms given or not.
   double newton_f(const float* x, double sum_ln_m, bool coarse, const LevelTerms* first, double* la) const {
+    return newton(coarse, first, la, [&](double l) {
+      return coarse ? level_terms_f(x, pf2_.data(), cnb_, cns_, l, n0_, sum_ln_m) : level_terms_f(x, pf_.data(), nb_, ns_, l, n0_, sum_ln_m);
+    });
+  }
+  // The same with terms(ln a) from any float kernel.
+  template <class Terms>
+  double newton(bool coarse, const LevelTerms* first, double* la, Terms&& terms) const {
     const double k = coarse ? 2 * k_ : k_;  // a pair's mean has twice the Welch averages
     double total = 0;
     for (int it = 0; it < 8; ++it) {
-      const LevelTerms t = it == 0 && first ? *first
-                           : coarse         ? level_terms_f(x, pf2_.data(), cnb_, cns_, *la, n0_, sum_ln_m)
-                                            : level_terms_f(x, pf_.data(), nb_, ns_, *la, n0_, sum_ln_m);
+      const LevelTerms t = it == 0 && first ? *first : terms(*la);
       const double G = k * t.g + lp_.grad(*la), H = k * t.h + lp_.iv;
       total = k * t.nll + lp_.value(*la);
       const double step = H > 0 ? std::clamp(-G / H, -1.0, 1.0) : -std::copysign(0.5, G);
@@ -424,23 +445,32 @@ class TableFit {
   }
 
  private:
-  // 1/m_k at grid point (i, j), with sum_ln_m_ = Σ ln m_k; a whole ride's coarse rows are made
-  // in buffer `slot` (0-2: the three loads of the coarse scans).
-  const float* row(std::size_t i, std::size_t j, bool coarse = false, std::size_t slot = 0) {
+  // 1/m_k at grid point (i, j), with sum_ln_m_ = Σ ln m_k (a whole ride's row made in x_ or xc_).
+  const float* row(std::size_t i, std::size_t j, bool coarse = false) {
     if (ride_s_ <= 0) {
       sum_ln_m_ = coarse ? t_.coarse_sum_log(i, j) : t_.sum_log(i, j);
       return coarse ? t_.coarse_inv(i, j) : t_.inv(i, j);
     }
+    const RideRows rr = ride_rows(i, j, coarse);
+    float* out = coarse ? xc_.data() : x_.data();
+    sum_ln_m_ = ride_row_f(rr.x, rr.ramp, coarse ? cns_ : ns_, rr.cruise_share, rr.ramp_share, out);
+    return out;
+  }
+
+  // What a whole ride's row at cruise speed index i (coarse speed index if coarse), load j, is
+  // made of (WelchModel::over_ride on the table's grid; a ride too short to reach a speed below
+  // the table's lowest uses the lowest).
+  struct RideRows {
+    const float *x, *ramp;
+    double cruise_share, ramp_share;
+  };
+  RideRows ride_rows(std::size_t i, std::size_t j, bool coarse) const {
     if (coarse) i *= SpeedTable::kCoarse;
-    // A whole ride at cruise speed index i (WelchModel::over_ride on the table's grid; a ride
-    // too short to reach a speed below the table's lowest uses the lowest).
     const RideProfile prof = ride_profile(t_.speed(i), ride_s_, ramp_accel_);
     const auto ic = static_cast<std::size_t>(std::lround(t_.speed_index(prof.peak_mps)));
     const std::size_t cc = std::min(t_.coarse_speeds() - 1, (ic + SpeedTable::kCoarse / 2) / SpeedTable::kCoarse);
-    float* out = coarse ? xc_.data() + slot * cns_ : x_.data();
-    sum_ln_m_ = coarse ? ride_row_f(t_.coarse_inv(cc, j), t_.coarse_ramp(ic, j), cns_, prof.cruise_share, prof.ramp_share, out)
-                       : ride_row_f(t_.inv(ic, j), t_.ramp(ic, j), ns_, prof.cruise_share, prof.ramp_share, out);
-    return out;
+    if (coarse) return {t_.coarse_inv(cc, j), t_.coarse_ramp(ic, j), prof.cruise_share, prof.ramp_share};
+    return {t_.inv(ic, j), t_.ramp(ic, j), prof.cruise_share, prof.ramp_share};
   }
 
   const SpeedTable& t_;

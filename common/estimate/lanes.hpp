@@ -77,6 +77,31 @@ struct Lanes {
     sh += u * u * (T(2) * w - T(1));
     mul(u > Vec<T>::kTiny ? u : V{} + Vec<T>::kTiny);
   }
+
+  // A whole ride's bins, its model row made on the fly: m = c/x + r·ramp (x: 1/m of the cruise
+  // row, 0 in the padding; ramp: the ramp-averaged m), kept ≥ kTiny; then the same sums as
+  // add_bins with one division per bin (q = 1/E, E = a m + n0: u = a m q, w = p q), and the
+  // running product over E/a instead of u (Σ ln E = B ln a + Σ ln(E/a)). Padding lanes add
+  // u = 1, w = 0 and a factor 1, as in add_bins.
+  [[gnu::always_inline]] void add_ride_bins(const float* x, const float* ramp, const T* p, T c_s, T r_s, T a_s, T inv_a_s, T n0_s) {
+    const V a = V{} + a_s, n0 = V{} + n0_s;
+    V pb, xb, rb;
+    std::memcpy(&pb, p, sizeof pb);
+    load(x, &xb);
+    load(ramp, &rb);
+    const auto valid = xb > T(0);
+    const V xs = valid ? xb : V{} + T(1);
+    V m = c_s / xs + r_s * rb;
+    m = m > Vec<T>::kTiny ? m : V{} + Vec<T>::kTiny;
+    const V e = a * m + n0;
+    const V q = T(1) / e;
+    const V u = valid ? a * m * q : V{} + T(1), w = valid ? pb * q : V{};
+    sw += w;
+    su += u;
+    suw += u * w;
+    sh += u * u * (T(2) * w - T(1));
+    mul(valid ? e * inv_a_s : V{} + T(1));
+  }
 };
 
 // Over ns bins: Σ w, g = Σ u(1 − w), h = g + Σ u²(2w − 1), and Σ ln u as prod · 2^exp2 (prod
@@ -114,6 +139,21 @@ template <class T>
     B.add_bins(x + c0 + W, p + c0 + W, a, n0);
   }
   if (c0 < ns) A.add_bins(x + c0, p + c0, a, n0);
+  return combine<T>(A.sw + B.sw, (A.su - A.suw) + (B.su - B.suw), A.sh + B.sh, A.pr * B.pr, A.ex + B.ex, ns);
+}
+
+// The same over a whole ride's rows (Lanes::add_ride_bins); prod · 2^exp2 is then Π E/a.
+template <class T>
+[[gnu::always_inline]] inline LevelSums<T> level_sums_ride(const float* x, const float* ramp, const T* p, std::size_t ns, T c, T r, T a, T n0) {
+  constexpr std::size_t W = Lanes<T>::kWidth;
+  const T inv_a = T(1) / a;
+  Lanes<T> A, B;
+  std::size_t c0 = 0;
+  for (; c0 + 2 * W <= ns; c0 += 2 * W) {
+    A.add_ride_bins(x + c0, ramp + c0, p + c0, c, r, a, inv_a, n0);
+    B.add_ride_bins(x + c0 + W, ramp + c0 + W, p + c0 + W, c, r, a, inv_a, n0);
+  }
+  if (c0 < ns) A.add_ride_bins(x + c0, ramp + c0, p + c0, c, r, a, inv_a, n0);
   return combine<T>(A.sw + B.sw, (A.su - A.suw) + (B.su - B.suw), A.sh + B.sh, A.pr * B.pr, A.ex + B.ex, ns);
 }
 

@@ -58,6 +58,13 @@ LevelTerms level_terms_f(const float* x, const float* p, std::size_t nb, std::si
 void level_terms_f3(const float* const* x, const float* p, std::size_t nb, std::size_t ns, const double* log_a, double n0, const double* sum_ln_m,
                     LevelTerms* out);
 
+// level_terms_f of a whole ride's model row (ride_row_f below) without making the row: the
+// row's m_k = c/x_k + r·ramp_k computed bin by bin inside the kernel (x the cruise row, padded
+// with zeros to ns; ramp the ramp-averaged row). Σ ln m is not needed: the kernel sums ln E
+// directly. Float, like level_terms_f.
+LevelTerms level_terms_ride_f(const float* x, const float* ramp, double cruise_share, double ramp_share, const float* p, std::size_t nb, std::size_t ns,
+                              double log_a, double n0);
+
 // A whole ride's model row (WelchModel::over_ride on a table's grid): m_k = c/x_k + r·ramp_k
 // (c, r: the cruise and ramp time shares), written as out_k = 1/m_k over ns entries (0 where
 // x_k = 0, the padding); returns Σ ln m_k over the bins with x_k > 0. m_k is kept ≥ 1e-30.

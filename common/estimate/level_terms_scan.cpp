@@ -67,6 +67,17 @@ void level_terms_f3(const float* const* x, const float* p, std::size_t nb, std::
 #if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
 __attribute__((target_clones("arch=x86-64-v3", "default")))
 #endif
+LevelTerms level_terms_ride_f(const float* x, const float* ramp, double cruise_share, double ramp_share, const float* p, std::size_t nb, std::size_t ns,
+                              double log_a, double n0) {
+  const auto s = level_sums_ride<float>(x, ramp, p, ns, static_cast<float>(cruise_share), static_cast<float>(ramp_share),
+                                        static_cast<float>(exp_level(log_a)), static_cast<float>(n0));
+  const double le = static_cast<double>(fast_log(s.prod)) + static_cast<double>(s.exp2) * std::numbers::ln2;  // Σ ln(E/a)
+  return {static_cast<double>(nb) * log_a + le + s.w, s.g - static_cast<double>(ns - nb), s.h};
+}
+
+#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
+__attribute__((target_clones("arch=x86-64-v3", "default")))
+#endif
 double ride_row_f(const float* x, const float* ramp, std::size_t ns, double cruise_share, double ramp_share, float* out) {
   using V = Lanes<float>::V;
   const V c = V{} + static_cast<float>(cruise_share), r = V{} + static_cast<float>(ramp_share);

@@ -145,3 +145,26 @@ TEST_CASE("a whole ride's model row mixes the cruise and the ramps", "[estimate]
   CHECK(out[102] == 0.0f);  // padding stays padding
   CHECK(out[103] == 0.0f);
 }
+
+TEST_CASE("the whole-ride float kernel equals its row made first", "[estimate]") {
+  for (const auto& [nb, ns] : {std::pair<std::size_t, std::size_t>{102, 104}, {51, 56}, {5, 8}}) {
+    for (const double n0 : {1e-9, 1e-6, 1e-3}) {
+      const Row r = make_row(nb, ns, 2.0, n0, 21 + nb);
+      std::vector<float> ramp(ns, 0.0f), row(ns, 0.0f);
+      for (std::size_t b = 0; b < nb; ++b) ramp[b] = static_cast<float>(3e-5 * (1 + 0.02 * static_cast<double>(b)));
+      for (const double c : {1.0, 0.6, 0.0}) {  // cruise only, mixed, ramps only
+        const double rs = 1 - c;
+        const double sl = estimate::ride_row_f(r.x.data(), ramp.data(), ns, c, rs, row.data());
+        for (const double a : {0.3, 2.0, 40.0}) {
+          const auto made = estimate::level_terms_f(row.data(), r.pf.data(), nb, ns, std::log(a), n0, sl);
+          const auto fused = estimate::level_terms_ride_f(r.x.data(), ramp.data(), c, rs, r.pf.data(), nb, ns, std::log(a), n0);
+          double scale = 0;
+          for (std::size_t b = 0; b < nb; ++b) scale += std::fabs(std::log(a / row[b] + n0)) + 1;
+          CHECK(std::fabs(fused.nll - made.nll) < 4e-6 * scale);
+          CHECK(std::fabs(fused.g - made.g) < 2e-6 * static_cast<double>(nb) * (1 + std::fabs(made.g)));
+          CHECK(std::fabs(fused.h - made.h) < 2e-6 * static_cast<double>(nb) * (1 + std::fabs(made.h)));
+        }
+      }
+    }
+  }
+}
