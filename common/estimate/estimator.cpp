@@ -381,11 +381,16 @@ class TableFit {
   }
   void approx_coarse3(std::size_t c, const std::size_t (&j)[3], double (&out)[3]) {
     if (ride_s_ > 0) {
-      for (int r = 0; r < 3; ++r) {
-        std::swap(la_, la3_[r]);
-        out[r] = approx(c, j[r], true);
-        std::swap(la_, la3_[r]);
-      }
+      RideRows rr[3];
+      const float *x[3], *ramp[3];
+      for (int r = 0; r < 3; ++r) rr[r] = ride_rows(c, j[r], true), x[r] = rr[r].x, ramp[r] = rr[r].ramp;
+      LevelTerms t[3];
+      level_terms_ride_f3(x, ramp, rr[0].cruise_share, rr[0].ramp_share, pf2_.data(), cnb_, cns_, la3_, n0_, t);
+      for (int r = 0; r < 3; ++r)
+        out[r] = newton(true, &t[r], &la3_[r], [&](double la) {
+                   return level_terms_ride_f(x[r], ramp[r], rr[r].cruise_share, rr[r].ramp_share, pf2_.data(), cnb_, cns_, la, n0_);
+                 }) +
+                 prior_at_[j[r]];
       return;
     }
     const float* x[3];

@@ -168,5 +168,18 @@ template <class T, int R>
   for (int r = 0; r < R; ++r) out[r] = combine<T>(L[r].sw, L[r].su - L[r].suw, L[r].sh, L[r].pr, L[r].ex, ns);
 }
 
+// The same for R whole-ride rows (x[r], ramp[r]) of one ride profile (shares c, rr).
+template <class T, int R>
+[[gnu::always_inline]] inline void level_sums_ride_rows(const float* const* x, const float* const* ramp, const T* p, std::size_t ns, T c, T rr, const T* a,
+                                                        T n0, LevelSums<T>* out) {
+  constexpr std::size_t W = Lanes<T>::kWidth;
+  Lanes<T> L[R];
+  T inv_a[R];
+  for (int r = 0; r < R; ++r) inv_a[r] = T(1) / a[r];
+  for (std::size_t c0 = 0; c0 < ns; c0 += W)
+    for (int r = 0; r < R; ++r) L[r].add_ride_bins(x[r] + c0, ramp[r] + c0, p + c0, c, rr, a[r], inv_a[r], n0);
+  for (int r = 0; r < R; ++r) out[r] = combine<T>(L[r].sw, L[r].su - L[r].suw, L[r].sh, L[r].pr, L[r].ex, ns);
+}
+
 }  // namespace
 }  // namespace paxsense::estimate

@@ -64,6 +64,9 @@ void level_terms_f3(const float* const* x, const float* p, std::size_t nb, std::
 // directly. Float, like level_terms_f.
 LevelTerms level_terms_ride_f(const float* x, const float* ramp, double cruise_share, double ramp_share, const float* p, std::size_t nb, std::size_t ns,
                               double log_a, double n0);
+// Three such rows of one ride profile at once (as level_terms_f3 is to level_terms_f).
+void level_terms_ride_f3(const float* const* x, const float* const* ramp, double cruise_share, double ramp_share, const float* p, std::size_t nb,
+                         std::size_t ns, const double* log_a, double n0, LevelTerms* out);
 
 // A whole ride's model row (WelchModel::over_ride on a table's grid): m_k = c/x_k + r·ramp_k
 // (c, r: the cruise and ramp time shares), written as out_k = 1/m_k over ns entries (0 where

@@ -44,6 +44,12 @@ namespace {
   return {static_cast<double>(nb) * log_a - lu + sum_ln_m + s.w, s.g - static_cast<double>(ns - nb), s.h};
 }
 
+// The same from a whole ride's sums, whose product is Π E/a.
+[[gnu::always_inline]] inline LevelTerms ride_terms(const LevelSums<float>& s, std::size_t nb, std::size_t ns, double log_a) {
+  const double le = static_cast<double>(fast_log(s.prod)) + static_cast<double>(s.exp2) * std::numbers::ln2;  // Σ ln(E/a)
+  return {static_cast<double>(nb) * log_a + le + s.w, s.g - static_cast<double>(ns - nb), s.h};
+}
+
 }  // namespace
 
 #if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
@@ -71,8 +77,18 @@ LevelTerms level_terms_ride_f(const float* x, const float* ramp, double cruise_s
                               double log_a, double n0) {
   const auto s = level_sums_ride<float>(x, ramp, p, ns, static_cast<float>(cruise_share), static_cast<float>(ramp_share),
                                         static_cast<float>(exp_level(log_a)), static_cast<float>(n0));
-  const double le = static_cast<double>(fast_log(s.prod)) + static_cast<double>(s.exp2) * std::numbers::ln2;  // Σ ln(E/a)
-  return {static_cast<double>(nb) * log_a + le + s.w, s.g - static_cast<double>(ns - nb), s.h};
+  return ride_terms(s, nb, ns, log_a);
+}
+
+#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
+__attribute__((target_clones("arch=x86-64-v3", "default")))
+#endif
+void level_terms_ride_f3(const float* const* x, const float* const* ramp, double cruise_share, double ramp_share, const float* p, std::size_t nb,
+                         std::size_t ns, const double* log_a, double n0, LevelTerms* out) {
+  const float a[3] = {static_cast<float>(exp_level(log_a[0])), static_cast<float>(exp_level(log_a[1])), static_cast<float>(exp_level(log_a[2]))};
+  LevelSums<float> s[3];
+  level_sums_ride_rows<float, 3>(x, ramp, p, ns, static_cast<float>(cruise_share), static_cast<float>(ramp_share), a, static_cast<float>(n0), s);
+  for (int r = 0; r < 3; ++r) out[r] = ride_terms(s[r], nb, ns, log_a[r]);
 }
 
 #if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)

@@ -168,3 +168,25 @@ TEST_CASE("the whole-ride float kernel equals its row made first", "[estimate]")
     }
   }
 }
+
+TEST_CASE("the three-row whole-ride kernel gives each row's level_terms_ride_f", "[estimate]") {
+  const std::size_t nb = 51, ns = 56;
+  const double n0 = 1e-6, c = 0.4, rs = 0.6;
+  const Row rows[3] = {make_row(nb, ns, 2.0, n0, 31), make_row(nb, ns, 0.5, n0, 32), make_row(nb, ns, 9.0, n0, 33)};
+  std::vector<float> ramps[3];
+  for (int r = 0; r < 3; ++r) {
+    ramps[r].assign(ns, 0.0f);
+    for (std::size_t b = 0; b < nb; ++b) ramps[r][b] = static_cast<float>(1e-5 * (1 + r + 0.03 * static_cast<double>(b)));
+  }
+  const float* x[3] = {rows[0].x.data(), rows[1].x.data(), rows[2].x.data()};
+  const float* ramp[3] = {ramps[0].data(), ramps[1].data(), ramps[2].data()};
+  const double log_a[3] = {std::log(1.7), std::log(0.4), std::log(12.0)};
+  estimate::LevelTerms t[3];
+  estimate::level_terms_ride_f3(x, ramp, c, rs, rows[0].pf.data(), nb, ns, log_a, n0, t);
+  for (int r = 0; r < 3; ++r) {
+    const auto one = estimate::level_terms_ride_f(x[r], ramp[r], c, rs, rows[0].pf.data(), nb, ns, log_a[r], n0);
+    CHECK(t[r].nll == Approx(one.nll).epsilon(1e-5));
+    CHECK(std::fabs(t[r].g - one.g) < 2e-6 * static_cast<double>(nb) * (1 + std::fabs(one.g)));
+    CHECK(std::fabs(t[r].h - one.h) < 2e-6 * static_cast<double>(nb) * (1 + std::fabs(one.h)));
+  }
+}
