@@ -593,26 +593,22 @@ Estimate Estimator::estimate_table(const PsdSummary& s, const std::optional<Prio
     // is −ℓ there): first 4, 2, 1 speeds and S, S/2, …, 1 loads (S the largest power of two
     // ≤ the load scan's step, so that ±(2S − 1) covers the scan's cell), then 2, 1 on both.
     const long s_load = static_cast<long>(std::bit_floor(static_cast<unsigned long>(jstep)));
+    // Halving steps from `first` along one axis: *at moves to the better of ±step each time.
+    auto descend = [&](std::size_t* at, long first, auto&& clamp, auto&& eval) {
+      for (long step = first; step >= 1; step /= 2) {
+        const std::size_t from = *at;
+        for (long d : {-step, step}) {
+          const std::size_t to = clamp(static_cast<long>(from) + d);
+          if (to == from) continue;
+          const double e = eval(to);
+          if (e < val) val = e, *at = to;
+        }
+      }
+    };
     for (int round = 0; round < 3; ++round) {
       const std::size_t i0 = i, j0 = j;
-      for (long step = round == 0 ? 4 : 2; step >= 1; step /= 2) {
-        const std::size_t ic = i;
-        for (long d : {-step, step}) {
-          const std::size_t ii = clamp_i(static_cast<long>(ic) + d);
-          if (ii == ic) continue;
-          const double e = fit.approx(ii, j);
-          if (e < val) val = e, i = ii;
-        }
-      }
-      for (long step = round == 0 ? s_load : 2; step >= 1; step /= 2) {
-        const std::size_t jc = j;
-        for (long d : {-step, step}) {
-          const std::size_t jj = clamp_j(static_cast<long>(jc) + d);
-          if (jj == jc) continue;
-          const double e = fit.approx(i, jj);
-          if (e < val) val = e, j = jj;
-        }
-      }
+      descend(&i, round == 0 ? 4 : 2, clamp_i, [&](std::size_t ii) { return fit.approx(ii, j); });
+      descend(&j, round == 0 ? s_load : 2, clamp_j, [&](std::size_t jj) { return fit.approx(i, jj); });
       if (i == i0 && j == j0) break;
     }
     val = fit.exact(i, j);
