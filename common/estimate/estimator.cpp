@@ -363,11 +363,8 @@ class TableFit {
   // A whole ride's rows are not made: the kernel mixes them bin by bin (level_terms_ride_f).
   double approx(std::size_t i, std::size_t j, bool coarse = false) {
     if (ride_s_ > 0) {
-      const RideRows rr = ride_rows(i, j, coarse);
-      const float* p = coarse ? pf2_.data() : pf_.data();
-      const std::size_t nb = coarse ? cnb_ : nb_, ns = coarse ? cns_ : ns_;
-      return newton(coarse, nullptr, &la_, [&](double la) { return level_terms_ride_f(rr.x, rr.ramp, rr.cruise_share, rr.ramp_share, p, nb, ns, la, n0_); }) +
-             prior_at_[j];
+      const RideRows rr = ride_rows(ride_at(i, coarse), j, coarse);
+      return newton(coarse, nullptr, &la_, [&](double la) { return ride_terms(rr, coarse, la); }) + prior_at_[j];
     }
     const float* x = row(i, j, coarse);
     return newton_f(x, sum_ln_m_, coarse, nullptr, &la_) + prior_at_[j];
@@ -380,17 +377,15 @@ class TableFit {
     for (int r = 0; r < 3; ++r) restart(0, j[r], true), la3_[r] = la_;
   }
   void approx_coarse3(std::size_t c, const std::size_t (&j)[3], double (&out)[3]) {
-    if (ride_s_ > 0) {
+    if (ride_s_ > 0) {  // the three rows share coarse speed c, so one ride profile
+      const RideAt at = ride_at(c, true);
       RideRows rr[3];
       const float *x[3], *ramp[3];
-      for (int r = 0; r < 3; ++r) rr[r] = ride_rows(c, j[r], true), x[r] = rr[r].x, ramp[r] = rr[r].ramp;
+      for (int r = 0; r < 3; ++r) rr[r] = ride_rows(at, j[r], true), x[r] = rr[r].x, ramp[r] = rr[r].ramp;
       LevelTerms t[3];
-      level_terms_ride_f3(x, ramp, rr[0].cruise_share, rr[0].ramp_share, pf2_.data(), cnb_, cns_, la3_, n0_, t);
+      level_terms_ride_f3(x, ramp, at.cruise_share, at.ramp_share, pf2_.data(), cnb_, cns_, la3_, n0_, t);
       for (int r = 0; r < 3; ++r)
-        out[r] = newton(true, &t[r], &la3_[r], [&](double la) {
-                   return level_terms_ride_f(x[r], ramp[r], rr[r].cruise_share, rr[r].ramp_share, pf2_.data(), cnb_, cns_, la, n0_);
-                 }) +
-                 prior_at_[j[r]];
+        out[r] = newton(true, &t[r], &la3_[r], [&](double la) { return ride_terms(rr[r], true, la); }) + prior_at_[j[r]];
       return;
     }
     const float* x[3];
@@ -456,26 +451,39 @@ class TableFit {
       sum_ln_m_ = coarse ? t_.coarse_sum_log(i, j) : t_.sum_log(i, j);
       return coarse ? t_.coarse_inv(i, j) : t_.inv(i, j);
     }
-    const RideRows rr = ride_rows(i, j, coarse);
+    const RideRows rr = ride_rows(ride_at(i, coarse), j, coarse);
     float* out = coarse ? xc_.data() : x_.data();
     sum_ln_m_ = ride_row_f(rr.x, rr.ramp, coarse ? cns_ : ns_, rr.cruise_share, rr.ramp_share, out);
     return out;
   }
 
-  // What a whole ride's row at cruise speed index i (coarse speed index if coarse), load j, is
-  // made of (WelchModel::over_ride on the table's grid; a ride too short to reach a speed below
-  // the table's lowest uses the lowest).
-  struct RideRows {
-    const float *x, *ramp;
+  // A whole ride at cruise speed index i (coarse speed index if coarse), as WelchModel::over_ride
+  // on the table's grid: the speed index ic its rows are taken at (a ride too short to reach a
+  // speed below the table's lowest uses the lowest), cc the coarse one, and the time shares.
+  struct RideAt {
+    std::size_t ic, cc;
     double cruise_share, ramp_share;
   };
-  RideRows ride_rows(std::size_t i, std::size_t j, bool coarse) const {
+  RideAt ride_at(std::size_t i, bool coarse) const {
     if (coarse) i *= SpeedTable::kCoarse;
     const RideProfile prof = ride_profile(t_.speed(i), ride_s_, ramp_accel_);
     const auto ic = static_cast<std::size_t>(std::lround(t_.speed_index(prof.peak_mps)));
     const std::size_t cc = std::min(t_.coarse_speeds() - 1, (ic + SpeedTable::kCoarse / 2) / SpeedTable::kCoarse);
-    if (coarse) return {t_.coarse_inv(cc, j), t_.coarse_ramp(ic, j), prof.cruise_share, prof.ramp_share};
-    return {t_.inv(ic, j), t_.ramp(ic, j), prof.cruise_share, prof.ramp_share};
+    return {ic, cc, prof.cruise_share, prof.ramp_share};
+  }
+  // Its rows at load j.
+  struct RideRows {
+    const float *x, *ramp;
+    double cruise_share, ramp_share;
+  };
+  RideRows ride_rows(const RideAt& at, std::size_t j, bool coarse) const {
+    if (coarse) return {t_.coarse_inv(at.cc, j), t_.coarse_ramp(at.ic, j), at.cruise_share, at.ramp_share};
+    return {t_.inv(at.ic, j), t_.ramp(at.ic, j), at.cruise_share, at.ramp_share};
+  }
+  // The float terms of such rows at ln a, the kernel mixing them bin by bin.
+  LevelTerms ride_terms(const RideRows& rr, bool coarse, double la) const {
+    return coarse ? level_terms_ride_f(rr.x, rr.ramp, rr.cruise_share, rr.ramp_share, pf2_.data(), cnb_, cns_, la, n0_)
+                  : level_terms_ride_f(rr.x, rr.ramp, rr.cruise_share, rr.ramp_share, pf_.data(), nb_, ns_, la, n0_);
   }
 
   const SpeedTable& t_;

@@ -71,11 +71,7 @@ struct Lanes {
     load(x, &xb);
     const V q = T(1) / (a + n0 * xb);
     const V u = a * q, w = pb * xb * q;
-    sw += w;
-    su += u;
-    suw += u * w;
-    sh += u * u * (T(2) * w - T(1));
-    mul(u > Vec<T>::kTiny ? u : V{} + Vec<T>::kTiny);
+    add(u, w, u > Vec<T>::kTiny ? u : V{} + Vec<T>::kTiny);
   }
 
   // A whole ride's bins, its model row made on the fly: m = c/x + r·ramp (x: 1/m of the cruise
@@ -96,11 +92,16 @@ struct Lanes {
     const V e = a * m + n0;
     const V q = T(1) / e;
     const V u = valid ? a * m * q : V{} + T(1), w = valid ? pb * q : V{};
+    add(u, w, valid ? e * inv_a_s : V{} + T(1));
+  }
+
+  // One block's u and w into the sums, and its factor into the running product.
+  [[gnu::always_inline]] void add(const V& u, const V& w, const V& factor) {
     sw += w;
     su += u;
     suw += u * w;
     sh += u * u * (T(2) * w - T(1));
-    mul(valid ? e * inv_a_s : V{} + T(1));
+    mul(factor);
   }
 };
 
@@ -128,57 +129,59 @@ template <class T>
 }
 
 // One row: two groups of lanes taking alternate blocks of bins (so that each sum's chain of
-// additions is half as long), combined.
-template <class T>
-[[gnu::always_inline]] inline LevelSums<T> level_sums(const float* x, const T* p, std::size_t ns, T a, T n0) {
+// additions is half as long), combined; block(lanes, c0) adds the bins [c0, c0 + kWidth).
+template <class T, class Block>
+[[gnu::always_inline]] inline LevelSums<T> two_groups(std::size_t ns, Block&& block) {
   constexpr std::size_t W = Lanes<T>::kWidth;
   Lanes<T> A, B;
   std::size_t c0 = 0;
   for (; c0 + 2 * W <= ns; c0 += 2 * W) {
-    A.add_bins(x + c0, p + c0, a, n0);
-    B.add_bins(x + c0 + W, p + c0 + W, a, n0);
+    block(A, c0);
+    block(B, c0 + W);
   }
-  if (c0 < ns) A.add_bins(x + c0, p + c0, a, n0);
+  if (c0 < ns) block(A, c0);
   return combine<T>(A.sw + B.sw, (A.su - A.suw) + (B.su - B.suw), A.sh + B.sh, A.pr * B.pr, A.ex + B.ex, ns);
+}
+
+// R rows side by side, one group of lanes each, so that the rows' chains of additions run
+// together; block(lanes, r, c0) adds row r's bins [c0, c0 + kWidth).
+template <class T, int R, class Block>
+[[gnu::always_inline]] inline void rows_together(std::size_t ns, LevelSums<T>* out, Block&& block) {
+  Lanes<T> L[R];
+  for (std::size_t c0 = 0; c0 < ns; c0 += Lanes<T>::kWidth)
+    for (int r = 0; r < R; ++r) block(L[r], r, c0);
+  for (int r = 0; r < R; ++r) out[r] = combine<T>(L[r].sw, L[r].su - L[r].suw, L[r].sh, L[r].pr, L[r].ex, ns);
+}
+
+// The model row x against p at level a.
+template <class T>
+[[gnu::always_inline]] inline LevelSums<T> level_sums(const float* x, const T* p, std::size_t ns, T a, T n0) {
+  return two_groups<T>(ns, [&](Lanes<T>& l, std::size_t c0) __attribute__((always_inline)) { l.add_bins(x + c0, p + c0, a, n0); });
 }
 
 // The same over a whole ride's rows (Lanes::add_ride_bins); prod · 2^exp2 is then Π E/a.
 template <class T>
 [[gnu::always_inline]] inline LevelSums<T> level_sums_ride(const float* x, const float* ramp, const T* p, std::size_t ns, T c, T r, T a, T n0) {
-  constexpr std::size_t W = Lanes<T>::kWidth;
   const T inv_a = T(1) / a;
-  Lanes<T> A, B;
-  std::size_t c0 = 0;
-  for (; c0 + 2 * W <= ns; c0 += 2 * W) {
-    A.add_ride_bins(x + c0, ramp + c0, p + c0, c, r, a, inv_a, n0);
-    B.add_ride_bins(x + c0 + W, ramp + c0 + W, p + c0 + W, c, r, a, inv_a, n0);
-  }
-  if (c0 < ns) A.add_ride_bins(x + c0, ramp + c0, p + c0, c, r, a, inv_a, n0);
-  return combine<T>(A.sw + B.sw, (A.su - A.suw) + (B.su - B.suw), A.sh + B.sh, A.pr * B.pr, A.ex + B.ex, ns);
+  return two_groups<T>(ns, [&](Lanes<T>& l, std::size_t c0)
+                               __attribute__((always_inline)) { l.add_ride_bins(x + c0, ramp + c0, p + c0, c, r, a, inv_a, n0); });
 }
 
-// R rows x[r] against the same p, row r at its own level a[r]: one group of lanes per row, so
-// that the rows' chains of additions run side by side (and p is read once for all).
+// R rows x[r] against the same p (read once for all), row r at its own level a[r].
 template <class T, int R>
 [[gnu::always_inline]] inline void level_sums_rows(const float* const* x, const T* p, std::size_t ns, const T* a, T n0, LevelSums<T>* out) {
-  constexpr std::size_t W = Lanes<T>::kWidth;
-  Lanes<T> L[R];
-  for (std::size_t c0 = 0; c0 < ns; c0 += W)
-    for (int r = 0; r < R; ++r) L[r].add_bins(x[r] + c0, p + c0, a[r], n0);
-  for (int r = 0; r < R; ++r) out[r] = combine<T>(L[r].sw, L[r].su - L[r].suw, L[r].sh, L[r].pr, L[r].ex, ns);
+  rows_together<T, R>(ns, out, [&](Lanes<T>& l, int r, std::size_t c0) __attribute__((always_inline)) { l.add_bins(x[r] + c0, p + c0, a[r], n0); });
 }
 
 // The same for R whole-ride rows (x[r], ramp[r]) of one ride profile (shares c, rr).
 template <class T, int R>
 [[gnu::always_inline]] inline void level_sums_ride_rows(const float* const* x, const float* const* ramp, const T* p, std::size_t ns, T c, T rr, const T* a,
                                                         T n0, LevelSums<T>* out) {
-  constexpr std::size_t W = Lanes<T>::kWidth;
-  Lanes<T> L[R];
   T inv_a[R];
   for (int r = 0; r < R; ++r) inv_a[r] = T(1) / a[r];
-  for (std::size_t c0 = 0; c0 < ns; c0 += W)
-    for (int r = 0; r < R; ++r) L[r].add_ride_bins(x[r] + c0, ramp[r] + c0, p + c0, c, rr, a[r], inv_a[r], n0);
-  for (int r = 0; r < R; ++r) out[r] = combine<T>(L[r].sw, L[r].su - L[r].suw, L[r].sh, L[r].pr, L[r].ex, ns);
+  rows_together<T, R>(ns, out, [&](Lanes<T>& l, int r, std::size_t c0) __attribute__((always_inline)) {
+    l.add_ride_bins(x[r] + c0, ramp[r] + c0, p + c0, c, rr, a[r], inv_a[r], n0);
+  });
 }
 
 }  // namespace

@@ -39,15 +39,24 @@ namespace {
   return e * std::bit_cast<double>(static_cast<std::uint64_t>(k + 1023) << 52);
 }
 
-[[gnu::always_inline]] inline LevelTerms terms(const LevelSums<float>& s, std::size_t nb, std::size_t ns, double log_a, double sum_ln_m) {
-  const double lu = static_cast<double>(fast_log(s.prod)) + static_cast<double>(s.exp2) * std::numbers::ln2;
-  return {static_cast<double>(nb) * log_a - lu + sum_ln_m + s.w, s.g - static_cast<double>(ns - nb), s.h};
+// ln of the sums' running product, prod · 2^exp2.
+[[gnu::always_inline]] inline double log_product(const LevelSums<float>& s) {
+  return static_cast<double>(fast_log(s.prod)) + static_cast<double>(s.exp2) * std::numbers::ln2;
 }
 
-// The same from a whole ride's sums, whose product is Π E/a.
+// The terms from a row's sums (product Π u) ...
+[[gnu::always_inline]] inline LevelTerms terms(const LevelSums<float>& s, std::size_t nb, std::size_t ns, double log_a, double sum_ln_m) {
+  return {static_cast<double>(nb) * log_a - log_product(s) + sum_ln_m + s.w, s.g - static_cast<double>(ns - nb), s.h};
+}
+
+// ... and from a whole ride's sums (product Π E/a).
 [[gnu::always_inline]] inline LevelTerms ride_terms(const LevelSums<float>& s, std::size_t nb, std::size_t ns, double log_a) {
-  const double le = static_cast<double>(fast_log(s.prod)) + static_cast<double>(s.exp2) * std::numbers::ln2;  // Σ ln(E/a)
-  return {static_cast<double>(nb) * log_a + le + s.w, s.g - static_cast<double>(ns - nb), s.h};
+  return {static_cast<double>(nb) * log_a + log_product(s) + s.w, s.g - static_cast<double>(ns - nb), s.h};
+}
+
+// The three rows' levels a = e^(ln a), in float.
+[[gnu::always_inline]] inline void levels3(const double* log_a, float* a) {
+  for (int r = 0; r < 3; ++r) a[r] = static_cast<float>(exp_level(log_a[r]));
 }
 
 }  // namespace
@@ -64,7 +73,8 @@ __attribute__((target_clones("arch=x86-64-v3", "default")))
 #endif
 void level_terms_f3(const float* const* x, const float* p, std::size_t nb, std::size_t ns, const double* log_a, double n0, const double* sum_ln_m,
                     LevelTerms* out) {
-  const float a[3] = {static_cast<float>(exp_level(log_a[0])), static_cast<float>(exp_level(log_a[1])), static_cast<float>(exp_level(log_a[2]))};
+  float a[3];
+  levels3(log_a, a);
   LevelSums<float> s[3];
   level_sums_rows<float, 3>(x, p, ns, a, static_cast<float>(n0), s);
   for (int r = 0; r < 3; ++r) out[r] = terms(s[r], nb, ns, log_a[r], sum_ln_m[r]);
@@ -85,7 +95,8 @@ __attribute__((target_clones("arch=x86-64-v3", "default")))
 #endif
 void level_terms_ride_f3(const float* const* x, const float* const* ramp, double cruise_share, double ramp_share, const float* p, std::size_t nb,
                          std::size_t ns, const double* log_a, double n0, LevelTerms* out) {
-  const float a[3] = {static_cast<float>(exp_level(log_a[0])), static_cast<float>(exp_level(log_a[1])), static_cast<float>(exp_level(log_a[2]))};
+  float a[3];
+  levels3(log_a, a);
   LevelSums<float> s[3];
   level_sums_ride_rows<float, 3>(x, ramp, p, ns, static_cast<float>(cruise_share), static_cast<float>(ramp_share), a, static_cast<float>(n0), s);
   for (int r = 0; r < 3; ++r) out[r] = ride_terms(s[r], nb, ns, log_a[r]);
