@@ -91,17 +91,32 @@ try {
   });
 
   await step("signage portrait 1080x1920 and line selection (?line=L1&next=1)", async () => {
-    const p = await ctx.newPage();
-    watch(p, "signage-portrait");
-    await p.setViewportSize({ width: 1080, height: 1920 });
-    await p.goto(`${fleet.url}/signage?line=L1&next=1`);
-    await p.waitForSelector(".car", { timeout: 15000 });
-    assert.deepEqual(await p.$$eval(".car", (els) => els.map((e) => e.dataset.car)), ORDER);
-    const boxes = await p.$$eval(".car", (els) => els.map((e) => e.getBoundingClientRect().top));
-    assert.ok(boxes.every((t, i) => i === 0 || t > boxes[i - 1]), "portrait stacks cars top to bottom");
-    await noScrollbars(p);
-    await p.screenshot({ path: path.join(shots, "signage-1080x1920.png") });
-    await p.close();
+    // A context of its own, created portrait, rather than resizing a page of the landscape one:
+    // the layout is then portrait from the first frame.
+    const portrait = await browser.newContext({ ignoreHTTPSErrors: true, viewport: { width: 1080, height: 1920 } });
+    try {
+      const p = await portrait.newPage();
+      watch(p, "signage-portrait");
+      await p.goto(`${fleet.url}/signage?line=L1&next=1`);
+      await p.waitForSelector(".car", { timeout: 15000 });
+      assert.deepEqual(await p.$$eval(".car", (els) => els.map((e) => e.dataset.car)), ORDER);
+      const layout = () => p.evaluate(() => ({ w: innerWidth, h: innerHeight, portrait: matchMedia("(orientation: portrait)").matches,
+        tops: [...document.querySelectorAll(".car")].map((e) => Math.round(e.getBoundingClientRect().top)) }));
+      const stacked = (l) => l.portrait && l.tops.every((t, i) => i === 0 || t > l.tops[i - 1]);
+      let seen = await layout();
+      if (!stacked(seen)) {
+        console.log(`     portrait layout not there at first: ${JSON.stringify(seen)}`);
+        await p.screenshot({ path: path.join(shots, "signage-1080x1920-first.png") });
+        try {
+          await until("the portrait layout", async () => stacked(seen = await layout()), 5000);
+        } catch (e) { /* reported below with what was seen */ }
+      }
+      assert.ok(stacked(seen), `portrait stacks cars top to bottom: ${JSON.stringify(seen)}`);
+      await noScrollbars(p);
+      await p.screenshot({ path: path.join(shots, "signage-1080x1920.png") });
+    } finally {
+      await portrait.close();
+    }
   });
 
   await step("signage turns visibly stale when the feed stops, and live again when it returns", async () => {
