@@ -86,16 +86,25 @@ void print(const char* what, const Result& r, double cpu_s) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  const char* kUsage = "usage: ingest_bench [--server BIN] [--clients N] [--batch B] [--seconds S]";
   std::string bin = "build/server/paxsense-server";
   int clients = 8, batch = 10;
   double seconds = 10;
-  for (int i = 1; i + 1 < argc; i += 2) {
+  for (int i = 1; i < argc; i += 2) {
+    if (!std::strcmp(argv[i], "--help") || !std::strcmp(argv[i], "-h")) {
+      std::printf("%s\n", kUsage);
+      return 0;
+    }
+    if (i + 1 == argc) {
+      std::fprintf(stderr, "%s: %s needs a value\n%s\n", argv[0], argv[i], kUsage);
+      return 2;
+    }
     if (!std::strcmp(argv[i], "--server")) bin = argv[i + 1];
     else if (!std::strcmp(argv[i], "--clients")) clients = std::atoi(argv[i + 1]);
     else if (!std::strcmp(argv[i], "--batch")) batch = std::atoi(argv[i + 1]);
     else if (!std::strcmp(argv[i], "--seconds")) seconds = std::atof(argv[i + 1]);
     else {
-      std::fprintf(stderr, "usage: ingest_bench [--server BIN] [--clients N] [--batch B] [--seconds S]\n");
+      std::fprintf(stderr, "%s\n", kUsage);
       return 2;
     }
   }

@@ -381,9 +381,10 @@ class TableFit {
       const RideAt at = ride_at(c, true);
       RideRows rr[3];
       const float *x[3], *ramp[3];
-      for (int r = 0; r < 3; ++r) rr[r] = ride_rows(at, j[r], true), x[r] = rr[r].x, ramp[r] = rr[r].ramp;
+      double sl[3];
+      for (int r = 0; r < 3; ++r) rr[r] = ride_rows(at, j[r], true), x[r] = rr[r].x, ramp[r] = rr[r].ramp, sl[r] = rr[r].sum_ln_m;
       LevelTerms t[3];
-      level_terms_ride_f3(x, ramp, at.cruise_share, at.ramp_share, pf2_.data(), cnb_, cns_, la3_, n0_, t);
+      level_terms_ride_f3(x, ramp, at.cruise_share, at.ramp_share, pf2_.data(), cnb_, cns_, la3_, n0_, sl, t);
       for (int r = 0; r < 3; ++r)
         out[r] = newton(true, &t[r], &la3_[r], [&](double la) { return ride_terms(rr[r], true, la); }) + prior_at_[j[r]];
       return;
@@ -464,26 +465,37 @@ class TableFit {
     std::size_t ic, cc;
     double cruise_share, ramp_share;
   };
+  // The scans come back to the same speeds (a load scan stays at one, a refinement around one),
+  // so the last few are kept, by fine speed index.
   RideAt ride_at(std::size_t i, bool coarse) const {
     if (coarse) i *= SpeedTable::kCoarse;
+    RideSlot& slot = ride_slots_[i % kRideSlots];
+    if (slot.i == i) return slot.at;
     const RideProfile prof = ride_profile(t_.speed(i), ride_s_, ramp_accel_);
     const auto ic = static_cast<std::size_t>(std::lround(t_.speed_index(prof.peak_mps)));
     const std::size_t cc = std::min(t_.coarse_speeds() - 1, (ic + SpeedTable::kCoarse / 2) / SpeedTable::kCoarse);
-    return {ic, cc, prof.cruise_share, prof.ramp_share};
+    slot = {i, {ic, cc, prof.cruise_share, prof.ramp_share}};
+    return slot.at;
   }
-  // Its rows at load j.
+  struct RideSlot {
+    std::size_t i = static_cast<std::size_t>(-1);
+    RideAt at{};
+  };
+  static constexpr std::size_t kRideSlots = 16;
+  mutable RideSlot ride_slots_[kRideSlots];
+  // Its rows at load j, with the cruise row's Σ ln m.
   struct RideRows {
     const float *x, *ramp;
-    double cruise_share, ramp_share;
+    double cruise_share, ramp_share, sum_ln_m;
   };
   RideRows ride_rows(const RideAt& at, std::size_t j, bool coarse) const {
-    if (coarse) return {t_.coarse_inv(at.cc, j), t_.coarse_ramp(at.ic, j), at.cruise_share, at.ramp_share};
-    return {t_.inv(at.ic, j), t_.ramp(at.ic, j), at.cruise_share, at.ramp_share};
+    if (coarse) return {t_.coarse_inv(at.cc, j), t_.coarse_ramp(at.ic, j), at.cruise_share, at.ramp_share, t_.coarse_sum_log(at.cc, j)};
+    return {t_.inv(at.ic, j), t_.ramp(at.ic, j), at.cruise_share, at.ramp_share, t_.sum_log(at.ic, j)};
   }
   // The float terms of such rows at ln a, the kernel mixing them bin by bin.
   LevelTerms ride_terms(const RideRows& rr, bool coarse, double la) const {
-    return coarse ? level_terms_ride_f(rr.x, rr.ramp, rr.cruise_share, rr.ramp_share, pf2_.data(), cnb_, cns_, la, n0_)
-                  : level_terms_ride_f(rr.x, rr.ramp, rr.cruise_share, rr.ramp_share, pf_.data(), nb_, ns_, la, n0_);
+    return coarse ? level_terms_ride_f(rr.x, rr.ramp, rr.cruise_share, rr.ramp_share, pf2_.data(), cnb_, cns_, la, n0_, rr.sum_ln_m)
+                  : level_terms_ride_f(rr.x, rr.ramp, rr.cruise_share, rr.ramp_share, pf_.data(), nb_, ns_, la, n0_, rr.sum_ln_m);
   }
 
   const SpeedTable& t_;

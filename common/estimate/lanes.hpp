@@ -74,25 +74,24 @@ struct Lanes {
     add(u, w, u > Vec<T>::kTiny ? u : V{} + Vec<T>::kTiny);
   }
 
-  // A whole ride's bins, its model row made on the fly: m = c/x + r·ramp (x: 1/m of the cruise
-  // row, 0 in the padding; ramp: the ramp-averaged m), kept ≥ kTiny; then the same sums as
-  // add_bins with one division per bin (q = 1/E, E = a m + n0: u = a m q, w = p q), and the
-  // running product over E/a instead of u (Σ ln E = B ln a + Σ ln(E/a)). Padding lanes add
-  // u = 1, w = 0 and a factor 1, as in add_bins.
-  [[gnu::always_inline]] void add_ride_bins(const float* x, const float* ramp, const T* p, T c_s, T r_s, T a_s, T inv_a_s, T n0_s) {
-    const V a = V{} + a_s, n0 = V{} + n0_s;
+  // A whole ride's bins, its model row made on the fly: m = c/x + r·ramp (x: 1/m_c of the
+  // cruise row, 0 in the padding; ramp: the ramp-averaged m), with one division per bin by
+  // writing E = a m + n0 as D/x, D = a c + (a r·ramp + n0) x: q = 1/E = x/D, u = a m q =
+  // a (c + r·ramp·x)/D, w = p x/D; and the running product over D (kept ≥ kTiny) instead of
+  // E/a (Σ ln E = Σ ln D + Σ ln m_c, the cruise row's Σ ln m_c known). Padding lanes add u = 1,
+  // w = 0 and a factor 1, as in add_bins.
+  [[gnu::always_inline]] void add_ride_bins(const float* x, const float* ramp, const T* p, T c_s, T r_s, T a_s, T n0_s) {
+    const V n0 = V{} + n0_s, ac = V{} + a_s * c_s, ar = V{} + a_s * r_s;
     V pb, xb, rb;
     std::memcpy(&pb, p, sizeof pb);
     load(x, &xb);
     load(ramp, &rb);
     const auto valid = xb > T(0);
-    const V xs = valid ? xb : V{} + T(1);
-    V m = c_s / xs + r_s * rb;
-    m = m > Vec<T>::kTiny ? m : V{} + Vec<T>::kTiny;
-    const V e = a * m + n0;
-    const V q = T(1) / e;
-    const V u = valid ? a * m * q : V{} + T(1), w = valid ? pb * q : V{};
-    add(u, w, valid ? e * inv_a_s : V{} + T(1));
+    V d = ac + (ar * rb + n0) * xb;
+    d = d > Vec<T>::kTiny ? d : V{} + Vec<T>::kTiny;
+    const V id = T(1) / d;
+    const V u = valid ? (ac + ar * rb * xb) * id : V{} + T(1), w = valid ? pb * xb * id : V{};
+    add(u, w, valid ? d : V{} + T(1));
   }
 
   // One block's u and w into the sums, and its factor into the running product.
@@ -159,12 +158,11 @@ template <class T>
   return two_groups<T>(ns, [&](Lanes<T>& l, std::size_t c0) __attribute__((always_inline)) { l.add_bins(x + c0, p + c0, a, n0); });
 }
 
-// The same over a whole ride's rows (Lanes::add_ride_bins); prod · 2^exp2 is then Π E/a.
+// The same over a whole ride's rows (Lanes::add_ride_bins); prod · 2^exp2 is then Π D.
 template <class T>
 [[gnu::always_inline]] inline LevelSums<T> level_sums_ride(const float* x, const float* ramp, const T* p, std::size_t ns, T c, T r, T a, T n0) {
-  const T inv_a = T(1) / a;
   return two_groups<T>(ns, [&](Lanes<T>& l, std::size_t c0)
-                               __attribute__((always_inline)) { l.add_ride_bins(x + c0, ramp + c0, p + c0, c, r, a, inv_a, n0); });
+                               __attribute__((always_inline)) { l.add_ride_bins(x + c0, ramp + c0, p + c0, c, r, a, n0); });
 }
 
 // R rows x[r] against the same p (read once for all), row r at its own level a[r].
@@ -177,10 +175,8 @@ template <class T, int R>
 template <class T, int R>
 [[gnu::always_inline]] inline void level_sums_ride_rows(const float* const* x, const float* const* ramp, const T* p, std::size_t ns, T c, T rr, const T* a,
                                                         T n0, LevelSums<T>* out) {
-  T inv_a[R];
-  for (int r = 0; r < R; ++r) inv_a[r] = T(1) / a[r];
   rows_together<T, R>(ns, out, [&](Lanes<T>& l, int r, std::size_t c0) __attribute__((always_inline)) {
-    l.add_ride_bins(x[r] + c0, ramp[r] + c0, p + c0, c, rr, a[r], inv_a[r], n0);
+    l.add_ride_bins(x[r] + c0, ramp[r] + c0, p + c0, c, rr, a[r], n0);
   });
 }
 

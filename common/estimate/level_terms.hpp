@@ -60,13 +60,13 @@ void level_terms_f3(const float* const* x, const float* p, std::size_t nb, std::
 
 // level_terms_f of a whole ride's model row (ride_row_f below) without making the row: the
 // row's m_k = c/x_k + r·ramp_k computed bin by bin inside the kernel (x the cruise row, padded
-// with zeros to ns; ramp the ramp-averaged row). Σ ln m is not needed: the kernel sums ln E
-// directly. Float, like level_terms_f.
+// with zeros to ns; ramp the ramp-averaged row; sum_ln_m = Σ ln m of the cruise row x, as the
+// table gives it), one division per bin as in level_terms_f. Float, like level_terms_f.
 LevelTerms level_terms_ride_f(const float* x, const float* ramp, double cruise_share, double ramp_share, const float* p, std::size_t nb, std::size_t ns,
-                              double log_a, double n0);
+                              double log_a, double n0, double sum_ln_m);
 // Three such rows of one ride profile at once (as level_terms_f3 is to level_terms_f).
 void level_terms_ride_f3(const float* const* x, const float* const* ramp, double cruise_share, double ramp_share, const float* p, std::size_t nb,
-                         std::size_t ns, const double* log_a, double n0, LevelTerms* out);
+                         std::size_t ns, const double* log_a, double n0, const double* sum_ln_m, LevelTerms* out);
 
 // A whole ride's model row (WelchModel::over_ride on a table's grid): m_k = c/x_k + r·ramp_k
 // (c, r: the cruise and ramp time shares), written as out_k = 1/m_k over ns entries (0 where

@@ -49,9 +49,9 @@ namespace {
   return {static_cast<double>(nb) * log_a - log_product(s) + sum_ln_m + s.w, s.g - static_cast<double>(ns - nb), s.h};
 }
 
-// ... and from a whole ride's sums (product Π E/a).
-[[gnu::always_inline]] inline LevelTerms ride_terms(const LevelSums<float>& s, std::size_t nb, std::size_t ns, double log_a) {
-  return {static_cast<double>(nb) * log_a + log_product(s) + s.w, s.g - static_cast<double>(ns - nb), s.h};
+// ... and from a whole ride's sums (product Π D, Σ ln E = Σ ln D + Σ ln m_c).
+[[gnu::always_inline]] inline LevelTerms ride_terms(const LevelSums<float>& s, std::size_t nb, std::size_t ns, double sum_ln_m) {
+  return {log_product(s) + sum_ln_m + s.w, s.g - static_cast<double>(ns - nb), s.h};
 }
 
 // The three rows' levels a = e^(ln a), in float.
@@ -84,22 +84,22 @@ void level_terms_f3(const float* const* x, const float* p, std::size_t nb, std::
 __attribute__((target_clones("arch=x86-64-v3", "default")))
 #endif
 LevelTerms level_terms_ride_f(const float* x, const float* ramp, double cruise_share, double ramp_share, const float* p, std::size_t nb, std::size_t ns,
-                              double log_a, double n0) {
+                              double log_a, double n0, double sum_ln_m) {
   const auto s = level_sums_ride<float>(x, ramp, p, ns, static_cast<float>(cruise_share), static_cast<float>(ramp_share),
                                         static_cast<float>(exp_level(log_a)), static_cast<float>(n0));
-  return ride_terms(s, nb, ns, log_a);
+  return ride_terms(s, nb, ns, sum_ln_m);
 }
 
 #if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
 __attribute__((target_clones("arch=x86-64-v3", "default")))
 #endif
 void level_terms_ride_f3(const float* const* x, const float* const* ramp, double cruise_share, double ramp_share, const float* p, std::size_t nb,
-                         std::size_t ns, const double* log_a, double n0, LevelTerms* out) {
+                         std::size_t ns, const double* log_a, double n0, const double* sum_ln_m, LevelTerms* out) {
   float a[3];
   levels3(log_a, a);
   LevelSums<float> s[3];
   level_sums_ride_rows<float, 3>(x, ramp, p, ns, static_cast<float>(cruise_share), static_cast<float>(ramp_share), a, static_cast<float>(n0), s);
-  for (int r = 0; r < 3; ++r) out[r] = ride_terms(s[r], nb, ns, log_a[r]);
+  for (int r = 0; r < 3; ++r) out[r] = ride_terms(s[r], nb, ns, sum_ln_m[r]);
 }
 
 #if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)

@@ -157,7 +157,7 @@ TEST_CASE("the whole-ride float kernel equals its row made first", "[estimate]")
         const double sl = estimate::ride_row_f(r.x.data(), ramp.data(), ns, c, rs, row.data());
         for (const double a : {0.3, 2.0, 40.0}) {
           const auto made = estimate::level_terms_f(row.data(), r.pf.data(), nb, ns, std::log(a), n0, sl);
-          const auto fused = estimate::level_terms_ride_f(r.x.data(), ramp.data(), c, rs, r.pf.data(), nb, ns, std::log(a), n0);
+          const auto fused = estimate::level_terms_ride_f(r.x.data(), ramp.data(), c, rs, r.pf.data(), nb, ns, std::log(a), n0, r.sum_ln_m);
           double scale = 0;
           for (std::size_t b = 0; b < nb; ++b) scale += std::fabs(std::log(a / row[b] + n0)) + 1;
           CHECK(std::fabs(fused.nll - made.nll) < 4e-6 * scale);
@@ -182,9 +182,10 @@ TEST_CASE("the three-row whole-ride kernel gives each row's level_terms_ride_f",
   const float* ramp[3] = {ramps[0].data(), ramps[1].data(), ramps[2].data()};
   const double log_a[3] = {std::log(1.7), std::log(0.4), std::log(12.0)};
   estimate::LevelTerms t[3];
-  estimate::level_terms_ride_f3(x, ramp, c, rs, rows[0].pf.data(), nb, ns, log_a, n0, t);
+  const double sl[3] = {rows[0].sum_ln_m, rows[1].sum_ln_m, rows[2].sum_ln_m};
+  estimate::level_terms_ride_f3(x, ramp, c, rs, rows[0].pf.data(), nb, ns, log_a, n0, sl, t);
   for (int r = 0; r < 3; ++r) {
-    const auto one = estimate::level_terms_ride_f(x[r], ramp[r], c, rs, rows[0].pf.data(), nb, ns, log_a[r], n0);
+    const auto one = estimate::level_terms_ride_f(x[r], ramp[r], c, rs, rows[0].pf.data(), nb, ns, log_a[r], n0, sl[r]);
     CHECK(t[r].nll == Approx(one.nll).epsilon(1e-5));
     CHECK(std::fabs(t[r].g - one.g) < 2e-6 * static_cast<double>(nb) * (1 + std::fabs(one.g)));
     CHECK(std::fabs(t[r].h - one.h) < 2e-6 * static_cast<double>(nb) * (1 + std::fabs(one.h)));
