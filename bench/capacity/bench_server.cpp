@@ -1,5 +1,7 @@
 #include "bench/capacity/bench_server.hpp"
 
+#include <cstdio>
+
 #include <fcntl.h>
 #include <netinet/in.h>
 #include <signal.h>
@@ -138,6 +140,25 @@ double proc_field(pid_t pid, bool cpu) {
 
 double BenchServer::cpu_seconds() const { return proc_field(pid_, true); }
 double BenchServer::rss_mib() const { return proc_field(pid_, false); }
+
+int parse_flags(int argc, char** argv, const char* usage, const std::function<bool(const std::string& name, const char* value)>& set) {
+  for (int i = 1; i < argc; i += 2) {
+    const std::string name = argv[i];
+    if (name == "--help" || name == "-h") {
+      std::printf("%s\n", usage);
+      return 0;
+    }
+    if (i + 1 == argc) {
+      std::fprintf(stderr, "%s: %s needs a value\n%s\n", argv[0], argv[i], usage);
+      return 2;
+    }
+    if (!set(name, argv[i + 1])) {
+      std::fprintf(stderr, "%s: unknown flag %s\n%s\n", argv[0], argv[i], usage);
+      return 2;
+    }
+  }
+  return -1;
+}
 
 std::vector<PsdSummary> simulated_summaries(std::size_t n, std::uint64_t seed) {
   const CarClass car = builtin_car_class("metro-zhou2009");

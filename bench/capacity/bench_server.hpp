@@ -6,6 +6,7 @@
 #include <sys/types.h>
 
 #include <filesystem>
+#include <functional>
 #include <memory>
 #include <string>
 #include <vector>
@@ -46,5 +47,10 @@ std::vector<PsdSummary> simulated_summaries(std::size_t n, std::uint64_t seed);
 // A free loopback TCP port.
 int free_port();
 double percentile(std::vector<double> v, double p);
+
+// The benches' command lines: flags of the form `--name value`, each handed to set(name, value),
+// which returns false for a name it does not know. Returns -1 to go on, or the exit code after
+// printing the usage: 0 for --help (to stdout), 2 for an unknown flag or one without its value.
+int parse_flags(int argc, char** argv, const char* usage, const std::function<bool(const std::string& name, const char* value)>& set);
 
 }  // namespace paxsense::bench

@@ -108,24 +108,15 @@ int main(int argc, char** argv) {
   const char* kUsage = "usage: fanout_bench [--server BIN] [--clients N] [--trains T] [--uploads U]";
   std::string bin = "build/server/paxsense-server";
   int clients = 5000, trains = 50, uploads = 20;
-  for (int i = 1; i < argc; i += 2) {
-    if (!std::strcmp(argv[i], "--help") || !std::strcmp(argv[i], "-h")) {
-      std::printf("%s\n", kUsage);
-      return 0;
-    }
-    if (i + 1 == argc) {
-      std::fprintf(stderr, "%s: %s needs a value\n%s\n", argv[0], argv[i], kUsage);
-      return 2;
-    }
-    if (!std::strcmp(argv[i], "--server")) bin = argv[i + 1];
-    else if (!std::strcmp(argv[i], "--clients")) clients = std::atoi(argv[i + 1]);
-    else if (!std::strcmp(argv[i], "--trains")) trains = std::atoi(argv[i + 1]);
-    else if (!std::strcmp(argv[i], "--uploads")) uploads = std::atoi(argv[i + 1]);
-    else {
-      std::fprintf(stderr, "%s\n", kUsage);
-      return 2;
-    }
-  }
+  if (const int rc = bench::parse_flags(argc, argv, kUsage, [&](const std::string& n, const char* v) {
+    if (n == "--server") bin = v;
+    else if (n == "--clients") clients = std::atoi(v);
+    else if (n == "--trains") trains = std::atoi(v);
+    else if (n == "--uploads") uploads = std::atoi(v);
+    else return false;
+    return true;
+  }); rc >= 0)
+    return rc;
   const auto pool = bench::simulated_summaries(10, 11);
   bench::BenchServer srv(bin, {});
   std::vector<std::pair<std::string, std::string>> devs;  // one car per train gets uploads

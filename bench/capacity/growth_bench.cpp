@@ -31,25 +31,16 @@ int main(int argc, char** argv) {
   const char* kUsage = "usage: growth_bench [--cars C] [--days D] [--rides-per-day R] [--batch B] [--dir DIR]";
   int cars = 1000, days = 30, rides = 100, batch = 10;
   std::string base = std::filesystem::temp_directory_path().string();
-  for (int i = 1; i < argc; i += 2) {
-    if (!std::strcmp(argv[i], "--help") || !std::strcmp(argv[i], "-h")) {
-      std::printf("%s\n", kUsage);
-      return 0;
-    }
-    if (i + 1 == argc) {
-      std::fprintf(stderr, "%s: %s needs a value\n%s\n", argv[0], argv[i], kUsage);
-      return 2;
-    }
-    if (!std::strcmp(argv[i], "--cars")) cars = std::atoi(argv[i + 1]);
-    else if (!std::strcmp(argv[i], "--days")) days = std::atoi(argv[i + 1]);
-    else if (!std::strcmp(argv[i], "--rides-per-day")) rides = std::atoi(argv[i + 1]);
-    else if (!std::strcmp(argv[i], "--batch")) batch = std::atoi(argv[i + 1]);
-    else if (!std::strcmp(argv[i], "--dir")) base = argv[i + 1];
-    else {
-      std::fprintf(stderr, "%s\n", kUsage);
-      return 2;
-    }
-  }
+  if (const int rc = bench::parse_flags(argc, argv, kUsage, [&](const std::string& n, const char* v) {
+    if (n == "--cars") cars = std::atoi(v);
+    else if (n == "--days") days = std::atoi(v);
+    else if (n == "--rides-per-day") rides = std::atoi(v);
+    else if (n == "--batch") batch = std::atoi(v);
+    else if (n == "--dir") base = v;
+    else return false;
+    return true;
+  }); rc >= 0)
+    return rc;
   if (cars < 1 || days < 1 || rides < 1 || batch < 1 || batch > 500) {
     std::fprintf(stderr, "growth_bench: counts must be positive, batch 1-500\n");
     return 2;

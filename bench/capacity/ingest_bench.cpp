@@ -90,24 +90,15 @@ int main(int argc, char** argv) {
   std::string bin = "build/server/paxsense-server";
   int clients = 8, batch = 10;
   double seconds = 10;
-  for (int i = 1; i < argc; i += 2) {
-    if (!std::strcmp(argv[i], "--help") || !std::strcmp(argv[i], "-h")) {
-      std::printf("%s\n", kUsage);
-      return 0;
-    }
-    if (i + 1 == argc) {
-      std::fprintf(stderr, "%s: %s needs a value\n%s\n", argv[0], argv[i], kUsage);
-      return 2;
-    }
-    if (!std::strcmp(argv[i], "--server")) bin = argv[i + 1];
-    else if (!std::strcmp(argv[i], "--clients")) clients = std::atoi(argv[i + 1]);
-    else if (!std::strcmp(argv[i], "--batch")) batch = std::atoi(argv[i + 1]);
-    else if (!std::strcmp(argv[i], "--seconds")) seconds = std::atof(argv[i + 1]);
-    else {
-      std::fprintf(stderr, "%s\n", kUsage);
-      return 2;
-    }
-  }
+  if (const int rc = bench::parse_flags(argc, argv, kUsage, [&](const std::string& n, const char* v) {
+    if (n == "--server") bin = v;
+    else if (n == "--clients") clients = std::atoi(v);
+    else if (n == "--batch") batch = std::atoi(v);
+    else if (n == "--seconds") seconds = std::atof(v);
+    else return false;
+    return true;
+  }); rc >= 0)
+    return rc;
   const auto pool = bench::simulated_summaries(40, 7);
   std::printf("ingest: %d clients, batches of %d real summaries (%zu distinct, %zu B each on the wire), %.0f s per run, %u cores\n", clients,
               batch, pool.size(), encode_summary(pool[0]).size(), seconds, std::thread::hardware_concurrency());
