@@ -1,6 +1,7 @@
 // Ingest capacity: N concurrent simulated agents, each its own HTTPS keep-alive connection and
 // device token, posting batches of real summaries to paxsense-server as shipped (SQLite WAL with
-// synchronous=FULL, estimation on ingest). Then the same clients against a bare Beast HTTPS
+// synchronous=FULL, estimation on ingest), after one untimed batch that builds the estimator's
+// tables. Then the same clients against a bare Beast HTTPS
 // endpoint (the project's HttpServer answering 200 with no work), and the ratio.
 //   ingest_bench [--server build/server/paxsense-server] [--clients 8] [--batch 10] [--seconds 10]
 #include <atomic>
@@ -8,6 +9,7 @@
 #include <cstdio>
 #include <cstring>
 #include <mutex>
+#include <stdexcept>
 #include <thread>
 
 #include "bench/capacity/bench_server.hpp"
@@ -28,7 +30,7 @@ struct Result {
 // Each client posts batches of `batch` summaries (its own device, increasing seq) until the
 // deadline; bounded by time and by max_uploads per client.
 Result run_clients(const net::HttpClientOptions& o, const std::vector<std::pair<std::string, std::string>>& devices,
-                   const std::vector<std::string>& car_ids, const std::vector<PsdSummary>& pool, int batch, double seconds) {
+                   const std::vector<std::string>& car_ids, const std::vector<PsdSummary>& pool, int batch, double seconds, int max_uploads = 1000000) {
   Result res;
   std::mutex mu;
   const auto t0 = Clock::now();
@@ -40,7 +42,7 @@ Result run_clients(const net::HttpClientOptions& o, const std::vector<std::pair<
       std::uint64_t seq = 1;
       std::vector<double> lat;
       std::int64_t up = 0, sums = 0, err = 0;
-      for (int n = 0; n < 1000000 && Clock::now() < deadline; ++n) {
+      for (int n = 0; n < max_uploads && Clock::now() < deadline; ++n) {
         std::string body;
         for (int b = 0; b < batch; ++b) {
           PsdSummary s = pool[(seq + c) % pool.size()];
@@ -113,6 +115,11 @@ int main(int argc, char** argv) {
       cars.push_back("car-" + std::to_string(c));
       devs.push_back(srv.provision(cars.back()));
     }
+    // Warm-up, not timed: one batch from a car of its own, so that the estimator's tables for the
+    // car class (about 1.2 s to build, once per server) are built before the clock starts.
+    const auto warm = srv.provision("car-warmup");
+    const Result w = run_clients(srv.client_options(), {warm}, {"car-warmup"}, pool, 40, 60, 1);
+    if (w.uploads != 1) throw std::runtime_error("the warm-up upload failed");
     const double cpu0 = srv.cpu_seconds();
     shipped = run_clients(srv.client_options(), devs, cars, pool, batch, seconds);
     shipped_cpu = srv.cpu_seconds() - cpu0;
