@@ -471,8 +471,10 @@ class TableFit {
     if (coarse) i *= SpeedTable::kCoarse;
     RideSlot& slot = ride_slots_[i % kRideSlots];
     if (slot.i == i) return slot.at;
-    const RideProfile prof = ride_profile(t_.speed(i), ride_s_, ramp_accel_);
-    const auto ic = static_cast<std::size_t>(std::lround(t_.speed_index(prof.peak_mps)));
+    const double v = t_.speed(i);
+    const RideProfile prof = ride_profile(v, ride_s_, ramp_accel_);
+    // A ride that reaches its cruise speed peaks at grid speed i itself.
+    const auto ic = prof.peak_mps == v ? i : static_cast<std::size_t>(std::lround(t_.speed_index(prof.peak_mps)));
     const std::size_t cc = std::min(t_.coarse_speeds() - 1, (ic + SpeedTable::kCoarse / 2) / SpeedTable::kCoarse);
     slot = {i, {ic, cc, prof.cruise_share, prof.ramp_share}};
     return slot.at;
