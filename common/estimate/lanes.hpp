@@ -79,8 +79,8 @@ struct Lanes {
   // writing E = a m + n0 as D/x, D = a c + (a r·ramp + n0) x: q = 1/E = x/D, u = a m q =
   // a (c + r·ramp·x)/D, w = p x/D; and the running product over D (kept ≥ kTiny) instead of
   // E/a (Σ ln E = Σ ln D + Σ ln m_c, the cruise row's Σ ln m_c known). Padding lanes add u = 1,
-  // w = 0 and a factor 1, as in add_bins; Padded false: a block without padding (only the last
-  // block of a row has any), which then needs no selects.
+  // w = 0 and a factor 1, as in add_bins; Padded false: a block of bins only, which then needs
+  // no selects.
   template <bool Padded>
   [[gnu::always_inline]] void add_ride_bins(const float* x, const float* ramp, const T* p, T c_s, T r_s, T a_s, T n0_s) {
     const V n0 = V{} + n0_s, ac = V{} + a_s * c_s, ar = V{} + a_s * r_s;
@@ -99,9 +99,9 @@ struct Lanes {
       add(u, w, d);
     }
   }
-  // The block at c0 of a row of ns entries through add_ride_bins, padded if it is the last.
-  [[gnu::always_inline]] void add_ride_block(const float* x, const float* ramp, const T* p, std::size_t c0, std::size_t ns, T c_s, T r_s, T a_s, T n0_s) {
-    if (c0 + kWidth < ns)
+  // The block at c0 of a row of nb bins through add_ride_bins, with selects if it holds padding.
+  [[gnu::always_inline]] void add_ride_block(const float* x, const float* ramp, const T* p, std::size_t c0, std::size_t nb, T c_s, T r_s, T a_s, T n0_s) {
+    if (c0 + kWidth <= nb)
       add_ride_bins<false>(x + c0, ramp + c0, p + c0, c_s, r_s, a_s, n0_s);
     else
       add_ride_bins<true>(x + c0, ramp + c0, p + c0, c_s, r_s, a_s, n0_s);
@@ -173,9 +173,10 @@ template <class T>
 
 // The same over a whole ride's rows (Lanes::add_ride_bins); prod · 2^exp2 is then Π D.
 template <class T>
-[[gnu::always_inline]] inline LevelSums<T> level_sums_ride(const float* x, const float* ramp, const T* p, std::size_t ns, T c, T r, T a, T n0) {
+[[gnu::always_inline]] inline LevelSums<T> level_sums_ride(const float* x, const float* ramp, const T* p, std::size_t nb, std::size_t ns, T c, T r, T a,
+                                                           T n0) {
   return two_groups<T>(ns, [&](Lanes<T>& l, std::size_t c0)
-                               __attribute__((always_inline)) { l.add_ride_block(x, ramp, p, c0, ns, c, r, a, n0); });
+                               __attribute__((always_inline)) { l.add_ride_block(x, ramp, p, c0, nb, c, r, a, n0); });
 }
 
 // R rows x[r] against the same p (read once for all), row r at its own level a[r].
@@ -186,10 +187,10 @@ template <class T, int R>
 
 // The same for R whole-ride rows (x[r], ramp[r]) of one ride profile (shares c, rr).
 template <class T, int R>
-[[gnu::always_inline]] inline void level_sums_ride_rows(const float* const* x, const float* const* ramp, const T* p, std::size_t ns, T c, T rr, const T* a,
-                                                        T n0, LevelSums<T>* out) {
+[[gnu::always_inline]] inline void level_sums_ride_rows(const float* const* x, const float* const* ramp, const T* p, std::size_t nb, std::size_t ns, T c,
+                                                        T rr, const T* a, T n0, LevelSums<T>* out) {
   rows_together<T, R>(ns, out, [&](Lanes<T>& l, int r, std::size_t c0) __attribute__((always_inline)) {
-    l.add_ride_block(x[r], ramp[r], p, c0, ns, c, rr, a[r], n0);
+    l.add_ride_block(x[r], ramp[r], p, c0, nb, c, rr, a[r], n0);
   });
 }
 

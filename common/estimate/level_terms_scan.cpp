@@ -85,7 +85,7 @@ __attribute__((target_clones("arch=x86-64-v3", "default")))
 #endif
 LevelTerms level_terms_ride_f(const float* x, const float* ramp, double cruise_share, double ramp_share, const float* p, std::size_t nb, std::size_t ns,
                               double log_a, double n0, double sum_ln_m) {
-  const auto s = level_sums_ride<float>(x, ramp, p, ns, static_cast<float>(cruise_share), static_cast<float>(ramp_share),
+  const auto s = level_sums_ride<float>(x, ramp, p, nb, ns, static_cast<float>(cruise_share), static_cast<float>(ramp_share),
                                         static_cast<float>(exp_level(log_a)), static_cast<float>(n0));
   return ride_terms(s, nb, ns, sum_ln_m);
 }
@@ -98,7 +98,7 @@ void level_terms_ride_f3(const float* const* x, const float* const* ramp, double
   float a[3];
   levels3(log_a, a);
   LevelSums<float> s[3];
-  level_sums_ride_rows<float, 3>(x, ramp, p, ns, static_cast<float>(cruise_share), static_cast<float>(ramp_share), a, static_cast<float>(n0), s);
+  level_sums_ride_rows<float, 3>(x, ramp, p, nb, ns, static_cast<float>(cruise_share), static_cast<float>(ramp_share), a, static_cast<float>(n0), s);
   for (int r = 0; r < 3; ++r) out[r] = ride_terms(s[r], nb, ns, sum_ln_m[r]);
 }
 

@@ -147,7 +147,8 @@ TEST_CASE("a whole ride's model row mixes the cruise and the ramps", "[estimate]
 }
 
 TEST_CASE("the whole-ride float kernel equals its row made first", "[estimate]") {
-  for (const auto& [nb, ns] : {std::pair<std::size_t, std::size_t>{102, 104}, {51, 56}, {5, 8}}) {
+  // The last two: no padding at all, and padding over more than one block of eight.
+  for (const auto& [nb, ns] : {std::pair<std::size_t, std::size_t>{102, 104}, {51, 56}, {5, 8}, {16, 16}, {5, 24}}) {
     for (const double n0 : {1e-9, 1e-6, 1e-3}) {
       const Row r = make_row(nb, ns, 2.0, n0, 21 + nb);
       std::vector<float> ramp(ns, 0.0f), row(ns, 0.0f);
