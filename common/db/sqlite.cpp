@@ -39,6 +39,10 @@ Database::Database(const std::string& path, const OpenOptions& opt) : path_(path
   sqlite3_extended_result_codes(db_, 1);
   sqlite3_busy_timeout(db_, opt.busy_timeout_ms);
   exec("PRAGMA foreign_keys=ON");
+  // Statement journals and temporary tables in memory: a savepoint's sub-journal (the store's
+  // group commit opens one per upload) otherwise spills to a temporary file past 64 KiB, one file
+  // created, written and deleted per transaction.
+  exec("PRAGMA temp_store=MEMORY");
   if (opt.wal && path != ":memory:" && !opt.read_only) exec("PRAGMA journal_mode=WAL");
   if (!opt.read_only) exec(std::string("PRAGMA synchronous=") + opt.synchronous);
 }

@@ -322,6 +322,7 @@ std::vector<IngestResult> Store::insert_summaries(const std::string& device_id, 
   ingest_group_->run([&] {
     out.clear();
     out.reserve(batch.size());
+    LatestIds latest;
     db::Statement ins(*writer_,
                       "INSERT INTO summaries(device_id, seq, car_id, ride_seq, final, ride_start_ms, ride_end_ms, received_ms, "
                       "n_avg, rms_mps2, wire) VALUES (?,?,?,?,?,?,?,?,?,?,?) ON CONFLICT(device_id, seq) DO NOTHING");
@@ -331,9 +332,12 @@ std::vector<IngestResult> Store::insert_summaries(const std::string& device_id, 
       ins.bind(5, s.final ? 1 : 0).bind(6, s.ride_start_ms).bind(7, s.ride_end_ms).bind(8, now);
       ins.bind(9, static_cast<std::int64_t>(s.n_avg)).bind(10, s.rms_mps2).bind_blob(11, wire[i].data(), wire[i].size());
       ins.run();
-      out.push_back(writer_->changes() == 1 ? IngestResult::kStored : IngestResult::kDuplicate);
+      const bool stored = writer_->changes() == 1;
+      out.push_back(stored ? IngestResult::kStored : IngestResult::kDuplicate);
+      if (stored) latest.note(s.car_id, writer_->last_insert_rowid());
       ins.reset();
     }
+    latest.write(*this, "summary_id");
     if (health) touch_device_locked(device_id, now, *health);
     if (estimates) {
       std::set<std::uint64_t> stored;
@@ -348,7 +352,10 @@ std::vector<IngestResult> Store::insert_summaries(const std::string& device_id, 
 std::optional<StoredSummary> Store::latest_summary(const std::string& car_id) {
   auto lease = read();
   // The latest received: a device uploads its rides in order (its spool drains oldest first).
-  db::Statement s(*lease, "SELECT wire, received_ms FROM summaries WHERE car_id = ? ORDER BY id DESC LIMIT 1");
+  // car_latest names it; the car_id test keeps a row id that retention freed and a later summary
+  // of another car reused from being taken for this car's.
+  db::Statement s(*lease, "SELECT s.wire, s.received_ms FROM car_latest l JOIN summaries s ON s.id = l.summary_id AND s.car_id = l.car_id "
+                          "WHERE l.car_id = ?");
   s.bind(1, car_id);
   return summary_from(s);
 }
@@ -374,6 +381,7 @@ void Store::insert_estimates_locked(const std::vector<EstimateRow>& rows, const 
                   "INSERT INTO estimates(car_id, device_id, seq, ride_seq, final, ride_start_ms, ride_end_ms, computed_ms, passengers,"
                   " passengers_low, passengers_high, load_percent, occupancy_status, speed_kmh, n_avg)"
                   " VALUES (?,?,?,?,?,?,?,?,?,?,?,?,?,?,?) ON CONFLICT(device_id, seq) DO NOTHING");
+  LatestIds latest;
   for (const EstimateRow& e : rows) {
     if (only_seqs && !only_seqs->count(e.seq)) continue;
     s.reset();
@@ -381,6 +389,28 @@ void Store::insert_estimates_locked(const std::vector<EstimateRow>& rows, const 
     s.bind(5, e.final ? 1 : 0).bind(6, e.ride_start_ms).bind(7, e.ride_end_ms).bind(8, e.computed_ms).bind(9, e.passengers);
     s.bind(10, e.passengers_low).bind(11, e.passengers_high).bind(12, e.load_percent).bind(13, e.occupancy_status);
     s.bind(14, e.speed_kmh).bind(15, static_cast<std::int64_t>(e.n_avg)).run();
+    if (writer_->changes() == 1) latest.note(e.car_id, writer_->last_insert_rowid());
+  }
+  latest.write(*this, "estimate_id");
+}
+
+void Store::LatestIds::note(const std::string& car_id, std::int64_t id) {
+  // Rows are inserted in id order, so the last one inserted for a car is its latest.
+  for (auto& [c, i] : ids)
+    if (c == car_id) {
+      i = id;
+      return;
+    }
+  ids.emplace_back(car_id, id);
+}
+
+void Store::LatestIds::write(Store& st, const char* column) const {
+  if (ids.empty()) return;
+  db::Statement s(*st.writer_, std::string("INSERT INTO car_latest(car_id, ") + column + ") VALUES (?, ?) ON CONFLICT(car_id) DO UPDATE SET " +
+                                   column + " = excluded." + column);
+  for (const auto& [c, i] : ids) {
+    s.reset();
+    s.bind(1, c).bind(2, i).run();
   }
 }
 
@@ -411,7 +441,7 @@ EstimateRow estimate_from(db::Statement& s) {
 
 std::optional<EstimateRow> Store::latest_estimate(const std::string& car_id) {
   auto lease = read();
-  db::Statement s(*lease, std::string(kEstimateSelect) + " WHERE car_id = ? ORDER BY id DESC LIMIT 1");
+  db::Statement s(*lease, std::string(kEstimateSelect) + " WHERE id = (SELECT estimate_id FROM car_latest WHERE car_id = ?)");
   s.bind(1, car_id);
   if (!s.step()) return std::nullopt;
   return estimate_from(s);

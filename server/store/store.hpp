@@ -15,6 +15,7 @@
 #include <stdexcept>
 #include <set>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "common/db/sqlite.hpp"
@@ -182,6 +183,13 @@ class Store {
  private:
   void touch_device_locked(const std::string& device_id, std::int64_t now_ms, const DeviceHealth& h);  // write_mu_ held
   void insert_estimates_locked(const std::vector<EstimateRow>& rows, const std::set<std::uint64_t>* only_seqs);  // write_mu_ held
+  // The last row id inserted per car in one write, then stored as car_latest.<column>
+  // (summary_id or estimate_id) with write_mu_ held.
+  struct LatestIds {
+    std::vector<std::pair<std::string, std::int64_t>> ids;
+    void note(const std::string& car_id, std::int64_t id);
+    void write(Store& st, const char* column) const;
+  };
   class ReadLease;
   ReadLease read();
   std::string path_;

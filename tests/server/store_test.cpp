@@ -106,3 +106,86 @@ TEST_CASE("store: data survives reopening; a newer schema is refused", "[store]"
   CHECK_THROWS_WITH(Store(path), Catch::Contains("newer than this server"));
   std::filesystem::remove_all(dir);
 }
+
+TEST_CASE("store: a car's latest summary and estimate, with cars interleaved", "[store]") {
+  Store st(":memory:");
+  st.create_car("c1", "Car 1", "metro-zhou2009");
+  st.create_car("c2", "Car 2", "metro-zhou2009");
+  auto d1 = st.create_device("c1").first, d2 = st.create_device("c2").first;
+  CHECK_FALSE(st.latest_summary("c1"));
+  CHECK_FALSE(st.latest_estimate("c1"));
+  auto put = [&](const DeviceRow& d, std::uint64_t seq, std::int64_t now) {
+    std::vector<PsdSummary> b{summary(d.device_id, d.car_id, seq)};
+    EstimateRow e;
+    e.car_id = d.car_id;
+    e.device_id = d.device_id;
+    e.seq = seq;
+    e.passengers = static_cast<double>(seq);
+    e.occupancy_status = "EMPTY";
+    std::vector<EstimateRow> est{e};
+    return st.insert_summaries(d.device_id, b, {encode_summary(b[0])}, now, nullptr, &est);
+  };
+  put(d1, 1, 1000);
+  put(d2, 7, 1000);
+  put(d1, 2, 1000);
+  put(d2, 8, 1000);
+  CHECK(st.latest_summary("c1")->summary.seq == 2);
+  CHECK(st.latest_summary("c2")->summary.seq == 8);
+  CHECK(st.latest_estimate("c1")->passengers == 2);
+  CHECK(st.latest_estimate("c2")->passengers == 8);
+  // A duplicate upload changes nothing.
+  CHECK(put(d1, 1, 2000) == std::vector<IngestResult>{IngestResult::kDuplicate});
+  CHECK(st.latest_summary("c1")->summary.seq == 2);
+  CHECK(st.latest_estimate("c1")->passengers == 2);
+  // Retention empties the table; the next summary (car c2) takes row ids the old ones had: car c1
+  // has no latest summary, and its latest estimate (estimates are kept) is still its own.
+  CHECK(st.delete_summaries_received_before(1500) == 4);
+  // (Row ids 1, 2, 3: car c1's latest summary had id 3.)
+  for (std::uint64_t seq : {9, 10, 11}) put(d2, seq, 3000);
+  CHECK_FALSE(st.latest_summary("c1"));
+  CHECK(st.latest_summary("c2")->summary.seq == 11);
+  CHECK(st.latest_estimate("c1")->passengers == 2);
+  CHECK(st.latest_estimate("c2")->passengers == 11);
+}
+
+TEST_CASE("store: migration 8 fills car_latest from a version 7 database", "[store]") {
+  const auto dir = std::filesystem::temp_directory_path() / ("paxsense-store-v7-" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  const std::string path = (dir / "fleet.db").string();
+  std::string dev1, dev2;
+  {
+    Store st(path);
+    st.create_car("c1", "Car 1", "metro-zhou2009");
+    st.create_car("c2", "Car 2", "metro-zhou2009");
+    st.create_car("c3", "Car 3", "metro-zhou2009");
+    dev1 = st.create_device("c1").first.device_id;
+    dev2 = st.create_device("c2").first.device_id;
+    for (std::uint64_t seq : {1, 2, 3}) {
+      std::vector<PsdSummary> b{summary(dev1, "c1", seq)};
+      st.insert_summaries(dev1, b, {encode_summary(b[0])}, 1000);
+    }
+    std::vector<PsdSummary> b{summary(dev2, "c2", 5)};
+    st.insert_summaries(dev2, b, {encode_summary(b[0])}, 1000);
+    EstimateRow e;
+    e.car_id = "c1";
+    e.device_id = dev1;
+    e.seq = 2;
+    e.passengers = 42;
+    e.occupancy_status = "EMPTY";
+    st.insert_estimate(e);
+  }
+  {
+    // Back to version 7 as that schema left it: no car_latest, the (car_id, id) indexes.
+    db::Database d(path);
+    d.exec("DROP TABLE car_latest; CREATE INDEX summaries_car_latest ON summaries(car_id, id);"
+           "CREATE INDEX estimates_car_latest ON estimates(car_id, id); PRAGMA user_version=7");
+  }
+  Store st(path);
+  CHECK(st.schema_version() == latest_schema_version());
+  CHECK(st.latest_summary("c1")->summary.seq == 3);
+  CHECK(st.latest_summary("c2")->summary.seq == 5);
+  CHECK_FALSE(st.latest_summary("c3"));
+  CHECK(st.latest_estimate("c1")->passengers == 42);
+  CHECK_FALSE(st.latest_estimate("c2"));
+  std::filesystem::remove_all(dir);
+}
