@@ -2,7 +2,8 @@
 // car per day, written through the server's Store (the same SQL and transactions as ingest:
 // one transaction per upload batch, WAL, synchronous=FULL) into a file database. Per simulated
 // day: ingest rate, rows, file size, bytes per summary on disk, and the latency of reading one
-// car's day of estimate history (GET /api/v1/cars/{id}/estimates) and its latest summary.
+// car's day of estimate history (GET /api/v1/cars/{id}/estimates) and its latest summary, and of
+// one summary and its estimate by seq (GET /api/v1/cars/{id}/summaries/{seq}, /fit?seq=).
 // The estimator is not run (its cost is measured by ingest_bench); estimates are stored as
 // ingest would store them, one row per summary.
 //   growth_bench [--cars 1000] [--days 30] [--rides-per-day 100] [--batch 10] [--dir /tmp]
@@ -62,8 +63,8 @@ int main(int argc, char** argv) {
     std::mt19937_64 rng(1);
     const std::int64_t t0 = 1796000000000;  // day 0, 00:00 UTC
     std::vector<std::uint64_t> seq(static_cast<std::size_t>(cars), 1);
-    std::printf("%4s %12s %14s %10s %12s %12s %14s %14s\n", "day", "summaries", "ingest/s", "file MiB", "WAL MiB", "B/summary",
-                "day query p50", "p99 (ms)");
+    std::printf("%4s %12s %14s %10s %12s %12s %14s %14s %10s %10s\n", "day", "summaries", "ingest/s", "file MiB", "WAL MiB", "B/summary",
+                "day query p50", "p99 (ms)", "seq p50", "p99 (ms)");
     for (int d = 0; d < days; ++d) {
       const auto a = Clock::now();
       for (int c = 0; c < cars; ++c) {
@@ -117,11 +118,23 @@ int main(int argc, char** argv) {
         q.push_back(std::chrono::duration<double, std::milli>(Clock::now() - b).count());
         if (static_cast<int>(rows.size()) != rides) std::printf("  (car %s day %d: %zu rows, expected %d)\n", car.c_str(), d, rows.size(), rides);
       }
+      // One summary and its estimate by (car, seq), any day so far (the /summaries/{seq} and
+      // /fit?seq= lookups), for 200 random cars.
+      std::vector<double> qs;
+      for (int k = 0; k < 200; ++k) {
+        const auto ci = static_cast<std::size_t>(rng() % static_cast<std::uint64_t>(cars));
+        const std::uint64_t sq = 1 + rng() % (seq[ci] - 1);
+        const auto b = Clock::now();
+        const bool found = store.summary("car-" + std::to_string(ci), sq) && store.estimate("car-" + std::to_string(ci), sq);
+        qs.push_back(std::chrono::duration<double, std::milli>(Clock::now() - b).count());
+        if (!found) std::printf("  (car-%zu seq %ju not found)\n", ci, static_cast<std::uintmax_t>(sq));
+      }
       const double n = static_cast<double>(cars) * rides;
       const double total = static_cast<double>(store.summary_count());
       const double mib = file_mib(db), wal = file_mib(dir / "fleet.db-wal");
-      std::printf("%4d %12.0f %14.0f %10.1f %12.1f %12.0f %14.3f %14.3f\n", d + 1, total, n / secs, mib, wal, (mib + wal) * 1048576.0 / total,
-                  bench::percentile(q, 50), bench::percentile(q, 99));
+      std::printf("%4d %12.0f %14.0f %10.1f %12.1f %12.0f %14.3f %14.3f %10.3f %10.3f\n", d + 1, total, n / secs, mib, wal,
+                  (mib + wal) * 1048576.0 / total, bench::percentile(q, 50), bench::percentile(q, 99), bench::percentile(qs, 50),
+                  bench::percentile(qs, 99));
       std::fflush(stdout);
     }
   }

@@ -24,8 +24,7 @@ void add_fit_routes(Router& r, ApiContext& ctx) {
       const std::string& s = it->second;
       if (s.empty() || s.size() > 19 || s.find_first_not_of("0123456789") != std::string::npos)
         return error_response(400, "bad_parameter", "'seq' must be a non-negative integer");
-      for (const auto& x : ctx.store.estimates(id, 0, 4102444800000LL, 10000))
-        if (x.seq == std::stoull(s)) e = x;
+      e = ctx.store.estimate(id, std::stoull(s));
     } else {
       e = ctx.store.latest_estimate(id);
     }

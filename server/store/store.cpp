@@ -362,7 +362,11 @@ std::optional<StoredSummary> Store::latest_summary(const std::string& car_id) {
 
 std::optional<StoredSummary> Store::summary(const std::string& car_id, std::uint64_t seq) {
   auto lease = read();
-  db::Statement s(*lease, "SELECT wire, received_ms FROM summaries WHERE car_id = ? AND seq = ? ORDER BY id DESC LIMIT 1");
+  // Through the car's devices (a replaced device's seqs start again), newest first. "+s.car_id":
+  // the check without the (car_id, ride_end_ms) index, which would read all of the car's rows.
+  db::Statement s(*lease,
+                  "SELECT s.wire, s.received_ms FROM devices d JOIN summaries s ON s.device_id = d.device_id AND s.seq = ?2 "
+                  "WHERE d.car_id = ?1 AND +s.car_id = ?1 ORDER BY s.id DESC LIMIT 1");
   s.bind(1, car_id).bind(2, static_cast<std::int64_t>(seq));
   return summary_from(s);
 }
@@ -443,6 +447,18 @@ std::optional<EstimateRow> Store::latest_estimate(const std::string& car_id) {
   auto lease = read();
   db::Statement s(*lease, std::string(kEstimateSelect) + " WHERE id = (SELECT estimate_id FROM car_latest WHERE car_id = ?)");
   s.bind(1, car_id);
+  if (!s.step()) return std::nullopt;
+  return estimate_from(s);
+}
+
+std::optional<EstimateRow> Store::estimate(const std::string& car_id, std::uint64_t seq) {
+  auto lease = read();
+  db::Statement s(*lease,
+                  "SELECT e.car_id, e.device_id, e.seq, e.ride_seq, e.final, e.ride_start_ms, e.ride_end_ms, e.computed_ms, e.passengers,"
+                  " e.passengers_low, e.passengers_high, e.load_percent, e.occupancy_status, e.speed_kmh, e.n_avg"
+                  " FROM devices d JOIN estimates e ON e.device_id = d.device_id AND e.seq = ?2"
+                  " WHERE d.car_id = ?1 AND +e.car_id = ?1 ORDER BY e.id DESC LIMIT 1");
+  s.bind(1, car_id).bind(2, static_cast<std::int64_t>(seq));
   if (!s.step()) return std::nullopt;
   return estimate_from(s);
 }

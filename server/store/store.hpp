@@ -164,6 +164,7 @@ class Store {
                                              const DeviceHealth* health = nullptr, const std::vector<EstimateRow>* estimates = nullptr);
   // The most recently received summary / computed estimate of a car.
   std::optional<StoredSummary> latest_summary(const std::string& car_id);
+  // The car's summary seq (the newest, if a replaced device used the same seq).
   std::optional<StoredSummary> summary(const std::string& car_id, std::uint64_t seq);
   std::int64_t summary_count();
 
@@ -172,6 +173,8 @@ class Store {
   // Many in one transaction (one fsync).
   void insert_estimates(const std::vector<EstimateRow>& rows);
   std::optional<EstimateRow> latest_estimate(const std::string& car_id);
+  // The estimate of the car's summary seq (the newest, if a replaced device used the same seq).
+  std::optional<EstimateRow> estimate(const std::string& car_id, std::uint64_t seq);
   // Newest first, ride_end in [since_ms, until_ms], at most limit.
   std::vector<EstimateRow> estimates(const std::string& car_id, std::int64_t since_ms, std::int64_t until_ms, int limit);
   int schema_version();

@@ -100,6 +100,17 @@ TEST_CASE("a simulated ride travels from the agent to the REST API and the web p
   // The PSD of one summary, for plotting.
   r = c->get("/api/v1/cars/car-101/summaries/" + std::to_string(s["seq"].get<int>()), auth);
   CHECK(r.status == 200);
+  // The fit behind the latest estimate, and behind the estimate of one seq.
+  r = c->get("/api/v1/cars/car-101/fit", auth);
+  REQUIRE(r.status == 200);
+  CHECK(json::parse(r.body)["seq"] == s["seq"]);
+  CHECK(json::parse(r.body)["model_psd"].size() == json::parse(r.body)["band_psd"].size());
+  const auto first = json::parse(c->get("/api/v1/cars/car-101/estimates?limit=100", auth).body)["estimates"].back();
+  r = c->get("/api/v1/cars/car-101/fit?seq=" + std::to_string(first["seq"].get<int>()), auth);
+  REQUIRE(r.status == 200);
+  CHECK(json::parse(r.body)["seq"] == first["seq"]);
+  CHECK(json::parse(r.body)["estimate"]["passengers"] == first["passengers"]);
+  CHECK(c->get("/api/v1/cars/car-101/fit?seq=999999", auth).status == 404);
 
   // The first page lists the cars.
   r = c->get("/");

@@ -148,7 +148,7 @@ TEST_CASE("store: a car's latest summary and estimate, with cars interleaved", "
   CHECK(st.latest_estimate("c2")->passengers == 11);
 }
 
-TEST_CASE("store: migration 8 fills car_latest from a version 7 database", "[store]") {
+TEST_CASE("store: migrations 8 and 9 from a version 7 database; car_latest filled", "[store]") {
   const auto dir = std::filesystem::temp_directory_path() / ("paxsense-store-v7-" + std::to_string(::getpid()));
   std::filesystem::create_directories(dir);
   const std::string path = (dir / "fleet.db").string();
@@ -175,9 +175,10 @@ TEST_CASE("store: migration 8 fills car_latest from a version 7 database", "[sto
     st.insert_estimate(e);
   }
   {
-    // Back to version 7 as that schema left it: no car_latest, the (car_id, id) indexes.
+    // Back to version 7 as that schema left it: no car_latest or devices_car, the (car_id, id)
+    // indexes.
     db::Database d(path);
-    d.exec("DROP TABLE car_latest; CREATE INDEX summaries_car_latest ON summaries(car_id, id);"
+    d.exec("DROP TABLE car_latest; DROP INDEX devices_car; CREATE INDEX summaries_car_latest ON summaries(car_id, id);"
            "CREATE INDEX estimates_car_latest ON estimates(car_id, id); PRAGMA user_version=7");
   }
   Store st(path);
@@ -187,5 +188,40 @@ TEST_CASE("store: migration 8 fills car_latest from a version 7 database", "[sto
   CHECK_FALSE(st.latest_summary("c3"));
   CHECK(st.latest_estimate("c1")->passengers == 42);
   CHECK_FALSE(st.latest_estimate("c2"));
+  CHECK(st.summary("c1", 2)->summary.seq == 2);
   std::filesystem::remove_all(dir);
+}
+
+TEST_CASE("store: one summary and estimate by car and seq, across a replaced device", "[store]") {
+  Store st(":memory:");
+  st.create_car("c1", "Car 1", "metro-zhou2009");
+  st.create_car("c2", "Car 2", "metro-zhou2009");
+  auto put = [&](const DeviceRow& d, std::uint64_t seq, double passengers) {
+    std::vector<PsdSummary> b{summary(d.device_id, d.car_id, seq)};
+    EstimateRow e;
+    e.car_id = d.car_id;
+    e.device_id = d.device_id;
+    e.seq = seq;
+    e.passengers = passengers;
+    e.occupancy_status = "EMPTY";
+    std::vector<EstimateRow> est{e};
+    st.insert_summaries(d.device_id, b, {encode_summary(b[0])}, 1000, nullptr, &est);
+  };
+  const DeviceRow old_dev = st.create_device("c1").first;
+  put(old_dev, 1, 10);
+  put(old_dev, 2, 20);
+  const DeviceRow other = st.create_device("c2").first;
+  put(other, 3, 30);
+  // The replacement device starts its seqs again: seq 1 is now its summary, the newest.
+  const DeviceRow new_dev = st.create_device("c1").first;
+  put(new_dev, 1, 11);
+  CHECK(st.summary("c1", 1)->summary.device_id == new_dev.device_id);
+  CHECK(st.estimate("c1", 1)->passengers == 11);
+  CHECK(st.summary("c1", 2)->summary.device_id == old_dev.device_id);
+  CHECK(st.estimate("c1", 2)->device_id == old_dev.device_id);
+  // Another car's seq is not this car's.
+  CHECK_FALSE(st.summary("c1", 3));
+  CHECK_FALSE(st.estimate("c1", 3));
+  CHECK(st.estimate("c2", 3)->passengers == 30);
+  CHECK_FALSE(st.estimate("nope", 1));
 }
