@@ -178,8 +178,10 @@ class Store {
   // Newest first, ride_end in [since_ms, until_ms], at most limit.
   std::vector<EstimateRow> estimates(const std::string& car_id, std::int64_t since_ms, std::int64_t until_ms, int limit);
   int schema_version();
-  // Retention: deletes summaries received before cutoff; returns how many.
+  // Retention: deletes summaries received before cutoff; returns how many. Reads only the rows it
+  // deletes, in transactions of at most kRetentionChunk rows.
   std::int64_t delete_summaries_received_before(std::int64_t cutoff_ms);
+  static constexpr std::size_t kRetentionChunk = 5000;
   // Online backup of the database file at db_path into out_path (SQLite backup API).
   static void backup(const std::string& db_path, const std::string& out_path);
 

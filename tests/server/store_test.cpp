@@ -225,3 +225,33 @@ TEST_CASE("store: one summary and estimate by car and seq, across a replaced dev
   CHECK(st.estimate("c2", 3)->passengers == 30);
   CHECK_FALSE(st.estimate("nope", 1));
 }
+
+TEST_CASE("store: retention deletes in chunks up to the first row received at the cutoff", "[store]") {
+  Store st(":memory:");
+  st.create_car("c1", "Car 1", "metro-zhou2009");
+  auto [dev, tok] = st.create_device("c1");
+  std::uint64_t seq = 1;
+  auto put = [&](int n, std::int64_t received) {
+    std::vector<PsdSummary> b;
+    std::vector<std::vector<std::uint8_t>> w;
+    for (int k = 0; k < n; ++k) {
+      b.push_back(summary(dev.device_id, "c1", seq++));
+      w.push_back(encode_summary(b.back()));
+    }
+    st.insert_summaries(dev.device_id, b, w, received);
+  };
+  // More than two chunks of old rows, then newer ones.
+  const int old_rows = static_cast<int>(2 * Store::kRetentionChunk + 123);
+  for (int done = 0; done < old_rows; done += 500) put(std::min(500, old_rows - done), 1000 + done);
+  put(10, 5000000);
+  CHECK(st.delete_summaries_received_before(1000 + 600) == 1000);  // the first two uploads of 500
+  CHECK(st.summary_count() == old_rows - 1000 + 10);
+  CHECK(st.delete_summaries_received_before(2000000) == old_rows - 1000);
+  CHECK(st.summary_count() == 10);
+  CHECK(st.delete_summaries_received_before(2000000) == 0);
+  CHECK(st.latest_summary("c1")->summary.seq == seq - 1);
+  // Everything older than the cutoff: the table empties.
+  CHECK(st.delete_summaries_received_before(9000000) == 10);
+  CHECK(st.summary_count() == 0);
+  CHECK(st.delete_summaries_received_before(9000000) == 0);
+}
