@@ -658,7 +658,10 @@ int Store::schema_version() {
 
 std::int64_t Store::summary_count() {
   auto lease = read();
-  db::Statement s(*lease, "SELECT COUNT(*) FROM summaries");
+  // Rows are only ever deleted from the oldest end (retention deletes ids below a bound), and a
+  // new row's id is the largest plus one, so the ids stored are one contiguous range: two index
+  // lookups instead of COUNT(*), which reads every row (/metrics and /readyz call this).
+  db::Statement s(*lease, "SELECT COALESCE((SELECT MAX(id) FROM summaries) - (SELECT MIN(id) FROM summaries) + 1, 0)");
   s.step();
   return s.int64(0);
 }

@@ -166,6 +166,7 @@ class Store {
   std::optional<StoredSummary> latest_summary(const std::string& car_id);
   // The car's summary seq (the newest, if a replaced device used the same seq).
   std::optional<StoredSummary> summary(const std::string& car_id, std::uint64_t seq);
+  // Summaries stored (reads two index entries, not the table).
   std::int64_t summary_count();
 
   // Estimates: one per summary (a repeat for the same device and seq is ignored).
