@@ -476,19 +476,21 @@ std::vector<EstimateRow> Store::estimates(const std::string& car_id, std::int64_
 std::int64_t Store::delete_summaries_received_before(std::int64_t cutoff_ms) {
   // Row ids follow the order of receipt (rows are inserted under the writer lock as they come),
   // so the rows to delete are the ids below the first one received at or after the cutoff: found
-  // by reading the table in id order from its oldest row (only what is deleted, plus one), then
-  // deleted by id range in chunks, the writer lock released between chunks so that ingest waits
-  // for one chunk at most, never for a scan of the whole table. A row received a millisecond
-  // out of order behind a newer one is deleted with the next pass that reaches it.
+  // on a reader connection (the writer goes on meanwhile) by reading the table in id order from
+  // its oldest row (only what is deleted, plus one), then deleted by id range in chunks, the
+  // writer lock released between chunks so that ingest waits for one chunk at most, never for a
+  // scan of the table. Only this deletes summaries, so the bound stays right while the writer
+  // adds rows. A row received a millisecond out of order behind a newer one is deleted with the
+  // next pass that reaches it.
   std::int64_t end = 0;
   {
-    std::lock_guard l(write_mu_);
-    db::Statement s(*writer_, "SELECT id FROM summaries WHERE received_ms >= ? ORDER BY id LIMIT 1");
+    auto lease = read();
+    db::Statement s(*lease, "SELECT id FROM summaries WHERE received_ms >= ? ORDER BY id LIMIT 1");
     s.bind(1, cutoff_ms);
     if (s.step()) {
       end = s.int64(0);
     } else {
-      db::Statement m(*writer_, "SELECT COALESCE(MAX(id), 0) + 1 FROM summaries");
+      db::Statement m(*lease, "SELECT COALESCE(MAX(id), 0) + 1 FROM summaries");
       m.step();
       end = m.int64(0);
     }
@@ -496,8 +498,10 @@ std::int64_t Store::delete_summaries_received_before(std::int64_t cutoff_ms) {
   std::int64_t deleted = 0;
   for (;;) {
     std::lock_guard l(write_mu_);
-    db::Statement s(*writer_, "DELETE FROM summaries WHERE id < ?1 AND id < (SELECT MIN(id) FROM summaries) + ?2");
-    s.bind(1, end).bind(2, static_cast<std::int64_t>(kRetentionChunk)).run();
+    // received_ms too: once the table has emptied, a new summary may take a low id again.
+    db::Statement s(*writer_,
+                    "DELETE FROM summaries WHERE id < ?1 AND id < (SELECT MIN(id) FROM summaries) + ?2 AND received_ms < ?3");
+    s.bind(1, end).bind(2, static_cast<std::int64_t>(kRetentionChunk)).bind(3, cutoff_ms).run();
     const int n = writer_->changes();
     deleted += n;
     if (n == 0) return deleted;
