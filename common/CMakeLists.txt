@@ -28,6 +28,7 @@ add_library(paxsense_common STATIC
   sim/line.cpp
   sim/line_simulator.cpp
   db/sqlite.cpp
+  db/wal_gather_vfs.cpp
   estimate/occupancy.cpp
   estimate/model_bank.cpp
   estimate/welch_model.cpp

@@ -1,5 +1,7 @@
 #include "common/db/sqlite.hpp"
 
+#include "common/db/wal_gather_vfs.hpp"
+
 #include <sqlite3.h>
 
 #include <mutex>
@@ -29,7 +31,13 @@ Database::Database(const std::string& path, const OpenOptions& opt) : path_(path
   int flags = opt.read_only ? SQLITE_OPEN_READONLY : SQLITE_OPEN_READWRITE;
   if (opt.create && !opt.read_only) flags |= SQLITE_OPEN_CREATE;
   flags |= SQLITE_OPEN_NOMUTEX;
-  const int rc = sqlite3_open_v2(path.c_str(), &db_, flags, nullptr);
+  const char* vfs = nullptr;
+  if (opt.gather_wal_writes) {
+    if (std::string(opt.synchronous) != "FULL")
+      throw std::invalid_argument("gathered WAL writes need synchronous=FULL (common/db/wal_gather_vfs.hpp)");
+    vfs = wal_gather_vfs();
+  }
+  const int rc = sqlite3_open_v2(path.c_str(), &db_, flags, vfs);
   if (rc != SQLITE_OK) {
     std::string msg = db_ ? sqlite3_errmsg(db_) : sqlite3_errstr(rc);
     sqlite3_close(db_);

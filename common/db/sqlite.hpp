@@ -38,6 +38,8 @@ struct OpenOptions {
   int busy_timeout_ms = 5000;
   bool wal = true;                 // journal_mode=WAL (ignored for :memory:)
   const char* synchronous = "NORMAL";  // NORMAL or FULL
+  // A commit's WAL frames written with one call (common/db/wal_gather_vfs.hpp); needs FULL.
+  bool gather_wal_writes = false;
 };
 
 class Database {

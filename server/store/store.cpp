@@ -54,6 +54,7 @@ Store::ReadLease Store::read() { return ReadLease(*this); }
 Store::Store(const std::string& path) : path_(path) {
   db::OpenOptions o;
   o.synchronous = "FULL";
+  o.gather_wal_writes = true;
   writer_ = std::make_unique<db::Database>(path, o);
   apply_migrations(*writer_);
   ingest_group_ = std::make_unique<CommitGroup>(*writer_, write_mu_);
