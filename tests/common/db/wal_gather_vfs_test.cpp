@@ -28,6 +28,10 @@ std::int64_t one(db::Database& d, const std::string& sql) {
   db::Statement s(d, sql);
   return s.step() ? s.int64(0) : -1;
 }
+bool integrity_ok(db::Database& d) {
+  db::Statement ic(d, "PRAGMA integrity_check");
+  return ic.step() && ic.text(0) == "ok";
+}
 db::OpenOptions gathered() {
   db::OpenOptions o;
   o.synchronous = "FULL";
@@ -62,9 +66,7 @@ TEST_CASE("gathered WAL writes: one call per commit, visible to other connection
   const auto after = db::wal_gather_stats();
   // Each frame is two writes (header, page): gathered, a commit is about one call.
   CHECK(after.writes - before.writes >= 10 * (after.calls - before.calls));
-  db::Statement ic(w, "PRAGMA integrity_check");
-  REQUIRE(ic.step());
-  CHECK(ic.text(0) == "ok");
+  CHECK(integrity_ok(w));
 }
 
 TEST_CASE("gathered WAL writes: checkpoints, WAL restarts and large pages keep every row", "[db]") {
@@ -80,9 +82,7 @@ TEST_CASE("gathered WAL writes: checkpoints, WAL restarts and large pages keep e
   db::Database again(t.path.string(), db::OpenOptions{});
   CHECK(one(again, "SELECT COUNT(*) FROM t") == 800);
   CHECK(one(again, "SELECT SUM(length(b)) FROM t") == 800 * 9000);
-  db::Statement ic(again, "PRAGMA integrity_check");
-  REQUIRE(ic.step());
-  CHECK(ic.text(0) == "ok");
+  CHECK(integrity_ok(again));
 }
 
 TEST_CASE("gathered WAL writes: kill -9 loses no commit that returned", "[db]") {
@@ -121,9 +121,7 @@ TEST_CASE("gathered WAL writes: kill -9 loses no commit that returned", "[db]") 
   const std::int64_t rows = one(after, "SELECT COUNT(*) FROM t");
   CHECK(rows >= 7 * acked);
   CHECK(rows % 7 == 0);  // whole transactions only
-  db::Statement ic(after, "PRAGMA integrity_check");
-  REQUIRE(ic.step());
-  CHECK(ic.text(0) == "ok");
+  CHECK(integrity_ok(after));
 }
 
 TEST_CASE("gathered WAL writes need synchronous=FULL", "[db]") {
