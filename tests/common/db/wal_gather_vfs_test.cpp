@@ -43,7 +43,7 @@ void insert_rows(db::Database& w, int from, int n, int bytes) {
   db::Statement s(w, "INSERT INTO t(id, b) VALUES (?, ?)");
   for (int k = 0; k < n; ++k) {
     s.reset();
-    s.bind(1, static_cast<std::int64_t>(from + k)).bind(2, std::string(static_cast<std::size_t>(bytes), 'a' + k % 26)).run();
+    s.bind(1, static_cast<std::int64_t>(from + k)).bind(2, std::string(static_cast<std::size_t>(bytes), static_cast<char>('a' + k % 26))).run();
   }
   t.commit();
 }
