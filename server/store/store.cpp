@@ -454,11 +454,10 @@ std::optional<EstimateRow> Store::latest_estimate(const std::string& car_id) {
 
 std::optional<EstimateRow> Store::estimate(const std::string& car_id, std::uint64_t seq) {
   auto lease = read();
-  db::Statement s(*lease,
-                  "SELECT e.car_id, e.device_id, e.seq, e.ride_seq, e.final, e.ride_start_ms, e.ride_end_ms, e.computed_ms, e.passengers,"
-                  " e.passengers_low, e.passengers_high, e.load_percent, e.occupancy_status, e.speed_kmh, e.n_avg"
-                  " FROM devices d JOIN estimates e ON e.device_id = d.device_id AND e.seq = ?2"
-                  " WHERE d.car_id = ?1 AND +e.car_id = ?1 ORDER BY e.id DESC LIMIT 1");
+  // As summary(car, seq): through the car's devices, the car_id check off the index.
+  db::Statement s(*lease, std::string(kEstimateSelect) +
+                              " WHERE id = (SELECT e.id FROM devices d JOIN estimates e ON e.device_id = d.device_id AND e.seq = ?2"
+                              " WHERE d.car_id = ?1 AND +e.car_id = ?1 ORDER BY e.id DESC LIMIT 1)");
   s.bind(1, car_id).bind(2, static_cast<std::int64_t>(seq));
   if (!s.step()) return std::nullopt;
   return estimate_from(s);
