@@ -29,6 +29,7 @@ add_library(paxsense_common STATIC
   sim/line_simulator.cpp
   db/sqlite.cpp
   db/wal_gather_vfs.cpp
+  db/wal_checkpointer.cpp
   estimate/occupancy.cpp
   estimate/model_bank.cpp
   estimate/welch_model.cpp

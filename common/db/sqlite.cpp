@@ -45,6 +45,7 @@ Database::Database(const std::string& path, const OpenOptions& opt) : path_(path
     throw SqliteError(rc, "cannot open database '" + path + "': " + msg);
   }
   sqlite3_extended_result_codes(db_, 1);
+  busy_timeout_ms_ = opt.busy_timeout_ms;
   sqlite3_busy_timeout(db_, opt.busy_timeout_ms);
   exec("PRAGMA foreign_keys=ON");
   // Statement journals and temporary tables in memory: a savepoint's sub-journal (the store's

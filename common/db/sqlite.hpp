@@ -55,6 +55,7 @@ class Database {
   int changes() const;
   sqlite3* handle() const { return db_; }
   const std::string& path() const { return path_; }
+  int busy_timeout_ms() const { return busy_timeout_ms_; }  // as opened
 
  private:
   friend class Statement;
@@ -67,6 +68,7 @@ class Database {
   void give_back(std::string&& sql, sqlite3_stmt* st);
   sqlite3* db_ = nullptr;
   std::string path_;
+  int busy_timeout_ms_ = 0;
   std::unordered_map<std::string, std::vector<sqlite3_stmt*>> cache_;
   std::size_t cached_ = 0;
 };

@@ -33,6 +33,12 @@ void add_ops_routes(Router& r, ApiContext& ctx) {
                   "\n# HELP paxsense_feed_connects_total Websocket feed connections accepted.\n"
                   "# TYPE paxsense_feed_connects_total counter\npaxsense_feed_connects_total " + std::to_string(s.connects) + "\n";
     }
+    if (const auto ck = ctx.store.wal_checkpoints()) {
+      res.body += "# HELP paxsense_wal_checkpoints_total Checkpoints of the database's write-ahead log.\n"
+                  "# TYPE paxsense_wal_checkpoints_total counter\npaxsense_wal_checkpoints_total " + std::to_string(ck->checkpoints) +
+                  "\n# HELP paxsense_wal_checkpoint_failures_total WAL checkpoints that failed (the frames stay in the log; the next one retries).\n"
+                  "# TYPE paxsense_wal_checkpoint_failures_total counter\npaxsense_wal_checkpoint_failures_total " + std::to_string(ck->failures) + "\n";
+    }
     return res;
   });
 }

@@ -58,6 +58,7 @@ Store::Store(const std::string& path) : path_(path) {
   writer_ = std::make_unique<db::Database>(path, o);
   apply_migrations(*writer_);
   ingest_group_ = std::make_unique<CommitGroup>(*writer_, write_mu_);
+  if (path != ":memory:") checkpointer_ = std::make_unique<db::WalCheckpointer>(*writer_);
 }
 
 Store::~Store() = default;
@@ -658,6 +659,11 @@ std::optional<std::string> Store::line_of_train(const std::string& train_id) {
 int Store::schema_version() {
   std::lock_guard l(write_mu_);
   return static_cast<int>(db::pragma_int(*writer_, "user_version"));
+}
+
+std::optional<db::WalCheckpointStats> Store::wal_checkpoints() const {
+  if (!checkpointer_) return std::nullopt;
+  return checkpointer_->stats();
 }
 
 std::int64_t Store::summary_count() {

@@ -19,6 +19,7 @@
 #include <vector>
 
 #include "common/db/sqlite.hpp"
+#include "common/db/wal_checkpointer.hpp"
 #include "server/store/commit_group.hpp"
 #include "common/summary/summary.hpp"
 
@@ -168,6 +169,8 @@ class Store {
   std::optional<StoredSummary> summary(const std::string& car_id, std::uint64_t seq);
   // Summaries stored (reads two index entries, not the table).
   std::int64_t summary_count();
+  // The writer's WAL checkpoints (common/db/wal_checkpointer.hpp); none for ":memory:".
+  std::optional<db::WalCheckpointStats> wal_checkpoints() const;
 
   // Estimates: one per summary (a repeat for the same device and seq is ignored).
   void insert_estimate(const EstimateRow& e);
@@ -202,6 +205,7 @@ class Store {
   std::mutex write_mu_;
   std::unique_ptr<db::Database> writer_;
   std::unique_ptr<CommitGroup> ingest_group_;
+  std::unique_ptr<db::WalCheckpointer> checkpointer_;  // after writer_: destroyed before it
   std::mutex pool_mu_;
   std::vector<std::unique_ptr<db::Database>> pool_;
 };

@@ -96,6 +96,7 @@ TEST_CASE("a simulated ride travels from the agent to the REST API and the web p
   r = c->get("/metrics");
   REQUIRE(r.status == 200);
   CHECK(r.body.find("paxsense_summaries_stored " + std::to_string(made)) != std::string::npos);
+  CHECK(r.body.find("\npaxsense_wal_checkpoint_failures_total 0\n") != std::string::npos);
 
   // The PSD of one summary, for plotting.
   r = c->get("/api/v1/cars/car-101/summaries/" + std::to_string(s["seq"].get<int>()), auth);

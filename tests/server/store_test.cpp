@@ -3,6 +3,8 @@
 #include <catch2/catch.hpp>
 #include <filesystem>
 
+#include <unistd.h>
+
 #include "common/summary/codec.hpp"
 #include "server/store/migrations.hpp"
 #include "support/flat_summary.hpp"
@@ -254,4 +256,41 @@ TEST_CASE("store: retention deletes in chunks up to the first row received at th
   CHECK(st.delete_summaries_received_before(9000000) == 10);
   CHECK(st.summary_count() == 0);
   CHECK(st.delete_summaries_received_before(9000000) == 0);
+}
+
+TEST_CASE("store: the writer checkpoints its WAL every interval, and the WAL stays bounded", "[store]") {
+  const auto path = std::filesystem::temp_directory_path() / ("paxsense-store-ckpt-" + std::to_string(::getpid()) + ".db");
+  for (const char* ext : {"", "-wal", "-shm"}) std::filesystem::remove(path.string() + ext);
+  {
+    Store st(path.string());
+    REQUIRE(st.wal_checkpoints());
+    CHECK(st.wal_checkpoints()->checkpoints == 0);
+    for (int c = 0; c < 8; ++c) st.create_car("c" + std::to_string(c), "Car", "metro-zhou2009");
+    std::vector<std::string> devs;
+    for (int c = 0; c < 8; ++c) devs.push_back(st.create_device("c" + std::to_string(c)).first.device_id);
+    // Uploads of 10 summaries from 8 cars, each its own commit, until well past two intervals of
+    // WalCheckpointerOptions::frames (4 000 frames) — bounded in count.
+    std::uint64_t seq = 1;
+    std::uintmax_t max_wal = 0;
+    for (int u = 0; u < 3000 && st.wal_checkpoints()->checkpoints < 3; ++u) {
+      const int c = u % 8;
+      std::vector<PsdSummary> b;
+      std::vector<std::vector<std::uint8_t>> w;
+      for (int k = 0; k < 10; ++k, ++seq) {
+        b.push_back(summary(devs[static_cast<std::size_t>(c)], "c" + std::to_string(c), seq));
+        w.push_back(encode_summary(b.back()));
+      }
+      st.insert_summaries(devs[static_cast<std::size_t>(c)], b, w, 1000 + u);
+      std::error_code ec;
+      max_wal = std::max(max_wal, std::filesystem::file_size(path.string() + "-wal", ec));
+    }
+    const auto ck = *st.wal_checkpoints();
+    INFO("checkpoints " << ck.checkpoints << ", restarts " << ck.restarts << ", max WAL " << max_wal);
+    CHECK(ck.checkpoints >= 3);
+    CHECK(ck.restarts >= 1);
+    CHECK(ck.failures == 0);
+    CHECK(max_wal <= 3u * 4000u * (4096u + 24u));
+    CHECK(st.summary_count() == static_cast<std::int64_t>(seq - 1));
+  }
+  for (const char* ext : {"", "-wal", "-shm"}) std::filesystem::remove(path.string() + ext);
 }
