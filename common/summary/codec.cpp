@@ -198,7 +198,14 @@ PsdSummary decode_summary(std::span<const std::uint8_t> bytes, std::size_t* cons
   if (r.pos() + n != len - 4) throw SummaryDecodeError(DecodeErrc::kBadLength, "declared length does not match the bin count");
   s.psd.resize(n);
   const std::uint8_t* codes = r.here();
-  for (std::size_t i = 0; i < n; ++i) s.psd[i] = std::pow(10.0, base + codes[i] * step);
+  // One pow per distinct code, not per bin (a summary's bins share codes; the values are the same).
+  double value[256];
+  std::uint8_t known[256] = {};
+  for (std::size_t i = 0; i < n; ++i) {
+    const std::uint8_t c = codes[i];
+    if (!known[c]) value[c] = std::pow(10.0, base + c * step), known[c] = 1;
+    s.psd[i] = value[c];
+  }
   if (consumed) *consumed = len;
   return s;
 }

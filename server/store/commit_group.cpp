@@ -6,12 +6,12 @@ CommitGroup::CommitGroup(db::Database& db, std::mutex& write_mu, std::size_t max
     : db_(db), write_mu_(write_mu), max_group_(max_group == 0 ? 1 : max_group) {}
 
 void CommitGroup::run(const std::function<void()>& work) {
-  Item me{&work, nullptr, false};
+  Item me{&work, nullptr, false, {}};
   std::unique_lock l(mu_);
   queue_.push_back(&me);
   while (!me.done) {
     if (leading_) {
-      cv_.wait(l);
+      me.cv.wait(l);  // woken when this write is committed, or when it is first in line to lead
       continue;
     }
     // Lead: take what is queued (this caller's write among it, or it would be done), commit it.
@@ -27,8 +27,11 @@ void CommitGroup::run(const std::function<void()>& work) {
     leading_ = false;
     ++commits_;
     writes_ += group.size();
-    for (Item* it : group) it->done = true;
-    cv_.notify_all();
+    for (Item* it : group) {
+      it->done = true;
+      if (it != &me) it->cv.notify_one();
+    }
+    if (!queue_.empty()) queue_.front()->cv.notify_one();  // the next leader
   }
   if (me.error) std::rethrow_exception(me.error);
 }

@@ -33,10 +33,14 @@ class CommitGroup {
   std::size_t queued() const;
 
  private:
+  // A waiting write. Each has its own condition variable: a leader wakes the writes it committed
+  // and the next write to lead, not every waiting thread (with one shared condition variable,
+  // each commit woke all of them, most to find their write still queued).
   struct Item {
     const std::function<void()>* work;
     std::exception_ptr error;
     bool done = false;
+    std::condition_variable cv;
   };
   void commit(const std::vector<Item*>& group);
 
@@ -44,7 +48,6 @@ class CommitGroup {
   std::mutex& write_mu_;
   const std::size_t max_group_;
   mutable std::mutex mu_;
-  std::condition_variable cv_;
   std::deque<Item*> queue_;
   bool leading_ = false;
   std::size_t commits_ = 0, writes_ = 0;
