@@ -431,9 +431,13 @@ class TableFit {
       const double G = k_ * t.g + lp_.grad(la), H = k_ * t.h + lp_.iv;
       const double step = H > 0 ? std::clamp(-G / H, -2.0, 2.0) : -std::copysign(0.5, G);
       total = k_ * t.nll + lp_.value(la);
-      if (H > 0 && std::fabs(step) < 1e-3) {
-        // Converged: the Newton step's own quadratic gives the minimum (its error, of order
-        // h·step³, is far below what moves the estimate).
+      if (H > 0 && std::fabs(step) < 1e-2) {
+        // Converged: the Newton step's own quadratic gives the minimum. Its error is of order
+        // T·step³/6 with T, the third derivative in ln a, of the order of K·bins (~5 000): below
+        // 1e-3 in −ℓ at a step of 1e-2, against an interval threshold of 2.3. (A stop at 1e-3
+        // took 56 double-kernel calls per estimate instead of 42, for estimates that differ by
+        // 2e-4 passengers at most on estimator_bench's 24 rides; estimator_accuracy 240 12 with
+        // this and the profile walk below: every table the same to its last printed digit.)
         total -= 0.5 * G * G / H;
         la += step;
         break;
@@ -667,17 +671,19 @@ Estimate Estimator::estimate_table(const PsdSummary& s, const std::optional<Prio
   std::size_t jm = bj;
   profile(jm);
   // Walk down and up from the best load until the profile rises past the threshold; a lower
-  // value found on the way becomes the centre, and the walk goes on from it.
+  // value found on the way becomes the centre, and the walk goes on from it. (The walk went on
+  // to threshold + 1 before: 7 double-kernel calls more per estimate for no estimate or interval
+  // changed on estimator_bench's 24 rides; see exact() for the accuracy tables.)
   long lo = static_cast<long>(jm), hi = static_cast<long>(jm);
   for (int guard = 0; guard < static_cast<int>(nn) * 2; ++guard) {
     const double floor = prof[jm].nll;
     bool grew = false;
-    if (lo > 0 && prof[lo].nll - floor <= threshold + 1.0) {
+    if (lo > 0 && prof[lo].nll - floor <= threshold) {
       ridge = static_cast<std::size_t>(std::lround(prof[lo].speed_index));
       if (profile(static_cast<std::size_t>(--lo)).nll < prof[jm].nll) jm = static_cast<std::size_t>(lo);
       grew = true;
     }
-    if (hi + 1 < static_cast<long>(nn) && prof[hi].nll - floor <= threshold + 1.0) {
+    if (hi + 1 < static_cast<long>(nn) && prof[hi].nll - floor <= threshold) {
       ridge = static_cast<std::size_t>(std::lround(prof[hi].speed_index));
       if (profile(static_cast<std::size_t>(++hi)).nll < prof[jm].nll) jm = static_cast<std::size_t>(hi);
       grew = true;
