@@ -5,6 +5,7 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <memory>
 
 #include "common/estimate/speed_table.hpp"
 #include "common/net/tls.hpp"
@@ -289,6 +290,15 @@ void ServerApp::run() {
       if (n > 0) std::cerr << "paxsense-server: retention deleted " << n << " summaries\n";
     } catch (const std::exception& e) {
       std::cerr << "paxsense-server: retention failed: " << e.what() << "\n";
+    }
+  });
+  // Failed WAL checkpoints (the data stays in the log; a full disk or an I/O error shows here),
+  // once a minute.
+  m->every(std::chrono::minutes(1), false, [m, seen = std::make_shared<std::int64_t>(0)] {
+    const auto ck = m->store->wal_checkpoints();
+    if (ck && ck->failures > *seen) {
+      std::cerr << "paxsense-server: " << ck->failures - *seen << " WAL checkpoint(s) failed in the last minute; last: " << ck->last_error << "\n";
+      *seen = ck->failures;
     }
   });
   // Feed heartbeats and slow-client checks, once a second (or at half the heartbeat period).
