@@ -599,11 +599,14 @@ Estimate Estimator::estimate_table(const PsdSummary& s, const std::optional<Prio
   // the likeliest are refined first.
   std::sort(cands.begin(), cands.end(), [](const Cand& x, const Cand& y) { return x.val < y.val; });
 
-  // 2. For each candidate: a load scan every ~20 passengers, then alternate refinements of the
+  // 2. For each candidate: a load scan every ~40 passengers, then alternate refinements of the
   //    speed and the load on the fine grid; the candidates are compared by the exact likelihood.
+  //    (Every 20 before: 8 float evaluations more per candidate, and most candidates stop after
+  //    their load scan; estimator_accuracy 240 12 gave the same model-known and calibrated tables
+  //    to the last printed digit, one of estimator_bench's 24 rides moved by 0.6 passengers.)
   double best = kInf;
   std::size_t bi = cands.empty() ? nv / 2 : cands[0].i, bj = nn / 2;
-  const long jstep = std::max<long>(1, std::lround(20.0 / n_step));
+  const long jstep = std::max<long>(1, std::lround(40.0 / n_step));
   for (const Cand& cand : cands) {
     std::size_t i = cand.i, j = 0;
     double val = kInf;
