@@ -1,5 +1,5 @@
 #pragma once
-// WAL checkpoints for one writer connection, run on a thread of their own while writes wait.
+// WAL checkpoints for one writer connection, every N frames, in the committing thread.
 //
 // SQLite's automatic checkpoint is PASSIVE and runs in the committing thread after every commit
 // that leaves 1 000 frames or more in the WAL. Under continuous writes with concurrent readers it

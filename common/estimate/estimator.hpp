@@ -22,9 +22,9 @@
 // The 95 % interval is the profile-likelihood interval in n with the χ² threshold inflated (see
 // EstimatorOptions) for what the likelihood leaves out.
 //
-// Thread-safe (const). Cost per estimate: bench/estimator_bench (about 140 µs for a cruise
-// spectrum with the table; a table is built once per car class or calibration, sensor position
-// and Welch grid, about 1.2 s, and cached: get_speed_table).
+// Thread-safe (const). Cost per estimate: bench/estimator_bench (about 40 µs for a cruise
+// spectrum with the table, docs/performance.md; a table is built once per car class or
+// calibration, sensor position and Welch grid, about 1.2 s, and cached: get_speed_table).
 // Errors: EstimateError for a summary the model cannot explain (no averages, band outside the
 // spectrum, another sample rate than the bank).
 
