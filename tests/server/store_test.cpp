@@ -3,11 +3,10 @@
 #include <catch2/catch.hpp>
 #include <filesystem>
 
-#include <unistd.h>
-
 #include "common/summary/codec.hpp"
 #include "server/store/migrations.hpp"
 #include "support/flat_summary.hpp"
+#include "support/temp_db.hpp"
 
 using namespace paxsense;
 using namespace paxsense::server;
@@ -259,10 +258,9 @@ TEST_CASE("store: retention deletes in chunks up to the first row received at th
 }
 
 TEST_CASE("store: the writer checkpoints its WAL every interval, and the WAL stays bounded", "[store]") {
-  const auto path = std::filesystem::temp_directory_path() / ("paxsense-store-ckpt-" + std::to_string(::getpid()) + ".db");
-  for (const char* ext : {"", "-wal", "-shm"}) std::filesystem::remove(path.string() + ext);
+  testing::TempDb t("store-ckpt");
   {
-    Store st(path.string());
+    Store st(t.path.string());
     REQUIRE(st.wal_checkpoints());
     CHECK(st.wal_checkpoints()->checkpoints == 0);
     for (int c = 0; c < 8; ++c) st.create_car("c" + std::to_string(c), "Car", "metro-zhou2009");
@@ -281,8 +279,7 @@ TEST_CASE("store: the writer checkpoints its WAL every interval, and the WAL sta
         w.push_back(encode_summary(b.back()));
       }
       st.insert_summaries(devs[static_cast<std::size_t>(c)], b, w, 1000 + u);
-      std::error_code ec;
-      max_wal = std::max(max_wal, std::filesystem::file_size(path.string() + "-wal", ec));
+      max_wal = std::max(max_wal, t.wal_bytes());
     }
     const auto ck = *st.wal_checkpoints();
     INFO("checkpoints " << ck.checkpoints << ", restarts " << ck.restarts << ", max WAL " << max_wal);
@@ -292,5 +289,4 @@ TEST_CASE("store: the writer checkpoints its WAL every interval, and the WAL sta
     CHECK(max_wal <= 3u * 4000u * (4096u + 24u));
     CHECK(st.summary_count() == static_cast<std::int64_t>(seq - 1));
   }
-  for (const char* ext : {"", "-wal", "-shm"}) std::filesystem::remove(path.string() + ext);
 }

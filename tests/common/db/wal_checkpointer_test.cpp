@@ -11,30 +11,12 @@
 #include <unistd.h>
 
 #include "common/db/sqlite.hpp"
+#include "support/temp_db.hpp"
 
 using namespace paxsense;
+using testing::TempDb;
 
 namespace {
-struct TempDb {
-  std::filesystem::path path;
-  explicit TempDb(const std::string& tag)
-      : path(std::filesystem::temp_directory_path() / ("paxsense-walc-" + tag + "-" + std::to_string(::getpid()) + ".db")) {
-    clean();
-  }
-  ~TempDb() { clean(); }
-  void clean() {
-    for (const char* ext : {"", "-wal", "-shm"}) std::filesystem::remove(path.string() + ext);
-  }
-  std::uintmax_t wal_bytes() const {
-    std::error_code ec;
-    const auto n = std::filesystem::file_size(path.string() + "-wal", ec);
-    return ec ? 0 : n;
-  }
-};
-std::int64_t one(db::Database& d, const std::string& sql) {
-  db::Statement s(d, sql);
-  return s.step() ? s.int64(0) : -1;
-}
 db::OpenOptions full() {
   db::OpenOptions o;
   o.synchronous = "FULL";
@@ -50,22 +32,22 @@ constexpr std::uintmax_t kFrameBytes = 4096 + 24;
 }  // namespace
 
 TEST_CASE("WAL checkpointer: replaces the automatic checkpoint, and hands the connection back to it", "[db]") {
-  TempDb t("hook");
+  TempDb t("walc-hook");
   db::Database w(t.path.string(), full());
   std::mutex mu;
-  CHECK(one(w, "PRAGMA wal_autocheckpoint") == 1000);
+  CHECK(testing::query_int(w, "PRAGMA wal_autocheckpoint") == 1000);
   {
     db::WalCheckpointer c(w);
     std::lock_guard l(mu);
-    CHECK(one(w, "PRAGMA wal_autocheckpoint") == 0);  // SQLite reports 0 for a hook of the application's
+    CHECK(testing::query_int(w, "PRAGMA wal_autocheckpoint") == 0);  // SQLite reports 0 for a hook of the application's
   }
-  CHECK(one(w, "PRAGMA wal_autocheckpoint") == 1000);
+  CHECK(testing::query_int(w, "PRAGMA wal_autocheckpoint") == 1000);
   CHECK_THROWS_AS(db::WalCheckpointer(w, {.frames = 0}), std::invalid_argument);
   CHECK_THROWS_AS(db::WalCheckpointer(w, {.frames = 10, .reader_wait_ms = -1}), std::invalid_argument);
 }
 
 TEST_CASE("WAL checkpointer: one checkpoint per interval under continuous writes and readers, WAL bounded", "[db]") {
-  TempDb t("steady");
+  TempDb t("walc-steady");
   db::Database w(t.path.string(), full());
   w.exec("CREATE TABLE t(id INTEGER PRIMARY KEY, b TEXT)");
   std::mutex mu;
@@ -117,14 +99,14 @@ TEST_CASE("WAL checkpointer: one checkpoint per interval under continuous writes
   CHECK(max_wal <= 3 * 100 * kFrameBytes);
   {
     std::lock_guard l(mu);
-    CHECK(one(w, "SELECT count(*) FROM t") == kRows);
+    CHECK(testing::query_int(w, "SELECT count(*) FROM t") == kRows);
     db::Statement ic(w, "PRAGMA integrity_check");
     CHECK((ic.step() && ic.text(0) == "ok"));
   }
 }
 
 TEST_CASE("WAL checkpointer: a reader that stays delays the start-over, not every commit", "[db]") {
-  TempDb t("longreader");
+  TempDb t("walc-longreader");
   db::Database w(t.path.string(), full());
   w.exec("CREATE TABLE t(id INTEGER PRIMARY KEY, b TEXT)");
   std::mutex mu;
@@ -136,7 +118,7 @@ TEST_CASE("WAL checkpointer: a reader that stays delays the start-over, not ever
   ro.read_only = true;
   db::Database r(t.path.string(), ro);
   r.exec("BEGIN");
-  CHECK(one(r, "SELECT count(*) FROM t") == 10);
+  CHECK(testing::query_int(r, "SELECT count(*) FROM t") == 10);
   int id = 10;
   for (int i = 0; i < 200; ++i) insert_row(w, mu, id++);
   const auto held = c.stats();
@@ -155,5 +137,5 @@ TEST_CASE("WAL checkpointer: a reader that stays delays the start-over, not ever
   CHECK(after.failures == 0);
   CHECK(t.wal_bytes() <= wal_held + 150 * kFrameBytes);
   std::lock_guard l(mu);
-  CHECK(one(w, "SELECT count(*) FROM t") == id);
+  CHECK(testing::query_int(w, "SELECT count(*) FROM t") == id);
 }

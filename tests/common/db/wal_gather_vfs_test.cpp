@@ -9,25 +9,12 @@
 #include <unistd.h>
 
 #include "common/db/sqlite.hpp"
+#include "support/temp_db.hpp"
 
 using namespace paxsense;
+using testing::TempDb;
 
 namespace {
-struct TempDb {
-  std::filesystem::path path;
-  explicit TempDb(const std::string& tag)
-      : path(std::filesystem::temp_directory_path() / ("paxsense-walg-" + tag + "-" + std::to_string(::getpid()) + ".db")) {
-    clean();
-  }
-  ~TempDb() { clean(); }
-  void clean() {
-    for (const char* ext : {"", "-wal", "-shm"}) std::filesystem::remove(path.string() + ext);
-  }
-};
-std::int64_t one(db::Database& d, const std::string& sql) {
-  db::Statement s(d, sql);
-  return s.step() ? s.int64(0) : -1;
-}
 bool integrity_ok(db::Database& d) {
   db::Statement ic(d, "PRAGMA integrity_check");
   return ic.step() && ic.text(0) == "ok";
@@ -50,7 +37,7 @@ void insert_rows(db::Database& w, int from, int n, int bytes) {
 }  // namespace
 
 TEST_CASE("gathered WAL writes: one call per commit, visible to other connections at once", "[db]") {
-  TempDb t("visible");
+  TempDb t("walg-visible");
   db::Database w(t.path.string(), gathered());
   w.exec("CREATE TABLE t(id INTEGER PRIMARY KEY, b TEXT)");
   db::OpenOptions ro;
@@ -60,8 +47,8 @@ TEST_CASE("gathered WAL writes: one call per commit, visible to other connection
   for (int tx = 0; tx < 50; ++tx) {
     insert_rows(w, tx * 10, 10, 1500);  // about 5 pages and their index page a commit
     // Committed means readable by another connection, with every byte.
-    CHECK(one(r, "SELECT COUNT(*) FROM t") == (tx + 1) * 10);
-    CHECK(one(r, "SELECT SUM(length(b)) FROM t") == (tx + 1) * 10 * 1500);
+    CHECK(testing::query_int(r, "SELECT COUNT(*) FROM t") == (tx + 1) * 10);
+    CHECK(testing::query_int(r, "SELECT SUM(length(b)) FROM t") == (tx + 1) * 10 * 1500);
   }
   const auto after = db::wal_gather_stats();
   // Each frame is two writes (header, page): gathered, a commit is about one call.
@@ -70,7 +57,7 @@ TEST_CASE("gathered WAL writes: one call per commit, visible to other connection
 }
 
 TEST_CASE("gathered WAL writes: checkpoints, WAL restarts and large pages keep every row", "[db]") {
-  TempDb t("pages");
+  TempDb t("walg-pages");
   {
     db::Database w(t.path.string(), gathered());
     w.exec("PRAGMA page_size=65536; CREATE TABLE t(id INTEGER PRIMARY KEY, b TEXT)");  // frames of 64 KiB: a few per buffer
@@ -80,13 +67,13 @@ TEST_CASE("gathered WAL writes: checkpoints, WAL restarts and large pages keep e
     }
   }
   db::Database again(t.path.string(), db::OpenOptions{});
-  CHECK(one(again, "SELECT COUNT(*) FROM t") == 800);
-  CHECK(one(again, "SELECT SUM(length(b)) FROM t") == 800 * 9000);
+  CHECK(testing::query_int(again, "SELECT COUNT(*) FROM t") == 800);
+  CHECK(testing::query_int(again, "SELECT SUM(length(b)) FROM t") == 800 * 9000);
   CHECK(integrity_ok(again));
 }
 
 TEST_CASE("gathered WAL writes: kill -9 loses no commit that returned", "[db]") {
-  TempDb t("kill");
+  TempDb t("walg-kill");
   {
     db::Database w(t.path.string(), gathered());
     w.exec("CREATE TABLE t(id INTEGER PRIMARY KEY, b TEXT)");
@@ -118,14 +105,14 @@ TEST_CASE("gathered WAL writes: kill -9 loses no commit that returned", "[db]") 
   ::close(fds[0]);
   REQUIRE(acked >= 150);
   db::Database after(t.path.string(), db::OpenOptions{});
-  const std::int64_t rows = one(after, "SELECT COUNT(*) FROM t");
+  const std::int64_t rows = testing::query_int(after, "SELECT COUNT(*) FROM t");
   CHECK(rows >= 7 * acked);
   CHECK(rows % 7 == 0);  // whole transactions only
   CHECK(integrity_ok(after));
 }
 
 TEST_CASE("gathered WAL writes need synchronous=FULL", "[db]") {
-  TempDb t("normal");
+  TempDb t("walg-normal");
   db::OpenOptions o = gathered();
   o.synchronous = "NORMAL";
   CHECK_THROWS_AS(db::Database(t.path.string(), o), std::invalid_argument);

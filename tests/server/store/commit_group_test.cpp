@@ -8,25 +8,13 @@
 #include <thread>
 #include <vector>
 
+#include "support/temp_db.hpp"
+
 using namespace paxsense;
 using namespace paxsense::server;
 
-namespace {
-struct TempDb {
-  std::filesystem::path path = std::filesystem::temp_directory_path() / ("paxsense-cg-" + std::to_string(::getpid()) + ".db");
-  TempDb() { std::filesystem::remove(path); }
-  ~TempDb() {
-    for (const char* ext : {"", "-wal", "-shm"}) std::filesystem::remove(path.string() + ext);
-  }
-};
-std::int64_t count(db::Database& d, const std::string& sql) {
-  db::Statement s(d, sql);
-  return s.step() ? s.int64(0) : -1;
-}
-}  // namespace
-
 TEST_CASE("commit group: concurrent writes share commits, each returns once committed", "[store]") {
-  TempDb t;
+  testing::TempDb t("cg");
   db::OpenOptions o;
   o.synchronous = "FULL";
   db::Database d(t.path.string(), o);
@@ -43,13 +31,13 @@ TEST_CASE("commit group: concurrent writes share commits, each returns once comm
       db::Database reader(t.path.string(), ro);  // another connection sees only committed rows
       for (int i = 0; i < kEach; ++i) {
         g.run([&] { db::Statement(d, "INSERT INTO r VALUES (" + std::to_string(k) + "," + std::to_string(i) + ")").run(); });
-        if (count(reader, "SELECT count(*) FROM r WHERE thread = " + std::to_string(k) + " AND i = " + std::to_string(i)) == 1)
+        if (testing::query_int(reader, "SELECT count(*) FROM r WHERE thread = " + std::to_string(k) + " AND i = " + std::to_string(i)) == 1)
           ++visible_after_return;
       }
     });
   for (auto& th : ts) th.join();
   CHECK(visible_after_return == kThreads * kEach);
-  CHECK(count(d, "SELECT count(*) FROM r") == kThreads * kEach);
+  CHECK(testing::query_int(d, "SELECT count(*) FROM r") == kThreads * kEach);
   CHECK(g.writes() == static_cast<std::size_t>(kThreads * kEach));
   CHECK(g.commits() <= g.writes());
   INFO("commits " << g.commits() << " for " << g.writes() << " writes");
@@ -57,7 +45,7 @@ TEST_CASE("commit group: concurrent writes share commits, each returns once comm
 }
 
 TEST_CASE("commit group: a failing write is rolled back alone; a failed commit fails the group", "[store]") {
-  TempDb t;
+  testing::TempDb t("cg");
   db::Database d(t.path.string());
   d.exec("CREATE TABLE p(id INTEGER PRIMARY KEY);"
          "CREATE TABLE c(p INTEGER REFERENCES p(id) DEFERRABLE INITIALLY DEFERRED, v INTEGER)");
@@ -70,8 +58,8 @@ TEST_CASE("commit group: a failing write is rolled back alone; a failed commit f
   }),
                     "bad upload");
   g.run([&] { d.run("INSERT INTO p VALUES (2)"); });
-  CHECK(count(d, "SELECT count(*) FROM p") == 1);
-  CHECK(count(d, "SELECT id FROM p") == 2);
+  CHECK(testing::query_int(d, "SELECT count(*) FROM p") == 1);
+  CHECK(testing::query_int(d, "SELECT id FROM p") == 2);
   // Writes whose transaction cannot commit (a deferred foreign key, checked at COMMIT): the
   // writes grouped with it fail with it, and nothing of the group is stored. A first write holds
   // its commit open until two more are queued behind it; those two then form one group.
@@ -100,6 +88,6 @@ TEST_CASE("commit group: a failing write is rolled back alone; a failed commit f
   b.join();
   CHECK(g.commits() == 4);  // the two before, the first's, and one for a and b together
   CHECK(failed == 2);
-  CHECK(count(d, "SELECT count(*) FROM p WHERE id = 3") == 0);
-  CHECK(count(d, "SELECT count(*) FROM c") == 0);
+  CHECK(testing::query_int(d, "SELECT count(*) FROM p WHERE id = 3") == 0);
+  CHECK(testing::query_int(d, "SELECT count(*) FROM c") == 0);
 }
