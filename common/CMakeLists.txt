@@ -34,7 +34,6 @@ add_library(paxsense_common STATIC
   estimate/model_bank.cpp
   estimate/welch_model.cpp
   estimate/speed_table.cpp
-  estimate/level_terms_exact.cpp
   estimate/level_terms_scan.cpp
   estimate/estimator.cpp
   estimate/calibration.cpp
@@ -60,12 +59,12 @@ target_compile_definitions(paxsense_net PUBLIC BOOST_ASIO_SEPARATE_COMPILATION B
 target_link_libraries(paxsense_net PUBLIC Boost::headers OpenSSL::SSL OpenSSL::Crypto Threads::Threads)
 
 # The estimator's per-bin likelihood kernels (estimate/level_terms.hpp) are written for
-# `#pragma omp simd` (reductions the compiler may reorder; no OpenMP runtime is used). The double
-# kernel, and the estimator's own per-bin loops (a whole ride's model rows), need
-# -fno-trapping-math to be vectorised at -O2 (nothing relies on floating-point traps). The float scan kernel is built with -ffast-math, and on x86-64 with -mrecip (the
-# division as a reciprocal estimate and a Newton step): its sums locate minima, the reported
-# likelihood comes from the double kernel.
-set_source_files_properties(estimate/level_terms_exact.cpp estimate/estimator.cpp PROPERTIES COMPILE_OPTIONS "-fopenmp-simd;-fno-trapping-math")
+# `#pragma omp simd` (reductions the compiler may reorder; no OpenMP runtime is used). The
+# estimator's own per-bin loops need -fno-trapping-math to be vectorised at -O2 (nothing relies
+# on floating-point traps). The float kernels are built with -ffast-math, and on x86-64 with
+# -mrecip (the division as a reciprocal estimate and a Newton step): their rounding, about 1e-6
+# of the terms' magnitudes, is far below the likelihood differences the search compares.
+set_source_files_properties(estimate/estimator.cpp PROPERTIES COMPILE_OPTIONS "-fopenmp-simd;-fno-trapping-math")
 set(PAXSENSE_SCAN_KERNEL_FLAGS -O3 -fopenmp-simd -ffast-math)
 if(CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64")
   list(APPEND PAXSENSE_SCAN_KERNEL_FLAGS -mrecip)

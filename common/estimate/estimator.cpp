@@ -319,21 +319,20 @@ class TableFit {
            const std::optional<TrackPrior>& track)
       : t_(t), nb_(t.bins()), ns_(t.row_stride()), cnb_(t.coarse_bins()), cns_(t.coarse_row_stride()), k_(static_cast<double>(s.n_avg)), n0_(noise_floor), lp_(track) {
     const std::size_t lo = t.bank().bin_lo();
-    p_.assign(ns_, 0.0);
     pf_.assign(ns_, 0.0f);
     pc_.resize(nb_);
     x_.assign(ns_, 0.0f);
     for (std::size_t b = 0; b < nb_; ++b) {
-      p_[b] = s.psd[lo + b - s.first_bin];
-      pf_[b] = static_cast<float>(p_[b]);
-      pc_[b] = std::max(p_[b] - n0_, 0.1 * p_[b]);
+      const double p = s.psd[lo + b - s.first_bin];
+      pf_[b] = static_cast<float>(p);
+      pc_[b] = std::max(p - n0_, 0.1 * p);
     }
     // The coarse rows' bin pairs.
     pf2_.assign(cns_, 0.0f);
     pc2_.resize(cnb_);
     xc_.assign(cns_, 0.0f);
     for (std::size_t k = 0; k < cnb_; ++k) {
-      const double pm = 0.5 * (p_[2 * k] + p_[2 * k + 1]);
+      const double pm = 0.5 * (s.psd[lo + 2 * k - s.first_bin] + s.psd[lo + 2 * k + 1 - s.first_bin]);
       pf2_[k] = static_cast<float>(pm);
       pc2_[k] = std::max(pm - n0_, 0.1 * pm);
     }
@@ -422,12 +421,18 @@ class TableFit {
     return total;
   }
 
-  // −ℓ with the level profiled out by Newton to convergence (warm-started from the last level).
+  // −ℓ with the level profiled out by Newton to convergence (warm-started from the last level),
+  // on the float kernels like the scans (a whole ride's row mixed inside level_terms_ride_f):
+  // their rounding, about 1e-6 of the terms' magnitudes summed over the band, is K·1e-4 in −ℓ
+  // at most, against an interval threshold of 2.3 and a profile that rises ~0.4 per load step.
+  // (The double kernel this replaced, at twice the cost of a call, gave every table of
+  // estimator_accuracy 240 12 the same to its last printed digit: docs/accuracy.md.)
   double exact(std::size_t i, std::size_t j, double* level = nullptr) {
-    const float* x = row(i, j);
+    const bool ride = ride_s_ > 0;
+    const RideRows rr = ride ? ride_rows(ride_at(i, false), j, false) : RideRows{t_.inv(i, j), nullptr, 0, 0, t_.sum_log(i, j)};
     double la = la_, total = 0;
     for (int it = 0; it < 16; ++it) {
-      const LevelTerms t = level_terms_d(x, p_.data(), nb_, ns_, la, n0_, sum_ln_m_);
+      const LevelTerms t = ride ? ride_terms(rr, false, la) : level_terms_f(rr.x, pf_.data(), nb_, ns_, la, n0_, rr.sum_ln_m);
       const double G = k_ * t.g + lp_.grad(la), H = k_ * t.h + lp_.iv;
       const double step = H > 0 ? std::clamp(-G / H, -2.0, 2.0) : -std::copysign(0.5, G);
       total = k_ * t.nll + lp_.value(la);
@@ -435,7 +440,7 @@ class TableFit {
         // Converged: the Newton step's own quadratic gives the minimum. Its error is of order
         // T·step³/6 with T, the third derivative in ln a, of the order of K·bins (~5 000): below
         // 1e-3 in −ℓ at a step of 1e-2, against an interval threshold of 2.3. (A stop at 1e-3
-        // took 56 double-kernel calls per estimate instead of 42, for estimates that differ by
+        // took 56 exact-phase kernel calls per estimate instead of 42, for estimates that differ by
         // 2e-4 passengers at most on estimator_bench's 24 rides; estimator_accuracy 240 12 with
         // this and the profile walk below: every table the same to its last printed digit.)
         total -= 0.5 * G * G / H;
@@ -508,7 +513,7 @@ class TableFit {
   std::size_t nb_, ns_, cnb_, cns_;
   double k_, n0_;
   LevelPrior lp_;
-  std::vector<double> p_, pc_, pc2_, prior_at_;
+  std::vector<double> pc_, pc2_, prior_at_;
   std::vector<float> pf_, x_, pf2_, xc_;
   double ride_s_ = 0, ramp_accel_ = 0, la_ = 0, sum_ln_m_ = 0;  // la_: ln of the current level
   double la3_[3] = {0, 0, 0};  // the coarse scans' levels
@@ -675,7 +680,7 @@ Estimate Estimator::estimate_table(const PsdSummary& s, const std::optional<Prio
   profile(jm);
   // Walk down and up from the best load until the profile rises past the threshold; a lower
   // value found on the way becomes the centre, and the walk goes on from it. (The walk went on
-  // to threshold + 1 before: 7 double-kernel calls more per estimate for no estimate or interval
+  // to threshold + 1 before: 7 exact-phase kernel calls more per estimate for no estimate or interval
   // changed on estimator_bench's 24 rides; see exact() for the accuracy tables.)
   long lo = static_cast<long>(jm), hi = static_cast<long>(jm);
   for (int guard = 0; guard < static_cast<int>(nn) * 2; ++guard) {

@@ -1,9 +1,9 @@
 #pragma once
-// Internal to the likelihood kernels (level_terms_scan.cpp, level_terms_exact.cpp): 32-byte
-// vectors of T (8 floats or 4 doubles; GCC/Clang vector extensions: AVX registers in the
-// x86-64-v3 clones, pairs of SSE or NEON registers otherwise) and the per-bin work of
-// level_terms.hpp for one group of lanes. In an anonymous namespace on purpose: each kernel's
-// translation unit is built with its own floating-point flags and keeps its own copy.
+// Internal to the likelihood kernels (level_terms_scan.cpp): 32-byte vectors of T (8 floats;
+// GCC/Clang vector extensions: AVX registers in the x86-64-v3 clones, pairs of SSE or NEON
+// registers otherwise) and the per-bin work of level_terms.hpp for one group of lanes. In an
+// anonymous namespace on purpose: a translation unit that includes it is built with its own
+// floating-point flags and keeps its own copy.
 
 #include <cstddef>
 #include <cstdint>
@@ -22,13 +22,6 @@ struct Vec<float> {
   static constexpr int kMantBits = 23, kBias = 127;
   static constexpr float kTiny = 1e-30f;  // pr in [1, 2) times kTiny stays a normal float
 };
-template <>
-struct Vec<double> {
-  typedef double V __attribute__((vector_size(32)));
-  typedef std::uint64_t U __attribute__((vector_size(32)));
-  static constexpr int kMantBits = 52, kBias = 1023;
-  static constexpr double kTiny = 1e-300;
-};
 
 template <class T>
 struct Lanes {
@@ -41,18 +34,9 @@ struct Lanes {
   V sw{}, su{}, suw{}, sh{}, pr = V{} + T(1);
   U ex{};
 
-  // kWidth entries of x (float) as T. (Vectors go by pointer and reference, not by value: a
-  // 32-byte vector passed by value has a different ABI with and without AVX.)
-  [[gnu::always_inline]] static void load(const float* x, V* v) {
-    if constexpr (sizeof(T) == sizeof(float)) {
-      std::memcpy(v, x, sizeof *v);
-    } else {
-      typedef float F __attribute__((vector_size(16)));
-      F f;
-      std::memcpy(&f, x, sizeof f);
-      *v = __builtin_convertvector(f, V);
-    }
-  }
+  // kWidth entries of x. (Vectors go by pointer and reference, not by value: a 32-byte vector
+  // passed by value has a different ABI with and without AVX.)
+  [[gnu::always_inline]] static void load(const float* x, V* v) { std::memcpy(v, x, sizeof *v); }
 
   // pr ← pr·f, brought back to [1, 2) by its binary exponent, which goes to ex (raw: the bias,
   // kBias per call and lane, is taken off by the caller). f ≥ kTiny, pr·f below T's maximum.

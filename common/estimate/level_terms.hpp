@@ -8,17 +8,11 @@
 // taken as the logarithm of a running product brought back to [1, 2) by its binary exponent
 // (one logarithm per call, not one per bin).
 //
-// Two variants: level_terms_d in double, for the likelihood compared between candidates and
-// profiled for the interval; level_terms_f in float, for the scans (about 400 calls per
-// estimate), built with fast-math flags in its own translation unit and, on x86-64 with GCC, as
-// an AVX2 clone beside the default one.
+// In float (about 450 calls per estimate: the scans, the candidates' comparison and the profile
+// for the interval), built with fast-math flags in its own translation unit and, on x86-64 with
+// GCC, as an AVX2 clone beside the default one.
 
-#include <bit>
-#include <cmath>
 #include <cstddef>
-#include <cstdint>
-#include <limits>
-#include <numbers>
 
 namespace paxsense::estimate {
 
@@ -26,30 +20,10 @@ struct LevelTerms {
   double nll, g, h;
 };
 
-// Σ ln of many positive factors as the logarithm of their running product, brought back to
-// [0.5, 1) by its binary exponent after each multiplication: one logarithm in all. Each factor
-// multiplied in must stay inside the double range (callers multiply in products of 8 bins).
-class LogProduct {
- public:
-  void mul(double factor) {
-    const double p = std::max(mant_ * factor, std::numeric_limits<double>::min());
-    const auto bits = std::bit_cast<std::uint64_t>(p);
-    exp2_ += static_cast<long>((bits >> 52) & 0x7ff) - 1022;
-    mant_ = std::bit_cast<double>((bits & ~(std::uint64_t{0x7ff} << 52)) | (std::uint64_t{1022} << 52));
-  }
-  double log() const { return std::log(mant_) + static_cast<double>(exp2_) * std::numbers::ln2; }
-
- private:
-  double mant_ = 1;
-  long exp2_ = 0;
-};
-
-// Both take nb bins padded with zeros to ns ≥ nb entries, ns a multiple of 8 (a padded bin gives
-// u = 1, w = 0: it adds nothing but 1 to g, which is taken off again), the level as ln a, and
-// sum_ln_m = Σ ln m_k of the row.
-LevelTerms level_terms_d(const float* x, const double* p, std::size_t nb, std::size_t ns, double log_a, double n0, double sum_ln_m);
-
-// Float accuracy (a relative 1e-6 per term): for locating minima, not for the reported −ℓ.
+// nb bins padded with zeros to ns ≥ nb entries, ns a multiple of 8 (a padded bin gives u = 1,
+// w = 0: it adds nothing but 1 to g, which is taken off again), the level as ln a, and
+// sum_ln_m = Σ ln m_k of the row. Float accuracy: about 1e-6 of the terms' magnitudes summed
+// over the bins (tests/common/estimate/level_terms_test.cpp), K times that in the caller's −ℓ.
 LevelTerms level_terms_f(const float* x, const float* p, std::size_t nb, std::size_t ns, double log_a, double n0, double sum_ln_m);
 
 // Three rows x[0..2] against the same spectrum, row r at level log_a[r] with sum_ln_m[r], into

@@ -2,8 +2,11 @@
 // per-bin work in float lanes (lanes.hpp), the one logarithm a polynomial. Built with fast-math flags (common/CMakeLists.txt): sums may be reordered and the
 // division may become a reciprocal estimate refined by a Newton step; nothing here meets a NaN
 // or an infinity (x ≥ 0 finite, a > 0, N0 > 0).
+#include <bit>
 #include <cmath>
+#include <cstdint>
 #include <cstring>
+#include <numbers>
 
 #include "common/estimate/lanes.hpp"
 #include "common/estimate/level_terms.hpp"

@@ -8,17 +8,20 @@
 using namespace paxsense;
 
 namespace {
-// The terms straight from their definition, in double: nll = Σ ln E + P/E, E = a/x + N0, and
-// g = d nll / d ln a = Σ u (1 − w) with u = (a/x)/E, w = P/E.
-estimate::LevelTerms reference(const std::vector<float>& x, const std::vector<double>& p, std::size_t nb, double a, double n0, double sum_ln_m) {
-  estimate::LevelTerms t{0, 0, 0};
+// −ℓ straight from its definition, in double: nll = Σ ln E + P/E, E = a/x + N0.
+double reference_nll(const std::vector<float>& x, const std::vector<double>& p, std::size_t nb, double a, double n0) {
+  double nll = 0;
   for (std::size_t b = 0; b < nb; ++b) {
-    const double m = 1.0 / static_cast<double>(x[b]), e = a * m + n0, u = a * m / e, w = p[b] / e;
-    t.nll += std::log(e) + w;
-    t.g += u * (1 - w);
+    const double e = a / static_cast<double>(x[b]) + n0;
+    nll += std::log(e) + p[b] / e;
   }
-  (void)sum_ln_m;
-  return t;
+  return nll;
+}
+// Its first two derivatives in ln a by central differences (step s in ln a).
+estimate::LevelTerms reference(const std::vector<float>& x, const std::vector<double>& p, std::size_t nb, double a, double n0) {
+  const double s = 1e-4, up = reference_nll(x, p, nb, a * std::exp(s), n0), mid = reference_nll(x, p, nb, a, n0),
+               down = reference_nll(x, p, nb, a * std::exp(-s), n0);
+  return {mid, (up - down) / (2 * s), (up - 2 * mid + down) / (s * s)};
 }
 
 struct Row {
@@ -47,27 +50,20 @@ Row make_row(std::size_t nb, std::size_t ns, double a_true, double n0, std::uint
 }
 }  // namespace
 
-TEST_CASE("likelihood kernels agree with the definition", "[estimate]") {
+TEST_CASE("the float likelihood kernel agrees with the definition", "[estimate]") {
   for (const auto& [nb, ns] : {std::pair<std::size_t, std::size_t>{102, 104}, {51, 56}, {16, 16}, {5, 8}}) {
     for (const double n0 : {1e-9, 1e-6, 1e-3}) {  // signal-dominated to noise-dominated bins
       const Row r = make_row(nb, ns, 2.0, n0, nb * 7 + static_cast<std::uint64_t>(-std::log10(n0)));
       for (const double a : {0.3, 2.0, 40.0}) {
-        const auto ref = reference(r.x, r.p, nb, a, n0, r.sum_ln_m);
-        const auto d = estimate::level_terms_d(r.x.data(), r.p.data(), nb, ns, std::log(a), n0, r.sum_ln_m);
-        CHECK(d.nll == Approx(ref.nll).epsilon(1e-12).margin(1e-9));
-        CHECK(d.g == Approx(ref.g).epsilon(1e-12).margin(1e-9));
+        const auto ref = reference(r.x, r.p, nb, a, n0);
         const auto f = estimate::level_terms_f(r.x.data(), r.pf.data(), nb, ns, std::log(a), n0, r.sum_ln_m);
-        // Float: about 1e-6 of the sum of the terms' magnitudes.
+        // Float: about 1e-6 of the sum of the terms' magnitudes (the reference's differences
+        // are good to about 1e-7 of them for g and 1e-5 for h).
         double scale = 0;
         for (std::size_t b = 0; b < nb; ++b) scale += std::fabs(std::log(a / r.x[b] + n0)) + 1;
         CHECK(std::fabs(f.nll - ref.nll) < 2e-6 * scale);
         CHECK(std::fabs(f.g - ref.g) < 2e-6 * static_cast<double>(nb));
-        // h = dg / d ln a, by a central difference of the double kernel's g.
-        const double s = 1e-5;
-        const double fd = (estimate::level_terms_d(r.x.data(), r.p.data(), nb, ns, std::log(a * std::exp(s)), n0, r.sum_ln_m).g -
-                           estimate::level_terms_d(r.x.data(), r.p.data(), nb, ns, std::log(a * std::exp(-s)), n0, r.sum_ln_m).g) / (2 * s);
-        CHECK(d.h == Approx(fd).epsilon(1e-6).margin(1e-6));
-        CHECK(std::fabs(f.h - fd) < 2e-6 * static_cast<double>(nb) + 1e-5 * std::fabs(fd));
+        CHECK(std::fabs(f.h - ref.h) < 2e-6 * static_cast<double>(nb) + 1e-4 * std::fabs(ref.h));
       }
     }
   }
@@ -110,23 +106,10 @@ TEST_CASE("likelihood kernels keep the product of many tiny factors", "[estimate
   for (std::size_t b = 0; b < 102; ++b) r.x[b] = 1e9f;  // m = 1e-9, a m = 1e-9 against N0 = 1
   for (std::size_t b = 0; b < 102; ++b) r.p[b] = 1.0, r.pf[b] = 1.0f;
   r.sum_ln_m = 102 * std::log(1e-9);
-  const auto ref = reference(r.x, r.p, 102, 1.0, 1.0, r.sum_ln_m);
-  const auto d = estimate::level_terms_d(r.x.data(), r.p.data(), 102, 104, 0.0, 1.0, r.sum_ln_m);
+  const double ref = reference_nll(r.x, r.p, 102, 1.0, 1.0);
   const auto f = estimate::level_terms_f(r.x.data(), r.pf.data(), 102, 104, 0.0, 1.0, r.sum_ln_m);
-  CHECK(d.nll == Approx(ref.nll).margin(1e-6));
-  CHECK(f.nll == Approx(ref.nll).margin(1e-3));
+  CHECK(f.nll == Approx(ref).margin(1e-3));
   CHECK(std::isfinite(f.g));
-}
-
-TEST_CASE("LogProduct sums the logarithms of its factors", "[estimate]") {
-  estimate::LogProduct lp;
-  double sum = 0;
-  for (int i = 0; i < 400; ++i) {
-    const double f = i % 2 ? 1e-200 : 3e150;
-    lp.mul(f);
-    sum += std::log(f);
-  }
-  CHECK(lp.log() == Approx(sum).epsilon(1e-12));
 }
 
 TEST_CASE("a whole ride's model row mixes the cruise and the ramps", "[estimate]") {
