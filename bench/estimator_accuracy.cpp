@@ -80,17 +80,30 @@ struct Stats {
   }
 };
 
-void print_group(const char* title, const std::map<std::string, Stats>& g) {
-  std::printf("\n%s\n%-22s %5s %7s %7s %7s %7s %9s %9s %8s %8s\n", title, "condition", "rides", "MAE", "bias", "RMSE", "CRB", "RMSE/CRB",
-              "cover95", "dMAE_q", "dMAE_s");
+// The targets for one row, "ok" or each miss by name: RMSE within 1.5 x the CRB, 95 %
+// intervals covering 90-98 % of rides, compression costing <= 0.3 passengers of MAE, and (for the
+// target condition) MAE <= 3.
+std::string target_misses(double mae, double ratio, double cover, double dmae_q, bool mae_target) {
+  std::string m;
+  auto miss = [&](const std::string& what) { m += (m.empty() ? "MISS " : ", ") + what; };
+  if (mae_target && mae > 3) miss("MAE > 3");
+  if (ratio > 1.5) miss("RMSE/CRB > 1.5");
+  if (cover < 90 || cover > 98) miss(cover < 90 ? "cover95 < 90%" : "cover95 > 98%");
+  if (dmae_q > 0.3) miss("dMAE_q > 0.3");
+  return m.empty() ? "ok" : m;
+}
+
+void print_group(const char* title, const std::map<std::string, Stats>& g, bool mae_target = false) {
+  std::printf("\n%s\n%-22s %5s %7s %7s %7s %7s %9s %9s %8s %8s  %s\n", title, "condition", "rides", "MAE", "bias", "RMSE", "CRB", "RMSE/CRB",
+              "cover95", "dMAE_q", "dMAE_s", "targets");
   for (const auto& [name, s] : g) {
     if (!s.count) continue;
     const double rmse = std::sqrt(s.sq / s.count), crb = std::sqrt(s.crb2 / s.count);
-    std::printf("%-22s %5d %7.2f %+7.2f %7.2f %7.2f %9.2f %8.1f%% %+8.2f %+8.2f\n", name.c_str(), s.count, s.abs / s.count, s.sum / s.count,
-                rmse, crb, rmse / crb, 100.0 * s.covered / s.count, (s.abs - s.abs_full) / s.count, (s.abs - s.abs_exact) / s.count);
+    const double mae = s.abs / s.count, cover = 100.0 * s.covered / s.count, dq = (s.abs - s.abs_full) / s.count;
+    std::printf("%-22s %5d %7.2f %+7.2f %7.2f %7.2f %9.2f %8.1f%% %+8.2f %+8.2f  %s\n", name.c_str(), s.count, mae, s.sum / s.count, rmse, crb,
+                rmse / crb, cover, dq, (s.abs - s.abs_exact) / s.count, target_misses(mae, rmse / crb, cover, dq, mae_target).c_str());
   }
 }
-
 
 // Simulates one ride of `car` and returns its summary (full precision) and truth, or false when
 // the segmenter did not find exactly one ride.
@@ -183,9 +196,10 @@ void report(const char* heading, const std::vector<Row>& rows) {
   std::printf("\n=== %s: %zu rides ===\n", heading, rows.size());
   std::printf("MAE/bias/RMSE in passengers, from decoded wire summaries; CRB = rms Cramer-Rao sd of n (true car model);\n"
               "cover95 = rides whose 95%% interval holds the truth; dMAE_q = MAE(decoded) - MAE(full precision);\n"
-              "dMAE_s = MAE(table search, shipped) - MAE(exact search, reference)\n");
+              "dMAE_s = MAE(table search, shipped) - MAE(exact search, reference);\n"
+              "targets = ok, or each target the row misses (RMSE/CRB <= 1.5, cover95 in 90-98%%, dMAE_q <= 0.3; MAE <= 3 in the target condition)\n");
   print_group("Overall", all);
-  print_group("Target condition (MAE <= 3)", centre_long);
+  print_group("Target condition (MAE <= 3)", centre_long, true);
   print_group("By sensor position", pos);
   print_group("By secondary suspension", spring);
   print_group("By track class", track);
