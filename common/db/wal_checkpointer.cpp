@@ -26,20 +26,22 @@ int WalCheckpointer::on_commit(void* self, sqlite3*, const char* schema, int fra
   auto* me = static_cast<WalCheckpointer*>(self);
   if (std::strcmp(schema, "main") != 0) return SQLITE_OK;
   if (frames < me->base_) me->base_ = me->backfilled_ = 0;  // the WAL started over
-  if (frames - me->base_ >= me->opt_.frames) me->checkpoint();
+  if (frames - me->base_ >= me->opt_.frames) me->checkpoint(frames);
   return SQLITE_OK;
 }
 
-void WalCheckpointer::checkpoint() {
+void WalCheckpointer::checkpoint(int frames) {
   sqlite3* h = db_.handle();
   int log = 0, copied = 0;
   sqlite3_busy_timeout(h, opt_.reader_wait_ms);
   const int rc = sqlite3_wal_checkpoint_v2(h, "main", SQLITE_CHECKPOINT_RESTART, &log, &copied);
   const std::string err = rc != SQLITE_OK && rc != SQLITE_BUSY ? sqlite3_errmsg(h) : "";
   sqlite3_busy_timeout(h, db_.busy_timeout_ms());
-  // Frames still in the WAL count from here: the next checkpoint comes `frames` frames later (or
-  // sooner only if the WAL started over, which the next commit's smaller count shows).
-  base_ = log > 0 ? log : 0;
+  // Frames still in the WAL count from here: the next checkpoint comes an interval later (or
+  // sooner only if the WAL started over, which the next commit's smaller count shows). A
+  // checkpoint that could not run reports no count (-1): the WAL holds at least the frames of
+  // this commit, and the next attempt comes an interval after them, not at the next commit.
+  base_ = log > 0 ? log : (log < 0 ? frames : 0);
   const int newly = copied > backfilled_ ? copied - backfilled_ : 0;  // SQLite counts all copied frames in the WAL
   if (copied > 0) backfilled_ = copied;
   std::lock_guard l(stats_mu_);

@@ -23,7 +23,8 @@
 // Contract: construct after the connection is in WAL mode and destroy before it, both while no
 // other thread uses the connection (the destructor hands it back to SQLite's automatic
 // checkpoint). A failing checkpoint is counted and its message kept (stats()); the frames stay in
-// the WAL and the next commit past the interval tries again. The commit itself is not affected.
+// the WAL and the first commit an interval later tries again (a fault that persists costs one
+// failed attempt per interval, not one per commit). The commit itself is not affected.
 
 #include <cstdint>
 #include <mutex>
@@ -56,7 +57,7 @@ class WalCheckpointer {
 
  private:
   static int on_commit(void* self, struct sqlite3* db, const char* schema, int frames);
-  void checkpoint();
+  void checkpoint(int frames);  // frames: in the WAL after the commit that calls it
 
   Database& db_;
   const WalCheckpointerOptions opt_;

@@ -8,6 +8,7 @@
 #include <string>
 #include <thread>
 
+#include <sqlite3.h>
 #include <unistd.h>
 
 #include "common/db/sqlite.hpp"
@@ -138,4 +139,78 @@ TEST_CASE("WAL checkpointer: a reader that stays delays the start-over, not ever
   CHECK(t.wal_bytes() <= wal_held + 150 * kFrameBytes);
   std::lock_guard l(mu);
   CHECK(testing::query_int(w, "SELECT count(*) FROM t") == id);
+}
+
+namespace {
+// The default VFS with writes to main database files failing while `fail` is set: a commit in
+// WAL mode writes only the WAL, a checkpoint copies pages into the database file. The files are
+// the default VFS's own; only their method table is a copy with xWrite replaced.
+struct FailingDbWrites {
+  static inline std::atomic<bool> fail{false};
+  static inline std::atomic<int> refused{0};
+  static inline sqlite3_vfs* real = nullptr;
+  static inline const sqlite3_io_methods* real_methods = nullptr;
+  static inline sqlite3_io_methods methods{};
+  sqlite3_vfs vfs{};
+
+  FailingDbWrites() {
+    real = sqlite3_vfs_find(nullptr);
+    vfs = *real;
+    vfs.zName = "paxsense-test-failing-db-writes";
+    vfs.xOpen = &open;
+    sqlite3_vfs_register(&vfs, 1);  // the default while the test runs
+  }
+  ~FailingDbWrites() {
+    sqlite3_vfs_register(real, 1);
+    sqlite3_vfs_unregister(&vfs);
+    fail = false;
+  }
+  static int open(sqlite3_vfs*, const char* name, sqlite3_file* f, int flags, int* out) {
+    const int rc = real->xOpen(real, name, f, flags, out);
+    if (rc == SQLITE_OK && (flags & SQLITE_OPEN_MAIN_DB) && f->pMethods) {
+      if (!real_methods) real_methods = f->pMethods, methods = *f->pMethods, methods.xWrite = &write;
+      if (f->pMethods == real_methods) f->pMethods = &methods;
+    }
+    return rc;
+  }
+  static int write(sqlite3_file* f, const void* data, int n, sqlite3_int64 off) {
+    if (fail) return ++refused, SQLITE_IOERR_WRITE;
+    return real_methods->xWrite(f, data, n, off);
+  }
+};
+}  // namespace
+
+TEST_CASE("WAL checkpointer: a failing checkpoint is counted, leaves commits alone, and is retried an interval later", "[db]") {
+  TempDb t("walc-fail");
+  FailingDbWrites shim;
+  db::Database w(t.path.string(), full());
+  w.exec("CREATE TABLE t(id INTEGER PRIMARY KEY, b TEXT)");
+  std::mutex mu;
+  db::WalCheckpointer c(w, {.frames = 50, .reader_wait_ms = 20});
+  int id = 0;
+  for (; id < 20; ++id) insert_row(w, mu, id);
+  // The database file refuses writes: every commit still succeeds (it writes the WAL), each
+  // checkpoint fails, and the next attempt comes an interval later, not at every commit.
+  FailingDbWrites::fail = true;
+  for (int i = 0; i < 300; ++i) REQUIRE_NOTHROW(insert_row(w, mu, id++));
+  const auto failing = c.stats();
+  INFO("checkpoints " << failing.checkpoints << ", failures " << failing.failures << ", writes refused " << FailingDbWrites::refused.load()
+                      << ", last error: " << failing.last_error);
+  CHECK(FailingDbWrites::refused > 0);
+  CHECK(failing.failures >= 300 / 50 - 1);
+  CHECK(failing.failures == failing.checkpoints - failing.restarts);
+  CHECK(failing.checkpoints <= 300 * 4 / 50 + 2);
+  CHECK(failing.last_error.find("I/O") != std::string::npos);
+  CHECK(t.wal_bytes() >= 300 * kFrameBytes);  // the frames stayed in the WAL
+  // The fault cleared: the next checkpoint copies everything and the WAL starts over.
+  FailingDbWrites::fail = false;
+  for (int i = 0; i < 120; ++i) insert_row(w, mu, id++);
+  const auto after = c.stats();
+  CHECK(after.restarts > failing.restarts);
+  CHECK(after.failures == failing.failures);
+  CHECK(after.frames_copied >= 320);
+  std::lock_guard l(mu);
+  CHECK(testing::query_int(w, "SELECT count(*) FROM t") == id);
+  db::Statement ic(w, "PRAGMA integrity_check");
+  CHECK((ic.step() && ic.text(0) == "ok"));
 }
