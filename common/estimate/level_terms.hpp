@@ -8,9 +8,11 @@
 // taken as the logarithm of a running product brought back to [1, 2) by its binary exponent
 // (one logarithm per call, not one per bin).
 //
-// In float (about 450 calls per estimate: the scans, the candidates' comparison and the profile
-// for the interval), built with fast-math flags in its own translation unit and, on x86-64 with
-// GCC, as an AVX2 clone beside the default one.
+// In float for the whole search (counted on estimator_bench's cruise spectra: 76 three-row calls
+// in the coarse scans, about 160 calls in the fine scans and 35 in the exact phase — the
+// candidates' comparison and the profile for the interval — per estimate), built with fast-math
+// flags in its own translation unit and, on x86-64 with GCC, as an AVX2 clone beside the default
+// one.
 
 #include <cstddef>
 
