@@ -3,6 +3,7 @@
 #include <chrono>
 #include <cstdlib>
 #include <nlohmann/json.hpp>
+#include <set>
 #include <span>
 
 #include "common/summary/codec.hpp"
@@ -69,8 +70,21 @@ void add_summary_routes(Router& r, ApiContext& ctx) {
     // the estimates of the summaries stored go in one transaction (shared with the uploads that
     // commit at the same time; a crash leaves both or neither). An estimate that fails leaves its
     // summary without one; the acknowledgement never depends on the estimator.
+    // Summaries the device has stored already (a retry of a batch whose response was lost) are
+    // duplicates: they get no second estimate.
     std::vector<EstimateRow> estimates;
-    if (auto car = ctx.store.car(p.car_id)) estimates = ctx.estimation.estimate_batch(batch, *car);
+    if (auto car = batch.empty() ? std::nullopt : ctx.store.car(p.car_id)) {
+      const auto [lo, hi] = std::minmax_element(batch.begin(), batch.end(), [](const PsdSummary& a, const PsdSummary& b) { return a.seq < b.seq; });
+      const std::set<std::uint64_t> known = ctx.store.stored_seqs(p.id, lo->seq, hi->seq);
+      if (known.empty()) {
+        estimates = ctx.estimation.estimate_batch(batch, *car);
+      } else {
+        std::vector<PsdSummary> fresh;
+        for (const PsdSummary& s : batch)
+          if (!known.count(s.seq)) fresh.push_back(s);
+        estimates = ctx.estimation.estimate_batch(fresh, *car);
+      }
+    }
     const std::int64_t now = utc_now_ms();
     const auto t0 = std::chrono::steady_clock::now();
     const auto results = ctx.store.insert_summaries(p.id, batch, wire, now, &h, &estimates);

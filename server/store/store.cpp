@@ -362,6 +362,15 @@ std::optional<StoredSummary> Store::latest_summary(const std::string& car_id) {
   return summary_from(s);
 }
 
+std::set<std::uint64_t> Store::stored_seqs(const std::string& device_id, std::uint64_t lo, std::uint64_t hi) {
+  auto lease = read();
+  db::Statement s(*lease, "SELECT seq FROM summaries WHERE device_id = ? AND seq BETWEEN ? AND ?");  // the (device_id, seq) index
+  s.bind(1, device_id).bind(2, static_cast<std::int64_t>(lo)).bind(3, static_cast<std::int64_t>(hi));
+  std::set<std::uint64_t> out;
+  while (s.step()) out.insert(static_cast<std::uint64_t>(s.int64(0)));
+  return out;
+}
+
 std::optional<StoredSummary> Store::summary(const std::string& car_id, std::uint64_t seq) {
   auto lease = read();
   // Through the car's devices (a replaced device's seqs start again), newest first. "+s.car_id":

@@ -165,6 +165,9 @@ class Store {
                                              const DeviceHealth* health = nullptr, const std::vector<EstimateRow>* estimates = nullptr);
   // The most recently received summary / computed estimate of a car.
   std::optional<StoredSummary> latest_summary(const std::string& car_id);
+  // Of the device's seqs in [lo, hi], those already stored: a retried batch's duplicates, which
+  // need no estimate.
+  std::set<std::uint64_t> stored_seqs(const std::string& device_id, std::uint64_t lo, std::uint64_t hi);
   // The car's summary seq (the newest, if a replaced device used the same seq).
   std::optional<StoredSummary> summary(const std::string& car_id, std::uint64_t seq);
   // Summaries stored (reads two index entries, not the table).

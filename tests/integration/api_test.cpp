@@ -2,6 +2,8 @@
 #include <catch2/catch.hpp>
 #include <nlohmann/json.hpp>
 
+#include <cstring>
+#include <string>
 #include <thread>
 
 #include "common/summary/codec.hpp"
@@ -20,6 +22,17 @@ std::string wire_of(const std::string& dev, const std::string& car, std::uint64_
   return testing::flat_summary_wire(dev, car, seq, 2e-4);
 }
 std::string code(const net::HttpResponse& r) { return json::parse(r.body)["error"]["code"]; }
+// Estimates computed on ingest so far, both outcomes, from /metrics.
+long estimates_computed(net::HttpClient& c) {
+  const std::string m = c.get("/metrics").body;
+  long n = 0;
+  for (const char* key : {"paxsense_estimates_total{outcome=\"ok\"} ", "paxsense_estimates_total{outcome=\"failed\"} "}) {
+    const auto at = m.find(key);
+    REQUIRE(at != std::string::npos);
+    n += std::stol(m.substr(at + std::strlen(key)));
+  }
+  return n;
+}
 }  // namespace
 
 TEST_CASE("API auth boundaries and bad input", "[integration][api]") {
@@ -45,10 +58,18 @@ TEST_CASE("API auth boundaries and bad input", "[integration][api]") {
   auto r = c->request("POST", "/api/v1/summaries", wire_of(dev_a, "car-a", 1) + wire_of(dev_a, "car-a", 2), ct, device);
   REQUIRE(r.status == 200);
   CHECK(json::parse(r.body)["stored"] == 2);
+  const long estimated = estimates_computed(*c);
+  CHECK(estimated == 2);
   r = c->request("POST", "/api/v1/summaries", wire_of(dev_a, "car-a", 2), ct, device);
   REQUIRE(r.status == 200);
   CHECK(json::parse(r.body)["duplicates"] == 1);
   CHECK(json::parse(r.body)["results"][0]["status"] == "duplicate");
+  CHECK(estimates_computed(*c) == estimated);  // a retried summary is not estimated again
+  r = c->request("POST", "/api/v1/summaries", wire_of(dev_a, "car-a", 2) + wire_of(dev_a, "car-a", 3), ct, device);
+  REQUIRE(r.status == 200);
+  CHECK(json::parse(r.body)["stored"] == 1);
+  CHECK(json::parse(r.body)["duplicates"] == 1);
+  CHECK(estimates_computed(*c) == estimated + 1);  // only the new one
   r = c->request("POST", "/api/v1/summaries", wire_of(dev_b, "car-b", 1), ct, device);
   CHECK(r.status == 403);
   r = c->request("POST", "/api/v1/summaries", wire_of(dev_a, "car-b", 3), ct, device);
@@ -93,9 +114,9 @@ TEST_CASE("API auth boundaries and bad input", "[integration][api]") {
   CHECK(c->get("/healthz").status == 200);
   CHECK(c->get("/readyz").status == 200);
 
-  // Still serving after all that; and the stored count is exactly the two accepted summaries.
+  // Still serving after all that; and the stored count is exactly the three accepted summaries.
   r = c->get("/metrics");
-  CHECK(r.body.find("paxsense_summaries_stored 2") != std::string::npos);
+  CHECK(r.body.find("paxsense_summaries_stored 3") != std::string::npos);
   CHECK(r.header("content-type").find("text/plain; version=0.0.4") == 0);
 }
 
