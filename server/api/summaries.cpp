@@ -74,8 +74,9 @@ void add_summary_routes(Router& r, ApiContext& ctx) {
     // duplicates: they get no second estimate.
     std::vector<EstimateRow> estimates;
     if (auto car = batch.empty() ? std::nullopt : ctx.store.car(p.car_id)) {
-      const auto [lo, hi] = std::minmax_element(batch.begin(), batch.end(), [](const PsdSummary& a, const PsdSummary& b) { return a.seq < b.seq; });
-      const std::set<std::uint64_t> known = ctx.store.stored_seqs(p.id, lo->seq, hi->seq);
+      std::vector<std::uint64_t> seqs;
+      for (const PsdSummary& s : batch) seqs.push_back(s.seq);
+      const std::set<std::uint64_t> known = ctx.store.stored_seqs(p.id, seqs);
       if (known.empty()) {
         estimates = ctx.estimation.estimate_batch(batch, *car);
       } else {

@@ -4,7 +4,9 @@
 
 #include <sqlite3.h>
 
+#include <algorithm>
 #include <chrono>
+#include <limits>
 #include <span>
 
 #include "common/net/crypto.hpp"
@@ -362,12 +364,26 @@ std::optional<StoredSummary> Store::latest_summary(const std::string& car_id) {
   return summary_from(s);
 }
 
-std::set<std::uint64_t> Store::stored_seqs(const std::string& device_id, std::uint64_t lo, std::uint64_t hi) {
-  auto lease = read();
-  db::Statement s(*lease, "SELECT seq FROM summaries WHERE device_id = ? AND seq BETWEEN ? AND ?");  // the (device_id, seq) index
-  s.bind(1, device_id).bind(2, static_cast<std::int64_t>(lo)).bind(3, static_cast<std::int64_t>(hi));
+std::set<std::uint64_t> Store::stored_seqs(const std::string& device_id, const std::vector<std::uint64_t>& seqs) {
   std::set<std::uint64_t> out;
-  while (s.step()) out.insert(static_cast<std::uint64_t>(s.int64(0)));
+  if (seqs.empty()) return out;
+  const auto [lo, hi] = std::minmax_element(seqs.begin(), seqs.end());
+  auto lease = read();
+  // Seqs are stored as SQLite integers (two's complement above 2^63 - 1), so a range is only
+  // taken below that.
+  constexpr auto kMaxRange = static_cast<std::uint64_t>(std::numeric_limits<std::int64_t>::max());
+  if (*hi <= kMaxRange && *hi - *lo < 4 * seqs.size()) {
+    db::Statement s(*lease, "SELECT seq FROM summaries WHERE device_id = ? AND seq BETWEEN ? AND ?");
+    s.bind(1, device_id).bind(2, static_cast<std::int64_t>(*lo)).bind(3, static_cast<std::int64_t>(*hi));
+    while (s.step()) out.insert(static_cast<std::uint64_t>(s.int64(0)));
+    return out;
+  }
+  db::Statement s(*lease, "SELECT 1 FROM summaries WHERE device_id = ? AND seq = ?");
+  for (const std::uint64_t q : seqs) {
+    s.reset();
+    s.bind(1, device_id).bind(2, static_cast<std::int64_t>(q));
+    if (s.step()) out.insert(q);
+  }
   return out;
 }
 

@@ -165,9 +165,10 @@ class Store {
                                              const DeviceHealth* health = nullptr, const std::vector<EstimateRow>* estimates = nullptr);
   // The most recently received summary / computed estimate of a car.
   std::optional<StoredSummary> latest_summary(const std::string& car_id);
-  // Of the device's seqs in [lo, hi], those already stored: a retried batch's duplicates, which
-  // need no estimate.
-  std::set<std::uint64_t> stored_seqs(const std::string& device_id, std::uint64_t lo, std::uint64_t hi);
+  // Of the device's seqs given, those already stored: a retried batch's duplicates, which need no
+  // estimate. One range read on (device_id, seq) when the seqs lie close together (a batch from
+  // the spool), else one lookup per seq: never more index entries read than a few per seq.
+  std::set<std::uint64_t> stored_seqs(const std::string& device_id, const std::vector<std::uint64_t>& seqs);
   // The car's summary seq (the newest, if a replaced device used the same seq).
   std::optional<StoredSummary> summary(const std::string& car_id, std::uint64_t seq);
   // Summaries stored (reads two index entries, not the table).

@@ -71,6 +71,28 @@ TEST_CASE("store: summaries are idempotent by device and seq", "[store]") {
   CHECK_FALSE(st.summary("c1", 9));
 }
 
+TEST_CASE("store: which of a batch's seqs the device has stored, close together or far apart", "[store]") {
+  Store st(":memory:");
+  st.create_car("c1", "Car 1", "metro-zhou2009");
+  auto [dev, tok] = st.create_device("c1");
+  auto [other, tok2] = st.create_device("c1");  // replaces dev; its seqs are its own
+  const std::uint64_t big = (std::uint64_t{1} << 63) + 5;  // stored as a negative SQLite integer
+  std::vector<PsdSummary> batch;
+  std::vector<std::vector<std::uint8_t>> wire;
+  for (std::uint64_t q : {std::uint64_t{3}, std::uint64_t{4}, std::uint64_t{6}, std::uint64_t{1000000}, big}) {
+    batch.push_back(summary(dev.device_id, "c1", q));
+    wire.push_back(encode_summary(batch.back()));
+  }
+  st.insert_summaries(dev.device_id, batch, wire, 1);
+  // Close together: one range read.
+  CHECK(st.stored_seqs(dev.device_id, {2, 3, 4, 5, 6, 7}) == std::set<std::uint64_t>{3, 4, 6});
+  // Far apart (and across 2^63): one lookup per seq.
+  CHECK(st.stored_seqs(dev.device_id, {3, 5, 1000000, big, big + 1}) == std::set<std::uint64_t>{3, 1000000, big});
+  CHECK(st.stored_seqs(dev.device_id, {big}) == std::set<std::uint64_t>{big});
+  CHECK(st.stored_seqs(other.device_id, {3, 4, 6}).empty());
+  CHECK(st.stored_seqs(dev.device_id, {}).empty());
+}
+
 TEST_CASE("store: retention deletes old summaries and keeps estimates", "[store]") {
   Store st(":memory:");
   st.create_car("c1", "Car 1", "metro-zhou2009");
