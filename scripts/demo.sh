@@ -17,7 +17,10 @@ mkdir -p "$VAR/agents"
 pids=()
 server_pid=""
 cleanup() {
-  trap - INT TERM EXIT
+  # A second signal during the stop (a Ctrl-C pressed twice, or `timeout`, which signals both the
+  # script and its process group) must not cut the stop short: ignored until the end.
+  trap '' INT TERM
+  trap - EXIT
   echo
   echo "demo: stopping ${#pids[@]} agents and the server"
   for p in "${pids[@]}"; do kill -TERM "$p" 2>/dev/null || true; done
