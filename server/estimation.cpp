@@ -28,14 +28,17 @@ std::shared_ptr<const estimate::Estimator> EstimationService::estimator_for(cons
   return e;
 }
 
-std::vector<EstimateRow> EstimationService::estimate_batch(const std::vector<PsdSummary>& batch, const CarRow& car) {
+std::vector<EstimateRow> EstimationService::estimate_batch(const std::vector<PsdSummary>& batch, const CarRow& car,
+                                                          const std::set<std::uint64_t>& skip) {
   std::vector<EstimateRow> out;
   std::optional<EstimateRow> previous = store_.latest_estimate(car.car_id);
-  for (const PsdSummary& s : batch)
+  for (const PsdSummary& s : batch) {
+    if (skip.count(s.seq)) continue;
     if (auto r = estimate_one(s, car, previous)) {
       previous = r;
       out.push_back(std::move(*r));
     }
+  }
   return out;
 }
 

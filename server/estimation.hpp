@@ -10,6 +10,7 @@
 #include <memory>
 #include <mutex>
 #include <optional>
+#include <set>
 #include <string>
 
 #include "common/estimate/estimator.hpp"
@@ -24,8 +25,8 @@ class EstimationService {
   // The summaries of one upload (of one car, in order), estimated in turn (each ride's prior
   // from the estimate before it, the first's from the car's latest stored one). Stores nothing:
   // the caller commits them with the summaries (Store::insert_summaries). Returns those that got
-  // one.
-  std::vector<EstimateRow> estimate_batch(const std::vector<PsdSummary>& batch, const CarRow& car);
+  // one. Summaries whose seq is in `skip` (the device's duplicates) are left out.
+  std::vector<EstimateRow> estimate_batch(const std::vector<PsdSummary>& batch, const CarRow& car, const std::set<std::uint64_t>& skip = {});
   // The estimator for a car (class, plus calibration when it has one). Throws on a bad class.
   std::shared_ptr<const estimate::Estimator> estimator_for(const CarRow& car);
   // Estimates without storing; `previous` is the car's latest estimate so far (the prior).

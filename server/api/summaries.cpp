@@ -3,7 +3,6 @@
 #include <chrono>
 #include <cstdlib>
 #include <nlohmann/json.hpp>
-#include <set>
 #include <span>
 
 #include "common/summary/codec.hpp"
@@ -76,15 +75,7 @@ void add_summary_routes(Router& r, ApiContext& ctx) {
     if (auto car = batch.empty() ? std::nullopt : ctx.store.car(p.car_id)) {
       std::vector<std::uint64_t> seqs;
       for (const PsdSummary& s : batch) seqs.push_back(s.seq);
-      const std::set<std::uint64_t> known = ctx.store.stored_seqs(p.id, seqs);
-      if (known.empty()) {
-        estimates = ctx.estimation.estimate_batch(batch, *car);
-      } else {
-        std::vector<PsdSummary> fresh;
-        for (const PsdSummary& s : batch)
-          if (!known.count(s.seq)) fresh.push_back(s);
-        estimates = ctx.estimation.estimate_batch(fresh, *car);
-      }
+      estimates = ctx.estimation.estimate_batch(batch, *car, ctx.store.stored_seqs(p.id, seqs));
     }
     const std::int64_t now = utc_now_ms();
     const auto t0 = std::chrono::steady_clock::now();
