@@ -1,5 +1,5 @@
 // Accuracy of the estimator on simulated rides it has never seen, against the Cramér–Rao bound
-// of its own likelihood. Prints tables; asserts nothing. Usage: estimator_accuracy [RIDES=240]
+// of its own likelihood. Prints tables; asserts nothing. Usage: estimator_accuracy [RIDES=240] [CARS=12] [LABELLED=10] [SEED]
 //
 // Rides: loads 0–250, cruise 30–90 km/h (not told to the estimator), FRA classes 3–6, lengths
 // 600–3000 m, sensor at the centre or above a bogie, steel or air springs, 150 µg/√Hz noise and
@@ -9,6 +9,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <map>
 #include <random>
 #include <string>
@@ -36,6 +37,7 @@ struct Row {
   bool air;
   double est, lo, hi, est_full, est_exact, crb_sd, speed_est;
   std::uint32_t k;
+  std::uint64_t track_seed, sim_seed;  // to simulate the ride again
 };
 
 // Cramér–Rao bound on n from the expected Fisher information of the Whittle likelihood in
@@ -110,10 +112,11 @@ void print_group(const char* title, const std::map<std::string, Stats>& g, bool 
 bool simulate(const CarClass& real, Row& r, std::mt19937_64& rng, PsdSummary* full, double* cruise_mps) {
   sim::Line line;
   line.dwell_s = 15;
-  line.segments.push_back({r.length, r.track, rng(), r.kmh, r.n});
+  r.track_seed = rng();
+  line.segments.push_back({r.length, r.track, r.track_seed, r.kmh, r.n});
   sim::SimOptions o;
   o.sensor_x_m = r.x;
-  o.seed = rng();
+  o.seed = r.sim_seed = rng();
   sim::LineSimulator s(real, line, o);
   const auto& t = s.truth()[0];
   r.cruise_s = t.cruise_end_s - t.cruise_start_s;
@@ -181,8 +184,10 @@ Row random_row(std::mt19937_64& rng, int i, double bogie_x) {
 void report(const char* heading, const std::vector<Row>& rows) {
   for (const auto& r : rows)
     if (std::fabs(r.est - r.n) > 10)
-      std::printf("large error: truth %d est %.1f [%.1f, %.1f] speed %.1f/%.1f km/h class %d length %.0f cruise %.0f s K %u x %.2f %s\n", r.n,
-                  r.est, r.lo, r.hi, r.speed_est, r.kmh, r.track, r.length, r.cruise_s, r.k, r.x, r.air ? "air" : "steel");
+      std::printf("large error: truth %d est %.1f [%.1f, %.1f] (exact search %.1f) speed %.1f/%.1f km/h class %d length %.0f cruise %.0f s K %u x %.2f %s"
+                  " (seeds %llu %llu)\n",
+                  r.n, r.est, r.lo, r.hi, r.est_exact, r.speed_est, r.kmh, r.track, r.length, r.cruise_s, r.k, r.x, r.air ? "air" : "steel",
+                  static_cast<unsigned long long>(r.track_seed), static_cast<unsigned long long>(r.sim_seed));
   std::map<std::string, Stats> all, pos, spring, track, cruise, centre_long, speed;
   for (const auto& r : rows) {
     all["all rides"].add(r);
@@ -214,8 +219,14 @@ void report(const char* heading, const std::vector<Row>& rows) {
 int main(int argc, char** argv) {
   const int rides = argc > 1 ? std::atoi(argv[1]) : 240;
   const int cars = argc > 2 ? std::atoi(argv[2]) : 12;
+  const int labels = argc > 3 ? std::atoi(argv[3]) : 10;
+  const unsigned long long seed = argc > 4 ? std::strtoull(argv[4], nullptr, 10) : 20261213;
+  if (rides < 1 || cars < 0 || labels < 2 || labels > 10) {
+    std::fprintf(stderr, "usage: estimator_accuracy [RIDES=240] [CARS=12] [LABELLED_RIDES_PER_CAR=10, 2-10] [SEED=20261213]\n");
+    return 2;
+  }
   const CarClass steel = builtin_car_class("metro-zhou2009"), air = builtin_car_class("metro-zhou2009-air");
-  std::mt19937_64 rng(20261213);
+  std::mt19937_64 rng(seed);
   std::uniform_real_distribution<double> U(0, 1);
 
   // 1. Model known: every simulated car is exactly its class.
@@ -231,7 +242,9 @@ int main(int argc, char** argv) {
     report("Model known (car = its class)", rows);
   }
   // 2. Real cars differ from their class (carbody mass +-1.5 t, EI +-5 %); each is calibrated on
-  //    6 labelled rides (loads 0-225, sensor at the centre) and then tested on unseen rides.
+  //    `labels` labelled rides (loads evenly 0-225, sensor at the centre; the issue allows at most
+  //    10) and then tested on unseen rides. The labelled rides draw from their own generator, so
+  //    that the test rides are the same whatever their number.
   if (cars > 0) {
     std::vector<Row> rows;
     double uncal_sum = 0;
@@ -246,15 +259,16 @@ int main(int argc, char** argv) {
       real.carbody_pitch_inertia_kgm2 *= real.carbody_mass_kg / cls.carbody_mass_kg;
       real.bending_stiffness_Nm2 *= es;
       std::vector<estimate::LabelledRide> labelled;
-      for (int k = 0; k < 6; ++k) {
+      std::mt19937_64 label_rng(rng());
+      for (int k = 0; k < labels; ++k) {
         Row r{};
-        r.n = 45 * k;
-        r.kmh = 40 + 40 * U(rng);
+        r.n = static_cast<int>(std::lround(225.0 * k / (labels - 1)));
+        r.kmh = 40 + 40 * U(label_rng);
         r.length = 1800;
-        r.track = 3 + static_cast<int>(4 * U(rng)) % 4;
+        r.track = 3 + static_cast<int>(4 * U(label_rng)) % 4;
         PsdSummary full;
         double vc;
-        if (simulate(real, r, rng, &full, &vc)) labelled.push_back({decode_summary(encode_summary(full)), static_cast<double>(r.n), {}});
+        if (simulate(real, r, label_rng, &full, &vc)) labelled.push_back({decode_summary(encode_summary(full)), static_cast<double>(r.n), {}});
       }
       estimate::Calibration cal;
       try {
@@ -278,7 +292,8 @@ int main(int argc, char** argv) {
         }
       }
     }
-    report("Calibrated cars (each car differs from its class; calibrated on 6 labelled rides)", rows);
+    const std::string heading = "Calibrated cars (each car differs from its class; calibrated on " + std::to_string(labels) + " labelled rides)";
+    report(heading.c_str(), rows);
     std::printf("same rides without calibration (class model): MAE %.2f\n", uncal_sum / std::max(1, uncal_n));
   }
   std::printf("estimator time: %.2f ms per estimate (mean of %d incl. building each car's tables; bench/estimator_bench "

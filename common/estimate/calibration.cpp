@@ -34,42 +34,52 @@ CarClass apply_calibration(const CarClass& car, const Calibration& c) {
 
 namespace {
 
-// Σ over rides of −ℓ at the labelled load, each ride's speed refined locally around v0.
-double objective(const CarClass& car, const std::vector<LabelledRide>& rides, const std::vector<double>& v0, double noise,
-                 std::vector<double>* v_out) {
+// −ℓ of one labelled ride at its labelled load, its speed refined locally around v0 (golden
+// section within ±0.4 %), the speed found in *v_out.
+double ride_objective(const CarClass& car, const LabelledRide& ride, double v0, double noise, double* v_out) {
   EstimatorOptions o;
   o.noise_ug_per_rthz = noise;
-  double total = 0;
-  for (std::size_t i = 0; i < rides.size(); ++i) {
-    // A two-point bank at the labelled load: only that load is ever evaluated.
-    const ModelBank bank(car, bank_key(car, rides[i].summary, o), rides[i].passengers, 1.0, 2);
-    struct {
-      const ModelBank& b;
-      double noise;
-      double neg_log_likelihood(const PsdSummary& s, double n, double vv) const {
-        return whittle_neg_log_likelihood(b, s, n, vv, noise);
-      }
-    } est{bank, noise};
-    // Golden section on V within ±0.4 %.
-    const double r = 0.6180339887498949;
-    double a = v0[i] * 0.996, b = v0[i] * 1.004, c = b - r * (b - a), d = a + r * (b - a);
-    double fc = est.neg_log_likelihood(rides[i].summary, rides[i].passengers, c);
-    double fd = est.neg_log_likelihood(rides[i].summary, rides[i].passengers, d);
-    for (int it = 0; it < 12; ++it) {
-      if (fc < fd) {
-        b = d, d = c, fd = fc, c = b - r * (b - a);
-        fc = est.neg_log_likelihood(rides[i].summary, rides[i].passengers, c);
-      } else {
-        a = c, c = d, fc = fd, d = a + r * (b - a);
-        fd = est.neg_log_likelihood(rides[i].summary, rides[i].passengers, d);
-      }
+  // A two-point bank at the labelled load: only that load is ever evaluated.
+  const ModelBank bank(car, bank_key(car, ride.summary, o), ride.passengers, 1.0, 2);
+  auto nll = [&](double v) { return whittle_neg_log_likelihood(bank, ride.summary, ride.passengers, v, noise); };
+  const double r = 0.6180339887498949;
+  double a = v0 * 0.996, b = v0 * 1.004, c = b - r * (b - a), d = a + r * (b - a);
+  double fc = nll(c), fd = nll(d);
+  for (int it = 0; it < 12; ++it) {
+    if (fc < fd) {
+      b = d, d = c, fd = fc, c = b - r * (b - a);
+      fc = nll(c);
+    } else {
+      a = c, c = d, fc = fd, d = a + r * (b - a);
+      fd = nll(d);
     }
-    total += std::min(fc, fd);
-    if (v_out) (*v_out)[i] = fc < fd ? c : d;
   }
+  if (v_out) *v_out = fc < fd ? c : d;
+  return std::min(fc, fd);
+}
+
+// Σ over rides of ride_objective.
+double objective(const CarClass& car, const std::vector<LabelledRide>& rides, const std::vector<double>& v0, double noise,
+                 std::vector<double>* v_out) {
+  double total = 0;
+  for (std::size_t i = 0; i < rides.size(); ++i) total += ride_objective(car, rides[i], v0[i], noise, v_out ? &(*v_out)[i] : nullptr);
   return total;
 }
 
+// Each ride's speed from the estimator's full search under `model`, its load held near the
+// label by a prior of sd `load_sd` passengers (ride i's speed in v[i]).
+void search_speeds(const CarClass& model, const std::vector<LabelledRide>& rides, double noise, double load_sd, std::vector<double>* v) {
+  EstimatorOptions eo;
+  eo.noise_ug_per_rthz = noise;
+  const Estimator est(model, eo);
+  for (std::size_t i = 0; i < rides.size(); ++i) {
+    try {
+      (*v)[i] = est.estimate(rides[i].summary, Prior{rides[i].passengers, load_sd}).speed_kmh / 3.6;
+    } catch (const EstimateError& e) {
+      throw CalibrationError("ride " + std::to_string(i + 1) + ": " + e.what());
+    }
+  }
+}
 }  // namespace
 
 Calibration calibrate(const CarClass& car, const std::vector<LabelledRide>& rides, double noise) {
@@ -80,19 +90,16 @@ Calibration calibrate(const CarClass& car, const std::vector<LabelledRide>& ride
     loads.insert(std::lround(r.passengers));
   }
   if (loads.size() < 2) throw CalibrationError("labelled rides must have at least two different passenger counts");
-  // Speeds from the class model (robust to small parameter errors: the comb pins them).
-  EstimatorOptions eo;
-  eo.noise_ug_per_rthz = noise;
-  const Estimator base(car, eo);
+  // Speeds: the wheel-delay comb has near-equal fits at other speeds, and one ride fitted at a
+  // wrong speed pulls the fit along the mass–stiffness ridge (seen: +2 t, EI ×1.09 for a car of
+  // −1 t, ×1.02 from one empty ride at 66.8 km/h instead of 72.8). So each ride's speed is
+  // searched with its load held near the label (a prior of sd kClassLoadSd under the class,
+  // which differs from the car by up to a few tens of passengers' mass), the parameters fitted,
+  // the speeds searched again under the fitted car (sd kFittedLoadSd), a ride's new speed kept
+  // only where it fits that ride better, and the parameters fitted again while speeds change.
+  constexpr double kClassLoadSd = 30, kFittedLoadSd = 5;
   std::vector<double> v(rides.size());
-  for (std::size_t i = 0; i < rides.size(); ++i) {
-    try {
-      v[i] = base.estimate(rides[i].summary).speed_kmh / 3.6;
-    } catch (const EstimateError& e) {
-      throw CalibrationError("ride " + std::to_string(i + 1) + ": " + e.what());
-    }
-  }
-  // Coordinate search over (mass offset, ln EI scale), shrinking steps.
+  search_speeds(car, rides, noise, kClassLoadSd, &v);
   Calibration c;
   c.car_class = car.name;
   c.noise_ug_per_rthz = noise;
@@ -103,19 +110,38 @@ Calibration calibrate(const CarClass& car, const std::vector<LabelledRide>& ride
     if (std::fabs(dm) > 0.3 * car.carbody_mass_kg || std::exp(ls) < 0.6 || std::exp(ls) > 1.6) return 1e300;
     return objective(apply_calibration(car, t), rides, v, noise, nullptr);
   };
-  double dm = 0, ls = 0, best = eval(dm, ls);
-  double step_m = 0.04 * car.carbody_mass_kg, step_s = 0.04;
-  for (int round = 0; round < 40 && (step_m > 5 || step_s > 2e-4); ++round) {
-    bool moved = false;
-    for (const auto& [ddm, dls] : {std::pair{step_m, 0.0}, std::pair{-step_m, 0.0}, std::pair{0.0, step_s}, std::pair{0.0, -step_s},
-                                   std::pair{step_m, step_s}, std::pair{-step_m, -step_s}}) {
-      const double val = eval(dm + ddm, ls + dls);
-      if (val < best) {
-        best = val, dm += ddm, ls += dls, moved = true;
-        break;
+  // Coordinate search over (mass offset, ln EI scale), shrinking steps.
+  double dm = 0, ls = 0, best = 0;
+  auto fit = [&](double step_m, double step_s) {
+    best = eval(dm, ls);
+    for (int round = 0; round < 40 && (step_m > 5 || step_s > 2e-4); ++round) {
+      bool moved = false;
+      for (const auto& [ddm, dls] : {std::pair{step_m, 0.0}, std::pair{-step_m, 0.0}, std::pair{0.0, step_s}, std::pair{0.0, -step_s},
+                                     std::pair{step_m, step_s}, std::pair{-step_m, -step_s}}) {
+        const double val = eval(dm + ddm, ls + dls);
+        if (val < best) {
+          best = val, dm += ddm, ls += dls, moved = true;
+          break;
+        }
       }
+      if (!moved) step_m *= 0.5, step_s *= 0.5;
     }
-    if (!moved) step_m *= 0.5, step_s *= 0.5;
+  };
+  fit(0.04 * car.carbody_mass_kg, 0.04);
+  for (int pass = 0; pass < 3; ++pass) {
+    Calibration t = c;
+    t.carbody_mass_offset_kg = dm;
+    t.bending_stiffness_scale = std::exp(ls);
+    const CarClass fitted = apply_calibration(car, t);
+    std::vector<double> w(rides.size());
+    search_speeds(fitted, rides, noise, kFittedLoadSd, &w);
+    bool changed = false;
+    for (std::size_t i = 0; i < rides.size(); ++i) {
+      if (std::fabs(w[i] - v[i]) < 0.004 * v[i]) continue;  // within the local refinement's reach
+      if (ride_objective(fitted, rides[i], w[i], noise, nullptr) < ride_objective(fitted, rides[i], v[i], noise, nullptr)) v[i] = w[i], changed = true;
+    }
+    if (!changed) break;
+    fit(0.04 * car.carbody_mass_kg, 0.04);
   }
   c.carbody_mass_offset_kg = dm;
   c.bending_stiffness_scale = std::exp(ls);

@@ -43,6 +43,34 @@ TEST_CASE("calibration from labelled rides removes the bias of a car that differ
   CHECK(back.bending_stiffness_scale == Approx(cal.bending_stiffness_scale));
 }
 
+TEST_CASE("a labelled ride whose speed the class model gets wrong does not pull the calibration along the mass-stiffness ridge",
+          "[calibration]") {
+  // Rides of estimator_accuracy's car 6: under the class model the empty ride's best fit is at
+  // 66.8 km/h instead of 72.8, and a calibration fitted at that speed went to +2 030 kg, EI x1.095.
+  const CarClass cls = builtin_car_class("metro-zhou2009");
+  CarClass real = cls;
+  real.carbody_mass_kg -= 985;
+  real.carbody_pitch_inertia_kgm2 *= real.carbody_mass_kg / cls.carbody_mass_kg;
+  real.bending_stiffness_Nm2 *= 1.017;
+  const struct {
+    sim::Segment seg;
+    std::uint64_t seed;
+  } rides[] = {{{1800, 6, 10336628576506545235ull, 72.805894308336519, 0}, 14065064966108577208ull},
+               {{1800, 4, 10710440834508936200ull, 67.063944015030856, 45}, 7379218999316265219ull},
+               {{1800, 4, 5869597547193060291ull, 69.591601822245934, 90}, 6573366539084864860ull},
+               {{1800, 4, 7080711286938168502ull, 54.028055575965197, 135}, 7794242369362305271ull},
+               {{1800, 6, 11264577105761743591ull, 51.61983826595214, 180}, 2775815626250928744ull},
+               {{1800, 5, 7402651386701884325ull, 67.926332641627994, 225}, 13574375694394219539ull}};
+  std::vector<estimate::LabelledRide> labelled;
+  for (const auto& r : rides) labelled.push_back({testing::simulated_ride_summary(real, r.seg, 0.0, r.seed), static_cast<double>(r.seg.passengers), {}});
+  const estimate::Estimator raw(cls);
+  INFO("class model's speed for the empty ride: " << raw.estimate(labelled[0].summary).speed_kmh << " km/h");
+  const auto cal = estimate::calibrate(cls, labelled);
+  INFO("offset " << cal.carbody_mass_offset_kg << " kg, EI scale " << cal.bending_stiffness_scale);
+  CHECK(std::fabs(cal.carbody_mass_offset_kg - (-985)) < 300);
+  CHECK(std::fabs(cal.bending_stiffness_scale - 1.017) < 0.01);
+}
+
 TEST_CASE("calibration refuses too little, inconsistent or foreign input", "[calibration]") {
   const CarClass cls = builtin_car_class("metro-zhou2009");
   const PsdSummary s = ride(cls, 50, 50, 3);
