@@ -107,16 +107,15 @@ void print_group(const char* title, const std::map<std::string, Stats>& g, bool 
   }
 }
 
-// Simulates one ride of `car` and returns its summary (full precision) and truth, or false when
+// Simulates one ride of `car` (its track and simulator seeds in r) and returns its summary (full precision) and truth, or false when
 // the segmenter did not find exactly one ride.
-bool simulate(const CarClass& real, Row& r, std::mt19937_64& rng, PsdSummary* full, double* cruise_mps) {
+bool simulate(const CarClass& real, Row& r, PsdSummary* full, double* cruise_mps) {
   sim::Line line;
   line.dwell_s = 15;
-  r.track_seed = rng();
   line.segments.push_back({r.length, r.track, r.track_seed, r.kmh, r.n});
   sim::SimOptions o;
   o.sensor_x_m = r.x;
-  o.seed = r.sim_seed = rng();
+  o.seed = r.sim_seed;
   sim::LineSimulator s(real, line, o);
   const auto& t = s.truth()[0];
   r.cruise_s = t.cruise_end_s - t.cruise_start_s;
@@ -146,7 +145,9 @@ bool evaluate(const estimate::Estimator& used, const estimate::Estimator& refere
               const estimate::Estimator* uncalibrated, double* uncal_err) {
   PsdSummary full;
   double vc = 0;
-  if (!simulate(real, r, rng, &full, &vc)) return false;
+  r.track_seed = rng();
+  r.sim_seed = rng();
+  if (!simulate(real, r, &full, &vc)) return false;
   const PsdSummary decoded = decode_summary(encode_summary(full));
   try {
     const auto t0 = std::chrono::steady_clock::now();
@@ -184,10 +185,11 @@ Row random_row(std::mt19937_64& rng, int i, double bogie_x) {
 void report(const char* heading, const std::vector<Row>& rows) {
   for (const auto& r : rows)
     if (std::fabs(r.est - r.n) > 10)
-      std::printf("large error: truth %d est %.1f [%.1f, %.1f] (exact search %.1f) speed %.1f/%.1f km/h class %d length %.0f cruise %.0f s K %u x %.2f %s"
-                  " (seeds %llu %llu)\n",
+      std::printf("large error: truth %d est %.1f [%.1f, %.1f] (exact search %.1f) speed %.1f/%.1f km/h class %d length %.0f cruise %.0f s K %u x %.2f %s\n"
+                  "  again (as its class): estimator_accuracy ride %s %d %.17g %.0f %d %.2f %llu %llu\n",
                   r.n, r.est, r.lo, r.hi, r.est_exact, r.speed_est, r.kmh, r.track, r.length, r.cruise_s, r.k, r.x, r.air ? "air" : "steel",
-                  static_cast<unsigned long long>(r.track_seed), static_cast<unsigned long long>(r.sim_seed));
+                  r.air ? "metro-zhou2009-air" : "metro-zhou2009", r.n, r.kmh, r.length, r.track, r.x, static_cast<unsigned long long>(r.track_seed),
+                  static_cast<unsigned long long>(r.sim_seed));
   std::map<std::string, Stats> all, pos, spring, track, cruise, centre_long, speed;
   for (const auto& r : rows) {
     all["all rides"].add(r);
@@ -216,7 +218,38 @@ void report(const char* heading, const std::vector<Row>& rows) {
 }
 }  // namespace
 
+// `estimator_accuracy ride CLASS PASSENGERS KMH LENGTH TRACK_CLASS SENSOR_X TRACK_SEED SIM_SEED`: one
+// ride simulated again from a large-error line of the model-known table, estimated by the table
+// search and the exact search of the class, with −ℓ at each estimate.
+int one_ride(char** a) {
+  const CarClass car = builtin_car_class(a[0]);
+  Row r{};
+  r.n = std::atoi(a[1]);
+  r.kmh = std::atof(a[2]);
+  r.length = std::atof(a[3]);
+  r.track = std::atoi(a[4]);
+  r.x = std::atof(a[5]);
+  r.track_seed = std::strtoull(a[6], nullptr, 10);
+  r.sim_seed = std::strtoull(a[7], nullptr, 10);
+  PsdSummary full;
+  double vc = 0;
+  if (!simulate(car, r, &full, &vc)) return 1;
+  const PsdSummary d = decode_summary(encode_summary(full));
+  const estimate::Estimator table(car), exact(car, kExact);
+  for (const auto* est : {&table, &exact}) {
+    const auto e = est->estimate(d);
+    std::printf("%s search: %.1f [%.1f, %.1f] passengers at %.1f km/h, -l %.2f (K %u, %s spectrum)\n", est == &table ? "table" : "exact", e.passengers,
+                e.passengers_low, e.passengers_high, e.speed_kmh, e.neg_log_likelihood, e.n_avg, d.cruise_only ? "cruise" : "whole-ride");
+  }
+  return 0;
+}
+
 int main(int argc, char** argv) {
+  if (argc == 10 && std::string(argv[1]) == "ride") return one_ride(argv + 2);
+  if (argc > 1 && std::string(argv[1]) == "ride") {
+    std::fprintf(stderr, "usage: estimator_accuracy ride CLASS PASSENGERS KMH LENGTH TRACK_CLASS SENSOR_X TRACK_SEED SIM_SEED\n");
+    return 2;
+  }
   const int rides = argc > 1 ? std::atoi(argv[1]) : 240;
   const int cars = argc > 2 ? std::atoi(argv[2]) : 12;
   const int labels = argc > 3 ? std::atoi(argv[3]) : 10;
@@ -268,7 +301,9 @@ int main(int argc, char** argv) {
         r.track = 3 + static_cast<int>(4 * U(label_rng)) % 4;
         PsdSummary full;
         double vc;
-        if (simulate(real, r, label_rng, &full, &vc)) labelled.push_back({decode_summary(encode_summary(full)), static_cast<double>(r.n), {}});
+        r.track_seed = label_rng();
+        r.sim_seed = label_rng();
+        if (simulate(real, r, &full, &vc)) labelled.push_back({decode_summary(encode_summary(full)), static_cast<double>(r.n), {}});
       }
       estimate::Calibration cal;
       try {
