@@ -6,7 +6,9 @@
 // share with their class and that move the bending mode: the carbody mass offset (kg; includes
 // fittings, seats, a sensor mounting's effective mass) and the bending-stiffness scale (EI).
 // Rides at two or more loads separate them (f² ∝ EI / (m + n·m_p)). At least two rides with
-// different counts are required, one of them ideally empty.
+// different counts are required, one of them ideally empty. Each ride's speed comes from the
+// estimator's search with its load held near the label, searched again under the fitted car
+// (a ride fitted at a wrong speed would pull the fit along that ridge), then refined locally.
 //
 // Segments: labelled rides may name the track segment they ran on. For each segment the fitted
 // track level a of its rides (at the labelled load, the calibrated car, speed refined) becomes a
