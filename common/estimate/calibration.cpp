@@ -67,10 +67,14 @@ double objective(const CarClass& car, const std::vector<LabelledRide>& rides, co
 }
 
 // Each ride's speed from the estimator's full search under `model`, its load held near the
-// label by a prior of sd `load_sd` passengers (ride i's speed in v[i]).
-void search_speeds(const CarClass& model, const std::vector<LabelledRide>& rides, double noise, double load_sd, std::vector<double>* v) {
+// label by a prior of sd `load_sd` passengers (ride i's speed in v[i]). `exact`: the exact search
+// (18-90 ms a ride), which builds no speed table: a fitted car's intermediate parameters would
+// otherwise put a 92 MB table into the shared table cache per pass (1.2 s each), where the
+// server keeps the tables of the cars it estimates.
+void search_speeds(const CarClass& model, const std::vector<LabelledRide>& rides, double noise, double load_sd, bool exact, std::vector<double>* v) {
   EstimatorOptions eo;
   eo.noise_ug_per_rthz = noise;
+  if (exact) eo.search = EstimatorOptions::Search::kExact;
   const Estimator est(model, eo);
   for (std::size_t i = 0; i < rides.size(); ++i) {
     try {
@@ -99,7 +103,7 @@ Calibration calibrate(const CarClass& car, const std::vector<LabelledRide>& ride
   // only where it fits that ride better, and the parameters fitted again while speeds change.
   constexpr double kClassLoadSd = 30, kFittedLoadSd = 5;
   std::vector<double> v(rides.size());
-  search_speeds(car, rides, noise, kClassLoadSd, &v);
+  search_speeds(car, rides, noise, kClassLoadSd, false, &v);
   Calibration c;
   c.car_class = car.name;
   c.noise_ug_per_rthz = noise;
@@ -134,7 +138,7 @@ Calibration calibrate(const CarClass& car, const std::vector<LabelledRide>& ride
     t.bending_stiffness_scale = std::exp(ls);
     const CarClass fitted = apply_calibration(car, t);
     std::vector<double> w(rides.size());
-    search_speeds(fitted, rides, noise, kFittedLoadSd, &w);
+    search_speeds(fitted, rides, noise, kFittedLoadSd, true, &w);
     bool changed = false;
     for (std::size_t i = 0; i < rides.size(); ++i) {
       if (std::fabs(w[i] - v[i]) < 0.004 * v[i]) continue;  // within the local refinement's reach

@@ -8,7 +8,8 @@
 // Rides at two or more loads separate them (f² ∝ EI / (m + n·m_p)). At least two rides with
 // different counts are required, one of them ideally empty. Each ride's speed comes from the
 // estimator's search with its load held near the label, searched again under the fitted car
-// (a ride fitted at a wrong speed would pull the fit along that ridge), then refined locally.
+// (a ride fitted at a wrong speed would pull the fit along that ridge; by the exact search, so
+// that no speed table is built or cached for intermediate parameters), then refined locally.
 //
 // Segments: labelled rides may name the track segment they ran on. For each segment the fitted
 // track level a of its rides (at the labelled load, the calibrated car, speed refined) becomes a

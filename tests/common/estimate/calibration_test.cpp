@@ -5,6 +5,7 @@
 #include <nlohmann/json.hpp>
 
 #include "common/estimate/estimator.hpp"
+#include "common/estimate/speed_table.hpp"
 #include "support/simulated_ride.hpp"
 
 using namespace paxsense;
@@ -64,11 +65,15 @@ TEST_CASE("a labelled ride whose speed the class model gets wrong does not pull 
   std::vector<estimate::LabelledRide> labelled;
   for (const auto& r : rides) labelled.push_back({testing::simulated_ride_summary(real, r.seg, 0.0, r.seed), static_cast<double>(r.seg.passengers), {}});
   const estimate::Estimator raw(cls);
-  INFO("class model's speed for the empty ride: " << raw.estimate(labelled[0].summary).speed_kmh << " km/h");
+  const double class_kmh = raw.estimate(labelled[0].summary).speed_kmh;  // builds the class's speed table
+  INFO("class model's speed for the empty ride: " << class_kmh << " km/h");
+  const std::size_t cached = estimate::speed_table_cache_bytes();
   const auto cal = estimate::calibrate(cls, labelled);
   INFO("offset " << cal.carbody_mass_offset_kg << " kg, EI scale " << cal.bending_stiffness_scale);
   CHECK(std::fabs(cal.carbody_mass_offset_kg - (-985)) < 300);
   CHECK(std::fabs(cal.bending_stiffness_scale - 1.017) < 0.01);
+  // The searches under the fitted car's intermediate parameters leave no table in the shared cache.
+  CHECK(estimate::speed_table_cache_bytes() == cached);
 }
 
 TEST_CASE("calibration refuses too little, inconsistent or foreign input", "[calibration]") {
