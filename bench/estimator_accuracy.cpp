@@ -245,7 +245,14 @@ int one_ride(char** a) {
 }
 
 int main(int argc, char** argv) {
-  if (argc == 10 && std::string(argv[1]) == "ride") return one_ride(argv + 2);
+  if (argc == 10 && std::string(argv[1]) == "ride") {
+    try {
+      return one_ride(argv + 2);
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "estimator_accuracy ride: %s\n", e.what());
+      return 2;
+    }
+  }
   if (argc > 1 && std::string(argv[1]) == "ride") {
     std::fprintf(stderr, "usage: estimator_accuracy ride CLASS PASSENGERS KMH LENGTH TRACK_CLASS SENSOR_X TRACK_SEED SIM_SEED\n");
     return 2;
