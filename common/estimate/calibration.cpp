@@ -107,12 +107,16 @@ Calibration calibrate(const CarClass& car, const std::vector<LabelledRide>& ride
   Calibration c;
   c.car_class = car.name;
   c.noise_ug_per_rthz = noise;
-  auto eval = [&](double dm, double ls) {
+  // The class with mass offset dm and EI scale e^ls applied.
+  auto model_at = [&](double dm, double ls) {
     Calibration t = c;
     t.carbody_mass_offset_kg = dm;
     t.bending_stiffness_scale = std::exp(ls);
+    return apply_calibration(car, t);
+  };
+  auto eval = [&](double dm, double ls) {
     if (std::fabs(dm) > 0.3 * car.carbody_mass_kg || std::exp(ls) < 0.6 || std::exp(ls) > 1.6) return 1e300;
-    return objective(apply_calibration(car, t), rides, v, noise, nullptr);
+    return objective(model_at(dm, ls), rides, v, noise, nullptr);
   };
   // Coordinate search over (mass offset, ln EI scale), shrinking steps.
   double dm = 0, ls = 0, best = 0;
@@ -133,10 +137,7 @@ Calibration calibrate(const CarClass& car, const std::vector<LabelledRide>& ride
   };
   fit(0.04 * car.carbody_mass_kg, 0.04);
   for (int pass = 0; pass < 3; ++pass) {
-    Calibration t = c;
-    t.carbody_mass_offset_kg = dm;
-    t.bending_stiffness_scale = std::exp(ls);
-    const CarClass fitted = apply_calibration(car, t);
+    const CarClass fitted = model_at(dm, ls);
     std::vector<double> w(rides.size());
     search_speeds(fitted, rides, noise, kFittedLoadSd, true, &w);
     bool changed = false;
