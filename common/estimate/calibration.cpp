@@ -59,10 +59,9 @@ double ride_objective(const CarClass& car, const LabelledRide& ride, double v0, 
 }
 
 // Σ over rides of ride_objective.
-double objective(const CarClass& car, const std::vector<LabelledRide>& rides, const std::vector<double>& v0, double noise,
-                 std::vector<double>* v_out) {
+double objective(const CarClass& car, const std::vector<LabelledRide>& rides, const std::vector<double>& v0, double noise) {
   double total = 0;
-  for (std::size_t i = 0; i < rides.size(); ++i) total += ride_objective(car, rides[i], v0[i], noise, v_out ? &(*v_out)[i] : nullptr);
+  for (std::size_t i = 0; i < rides.size(); ++i) total += ride_objective(car, rides[i], v0[i], noise, nullptr);
   return total;
 }
 
@@ -116,7 +115,7 @@ Calibration calibrate(const CarClass& car, const std::vector<LabelledRide>& ride
   };
   auto eval = [&](double dm, double ls) {
     if (std::fabs(dm) > 0.3 * car.carbody_mass_kg || std::exp(ls) < 0.6 || std::exp(ls) > 1.6) return 1e300;
-    return objective(model_at(dm, ls), rides, v, noise, nullptr);
+    return objective(model_at(dm, ls), rides, v, noise);
   };
   // Coordinate search over (mass offset, ln EI scale), shrinking steps.
   double dm = 0, ls = 0, best = 0;
@@ -155,18 +154,19 @@ Calibration calibrate(const CarClass& car, const std::vector<LabelledRide>& ride
   validate(c, car);
   if (std::fabs(dm) > 0.29 * car.carbody_mass_kg || c.bending_stiffness_scale < 0.61 || c.bending_stiffness_scale > 1.59)
     throw CalibrationError("calibration ran into the physical bounds: the rides do not fit this car class");
-  // Segments: each tagged ride's track level under the calibrated car, at its labelled load.
+  // Segments: each tagged ride's track level under the calibrated car, at its labelled load (its
+  // speed refined by ride_objective).
   std::map<std::string, std::vector<double>> levels;
   const CarClass calibrated = apply_calibration(car, c);
-  std::vector<double> v_fit(rides.size());
-  objective(calibrated, rides, v, noise, &v_fit);
   for (std::size_t i = 0; i < rides.size(); ++i) {
     if (rides[i].segment.empty()) continue;
+    double v_fit = 0;
+    ride_objective(calibrated, rides[i], v[i], noise, &v_fit);
     EstimatorOptions o;
     o.noise_ug_per_rthz = noise;
     const ModelBank bank(calibrated, bank_key(calibrated, rides[i].summary, o), rides[i].passengers, 1.0, 2);
     double a = 0;
-    whittle_neg_log_likelihood(bank, rides[i].summary, rides[i].passengers, v_fit[i], noise, &a);
+    whittle_neg_log_likelihood(bank, rides[i].summary, rides[i].passengers, v_fit, noise, &a);
     levels[rides[i].segment].push_back(std::log(a));
   }
   for (const auto& [id, ls_] : levels) {
