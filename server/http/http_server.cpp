@@ -54,7 +54,9 @@ class Session : public SessionBase, public std::enable_shared_from_this<Session<
   }
 
   void close_if_idle() override {
-    asio::post(stream_.get_executor(), [self = this->shared_from_this()] {
+    auto self = this->weak_from_this().lock();
+    if (!self) return;  // being destroyed (SessionBase)
+    asio::post(stream_.get_executor(), [self = std::move(self)] {
       if (self->idle_) self->close();
     });
   }

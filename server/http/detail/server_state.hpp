@@ -22,6 +22,10 @@ inline std::chrono::milliseconds ms(double s) { return std::chrono::milliseconds
 
 // A live connection. close_if_idle(): an HTTP connection between requests closes; a websocket
 // closes with 1001 (going away). Called from any thread; implementations post to their strand.
+// It is called under the server's lock on every session in the set, and a session whose last
+// owner is gone may be in its destructor, waiting on that lock to leave the set: such a session
+// does nothing (weak_from_this().lock(), not shared_from_this(), which throws bad_weak_ptr —
+// seen once as a server terminating on SIGINT).
 class SessionBase {
  public:
   virtual ~SessionBase() = default;

@@ -71,7 +71,9 @@ class WebSocketSession : public SessionBase,
 
   const std::string& remote_address() const override { return remote_; }
 
-  void close_if_idle() override { close(1001, "server shutting down"); }
+  void close_if_idle() override {
+    if (auto self = this->weak_from_this().lock()) self->close(1001, "server shutting down");  // else being destroyed (SessionBase)
+  }
 
  private:
   void read() {
