@@ -15,7 +15,9 @@
 #include <string>
 #include <vector>
 
+#include "common/dsp/welch_correlation.hpp"
 #include "common/estimate/calibration.hpp"
+#include "common/estimate/whittle_inflation.hpp"
 #include "common/estimate/estimator.hpp"
 #include "common/sim/line_simulator.hpp"
 #include "common/summary/codec.hpp"
@@ -35,14 +37,16 @@ struct Row {
   double kmh, length, x, cruise_s;
   int track;
   bool air;
-  double est, lo, hi, est_full, est_exact, crb_sd, speed_est;
+  double est, lo, hi, est_full, est_exact, crb_sd, sb_sd, speed_est;
   std::uint32_t k;
   std::uint64_t track_seed, sim_seed;  // to simulate the ride again
 };
 
 // Cramér–Rao bound on n from the expected Fisher information of the Whittle likelihood in
-// (n, V, ln a): I = K Σ_k ∇E_k ∇E_kᵀ / E_k².
-double crb_sd(const estimate::Estimator& est, const PsdSummary& s, double n, double v) {
+// (n, V, ln a): I = K Σ_k ∇E_k ∇E_kᵀ / E_k². Into *sandwich_sd: the sd the Whittle fit itself
+// can reach from a Welch average, whose neighbouring bins are correlated — the bound times √F
+// (estimate/whittle_inflation.hpp, dsp/welch_correlation.hpp).
+double crb_sd(const estimate::Estimator& est, const PsdSummary& s, double n, double v, double* sandwich_sd) {
   double a = 0;
   est.neg_log_likelihood(s, n, v, &a);
   auto E = [&](double nn, double vv, double la) { return est.model_psd(s, nn, vv, std::exp(la)); };
@@ -54,21 +58,27 @@ double crb_sd(const estimate::Estimator& est, const PsdSummary& s, double n, dou
   const auto ev1 = E(n, v - hv, la), ev2 = E(n, v + hv, la);
   const auto ea1 = E(n, v, la - ha), ea2 = E(n, v, la + ha);
   double I[3][3] = {};
+  std::vector<double> gn(e0.size());
+  std::vector<std::vector<double>> nuisance(2, std::vector<double>(e0.size()));
   for (std::size_t k = 0; k < e0.size(); ++k) {
     const double g[3] = {(en2[k] - en1[k]) / dn, (ev2[k] - ev1[k]) / (2 * hv), (ea2[k] - ea1[k]) / (2 * ha)};
     for (int i = 0; i < 3; ++i)
       for (int j = 0; j < 3; ++j) I[i][j] += s.n_avg * g[i] * g[j] / (e0[k] * e0[k]);
+    gn[k] = g[0] / e0[k], nuisance[0][k] = g[1] / e0[k], nuisance[1][k] = g[2] / e0[k];
   }
+  const double inflation = estimate::whittle_variance_inflation(gn, nuisance, dsp::hann_welch_bin_covariance(s.nperseg, s.n_avg));
   // [I⁻¹]_00 by cofactors.
   const double det = I[0][0] * (I[1][1] * I[2][2] - I[1][2] * I[2][1]) - I[0][1] * (I[1][0] * I[2][2] - I[1][2] * I[2][0]) +
                      I[0][2] * (I[1][0] * I[2][1] - I[1][1] * I[2][0]);
   const double c00 = I[1][1] * I[2][2] - I[1][2] * I[2][1];
-  return std::sqrt(std::max(0.0, c00 / det));
+  const double sd = std::sqrt(std::max(0.0, c00 / det));
+  *sandwich_sd = sd * std::sqrt(inflation);
+  return sd;
 }
 
 struct Stats {
   int count = 0, covered = 0;
-  double abs = 0, sum = 0, sq = 0, abs_full = 0, abs_exact = 0, crb2 = 0;
+  double abs = 0, sum = 0, sq = 0, abs_full = 0, abs_exact = 0, crb2 = 0, sb2 = 0;
   void add(const Row& r) {
     const double e = r.est - r.n;
     ++count;
@@ -78,6 +88,7 @@ struct Stats {
     abs_full += std::fabs(r.est_full - r.n);
     abs_exact += std::fabs(r.est_exact - r.n);
     crb2 += r.crb_sd * r.crb_sd;
+    sb2 += r.sb_sd * r.sb_sd;
     covered += (r.lo <= r.n && r.n <= r.hi);
   }
 };
@@ -96,14 +107,14 @@ std::string target_misses(double mae, double ratio, double cover, double dmae_q,
 }
 
 void print_group(const char* title, const std::map<std::string, Stats>& g, bool mae_target = false) {
-  std::printf("\n%s\n%-22s %5s %7s %7s %7s %7s %9s %9s %8s %8s  %s\n", title, "condition", "rides", "MAE", "bias", "RMSE", "CRB", "RMSE/CRB",
-              "cover95", "dMAE_q", "dMAE_s", "targets");
+  std::printf("\n%s\n%-22s %5s %7s %7s %7s %7s %9s %8s %9s %8s %8s  %s\n", title, "condition", "rides", "MAE", "bias", "RMSE", "CRB", "RMSE/CRB",
+              "RMSE/SB", "cover95", "dMAE_q", "dMAE_s", "targets");
   for (const auto& [name, s] : g) {
     if (!s.count) continue;
-    const double rmse = std::sqrt(s.sq / s.count), crb = std::sqrt(s.crb2 / s.count);
+    const double rmse = std::sqrt(s.sq / s.count), crb = std::sqrt(s.crb2 / s.count), sb = std::sqrt(s.sb2 / s.count);
     const double mae = s.abs / s.count, cover = 100.0 * s.covered / s.count, dq = (s.abs - s.abs_full) / s.count;
-    std::printf("%-22s %5d %7.2f %+7.2f %7.2f %7.2f %9.2f %8.1f%% %+8.2f %+8.2f  %s\n", name.c_str(), s.count, mae, s.sum / s.count, rmse, crb,
-                rmse / crb, cover, dq, (s.abs - s.abs_exact) / s.count, target_misses(mae, rmse / crb, cover, dq, mae_target).c_str());
+    std::printf("%-22s %5d %7.2f %+7.2f %7.2f %7.2f %9.2f %8.2f %8.1f%% %+8.2f %+8.2f  %s\n", name.c_str(), s.count, mae, s.sum / s.count, rmse, crb,
+                rmse / crb, rmse / sb, cover, dq, (s.abs - s.abs_exact) / s.count, target_misses(mae, rmse / crb, cover, dq, mae_target).c_str());
   }
 }
 
@@ -161,7 +172,7 @@ bool evaluate(const estimate::Estimator& used, const estimate::Estimator& refere
     r.est_exact = reference.estimate(decoded).passengers;
     r.speed_est = e.speed_kmh;
     r.k = e.n_avg;
-    r.crb_sd = crb_sd(truth, decoded, r.n, vc);
+    r.crb_sd = crb_sd(truth, decoded, r.n, vc, &r.sb_sd);
     if (uncalibrated) *uncal_err = std::fabs(uncalibrated->estimate(decoded).passengers - r.n);
   } catch (const estimate::EstimateError& ex) {
     std::printf("ride: no estimate (%s)\n", ex.what());
@@ -202,6 +213,7 @@ void report(const char* heading, const std::vector<Row>& rows) {
   }
   std::printf("\n=== %s: %zu rides ===\n", heading, rows.size());
   std::printf("MAE/bias/RMSE in passengers, from decoded wire summaries; CRB = rms Cramer-Rao sd of n (true car model);\n"
+              "SB = the sd the Whittle fit can reach from a Welch PSD (CRB x sqrt(F), F from the correlation of neighbouring bins);\n"
               "cover95 = rides whose 95%% interval holds the truth; dMAE_q = MAE(decoded) - MAE(full precision);\n"
               "dMAE_s = MAE(table search, shipped) - MAE(exact search, reference);\n"
               "targets = ok, or each target the row misses (RMSE/CRB <= 1.5, cover95 in 90-98%%, dMAE_q <= 0.3; MAE <= 3 in the target condition)\n");

@@ -13,6 +13,7 @@ add_library(paxsense_common STATIC
   dsp/fftw_planner.cpp
   dsp/window.cpp
   dsp/welch.cpp
+  dsp/welch_correlation.cpp
   dsp/segmenter.cpp
   summary/summary.cpp
   summary/codec.cpp
@@ -35,6 +36,7 @@ add_library(paxsense_common STATIC
   estimate/welch_model.cpp
   estimate/speed_table.cpp
   estimate/level_terms_scan.cpp
+  estimate/whittle_inflation.cpp
   estimate/estimator.cpp
   estimate/calibration.cpp
   ${CMAKE_CURRENT_BINARY_DIR}/embedded_car_classes.cpp

@@ -9,7 +9,9 @@
 #include <numbers>
 
 #include "common/io/imu_sample.hpp"
+#include "common/dsp/welch_correlation.hpp"
 #include "common/estimate/level_terms.hpp"
+#include "common/estimate/whittle_inflation.hpp"
 #include "common/estimate/welch_model.hpp"
 
 namespace paxsense::estimate {
@@ -19,6 +21,22 @@ constexpr double kInf = std::numeric_limits<double>::infinity();
 constexpr std::size_t kMinimaPerScan = 2;  // coarse scan minima refined into candidates, per scan
 
 double prior_term(const Prior& p, double n) { return 0.5 * (n - p.mean) * (n - p.mean) / (p.sd * p.sd); }
+
+// The Whittle fit's variance inflation (whittle_inflation.hpp) for the load, from the model's
+// expected PSD e at the fit, at loads either side (e_n0 < e_n1 in load) and at speeds either
+// side: g = ∂ln E/∂n ∝ (e_n1 − e_n0)/e, nuisances the speed's and the level's (a m/E = 1 − N0/E).
+double load_variance_inflation(const std::vector<double>& e, const std::vector<double>& e_n0, const std::vector<double>& e_n1,
+                               const std::vector<double>& e_v0, const std::vector<double>& e_v1, double n0, const PsdSummary& s) {
+  const std::size_t nb = e.size();
+  std::vector<double> g(nb);
+  std::vector<std::vector<double>> nuisance(2, std::vector<double>(nb));
+  for (std::size_t k = 0; k < nb; ++k) {
+    g[k] = (e_n1[k] - e_n0[k]) / e[k];
+    nuisance[0][k] = (e_v1[k] - e_v0[k]) / e[k];
+    nuisance[1][k] = 1.0 - n0 / e[k];
+  }
+  return whittle_variance_inflation(g, nuisance, dsp::hann_welch_bin_covariance(s.nperseg, s.n_avg));
+}
 
 // The track-level prior's part of the objective in ln a: 0.5 (ln a − μ)²/σ², with gradient
 // and curvature; nothing without a prior.
@@ -232,6 +250,10 @@ Estimate Estimator::estimate(const std::vector<PsdSummary>& ride, const std::opt
   return e;
 }
 
+double Estimator::interval_threshold(const PsdSummary& s, double inflation) const {
+  return opt_.interval_threshold * inflation * (s.cruise_only ? 1.0 : opt_.interval_whole_ride_factor);
+}
+
 Estimate Estimator::estimate_exact(const PsdSummary& s, const std::optional<Prior>& prior,
                                    const std::optional<TrackPrior>& track) const {
   auto bank = bank_for(s);
@@ -283,7 +305,20 @@ Estimate Estimator::estimate_exact(const PsdSummary& s, const std::optional<Prio
     golden([&](double vv) { return fit.eval(n, vv); }, best_v * 0.998, best_v * 1.002, 10, &val);
     return val;
   };
-  const double threshold = s.cruise_only ? opt_.interval_threshold : opt_.interval_threshold_whole_ride;
+  double inflation = 1.0;
+  if (opt_.interval_bin_correlation) {
+    double level = 0;
+    fit.eval(best_n, best_v, &level);
+    auto e_at = [&](double n, double v) {
+      std::vector<double> m = fit.profile_model(n, v);
+      for (double& x : m) x = level * x + nd * nd;
+      return m;
+    };
+    const double n0 = std::max(0.0, best_n - 2), n1 = std::min(nmax, best_n + 2);
+    inflation = load_variance_inflation(e_at(best_n, best_v), e_at(n0, best_v), e_at(n1, best_v), e_at(best_n, best_v * 0.999),
+                                        e_at(best_n, best_v * 1.001), nd * nd, s);
+  }
+  const double threshold = interval_threshold(s, inflation);
   auto bound = [&](double dir) {
     double inside = best_n, outside = best_n;
     for (double step = 2.0;; step *= 1.6) {
@@ -306,6 +341,7 @@ Estimate Estimator::estimate_exact(const PsdSummary& s, const std::optional<Prio
   e.speed_kmh = best_v * 3.6;
   fit.eval(best_n, best_v, &e.track_level);
   e.neg_log_likelihood = best;
+  e.variance_inflation = inflation;
   e.at_bound = best_n < 0.5 || best_n > nmax - 0.5;
   return e;
 }
@@ -419,6 +455,14 @@ class TableFit {
       }
     }
     return total;
+  }
+
+  // The model's expected PSD a·m_k + N0 at grid point (i, j) (a whole ride's row mixed).
+  std::vector<double> model(std::size_t i, std::size_t j, double level) {
+    const float* x = row(i, j);
+    std::vector<double> e(nb_);
+    for (std::size_t b = 0; b < nb_; ++b) e[b] = level / static_cast<double>(x[b]) + n0_;
+    return e;
   }
 
   // −ℓ with the level profiled out by Newton to convergence (warm-started from the last level),
@@ -675,7 +719,16 @@ Estimate Estimator::estimate_table(const PsdSummary& s, const std::optional<Prio
     done[j] = 1;
     return prof[j] = Point{v, static_cast<double>(c) + x};
   };
-  const double threshold = s.cruise_only ? opt_.interval_threshold : opt_.interval_threshold_whole_ride;
+  double inflation = 1.0;
+  if (opt_.interval_bin_correlation) {
+    double level = 0;
+    fit.exact(bi, bj, &level);
+    const std::size_t j0 = bj > 0 ? bj - 1 : bj, j1 = bj + 1 < nn ? bj + 1 : bj;
+    const std::size_t i0 = bi > 0 ? bi - 1 : bi, i1 = bi + 1 < nv ? bi + 1 : bi;
+    inflation = load_variance_inflation(fit.model(bi, bj, level), fit.model(bi, j0, level), fit.model(bi, j1, level),
+                                        fit.model(i0, bj, level), fit.model(i1, bj, level), nd * nd, s);
+  }
+  const double threshold = interval_threshold(s, inflation);
   std::size_t jm = bj;
   profile(jm);
   // Walk down and up from the best load until the profile rises past the threshold; a lower
@@ -744,6 +797,7 @@ Estimate Estimator::estimate_table(const PsdSummary& s, const std::optional<Prio
   e.speed_kmh = t.speed_at(speed_index) * 3.6;
   fit.exact(static_cast<std::size_t>(std::lround(prof[jm].speed_index)), jm, &e.track_level);
   e.neg_log_likelihood = vertex;
+  e.variance_inflation = inflation;
   e.at_bound = e.passengers < 0.5 || e.passengers > t.load(nn - 1) - 0.5;
   return e;
 }

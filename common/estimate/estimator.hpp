@@ -53,13 +53,16 @@ struct EstimatorOptions {
   double noise_ug_per_rthz = 150.0;   // sensor white-noise density (part of the model)
   double min_speed_kmh = 20.0;
   double max_speed_kmh = 110.0;
-  // Δ(−ℓ) for the 95 % interval: χ²₁(0.95)/2 = 1.92, inflated for what the Whittle likelihood
-  // ignores (correlated neighbouring bins) and, for whole-ride spectra, for the approximate
-  // speed-profile model. The factors are (RMSE / Cramér–Rao bound)² as measured by
-  // bench/estimator_accuracy on simulated rides (≈ 1.0 for cruise spectra, 1.2–1.5 for
-  // whole-ride ones, rounded up); check coverage against counted rides before relying on them.
-  double interval_threshold = 1.2 * 1.920729;
-  double interval_threshold_whole_ride = 2.0 * 1.920729;
+  // The 95 % interval is where the profile likelihood rises by χ²₁(0.95)/2 = 1.92 times F, the
+  // variance inflation of the Whittle fit (whittle_inflation.hpp), computed per estimate from
+  // the model's gradients at the fit and the Welch bins' correlation (Hann, 50 % overlap:
+  // dsp/welch_correlation.hpp) — the likelihood treats the bins as independent, and a Hann
+  // window's neighbouring bins are not (F ≈ 1.5–2 here) — times, for whole-ride spectra, a factor
+  // for the approximate speed-profile model, set from bench/estimator_accuracy
+  // (docs/accuracy.md); check coverage against counted rides before relying on it.
+  double interval_threshold = 1.920729;
+  double interval_whole_ride_factor = 1.5;
+  bool interval_bin_correlation = true;  // false: F = 1 (the independent-bin interval)
   // A spectrum of the whole ride (cruise_only false: the cruise was too short) is modelled as
   // the time average over traction and braking ramps of this acceleration; 0 disables that.
   double ramp_accel_mps2 = 1.0;
@@ -94,6 +97,7 @@ struct Estimate {
   double speed_kmh = 0;        // fitted nuisance
   double track_level = 0;      // fitted nuisance a (relative A_v of the FRA shape)
   double neg_log_likelihood = 0;
+  double variance_inflation = 1;  // F of the interval (EstimatorOptions::interval_threshold)
   std::uint32_t n_avg = 0;
   bool at_bound = false;       // the optimum lies on the 0 or max passenger bound
 };
@@ -121,6 +125,7 @@ class Estimator {
   std::shared_ptr<const ModelBank> bank_for(const PsdSummary& s) const;
   BankKey key_for(const PsdSummary& s) const;
   std::shared_ptr<const SpeedTable> table_for(const PsdSummary& s) const;
+  double interval_threshold(const PsdSummary& s, double inflation) const;
   Estimate estimate_exact(const PsdSummary& s, const std::optional<Prior>& prior, const std::optional<TrackPrior>& track) const;
   Estimate estimate_table(const PsdSummary& s, const std::optional<Prior>& prior, const std::optional<TrackPrior>& track) const;
   CarClass car_;

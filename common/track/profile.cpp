@@ -27,7 +27,7 @@ std::size_t next_fft_size(std::size_t n) {
 }  // namespace
 
 TrackProfile::TrackProfile(const TrackSpectrum& spectrum, double length_m, std::uint64_t seed, double dx_m,
-                           double margin_m, double min_wavelength_m)
+                           double margin_m, double min_wavelength_m, Realisation kind)
     : dx_(dx_m) {
   if (!(min_wavelength_m >= 4 * dx_m)) throw std::invalid_argument("track profile: min wavelength must be >= 4 dx");
   if (!(length_m > 0) || !(dx_m > 0)) throw std::invalid_argument("track profile: length and dx must be > 0");
@@ -37,16 +37,25 @@ TrackProfile::TrackProfile(const TrackSpectrum& spectrum, double length_m, std::
   const double d_omega = 2.0 * std::numbers::pi / period;
   const double w_lo = 2.0 * std::numbers::pi / kMaxWavelengthM, w_hi = 2.0 * std::numbers::pi / min_wavelength_m;
 
-  // Half-complex spectrum X[m], z[i] = Σ_m a_m cos(Ω_m x_i + φ_m) = Re Σ_m a_m e^{iφ} e^{iΩ x}.
+  // Half-complex spectrum X[m], z[i] = Σ_m a_m cos(Ω_m x_i + φ_m) = Re Σ_m a_m e^{iφ} e^{iΩ x},
+  // with a_m = √(2·S·ΔΩ) (kExactSpectrum) or a_m·|g|, g complex normal with E|g|² = 1 (kGaussian).
   // Scratch spectrum, reused by the thread: fresh megabyte buffers cost more in page faults
   // than the transform itself.
   thread_local std::vector<std::complex<double>> spec;
   spec.assign(n / 2 + 1, 0.0);
   std::mt19937_64 rng(seed);
   std::uniform_real_distribution<double> phase(0.0, 2.0 * std::numbers::pi);
+  std::normal_distribution<double> normal(0.0, std::numbers::sqrt2 / 2);  // real and imaginary parts
   for (std::size_t m = 1; m < n / 2; ++m) {
     const double w = d_omega * static_cast<double>(m);
-    const double phi = phase(rng);  // drawn for every bin so the band edges do not shift the phases
+    // Drawn for every bin so the band edges do not shift the draws.
+    std::complex<double> g;
+    if (kind == Realisation::kGaussian) {
+      const double re = normal(rng);
+      g = {re, normal(rng)};
+    } else {
+      g = std::polar(1.0, phase(rng));
+    }
     // The share of this bin's interval [w − ΔΩ/2, w + ΔΩ/2] inside the band, so the sum matches
     // ∫S dΩ over exactly the band whatever the grid.
     const double inside = std::min(w + 0.5 * d_omega, w_hi) - std::max(w - 0.5 * d_omega, w_lo);
@@ -54,7 +63,7 @@ TrackProfile::TrackProfile(const TrackSpectrum& spectrum, double length_m, std::
     const double a = std::sqrt(2.0 * spectrum.spatial(w) * inside);
     // c2r computes z[i] = Σ_k X[k] e^{+2πi k i/n} with the Hermitian half doubled implicitly,
     // so put a/2·e^{iφ} to get a·cos(Ω x + φ).
-    spec[m] = std::polar(a / 2.0, phi);
+    spec[m] = 0.5 * a * g;
   }
   z_.resize(n);
   std::lock_guard lock(dsp::fftw_planner_mutex());
