@@ -60,12 +60,19 @@ std::vector<double> welch_bin_covariance(const std::vector<double>& w, std::size
 
 std::vector<double> hann_welch_bin_covariance(std::size_t nperseg, std::size_t n_avg, std::size_t max_lag) {
   if (nperseg < 2 || n_avg == 0) throw std::invalid_argument("hann_welch_bin_covariance: nperseg < 2 or no segments");
-  static std::mutex mu;
-  static std::map<std::pair<std::size_t, std::size_t>, Rho2> cache;  // (nperseg, max_lag)
-  std::lock_guard lock(mu);
-  auto it = cache.find({nperseg, max_lag});
-  if (it == cache.end()) it = cache.emplace(std::pair{nperseg, max_lag}, rho2(hann_periodic(nperseg), nperseg - nperseg / 2, max_lag)).first;
-  return sum_over_lags(it->second, n_avg);
+  // The estimator asks once per estimate, nearly always for the same grid: each thread keeps the
+  // last one it used, and takes the shared cache's lock only for another.
+  thread_local std::size_t last_n = 0, last_lag = 0;
+  thread_local const Rho2* last = nullptr;
+  if (last == nullptr || last_n != nperseg || last_lag != max_lag) {
+    static std::mutex mu;
+    static std::map<std::pair<std::size_t, std::size_t>, Rho2> cache;  // (nperseg, max_lag); nodes never move
+    std::lock_guard lock(mu);
+    auto it = cache.find({nperseg, max_lag});
+    if (it == cache.end()) it = cache.emplace(std::pair{nperseg, max_lag}, rho2(hann_periodic(nperseg), nperseg - nperseg / 2, max_lag)).first;
+    last = &it->second, last_n = nperseg, last_lag = max_lag;
+  }
+  return sum_over_lags(*last, n_avg);
 }
 
 }  // namespace paxsense::dsp

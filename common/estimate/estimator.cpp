@@ -22,6 +22,14 @@ constexpr std::size_t kMinimaPerScan = 2;  // coarse scan minima refined into ca
 
 double prior_term(const Prior& p, double n) { return 0.5 * (n - p.mean) * (n - p.mean) / (p.sd * p.sd); }
 
+// A likelihood with more than one speed mode (a short ride's whole-ride spectrum can fit two
+// speeds about equally): the interval is where the profile over speed stays below `level`, so it
+// takes in the load of every other mode found below it (modes: the search's candidates, (−ℓ, n)).
+void widen_to_modes(const std::vector<std::pair<double, double>>& modes, double level, Estimate* e) {
+  for (const auto& [val, n] : modes)
+    if (val <= level) e->passengers_low = std::min(e->passengers_low, n), e->passengers_high = std::max(e->passengers_high, n);
+}
+
 // The Whittle fit's variance inflation (whittle_inflation.hpp) for the load, from the model's
 // expected PSD e at the fit, at loads either side (e_n0 < e_n1 in load) and at speeds either
 // side: g = ∂ln E/∂n ∝ (e_n1 − e_n0)/e, nuisances the speed's and the level's (a m/E = 1 − N0/E).
@@ -284,6 +292,7 @@ Estimate Estimator::estimate_exact(const PsdSummary& s, const std::optional<Prio
 
   // 2. For each speed candidate: load scan, then alternate refinements of V and n.
   double best = kInf, best_n = 0, best_v = cands.empty() ? 15.0 : cands[0];
+  std::vector<std::pair<double, double>> modes;  // (−ℓ, n) of each candidate's optimum
   for (double v : cands) {
     double n = 0, val = kInf;
     for (double nn = 0; nn <= nmax; nn += 10) {
@@ -296,6 +305,7 @@ Estimate Estimator::estimate_exact(const PsdSummary& s, const std::optional<Prio
       const double w = round == 0 ? 12.0 : 4.0;
       n = golden([&](double nn) { return fit.eval(nn, v); }, std::max(0.0, n - w), std::min(nmax, n + w), 16, &val);
     }
+    modes.emplace_back(val, n);
     if (val < best) best = val, best_n = n, best_v = v;
   }
 
@@ -338,6 +348,7 @@ Estimate Estimator::estimate_exact(const PsdSummary& s, const std::optional<Prio
   e.passengers = best_n;
   e.passengers_low = bound(-1);
   e.passengers_high = bound(+1);
+  widen_to_modes(modes, best + threshold, &e);
   e.speed_kmh = best_v * 3.6;
   fit.eval(best_n, best_v, &e.track_level);
   e.neg_log_likelihood = best;
@@ -457,12 +468,27 @@ class TableFit {
     return total;
   }
 
-  // The model's expected PSD a·m_k + N0 at grid point (i, j) (a whole ride's row mixed).
-  std::vector<double> model(std::size_t i, std::size_t j, double level) {
-    const float* x = row(i, j);
-    std::vector<double> e(nb_);
-    for (std::size_t b = 0; b < nb_; ++b) e[b] = level / static_cast<double>(x[b]) + n0_;
-    return e;
+  // The Whittle fit's variance inflation for the load (whittle_inflation.hpp) at grid point
+  // (i, j) and level a, from the model E = a·m + N0 there, at loads j0 < j1 and speeds i0 < i1
+  // either side: g = ∂ln E/∂n ∝ (E(j1) − E(j0))/E, nuisances the speed's and the level's
+  // (a·m/E = 1 − N0/E). Scratch per thread, no allocation once warm.
+  double load_variance_inflation(std::size_t i, std::size_t j, std::size_t i0, std::size_t i1, std::size_t j0, std::size_t j1,
+                                 double level, const PsdSummary& s) {
+    thread_local std::vector<double> buf;
+    buf.resize(9 * nb_);
+    double *e = buf.data(), *g = e + nb_, *gv = g + nb_, *ga = gv + nb_, *work = ga + nb_;
+    auto model_into = [&](std::size_t ii, std::size_t jj, double* out, double sign) {
+      const float* x = row(ii, jj);
+      for (std::size_t b = 0; b < nb_; ++b) out[b] += sign * (level / static_cast<double>(x[b]) + n0_);
+    };
+    std::fill(buf.begin(), buf.begin() + 4 * nb_, 0.0);
+    model_into(i, j, e, 1.0);
+    model_into(i, j1, g, 1.0), model_into(i, j0, g, -1.0);
+    model_into(i1, j, gv, 1.0), model_into(i0, j, gv, -1.0);
+    for (std::size_t b = 0; b < nb_; ++b) g[b] /= e[b], gv[b] /= e[b], ga[b] = 1.0 - n0_ / e[b];
+    const double* nuisance[2] = {gv, ga};
+    const std::vector<double> c = dsp::hann_welch_bin_covariance(s.nperseg, s.n_avg);
+    return whittle_variance_inflation(g, nuisance, 2, nb_, c.data(), c.size(), work);
   }
 
   // −ℓ with the level profiled out by Newton to convergence (warm-started from the last level),
@@ -619,9 +645,10 @@ Estimate Estimator::estimate_table(const PsdSummary& s, const std::optional<Prio
       refined.push_back(c);
       Cand best_fine{kInf, c * C, j};
       // Every fourth fine speed of the cell, then steps of 2 and 1 around the best.
-      fit.restart(clamp_i(static_cast<long>(c * C) - static_cast<long>(C)), j);
-      long fs = std::max<long>(1, static_cast<long>(C) / 4);
-      for (long d = -static_cast<long>(C); d <= static_cast<long>(C); d += fs) {
+      const long reach = static_cast<long>(C) * (s.cruise_only ? 1 : 2);
+      fit.restart(clamp_i(static_cast<long>(c * C) - reach), j);
+      long fs = std::max<long>(1, static_cast<long>(C) / (s.cruise_only ? 4 : 2));
+      for (long d = -reach; d <= reach; d += fs) {
         const std::size_t i = clamp_i(static_cast<long>(c * C) + d);
         const double e = fit.approx(i, j);
         if (e < best_fine.val) best_fine = {e, i, j};
@@ -655,6 +682,8 @@ Estimate Estimator::estimate_table(const PsdSummary& s, const std::optional<Prio
   //    to the last printed digit, one of estimator_bench's 24 rides moved by 0.6 passengers.)
   double best = kInf;
   std::size_t bi = cands.empty() ? nv / 2 : cands[0].i, bj = nn / 2;
+  std::vector<std::pair<double, double>> modes;  // (exact −ℓ, load) of each refined candidate
+  double best_level = 1;
   const long jstep = std::max<long>(1, std::lround(40.0 / n_step));
   for (const Cand& cand : cands) {
     std::size_t i = cand.i, j = 0;
@@ -689,8 +718,10 @@ Estimate Estimator::estimate_table(const PsdSummary& s, const std::optional<Prio
       descend(&j, round == 0 ? s_load : 2, clamp_j, [&](std::size_t jj) { return fit.approx(i, jj); });
       if (i == i0 && j == j0) break;
     }
-    val = fit.exact(i, j);
-    if (val < best) best = val, bi = i, bj = j;
+    double level = 0;
+    val = fit.exact(i, j, &level);
+    modes.emplace_back(val, t.load(j));
+    if (val < best) best = val, bi = i, bj = j, best_level = level;
   }
 
   // 3. The exact likelihood around the best grid point, profiled over speed: at each load grid
@@ -721,12 +752,9 @@ Estimate Estimator::estimate_table(const PsdSummary& s, const std::optional<Prio
   };
   double inflation = 1.0;
   if (opt_.interval_bin_correlation) {
-    double level = 0;
-    fit.exact(bi, bj, &level);
     const std::size_t j0 = bj > 0 ? bj - 1 : bj, j1 = bj + 1 < nn ? bj + 1 : bj;
     const std::size_t i0 = bi > 0 ? bi - 1 : bi, i1 = bi + 1 < nv ? bi + 1 : bi;
-    inflation = load_variance_inflation(fit.model(bi, bj, level), fit.model(bi, j0, level), fit.model(bi, j1, level),
-                                        fit.model(i0, bj, level), fit.model(i1, bj, level), nd * nd, s);
+    inflation = fit.load_variance_inflation(bi, bj, i0, i1, j0, j1, best_level, s);
   }
   const double threshold = interval_threshold(s, inflation);
   std::size_t jm = bj;
@@ -794,6 +822,7 @@ Estimate Estimator::estimate_table(const PsdSummary& s, const std::optional<Prio
   e.passengers = std::clamp(n_hat, t.load(0), t.load(nn - 1));
   e.passengers_low = std::min(crossing(-1), e.passengers);
   e.passengers_high = std::max(crossing(+1), e.passengers);
+  widen_to_modes(modes, level_at, &e);
   e.speed_kmh = t.speed_at(speed_index) * 3.6;
   fit.exact(static_cast<std::size_t>(std::lround(prof[jm].speed_index)), jm, &e.track_level);
   e.neg_log_likelihood = vertex;

@@ -5,41 +5,55 @@
 
 namespace paxsense::estimate {
 
-double whittle_variance_inflation(const std::vector<double>& g, const std::vector<std::vector<double>>& nuisance,
-                                  const std::vector<double>& c) {
-  const std::size_t nb = g.size();
-  auto dot = [&](const std::vector<double>& a, const std::vector<double>& b) {
+double whittle_variance_inflation(const double* g, const double* const* nuisance, std::size_t m, std::size_t nb, const double* c,
+                                  std::size_t nc, double* work) {
+  auto dot = [&](const double* a, const double* b) {
     double s = 0;
     for (std::size_t k = 0; k < nb; ++k) s += a[k] * b[k];
     return s;
   };
-  // Gram–Schmidt: an orthonormal basis of the nuisances' span, then g less its projection on it.
-  std::vector<std::vector<double>> basis;
-  for (const auto& u : nuisance) {
-    if (u.size() != nb) throw std::invalid_argument("whittle_variance_inflation: gradient sizes differ");
-    std::vector<double> v = u;
-    for (const auto& b : basis) {
-      const double p = dot(v, b);
-      for (std::size_t k = 0; k < nb; ++k) v[k] -= p * b[k];
+  // Gram–Schmidt: an orthonormal basis of the nuisances' span (in work), then g less its
+  // projection on it (in the last nb of work).
+  std::size_t nbasis = 0;
+  for (std::size_t u = 0; u < m; ++u) {
+    double* v = work + nbasis * nb;
+    for (std::size_t k = 0; k < nb; ++k) v[k] = nuisance[u][k];
+    for (std::size_t b = 0; b < nbasis; ++b) {
+      const double* e = work + b * nb;
+      const double p = dot(v, e);
+      for (std::size_t k = 0; k < nb; ++k) v[k] -= p * e[k];
     }
-    const double norm = std::sqrt(dot(v, v)), scale = std::sqrt(dot(u, u));
+    const double norm = std::sqrt(dot(v, v)), scale = std::sqrt(dot(nuisance[u], nuisance[u]));
     if (!(norm > 1e-9 * scale)) continue;
-    for (double& x : v) x /= norm;
-    basis.push_back(std::move(v));
+    for (std::size_t k = 0; k < nb; ++k) v[k] /= norm;
+    ++nbasis;
   }
-  std::vector<double> r = g;
-  for (const auto& b : basis) {
-    const double p = dot(r, b);
-    for (std::size_t k = 0; k < nb; ++k) r[k] -= p * b[k];
+  double* r = work + m * nb;
+  for (std::size_t k = 0; k < nb; ++k) r[k] = g[k];
+  for (std::size_t b = 0; b < nbasis; ++b) {
+    const double* e = work + b * nb;
+    const double p = dot(r, e);
+    for (std::size_t k = 0; k < nb; ++k) r[k] -= p * e[k];
   }
   const double rr = dot(r, r);
-  if (!(rr > 1e-12 * dot(g, g)) || c.empty()) return 1.0;
+  if (!(rr > 1e-12 * dot(g, g)) || nc == 0) return 1.0;
   double q = 0;
   for (std::size_t k = 0; k < nb; ++k) {
     q += c[0] * r[k] * r[k];
-    for (std::size_t d = 1; d < c.size() && k + d < nb; ++d) q += 2.0 * c[d] * r[k] * r[k + d];
+    for (std::size_t d = 1; d < nc && k + d < nb; ++d) q += 2.0 * c[d] * r[k] * r[k + d];
   }
   return q / rr;
+}
+
+double whittle_variance_inflation(const std::vector<double>& g, const std::vector<std::vector<double>>& nuisance,
+                                  const std::vector<double>& c) {
+  std::vector<const double*> u;
+  for (const auto& x : nuisance) {
+    if (x.size() != g.size()) throw std::invalid_argument("whittle_variance_inflation: gradient sizes differ");
+    u.push_back(x.data());
+  }
+  std::vector<double> work((nuisance.size() + 1) * g.size());
+  return whittle_variance_inflation(g.data(), u.data(), u.size(), g.size(), c.data(), c.size(), work.data());
 }
 
 }  // namespace paxsense::estimate

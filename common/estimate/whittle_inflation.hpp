@@ -22,5 +22,9 @@ namespace paxsense::estimate {
 // nothing to inflate). Nuisance gradients that are linearly dependent are skipped.
 double whittle_variance_inflation(const std::vector<double>& g, const std::vector<std::vector<double>>& nuisance,
                                   const std::vector<double>& c);
+// The same on raw arrays, for the estimator's hot path: g and nuisance[0..m) of nb bins each,
+// c[0..nc); work holds (m + 1)·nb doubles (overwritten). No allocation.
+double whittle_variance_inflation(const double* g, const double* const* nuisance, std::size_t m, std::size_t nb, const double* c,
+                                  std::size_t nc, double* work);
 
 }  // namespace paxsense::estimate
