@@ -57,7 +57,7 @@ struct EstimatorOptions {
   // variance inflation of the Whittle fit (whittle_inflation.hpp), computed per estimate from
   // the model's gradients at the fit and the Welch bins' correlation (Hann, 50 % overlap:
   // dsp/welch_correlation.hpp) — the likelihood treats the bins as independent, and a Hann
-  // window's neighbouring bins are not (F ≈ 1.5–2 here) — times, for whole-ride spectra, a factor
+  // window's neighbouring bins are not (F ≈ 2 for this band and car) — times, for whole-ride spectra, a factor
   // for the approximate speed-profile model, set from bench/estimator_accuracy
   // (docs/accuracy.md); check coverage against counted rides before relying on it.
   double interval_threshold = 1.920729;
