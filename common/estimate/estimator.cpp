@@ -19,6 +19,15 @@ namespace {
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
 constexpr std::size_t kMinimaPerScan = 2;  // coarse scan minima refined into candidates, per scan
+// For whole-ride spectra (combs blurred by the ramps, so the coarse scans rank speeds less
+// sharply): one minimum more per scan when it nearly ties the best, each refined over ±2 coarse
+// cells instead of ±1. The
+// table-vs-exact test's 420 m ride at 60 km/h ranks its true speed third in the heavy scan and
+// between two coarse cells (tests/common/estimate/estimator_test.cpp).
+constexpr std::size_t kMinimaPerScanWholeRide = 3;
+constexpr long kCellReachWholeRide = 2;
+// The extra minimum only when its coarse −ℓ is within this of the scan's best (a near tie).
+constexpr double kExtraMinimumWithin = 20.0;
 
 double prior_term(const Prior& p, double n) { return 0.5 * (n - p.mean) * (n - p.mean) / (p.sd * p.sd); }
 
@@ -637,7 +646,8 @@ Estimate Estimator::estimate_table(const PsdSummary& s, const std::optional<Prio
     for (std::size_t c = 0; c < nc; ++c)
       if ((c == 0 || scan[c] <= scan[c - 1]) && (c + 1 == nc || scan[c] <= scan[c + 1])) minima.emplace_back(scan[c], c);
     std::sort(minima.begin(), minima.end());
-    for (std::size_t m = 0; m < minima.size() && m < kMinimaPerScan; ++m) {
+    for (std::size_t m = 0; m < minima.size() && m < (s.cruise_only ? kMinimaPerScan : kMinimaPerScanWholeRide); ++m) {
+      if (m >= kMinimaPerScan && minima[m].first > minima[0].first + kExtraMinimumWithin) break;
       const std::size_t c = minima[m].second;
       // A cell found again at another load is not refined again: step 2 scans the loads and
       // refines the speed of every candidate anyway.
@@ -645,7 +655,7 @@ Estimate Estimator::estimate_table(const PsdSummary& s, const std::optional<Prio
       refined.push_back(c);
       Cand best_fine{kInf, c * C, j};
       // Every fourth fine speed of the cell, then steps of 2 and 1 around the best.
-      const long reach = static_cast<long>(C) * (s.cruise_only ? 1 : 2);
+      const long reach = static_cast<long>(C) * (s.cruise_only ? 1 : kCellReachWholeRide);
       fit.restart(clamp_i(static_cast<long>(c * C) - reach), j);
       long fs = std::max<long>(1, static_cast<long>(C) / (s.cruise_only ? 4 : 2));
       for (long d = -reach; d <= reach; d += fs) {

@@ -18,8 +18,8 @@
 // the averages, so the scan costs half.
 // For spectra of whole rides, ramp() holds the ramp-averaged m_k (WelchModel::ramp_mean) at every
 // kRampStep-th speed (a ramp sweeps through speeds, so its comb is blurred anyway), and
-// coarse_ramp() the same on the coarse copy's speeds and bin pairs; built on first use (six
-// model evaluations per point, about half a second).
+// coarse_ramp() the same on the coarse copy's speeds and bin pairs; built on first use
+// (WelchModel::kRampPoints model evaluations per point; bench/estimator_bench prints the time).
 //
 // Size and build time for the default car: bench/estimator_bench prints them. Immutable after construction (the lazy ramp part is built
 // once under a lock); shareable between threads.

@@ -33,12 +33,16 @@ class WelchModel {
   // The same averaged over a ride of ride_s seconds: ramps at ramp_accel (m/s²) up to v, the
   // cruise, the braking ramp (triangular when the ride is too short to reach v).
   const std::vector<double>& over_ride(double n, double v, double ride_s, double ramp_accel);
-  // The six ramp speeds' mean m_k, each weighted equally: the ramp part of over_ride() at cruise v.
+  // The ramp part of over_ride() at cruise v: the mean m_k over kRampPoints speeds spread evenly
+  // over 0…v (midpoints; a ramp at constant acceleration spends equal time at each speed).
+  // Each speed's m_k carries its wheel-delay comb; with 6 points (before 2026-12-18) the mean kept
+  // comb remnants that moved with v, so −ℓ of a whole-ride spectrum jumped by ~60 between table
+  // speeds 8 apart (the table's ramp rows) and fitted 29 worse at the test ride's true speed.
   const std::vector<double>& ramp_mean(double n, double v);
   std::size_t bins() const { return m_.size(); }
   const ModelBank& bank() const { return bank_; }
 
-  static constexpr int kRampPoints = 6;
+  static constexpr int kRampPoints = 24;
 
  private:
   const std::complex<double>* responses_at(double n);

@@ -94,24 +94,10 @@ TEST_CASE("table search agrees with the exact search", "[estimate]") {
     INFO("truth " << c.n << " at " << c.kmh << " km/h, cruise_only " << s.cruise_only << ": table " << t.passengers << " ["
                   << t.passengers_low << ", " << t.passengers_high << "] at " << t.speed_kmh << " km/h; exact " << x.passengers << " ["
                   << x.passengers_low << ", " << x.passengers_high << "] at " << x.speed_kmh << " km/h");
+    CHECK(std::fabs(t.passengers - x.passengers) <= 2.0);
     CHECK(std::fabs(t.speed_kmh - x.speed_kmh) <= 0.5);
-    if (s.cruise_only) {
-      CHECK(std::fabs(t.passengers - x.passengers) <= 2.0);
-      CHECK(std::fabs(t.passengers_low - x.passengers_low) <= 2.5);
-      CHECK(std::fabs(t.passengers_high - x.passengers_high) <= 2.5);
-    } else {
-      // The whole ride (K = 7): both find the 60 km/h mode (the table search missed it, at
-      // 69.6 km/h and 185 passengers, before its coarse cells were refined ±2 cells wide for
-      // whole rides); the point estimates differ by 2.8 passengers (the models differ, above), and
-      // the table's profile jumps by 7 in −ℓ between 204 and 206 passengers, which cuts its
-      // interval's upper end to 205.6 against the exact search's 213.8 — not explained yet
-      // (docs/accuracy.md). Checked: the same mode, each estimate inside the other's interval
-      // but for that cut, and overlapping intervals.
-      CHECK(std::fabs(t.passengers - x.passengers) <= 3.0);
-      CHECK(t.passengers >= x.passengers_low);
-      CHECK(t.passengers <= x.passengers_high);
-      CHECK(t.passengers_high >= x.passengers_low);
-    }
+    CHECK(std::fabs(t.passengers_low - x.passengers_low) <= 2.5);
+    CHECK(std::fabs(t.passengers_high - x.passengers_high) <= 2.5);
     // Same model for cruise spectra, so the same optimum; for a whole ride the table takes the
     // ramps at the nearest coarse speed, a slightly different model.
     if (s.cruise_only) CHECK(t.neg_log_likelihood == Approx(x.neg_log_likelihood).margin(3.0));
