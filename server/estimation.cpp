@@ -20,7 +20,7 @@ std::shared_ptr<const estimate::Estimator> EstimationService::estimator_for(cons
   if (car.calibration) {
     const auto cal = estimate::calibration_from_json(nlohmann::json::parse(*car.calibration));
     cls = estimate::apply_calibration(cls, cal);
-    o.noise_ug_per_rthz = cal.noise_ug_per_rthz;
+    o = estimate::calibrated_options(cal, o);
   }
   auto e = std::make_shared<const estimate::Estimator>(cls, o);
   if (estimators_.size() > 1000) estimators_.clear();

@@ -46,7 +46,9 @@ int run_estimate(int argc, char** argv) {
     try {
       const auto cal = estimate::load_calibration_file(f.get("calibration"));
       car = estimate::apply_calibration(car, cal);
-      if (!f.has("noise-ug")) eo.noise_ug_per_rthz = cal.noise_ug_per_rthz;
+      const double noise = eo.noise_ug_per_rthz;
+      eo = estimate::calibrated_options(cal, eo);
+      if (f.has("noise-ug")) eo.noise_ug_per_rthz = noise;
       if (f.has("segment")) {
         const auto it = cal.segments.find(f.get("segment"));
         if (it == cal.segments.end()) {

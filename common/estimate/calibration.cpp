@@ -70,20 +70,29 @@ double objective(const CarClass& car, const std::vector<LabelledRide>& rides, co
 // (18-90 ms a ride), which builds no speed table: a fitted car's intermediate parameters would
 // otherwise put a 92 MB table into the shared table cache per pass (1.2 s each), where the
 // server keeps the tables of the cars it estimates.
-void search_speeds(const CarClass& model, const std::vector<LabelledRide>& rides, double noise, double load_sd, bool exact, std::vector<double>* v) {
+void search_speeds(const CarClass& model, const std::vector<LabelledRide>& rides, double noise, double load_sd, bool exact, std::vector<double>* v,
+                   std::vector<double>* inflation = nullptr) {
   EstimatorOptions eo;
   eo.noise_ug_per_rthz = noise;
   if (exact) eo.search = EstimatorOptions::Search::kExact;
   const Estimator est(model, eo);
   for (std::size_t i = 0; i < rides.size(); ++i) {
     try {
-      (*v)[i] = est.estimate(rides[i].summary, Prior{rides[i].passengers, load_sd}).speed_kmh / 3.6;
+      const Estimate e = est.estimate(rides[i].summary, Prior{rides[i].passengers, load_sd});
+      (*v)[i] = e.speed_kmh / 3.6;
+      if (inflation) (*inflation)[i] = e.variance_inflation;
     } catch (const EstimateError& e) {
       throw CalibrationError("ride " + std::to_string(i + 1) + ": " + e.what());
     }
   }
 }
 }  // namespace
+
+EstimatorOptions calibrated_options(const Calibration& c, EstimatorOptions base) {
+  base.noise_ug_per_rthz = c.noise_ug_per_rthz;
+  base.calibration_uncertainty = {c.mass_offset_sd_kg, c.log_stiffness_sd, c.mass_stiffness_correlation};
+  return base;
+}
 
 Calibration calibrate(const CarClass& car, const std::vector<LabelledRide>& rides, double noise) {
   if (rides.size() < 2) throw CalibrationError("calibration needs at least 2 labelled rides (an empty one and a counted one)");
@@ -135,10 +144,11 @@ Calibration calibrate(const CarClass& car, const std::vector<LabelledRide>& ride
     }
   };
   fit(0.04 * car.carbody_mass_kg, 0.04);
+  std::vector<double> inflation(rides.size(), 1.0);
   for (int pass = 0; pass < 3; ++pass) {
     const CarClass fitted = model_at(dm, ls);
     std::vector<double> w(rides.size());
-    search_speeds(fitted, rides, noise, kFittedLoadSd, true, &w);
+    search_speeds(fitted, rides, noise, kFittedLoadSd, true, &w, &inflation);
     bool changed = false;
     for (std::size_t i = 0; i < rides.size(); ++i) {
       if (std::fabs(w[i] - v[i]) < 0.004 * v[i]) continue;  // within the local refinement's reach
@@ -150,6 +160,27 @@ Calibration calibrate(const CarClass& car, const std::vector<LabelledRide>& ride
   c.carbody_mass_offset_kg = dm;
   c.bending_stiffness_scale = std::exp(ls);
   c.rides = static_cast<int>(rides.size());
+  // The fit's uncertainty: the inverse Hessian of the summed −ℓ in (mass offset, ln EI) by central
+  // differences, times the rides' mean variance inflation F (the Welch bins are correlated, as
+  // for a single estimate: whittle_inflation.hpp).
+  {
+    const double hm = 0.005 * car.carbody_mass_kg, hs = 0.003;
+    const double f0 = eval(dm, ls);
+    const double fmp = eval(dm + hm, ls), fmm = eval(dm - hm, ls), fsp = eval(dm, ls + hs), fsm = eval(dm, ls - hs);
+    const double fpp = eval(dm + hm, ls + hs), fpm = eval(dm + hm, ls - hs), fmp2 = eval(dm - hm, ls + hs), fmm2 = eval(dm - hm, ls - hs);
+    const double hmm = (fmp - 2 * f0 + fmm) / (hm * hm), hss = (fsp - 2 * f0 + fsm) / (hs * hs);
+    const double hms = (fpp - fpm - fmp2 + fmm2) / (4 * hm * hs);
+    const double det = hmm * hss - hms * hms;
+    if (!(hmm > 0 && hss > 0 && det > 0))
+      throw CalibrationError("the labelled rides do not determine the car's mass and stiffness apart (the likelihood is not curved at the fit): "
+                             "add rides at other loads, one of them empty");
+    double f_mean = 0;
+    for (double f : inflation) f_mean += f / static_cast<double>(inflation.size());
+    const double vm = f_mean * hss / det, vs = f_mean * hmm / det, cms = -f_mean * hms / det;
+    c.mass_offset_sd_kg = std::sqrt(vm);
+    c.log_stiffness_sd = std::sqrt(vs);
+    c.mass_stiffness_correlation = std::clamp(cms / std::sqrt(vm * vs), -1.0, 1.0);
+  }
   c.neg_log_likelihood = best;
   validate(c, car);
   if (std::fabs(dm) > 0.29 * car.carbody_mass_kg || c.bending_stiffness_scale < 0.61 || c.bending_stiffness_scale > 1.59)
@@ -197,6 +228,9 @@ json calibration_to_json(const Calibration& c) {
           {"noise_ug_per_rthz", c.noise_ug_per_rthz},
           {"rides", c.rides},
           {"neg_log_likelihood", c.neg_log_likelihood},
+          {"carbody_mass_offset_sd_kg", std::round(c.mass_offset_sd_kg * 10) / 10},
+          {"bending_stiffness_log_sd", c.log_stiffness_sd},
+          {"mass_stiffness_correlation", c.mass_stiffness_correlation},
           {"segments", segments_to_json(c.segments)}};
 }
 
@@ -209,6 +243,11 @@ Calibration calibration_from_json(const json& j) {
     c.noise_ug_per_rthz = j.value("noise_ug_per_rthz", 150.0);
     c.rides = j.value("rides", 0);
     c.neg_log_likelihood = j.value("neg_log_likelihood", 0.0);
+    c.mass_offset_sd_kg = j.value("carbody_mass_offset_sd_kg", 0.0);
+    c.log_stiffness_sd = j.value("bending_stiffness_log_sd", 0.0);
+    c.mass_stiffness_correlation = j.value("mass_stiffness_correlation", 0.0);
+    if (!(c.mass_offset_sd_kg >= 0) || !(c.log_stiffness_sd >= 0) || !(std::fabs(c.mass_stiffness_correlation) <= 1))
+      throw CalibrationError("calibration: uncertainty fields must be sds >= 0 and a correlation in [-1, 1]");
     if (j.contains("segments"))
       for (const auto& [id, t] : j.at("segments").items()) {
         TrackPrior p{t.at("log_track_level").get<double>(), t.at("log_track_level_sd").get<double>(), t.value("rides", 0)};

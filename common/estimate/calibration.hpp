@@ -19,6 +19,7 @@
 // JSON (the file `paxsense calibrate` writes, the estimator and server read):
 //   {"car_class": "metro-zhou2009", "carbody_mass_offset_kg": -350.0, "bending_stiffness_scale":
 //    1.021, "noise_ug_per_rthz": 150, "rides": 6, "neg_log_likelihood": …,
+//    "carbody_mass_offset_sd_kg": 240.0, "bending_stiffness_log_sd": 0.004, "mass_stiffness_correlation": 0.9,
 //    "segments": {"A-B": {"log_track_level": -0.21, "log_track_level_sd": 0.1, "rides": 3}}}
 // Validation: a fitted value outside the physical range (|offset| > 30 % of the class mass,
 // EI scale outside 0.6–1.6) is refused with CalibrationError, never silently used.
@@ -48,8 +49,16 @@ struct Calibration {
   double noise_ug_per_rthz = 150;
   int rides = 0;
   double neg_log_likelihood = 0;
+  // The fit's uncertainty (inverse Hessian of the summed −ℓ times the rides' mean variance
+  // inflation F). Absent from a file: zero, i.e. the calibration taken as exact.
+  double mass_offset_sd_kg = 0;
+  double log_stiffness_sd = 0;
+  double mass_stiffness_correlation = 0;
   std::map<std::string, TrackPrior> segments;  // by segment id
 };
+
+// The estimator options that carry a calibration's uncertainty into the intervals (and its noise).
+EstimatorOptions calibrated_options(const Calibration& c, EstimatorOptions base = {});
 
 inline constexpr double kMinLevelSd = 0.1;
 inline constexpr double kSingleRideLevelSd = 0.25;

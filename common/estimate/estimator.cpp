@@ -42,17 +42,28 @@ void widen_to_modes(const std::vector<std::pair<double, double>>& modes, double 
 // The Whittle fit's variance inflation (whittle_inflation.hpp) for the load, from the model's
 // expected PSD e at the fit, at loads either side (e_n0 < e_n1 in load) and at speeds either
 // side: g = ∂ln E/∂n ∝ (e_n1 − e_n0)/e, nuisances the speed's and the level's (a m/E = 1 − N0/E).
-double load_variance_inflation(const std::vector<double>& e, const std::vector<double>& e_n0, const std::vector<double>& e_n1,
-                               const std::vector<double>& e_v0, const std::vector<double>& e_v1, double n0, const PsdSummary& s) {
+struct Inflation {
+  double f = 1;            // F
+  double information = 0;  // K · g⊥ᵀg⊥, per passenger² (0: unknown)
+};
+Inflation load_variance_inflation(const std::vector<double>& e, const std::vector<double>& e_n0, const std::vector<double>& e_n1, double dn,
+                                  const std::vector<double>& e_v0, const std::vector<double>& e_v1, double n0, const PsdSummary& s) {
   const std::size_t nb = e.size();
   std::vector<double> g(nb);
   std::vector<std::vector<double>> nuisance(2, std::vector<double>(nb));
   for (std::size_t k = 0; k < nb; ++k) {
-    g[k] = (e_n1[k] - e_n0[k]) / e[k];
+    g[k] = (e_n1[k] - e_n0[k]) / (dn * e[k]);
     nuisance[0][k] = (e_v1[k] - e_v0[k]) / e[k];
     nuisance[1][k] = 1.0 - n0 / e[k];
   }
-  return whittle_variance_inflation(g, nuisance, dsp::hann_welch_bin_covariance(s.nperseg, s.n_avg));
+  const auto c = dsp::hann_welch_bin_covariance(s.nperseg, s.n_avg);
+  std::vector<const double*> u{nuisance[0].data(), nuisance[1].data()};
+  std::vector<double> work(3 * nb);
+  double rr = 0;
+  Inflation out;
+  out.f = whittle_variance_inflation(g.data(), u.data(), 2, nb, c.data(), c.size(), work.data(), &rr);
+  out.information = static_cast<double>(s.n_avg) * rr;
+  return out;
 }
 
 // The track-level prior's part of the objective in ln a: 0.5 (ln a − μ)²/σ², with gradient
@@ -267,8 +278,16 @@ Estimate Estimator::estimate(const std::vector<PsdSummary>& ride, const std::opt
   return e;
 }
 
-double Estimator::interval_threshold(const PsdSummary& s, double inflation) const {
-  return opt_.interval_threshold * inflation * (s.cruise_only ? 1.0 : opt_.interval_whole_ride_factor);
+double Estimator::interval_threshold(const PsdSummary& s, double inflation, double information, double n, double* cal_sd) const {
+  const double f = (opt_.interval_bin_correlation ? inflation : 1.0) * (s.cruise_only ? 1.0 : opt_.interval_whole_ride_factor);
+  // The calibration's variance at n, against the fit's own (F / information).
+  const auto& u = opt_.calibration_uncertainty;
+  const double mp = car_.passenger_mass_kg, jm = -1.0 / mp, js = (car_.carbody_mass_kg + n * mp) / mp;
+  const double var = jm * jm * u.mass_sd_kg * u.mass_sd_kg + js * js * u.log_stiffness_sd * u.log_stiffness_sd +
+                     2 * jm * js * u.correlation * u.mass_sd_kg * u.log_stiffness_sd;
+  *cal_sd = std::sqrt(std::max(var, 0.0));
+  const double add = information > 0 ? std::max(var, 0.0) * information : 0.0;
+  return opt_.interval_threshold * (f + add);
 }
 
 Estimate Estimator::estimate_exact(const PsdSummary& s, const std::optional<Prior>& prior,
@@ -324,8 +343,8 @@ Estimate Estimator::estimate_exact(const PsdSummary& s, const std::optional<Prio
     golden([&](double vv) { return fit.eval(n, vv); }, best_v * 0.998, best_v * 1.002, 10, &val);
     return val;
   };
-  double inflation = 1.0;
-  if (opt_.interval_bin_correlation) {
+  Inflation inflation;
+  {
     double level = 0;
     fit.eval(best_n, best_v, &level);
     auto e_at = [&](double n, double v) {
@@ -334,10 +353,11 @@ Estimate Estimator::estimate_exact(const PsdSummary& s, const std::optional<Prio
       return m;
     };
     const double n0 = std::max(0.0, best_n - 2), n1 = std::min(nmax, best_n + 2);
-    inflation = load_variance_inflation(e_at(best_n, best_v), e_at(n0, best_v), e_at(n1, best_v), e_at(best_n, best_v * 0.999),
+    inflation = load_variance_inflation(e_at(best_n, best_v), e_at(n0, best_v), e_at(n1, best_v), n1 - n0, e_at(best_n, best_v * 0.999),
                                         e_at(best_n, best_v * 1.001), nd * nd, s);
   }
-  const double threshold = interval_threshold(s, inflation);
+  double cal_sd = 0;
+  const double threshold = interval_threshold(s, inflation.f, inflation.information, best_n, &cal_sd);
   auto bound = [&](double dir) {
     double inside = best_n, outside = best_n;
     for (double step = 2.0;; step *= 1.6) {
@@ -361,7 +381,8 @@ Estimate Estimator::estimate_exact(const PsdSummary& s, const std::optional<Prio
   e.speed_kmh = best_v * 3.6;
   fit.eval(best_n, best_v, &e.track_level);
   e.neg_log_likelihood = best;
-  e.variance_inflation = inflation;
+  e.variance_inflation = inflation.f;
+  e.calibration_sd = cal_sd;
   e.at_bound = best_n < 0.5 || best_n > nmax - 0.5;
   return e;
 }
@@ -480,9 +501,10 @@ class TableFit {
   // The Whittle fit's variance inflation for the load (whittle_inflation.hpp) at grid point
   // (i, j) and level a, from the model E = a·m + N0 there, at loads j0 < j1 and speeds i0 < i1
   // either side: g = ∂ln E/∂n ∝ (E(j1) − E(j0))/E, nuisances the speed's and the level's
-  // (a·m/E = 1 − N0/E). Scratch per thread, no allocation once warm.
+  // (a·m/E = 1 − N0/E). Into *information K·g⊥ᵀg⊥ per passenger². Scratch per thread, no
+  // allocation once warm.
   double load_variance_inflation(std::size_t i, std::size_t j, std::size_t i0, std::size_t i1, std::size_t j0, std::size_t j1,
-                                 double level, const PsdSummary& s) {
+                                 double level, const PsdSummary& s, double* information) {
     thread_local std::vector<double> buf;
     buf.resize(9 * nb_);
     double *e = buf.data(), *g = e + nb_, *gv = g + nb_, *ga = gv + nb_, *work = ga + nb_;
@@ -494,10 +516,14 @@ class TableFit {
     model_into(i, j, e, 1.0);
     model_into(i, j1, g, 1.0), model_into(i, j0, g, -1.0);
     model_into(i1, j, gv, 1.0), model_into(i0, j, gv, -1.0);
-    for (std::size_t b = 0; b < nb_; ++b) g[b] /= e[b], gv[b] /= e[b], ga[b] = 1.0 - n0_ / e[b];
+    const double dn = std::max(t_.load(j1) - t_.load(j0), 1e-9);
+    for (std::size_t b = 0; b < nb_; ++b) g[b] /= dn * e[b], gv[b] /= e[b], ga[b] = 1.0 - n0_ / e[b];
     const double* nuisance[2] = {gv, ga};
     const std::vector<double> c = dsp::hann_welch_bin_covariance(s.nperseg, s.n_avg);
-    return whittle_variance_inflation(g, nuisance, 2, nb_, c.data(), c.size(), work);
+    double rr = 0;
+    const double f = whittle_variance_inflation(g, nuisance, 2, nb_, c.data(), c.size(), work, &rr);
+    *information = k_ * rr;
+    return f;
   }
 
   // −ℓ with the level profiled out by Newton to convergence (warm-started from the last level),
@@ -760,13 +786,12 @@ Estimate Estimator::estimate_table(const PsdSummary& s, const std::optional<Prio
     done[j] = 1;
     return prof[j] = Point{v, static_cast<double>(c) + x};
   };
-  double inflation = 1.0;
-  if (opt_.interval_bin_correlation) {
-    const std::size_t j0 = bj > 0 ? bj - 1 : bj, j1 = bj + 1 < nn ? bj + 1 : bj;
-    const std::size_t i0 = bi > 0 ? bi - 1 : bi, i1 = bi + 1 < nv ? bi + 1 : bi;
-    inflation = fit.load_variance_inflation(bi, bj, i0, i1, j0, j1, best_level, s);
-  }
-  const double threshold = interval_threshold(s, inflation);
+  const std::size_t j0 = bj > 0 ? bj - 1 : bj, j1 = bj + 1 < nn ? bj + 1 : bj;
+  const std::size_t i0 = bi > 0 ? bi - 1 : bi, i1 = bi + 1 < nv ? bi + 1 : bi;
+  double information = 0;
+  const double inflation = fit.load_variance_inflation(bi, bj, i0, i1, j0, j1, best_level, s, &information);
+  double cal_sd = 0;
+  const double threshold = interval_threshold(s, inflation, information, t.load(bj), &cal_sd);
   std::size_t jm = bj;
   profile(jm);
   // Walk down and up from the best load until the profile rises past the threshold; a lower
@@ -837,6 +862,7 @@ Estimate Estimator::estimate_table(const PsdSummary& s, const std::optional<Prio
   fit.exact(static_cast<std::size_t>(std::lround(prof[jm].speed_index)), jm, &e.track_level);
   e.neg_log_likelihood = vertex;
   e.variance_inflation = inflation;
+  e.calibration_sd = cal_sd;
   e.at_bound = e.passengers < 0.5 || e.passengers > t.load(nn - 1) - 0.5;
   return e;
 }

@@ -63,6 +63,15 @@ struct EstimatorOptions {
   double interval_threshold = 1.920729;
   double interval_whole_ride_factor = 1.5;
   bool interval_bin_correlation = true;  // false: F = 1 (the independent-bin interval)
+  // A calibrated car's own uncertainty (Calibration's sds, calibration.hpp): the error of its
+  // fitted mass and stiffness moves every estimate of the car alike, by δn = −δm/m_p +
+  // δ(ln EI)·(M + n·m_p)/m_p (the bending mode holds EI/(M + n·m_p)); its variance is added to
+  // the interval's (threshold × (1 + var_cal / (F · Whittle CRB))). Zeros: none (the class).
+  struct ParameterUncertainty {
+    double mass_sd_kg = 0;
+    double log_stiffness_sd = 0;
+    double correlation = 0;
+  } calibration_uncertainty;
   // A spectrum of the whole ride (cruise_only false: the cruise was too short) is modelled as
   // the time average over traction and braking ramps of this acceleration; 0 disables that.
   double ramp_accel_mps2 = 1.0;
@@ -98,6 +107,7 @@ struct Estimate {
   double track_level = 0;      // fitted nuisance a (relative A_v of the FRA shape)
   double neg_log_likelihood = 0;
   double variance_inflation = 1;  // F of the interval (EstimatorOptions::interval_threshold)
+  double calibration_sd = 0;       // sd in passengers from the calibration's uncertainty, at this estimate
   std::uint32_t n_avg = 0;
   bool at_bound = false;       // the optimum lies on the 0 or max passenger bound
 };
@@ -125,7 +135,9 @@ class Estimator {
   std::shared_ptr<const ModelBank> bank_for(const PsdSummary& s) const;
   BankKey key_for(const PsdSummary& s) const;
   std::shared_ptr<const SpeedTable> table_for(const PsdSummary& s) const;
-  double interval_threshold(const PsdSummary& s, double inflation) const;
+  // Δ(−ℓ) of the interval for F = inflation, the Whittle information (per passenger², profiled)
+  // and the estimate n; into *cal_sd the calibration's sd at n.
+  double interval_threshold(const PsdSummary& s, double inflation, double information, double n, double* cal_sd) const;
   Estimate estimate_exact(const PsdSummary& s, const std::optional<Prior>& prior, const std::optional<TrackPrior>& track) const;
   Estimate estimate_table(const PsdSummary& s, const std::optional<Prior>& prior, const std::optional<TrackPrior>& track) const;
   CarClass car_;

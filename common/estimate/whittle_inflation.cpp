@@ -6,7 +6,7 @@
 namespace paxsense::estimate {
 
 double whittle_variance_inflation(const double* g, const double* const* nuisance, std::size_t m, std::size_t nb, const double* c,
-                                  std::size_t nc, double* work) {
+                                  std::size_t nc, double* work, double* residual) {
   auto dot = [&](const double* a, const double* b) {
     double s = 0;
     for (std::size_t k = 0; k < nb; ++k) s += a[k] * b[k];
@@ -36,6 +36,7 @@ double whittle_variance_inflation(const double* g, const double* const* nuisance
     for (std::size_t k = 0; k < nb; ++k) r[k] -= p * e[k];
   }
   const double rr = dot(r, r);
+  if (residual) *residual = rr;
   if (!(rr > 1e-12 * dot(g, g)) || nc == 0) return 1.0;
   double q = 0;
   for (std::size_t k = 0; k < nb; ++k) {

@@ -23,8 +23,9 @@ namespace paxsense::estimate {
 double whittle_variance_inflation(const std::vector<double>& g, const std::vector<std::vector<double>>& nuisance,
                                   const std::vector<double>& c);
 // The same on raw arrays, for the estimator's hot path: g and nuisance[0..m) of nb bins each,
-// c[0..nc); work holds (m + 1)·nb doubles (overwritten). No allocation.
+// c[0..nc); work holds (m + 1)·nb doubles (overwritten). No allocation. With residual, g⊥ᵀg⊥
+// (the profiled Fisher information over K) goes there.
 double whittle_variance_inflation(const double* g, const double* const* nuisance, std::size_t m, std::size_t nb, const double* c,
-                                  std::size_t nc, double* work);
+                                  std::size_t nc, double* work, double* residual = nullptr);
 
 }  // namespace paxsense::estimate

@@ -42,6 +42,49 @@ TEST_CASE("calibration from labelled rides removes the bias of a car that differ
   // JSON round trip.
   const auto back = estimate::calibration_from_json(estimate::calibration_to_json(cal));
   CHECK(back.bending_stiffness_scale == Approx(cal.bending_stiffness_scale));
+  // The fit's uncertainty: three rides leave a few hundred kg along the mass–stiffness ridge,
+  // the two strongly correlated (f² ∝ EI/(m + n·m_p): more mass needs more stiffness).
+  INFO("sd " << cal.mass_offset_sd_kg << " kg, ln EI sd " << cal.log_stiffness_sd << ", correlation " << cal.mass_stiffness_correlation);
+  CHECK(cal.mass_offset_sd_kg > 20);
+  CHECK(cal.mass_offset_sd_kg < 2000);
+  CHECK(cal.log_stiffness_sd > 1e-4);
+  CHECK(cal.log_stiffness_sd < 0.05);
+  CHECK(cal.mass_stiffness_correlation > 0.3);
+  CHECK(back.mass_offset_sd_kg == Approx(cal.mass_offset_sd_kg).margin(0.05));
+  CHECK(back.log_stiffness_sd == Approx(cal.log_stiffness_sd));
+  CHECK(back.mass_stiffness_correlation == Approx(cal.mass_stiffness_correlation));
+  // It widens the calibrated car's intervals.
+  const estimate::Estimator with_sd(estimate::apply_calibration(cls, cal), estimate::calibrated_options(cal));
+  const PsdSummary s = ride(real, 110, 60, 210);
+  const auto a = fitted.estimate(s), b = with_sd.estimate(s);
+  CHECK(a.calibration_sd == 0);
+  CHECK(b.calibration_sd > 0.5);
+  CHECK(b.passengers == Approx(a.passengers).margin(1e-9));
+  CHECK(b.passengers_high - b.passengers_low > a.passengers_high - a.passengers_low);
+}
+
+TEST_CASE("a calibration's uncertainty maps to passengers through the bending mode", "[calibration]") {
+  // δn = −δm/m_p + δ(ln EI)·(M + n·m_p)/m_p: 70 kg of mass sd alone is one passenger (m_p 70 kg).
+  const CarClass cls = builtin_car_class("metro-zhou2009");
+  const PsdSummary s = ride(cls, 100, 60, 31);
+  estimate::Calibration c;
+  c.car_class = cls.name;
+  c.mass_offset_sd_kg = cls.passenger_mass_kg;
+  const auto e = estimate::Estimator(cls, estimate::calibrated_options(c)).estimate(s);
+  CHECK(e.calibration_sd == Approx(1.0).epsilon(1e-9));
+  // Mass and stiffness errors that the ridge compensates (correlation 1, in the ratio the mode
+  // sees at this load) cancel.
+  c.log_stiffness_sd = c.mass_offset_sd_kg / (cls.carbody_mass_kg + e.passengers * cls.passenger_mass_kg);
+  c.mass_stiffness_correlation = 1.0;
+  const auto f = estimate::Estimator(cls, estimate::calibrated_options(c)).estimate(s);
+  CHECK(f.calibration_sd == Approx(0.0).margin(0.05));
+  // Files with other fields out of range are refused.
+  auto j = estimate::calibration_to_json(c);
+  j["carbody_mass_offset_sd_kg"] = -1;
+  CHECK_THROWS_AS(estimate::calibration_from_json(j), estimate::CalibrationError);
+  j["carbody_mass_offset_sd_kg"] = 10;
+  j["mass_stiffness_correlation"] = 1.5;
+  CHECK_THROWS_AS(estimate::calibration_from_json(j), estimate::CalibrationError);
 }
 
 TEST_CASE("a labelled ride whose speed the class model gets wrong does not pull the calibration along the mass-stiffness ridge",
