@@ -21,9 +21,8 @@ constexpr double kInf = std::numeric_limits<double>::infinity();
 constexpr std::size_t kMinimaPerScan = 2;  // coarse scan minima refined into candidates, per scan
 // For whole-ride spectra (combs blurred by the ramps, so the coarse scans rank speeds less
 // sharply): one minimum more per scan when it nearly ties the best, each refined over ±2 coarse
-// cells instead of ±1. The
-// table-vs-exact test's 420 m ride at 60 km/h ranks its true speed third in the heavy scan and
-// between two coarse cells (tests/common/estimate/estimator_test.cpp).
+// cells instead of ±1. The table-vs-exact test's 420 m ride at 60 km/h ranks its true speed third
+// in the heavy scan and between two coarse cells (tests/common/estimate/estimator_test.cpp).
 constexpr std::size_t kMinimaPerScanWholeRide = 3;
 constexpr long kCellReachWholeRide = 2;
 // The extra minimum only when its coarse −ℓ is within this of the scan's best (a near tie).
@@ -40,8 +39,9 @@ void widen_to_modes(const std::vector<std::pair<double, double>>& modes, double 
 }
 
 // The Whittle fit's variance inflation (whittle_inflation.hpp) for the load, from the model's
-// expected PSD e at the fit, at loads either side (e_n0 < e_n1 in load) and at speeds either
-// side: g = ∂ln E/∂n ∝ (e_n1 − e_n0)/e, nuisances the speed's and the level's (a m/E = 1 − N0/E).
+// expected PSD e at the fit, at loads either side (e_n0 < e_n1, dn apart) and at speeds either
+// side: g = ∂ln E/∂n = (e_n1 − e_n0)/(dn·e), nuisances the speed's and the level's
+// (a m/E = 1 − N0/E); with the Whittle information K·g⊥ᵀg⊥ per passenger².
 struct Inflation {
   double f = 1;            // F
   double information = 0;  // K · g⊥ᵀg⊥, per passenger² (0: unknown)
@@ -500,7 +500,7 @@ class TableFit {
 
   // The Whittle fit's variance inflation for the load (whittle_inflation.hpp) at grid point
   // (i, j) and level a, from the model E = a·m + N0 there, at loads j0 < j1 and speeds i0 < i1
-  // either side: g = ∂ln E/∂n ∝ (E(j1) − E(j0))/E, nuisances the speed's and the level's
+  // either side: g = ∂ln E/∂n = (E(j1) − E(j0))/(Δn·E), nuisances the speed's and the level's
   // (a·m/E = 1 − N0/E). Into *information K·g⊥ᵀg⊥ per passenger². Scratch per thread, no
   // allocation once warm.
   double load_variance_inflation(std::size_t i, std::size_t j, std::size_t i0, std::size_t i1, std::size_t j0, std::size_t j1,
