@@ -1,5 +1,6 @@
 #include "common/estimate/calibration.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <fstream>
 #include <nlohmann/json.hpp>
