@@ -39,29 +39,24 @@ void widen_to_modes(const std::vector<std::pair<double, double>>& modes, double 
 }
 
 // The Whittle fit's variance inflation (whittle_inflation.hpp) for the load, from the model's
-// expected PSD e at the fit, at loads either side (e_n0 < e_n1, dn apart) and at speeds either
-// side: g = ∂ln E/∂n = (e_n1 − e_n0)/(dn·e), nuisances the speed's and the level's
-// (a m/E = 1 − N0/E); with the Whittle information K·g⊥ᵀg⊥ per passenger².
+// expected PSD e at the fit (nb bins), the differences of E across loads dn apart (d_load) and
+// across neighbouring speeds (d_speed): g = ∂ln E/∂n = d_load/(dn·e), nuisances the speed's
+// (d_speed/e) and the level's (a m/E = 1 − N0/E); with the Whittle information K·g⊥ᵀg⊥ per
+// passenger². d_load and d_speed become the gradients in place; work holds 4·nb doubles. Both
+// searches use it (the table search on its rows, the exact one on model evaluations).
 struct Inflation {
   double f = 1;            // F
   double information = 0;  // K · g⊥ᵀg⊥, per passenger² (0: unknown)
 };
-Inflation load_variance_inflation(const std::vector<double>& e, const std::vector<double>& e_n0, const std::vector<double>& e_n1, double dn,
-                                  const std::vector<double>& e_v0, const std::vector<double>& e_v1, double n0, const PsdSummary& s) {
-  const std::size_t nb = e.size();
-  std::vector<double> g(nb);
-  std::vector<std::vector<double>> nuisance(2, std::vector<double>(nb));
-  for (std::size_t k = 0; k < nb; ++k) {
-    g[k] = (e_n1[k] - e_n0[k]) / (dn * e[k]);
-    nuisance[0][k] = (e_v1[k] - e_v0[k]) / e[k];
-    nuisance[1][k] = 1.0 - n0 / e[k];
-  }
+Inflation load_variance_inflation(const double* e, double* d_load, double* d_speed, std::size_t nb, double dn, double n0, const PsdSummary& s,
+                                  double* work) {
+  double* ga = work;
+  for (std::size_t k = 0; k < nb; ++k) d_load[k] /= dn * e[k], d_speed[k] /= e[k], ga[k] = 1.0 - n0 / e[k];
+  const double* nuisance[2] = {d_speed, ga};
   const auto c = dsp::hann_welch_bin_covariance(s.nperseg, s.n_avg);
-  std::vector<const double*> u{nuisance[0].data(), nuisance[1].data()};
-  std::vector<double> work(3 * nb);
   double rr = 0;
   Inflation out;
-  out.f = whittle_variance_inflation(g.data(), u.data(), 2, nb, c.data(), c.size(), work.data(), &rr);
+  out.f = whittle_variance_inflation(d_load, nuisance, 2, nb, c.data(), c.size(), work + nb, &rr);
   out.information = static_cast<double>(s.n_avg) * rr;
   return out;
 }
@@ -353,8 +348,10 @@ Estimate Estimator::estimate_exact(const PsdSummary& s, const std::optional<Prio
       return m;
     };
     const double n0 = std::max(0.0, best_n - 2), n1 = std::min(nmax, best_n + 2);
-    inflation = load_variance_inflation(e_at(best_n, best_v), e_at(n0, best_v), e_at(n1, best_v), n1 - n0, e_at(best_n, best_v * 0.999),
-                                        e_at(best_n, best_v * 1.001), nd * nd, s);
+    const std::vector<double> e = e_at(best_n, best_v), e_n0 = e_at(n0, best_v), e_v0 = e_at(best_n, best_v * 0.999);
+    std::vector<double> d_load = e_at(n1, best_v), d_speed = e_at(best_n, best_v * 1.001), work(4 * e.size());
+    for (std::size_t k = 0; k < e.size(); ++k) d_load[k] -= e_n0[k], d_speed[k] -= e_v0[k];
+    inflation = load_variance_inflation(e.data(), d_load.data(), d_speed.data(), e.size(), n1 - n0, nd * nd, s, work.data());
   }
   double cal_sd = 0;
   const double threshold = interval_threshold(s, inflation.f, inflation.information, best_n, &cal_sd);
@@ -498,32 +495,23 @@ class TableFit {
     return total;
   }
 
-  // The Whittle fit's variance inflation for the load (whittle_inflation.hpp) at grid point
-  // (i, j) and level a, from the model E = a·m + N0 there, at loads j0 < j1 and speeds i0 < i1
-  // either side: g = ∂ln E/∂n = (E(j1) − E(j0))/(Δn·E), nuisances the speed's and the level's
-  // (a·m/E = 1 − N0/E). Into *information K·g⊥ᵀg⊥ per passenger². Scratch per thread, no
-  // allocation once warm.
-  double load_variance_inflation(std::size_t i, std::size_t j, std::size_t i0, std::size_t i1, std::size_t j0, std::size_t j1,
-                                 double level, const PsdSummary& s, double* information) {
+  // The Whittle fit's variance inflation for the load and its information at grid point (i, j)
+  // and level a (load_variance_inflation above), from the model E = a·m + N0 there, at loads
+  // j0 < j1 and speeds i0 < i1 either side. Scratch per thread, no allocation once warm.
+  Inflation load_variance_inflation(std::size_t i, std::size_t j, std::size_t i0, std::size_t i1, std::size_t j0, std::size_t j1,
+                                    double level, const PsdSummary& s) {
     thread_local std::vector<double> buf;
-    buf.resize(9 * nb_);
-    double *e = buf.data(), *g = e + nb_, *gv = g + nb_, *ga = gv + nb_, *work = ga + nb_;
+    buf.resize(7 * nb_);
+    double *e = buf.data(), *g = e + nb_, *gv = g + nb_, *work = gv + nb_;
     auto model_into = [&](std::size_t ii, std::size_t jj, double* out, double sign) {
       const float* x = row(ii, jj);
       for (std::size_t b = 0; b < nb_; ++b) out[b] += sign * (level / static_cast<double>(x[b]) + n0_);
     };
-    std::fill(buf.begin(), buf.begin() + 4 * nb_, 0.0);
+    std::fill(buf.begin(), buf.begin() + 3 * nb_, 0.0);
     model_into(i, j, e, 1.0);
     model_into(i, j1, g, 1.0), model_into(i, j0, g, -1.0);
     model_into(i1, j, gv, 1.0), model_into(i0, j, gv, -1.0);
-    const double dn = std::max(t_.load(j1) - t_.load(j0), 1e-9);
-    for (std::size_t b = 0; b < nb_; ++b) g[b] /= dn * e[b], gv[b] /= e[b], ga[b] = 1.0 - n0_ / e[b];
-    const double* nuisance[2] = {gv, ga};
-    const std::vector<double> c = dsp::hann_welch_bin_covariance(s.nperseg, s.n_avg);
-    double rr = 0;
-    const double f = whittle_variance_inflation(g, nuisance, 2, nb_, c.data(), c.size(), work, &rr);
-    *information = k_ * rr;
-    return f;
+    return estimate::load_variance_inflation(e, g, gv, nb_, std::max(t_.load(j1) - t_.load(j0), 1e-9), n0_, s, work);
   }
 
   // −ℓ with the level profiled out by Newton to convergence (warm-started from the last level),
@@ -788,10 +776,9 @@ Estimate Estimator::estimate_table(const PsdSummary& s, const std::optional<Prio
   };
   const std::size_t j0 = bj > 0 ? bj - 1 : bj, j1 = bj + 1 < nn ? bj + 1 : bj;
   const std::size_t i0 = bi > 0 ? bi - 1 : bi, i1 = bi + 1 < nv ? bi + 1 : bi;
-  double information = 0;
-  const double inflation = fit.load_variance_inflation(bi, bj, i0, i1, j0, j1, best_level, s, &information);
+  const Inflation inflation = fit.load_variance_inflation(bi, bj, i0, i1, j0, j1, best_level, s);
   double cal_sd = 0;
-  const double threshold = interval_threshold(s, inflation, information, t.load(bj), &cal_sd);
+  const double threshold = interval_threshold(s, inflation.f, inflation.information, t.load(bj), &cal_sd);
   std::size_t jm = bj;
   profile(jm);
   // Walk down and up from the best load until the profile rises past the threshold; a lower
@@ -861,7 +848,7 @@ Estimate Estimator::estimate_table(const PsdSummary& s, const std::optional<Prio
   e.speed_kmh = t.speed_at(speed_index) * 3.6;
   fit.exact(static_cast<std::size_t>(std::lround(prof[jm].speed_index)), jm, &e.track_level);
   e.neg_log_likelihood = vertex;
-  e.variance_inflation = inflation;
+  e.variance_inflation = inflation.f;
   e.calibration_sd = cal_sd;
   e.at_bound = e.passengers < 0.5 || e.passengers > t.load(nn - 1) - 0.5;
   return e;
