@@ -163,10 +163,11 @@ Calibration calibrate(const CarClass& car, const std::vector<LabelledRide>& ride
   c.rides = static_cast<int>(rides.size());
   // The fit's uncertainty: the inverse Hessian of the summed −ℓ in (mass offset, ln EI) by central
   // differences, times the rides' mean variance inflation F (the Welch bins are correlated, as
-  // for a single estimate: whittle_inflation.hpp).
+  // for a single estimate: whittle_inflation.hpp). `best` is the objective at (dm, ls) under the
+  // current speeds: the last fit ran with them (a pass that changes a speed fits again).
   {
     const double hm = 0.005 * car.carbody_mass_kg, hs = 0.003;
-    const double f0 = eval(dm, ls);
+    const double f0 = best;
     const double fmp = eval(dm + hm, ls), fmm = eval(dm - hm, ls), fsp = eval(dm, ls + hs), fsm = eval(dm, ls - hs);
     const double fpp = eval(dm + hm, ls + hs), fpm = eval(dm + hm, ls - hs), fmp2 = eval(dm - hm, ls + hs), fmm2 = eval(dm - hm, ls - hs);
     const double hmm = (fmp - 2 * f0 + fmm) / (hm * hm), hss = (fsp - 2 * f0 + fsm) / (hs * hs);
