@@ -1,6 +1,8 @@
 // Estimator speed: microseconds per estimate on one core, tables warm, for the table search
 // (shipped) and the exact search (reference), over simulated rides of both car classes at both
 // sensor positions; plus what a table costs to build and hold. Prints figures; asserts nothing.
+// The table search's kernel rows per estimate (Estimate::work) count its work independently of
+// the machine's speed: compare those when this machine's timings are noisy.
 //   build/bench/estimator_bench [rides=24] [repeats=50]
 #include <algorithm>
 #include <cmath>
@@ -54,6 +56,7 @@ double seconds(Clock::time_point a, Clock::time_point b) { return std::chrono::d
 void time_search(const char* name, const std::vector<Ride>& rides, const estimate::Estimator& steel, const estimate::Estimator& air,
                  int repeats, bool cruise) {
   std::vector<double> us;
+  double fine = 0, coarse = 0;  // kernel rows (Estimate::work), summed
   for (int r = 0; r < repeats; ++r)
     for (const auto& ride : rides) {
       if (ride.summary.cruise_only != cruise) continue;
@@ -62,13 +65,17 @@ void time_search(const char* name, const std::vector<Ride>& rides, const estimat
       const auto t1 = Clock::now();
       if (e.n_avg == 0) std::abort();
       us.push_back(1e6 * seconds(t0, t1));
+      fine += e.work.fine_rows, coarse += e.work.coarse_rows;
     }
   if (us.empty()) return;
   std::sort(us.begin(), us.end());
   double sum = 0;
   for (double u : us) sum += u;
-  std::printf("%-8s %-12s %6zu estimates: mean %9.1f us  p50 %9.1f us  p99 %9.1f us\n", name, cruise ? "cruise" : "whole ride", us.size(),
-              sum / static_cast<double>(us.size()), us[us.size() / 2], us[std::min(us.size() - 1, us.size() * 99 / 100)]);
+  const double n = static_cast<double>(us.size());
+  std::printf("%-8s %-12s %6zu estimates: mean %9.1f us  p50 %9.1f us  p99 %9.1f us", name, cruise ? "cruise" : "whole ride", us.size(), sum / n,
+              us[us.size() / 2], us[std::min(us.size() - 1, us.size() * 99 / 100)]);
+  if (fine + coarse > 0) std::printf("  kernel rows: %.1f fine + %.1f coarse", fine / n, coarse / n);
+  std::printf("\n");
 }
 
 }  // namespace

@@ -443,6 +443,10 @@ class TableFit {
     return newton_f(x, sum_ln_m_, coarse, nullptr, &la_) + prior_at_[j];
   }
 
+  // ln of the level the last call ended at, and the level the next call starts from.
+  double log_level() const { return la_; }
+  void start_from(double log_level) { la_ = log_level; }
+
   // The coarse scans at three loads at once: −ℓ at coarse speed c and loads j[0..2] into
   // out[0..2], as approx(c, j[r], true) would give with each load's level carried from that
   // load's previous call (the first Newton step of the three in one level_terms_f3 call).
@@ -457,6 +461,7 @@ class TableFit {
       double sl[3];
       for (int r = 0; r < 3; ++r) rr[r] = ride_rows(at, j[r], true), x[r] = rr[r].x, ramp[r] = rr[r].ramp, sl[r] = rr[r].sum_ln_m;
       LevelTerms t[3];
+      work_.coarse_rows += 3;
       level_terms_ride_f3(x, ramp, at.cruise_share, at.ramp_share, pf2_.data(), cnb_, cns_, la3_, n0_, sl, t);
       for (int r = 0; r < 3; ++r)
         out[r] = newton(true, &t[r], &la3_[r], [&](double la) { return ride_terms(rr[r], true, la); }) + prior_at_[j[r]];
@@ -466,6 +471,7 @@ class TableFit {
     double sl[3];
     for (int r = 0; r < 3; ++r) x[r] = row(c, j[r], true), sl[r] = sum_ln_m_;
     LevelTerms t[3];
+    work_.coarse_rows += 3;
     level_terms_f3(x, pf2_.data(), cnb_, cns_, la3_, n0_, sl, t);
     for (int r = 0; r < 3; ++r) out[r] = newton_f(x[r], sl[r], true, &t[r], &la3_[r]) + prior_at_[j[r]];
   }
@@ -473,6 +479,7 @@ class TableFit {
   // Newton in ln a on a float row from *la (updated), the first step's terms given or not.
   double newton_f(const float* x, double sum_ln_m, bool coarse, const LevelTerms* first, double* la) const {
     return newton(coarse, first, la, [&](double l) {
+      ++(coarse ? work_.coarse_rows : work_.fine_rows);
       return coarse ? level_terms_f(x, pf2_.data(), cnb_, cns_, l, n0_, sum_ln_m) : level_terms_f(x, pf_.data(), nb_, ns_, l, n0_, sum_ln_m);
     });
   }
@@ -525,6 +532,7 @@ class TableFit {
     const RideRows rr = ride ? ride_rows(ride_at(i, false), j, false) : RideRows{t_.inv(i, j), nullptr, 0, 0, t_.sum_log(i, j)};
     double la = la_, total = 0;
     for (int it = 0; it < 16; ++it) {
+      if (!ride) ++work_.fine_rows;  // (ride_terms counts its own)
       const LevelTerms t = ride ? ride_terms(rr, false, la) : level_terms_f(rr.x, pf_.data(), nb_, ns_, la, n0_, rr.sum_ln_m);
       const double G = k_ * t.g + lp_.grad(la), H = k_ * t.h + lp_.iv;
       const double step = H > 0 ? std::clamp(-G / H, -2.0, 2.0) : -std::copysign(0.5, G);
@@ -598,6 +606,7 @@ class TableFit {
   }
   // The float terms of such rows at ln a, the kernel mixing them bin by bin.
   LevelTerms ride_terms(const RideRows& rr, bool coarse, double la) const {
+    ++(coarse ? work_.coarse_rows : work_.fine_rows);
     return coarse ? level_terms_ride_f(rr.x, rr.ramp, rr.cruise_share, rr.ramp_share, pf2_.data(), cnb_, cns_, la, n0_, rr.sum_ln_m)
                   : level_terms_ride_f(rr.x, rr.ramp, rr.cruise_share, rr.ramp_share, pf_.data(), nb_, ns_, la, n0_, rr.sum_ln_m);
   }
@@ -610,6 +619,10 @@ class TableFit {
   std::vector<float> pf_, x_, pf2_, xc_;
   double ride_s_ = 0, ramp_accel_ = 0, la_ = 0, sum_ln_m_ = 0;  // la_: ln of the current level
   double la3_[3] = {0, 0, 0};  // the coarse scans' levels
+  mutable SearchWork work_;
+
+ public:
+  const SearchWork& work() const { return work_; }
 };
 
 // Vertex of the parabola through (−1, a), (0, b), (1, c): offset in [−1, 1] and value.
@@ -750,14 +763,19 @@ Estimate Estimator::estimate_table(const PsdSummary& s, const std::optional<Prio
 
   // 3. The exact likelihood around the best grid point, profiled over speed: at each load grid
   //    point, a parabola through three speed points (moved along while its minimum is at an end).
+  //    Each load's fits start from the level its neighbour ended at, extrapolated along the walk
+  //    (the walk below alternates between the interval's two ends, whose levels differ; started
+  //    from the other end's level instead, estimator_bench took 1.63 kernel calls per exact fit
+  //    for cruise spectra and 1.38 for whole rides, against 1.44 and 1.04).
   struct Point {
-    double nll, speed_index;
+    double nll, speed_index, log_level;
   };
-  std::vector<Point> prof(nn, Point{kInf, 0});
+  std::vector<Point> prof(nn, Point{kInf, 0, 0});
   std::vector<char> done(nn, 0);
   std::size_t ridge = bi;
-  auto profile = [&](std::size_t j) -> const Point& {
+  auto profile = [&](std::size_t j, double log_level) -> const Point& {
     if (done[j]) return prof[j];
+    fit.start_from(log_level);
     std::size_t c = std::clamp<std::size_t>(ridge, 1, nv - 2);
     double a = fit.exact(c - 1, j), b = fit.exact(c, j), d = fit.exact(c + 1, j);
     for (int moves = 0; moves < 6; ++moves) {
@@ -772,7 +790,7 @@ Estimate Estimator::estimate_table(const PsdSummary& s, const std::optional<Prio
     const auto [x, v] = parabola_min(a, b, d);
     ridge = c;
     done[j] = 1;
-    return prof[j] = Point{v, static_cast<double>(c) + x};
+    return prof[j] = Point{v, static_cast<double>(c) + x, fit.log_level()};
   };
   const std::size_t j0 = bj > 0 ? bj - 1 : bj, j1 = bj + 1 < nn ? bj + 1 : bj;
   const std::size_t i0 = bi > 0 ? bi - 1 : bi, i1 = bi + 1 < nv ? bi + 1 : bi;
@@ -780,23 +798,31 @@ Estimate Estimator::estimate_table(const PsdSummary& s, const std::optional<Prio
   double cal_sd = 0;
   const double threshold = interval_threshold(s, inflation.f, inflation.information, t.load(bj), &cal_sd);
   std::size_t jm = bj;
-  profile(jm);
+  profile(jm, std::log(best_level));
   // Walk down and up from the best load until the profile rises past the threshold; a lower
   // value found on the way becomes the centre, and the walk goes on from it. (The walk went on
   // to threshold + 1 before: 7 exact-phase kernel calls more per estimate for no estimate or interval
   // changed on estimator_bench's 24 rides; see exact() for the accuracy tables.)
   long lo = static_cast<long>(jm), hi = static_cast<long>(jm);
+  // The level for the load after j in direction dir: j's, extrapolated along the walk's last step.
+  auto start_at = [&](long j, int dir) {
+    const long back = j - dir;
+    const double la = prof[j].log_level;
+    return back >= 0 && back < static_cast<long>(nn) && done[back] ? 2 * la - prof[back].log_level : la;
+  };
   for (int guard = 0; guard < static_cast<int>(nn) * 2; ++guard) {
     const double floor = prof[jm].nll;
     bool grew = false;
     if (lo > 0 && prof[lo].nll - floor <= threshold) {
       ridge = static_cast<std::size_t>(std::lround(prof[lo].speed_index));
-      if (profile(static_cast<std::size_t>(--lo)).nll < prof[jm].nll) jm = static_cast<std::size_t>(lo);
+      const double from = start_at(lo, -1);
+      if (profile(static_cast<std::size_t>(--lo), from).nll < prof[jm].nll) jm = static_cast<std::size_t>(lo);
       grew = true;
     }
     if (hi + 1 < static_cast<long>(nn) && prof[hi].nll - floor <= threshold) {
       ridge = static_cast<std::size_t>(std::lround(prof[hi].speed_index));
-      if (profile(static_cast<std::size_t>(++hi)).nll < prof[jm].nll) jm = static_cast<std::size_t>(hi);
+      const double from = start_at(hi, +1);
+      if (profile(static_cast<std::size_t>(++hi), from).nll < prof[jm].nll) jm = static_cast<std::size_t>(hi);
       grew = true;
     }
     if (!grew) break;
@@ -851,6 +877,7 @@ Estimate Estimator::estimate_table(const PsdSummary& s, const std::optional<Prio
   e.variance_inflation = inflation.f;
   e.calibration_sd = cal_sd;
   e.at_bound = e.passengers < 0.5 || e.passengers > t.load(nn - 1) - 0.5;
+  e.work = fit.work();
   return e;
 }
 

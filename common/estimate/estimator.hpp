@@ -97,6 +97,13 @@ struct TrackPrior {
   int rides = 0;  // rides it was learned from
 };
 
+// What the table search did for one estimate: the model rows its likelihood kernels evaluated on
+// the fine grid and on the coarse one (bin pairs, half the bins). A count of work that does not
+// depend on the machine's speed, for benchmarks; zero for the exact search.
+struct SearchWork {
+  std::uint32_t fine_rows = 0, coarse_rows = 0;
+};
+
 struct Estimate {
   double passengers = 0;
   double passengers_low = 0;
@@ -110,6 +117,7 @@ struct Estimate {
   double calibration_sd = 0;       // sd in passengers from the calibration's uncertainty, at this estimate
   std::uint32_t n_avg = 0;
   bool at_bound = false;       // the optimum lies on the 0 or max passenger bound
+  SearchWork work;
 };
 
 class Estimator {

@@ -3,6 +3,7 @@
 #include <catch2/catch.hpp>
 #include <cmath>
 
+#include "common/estimate/speed_table.hpp"
 #include "support/simulated_ride.hpp"
 
 using namespace paxsense;
@@ -102,5 +103,12 @@ TEST_CASE("table search agrees with the exact search", "[estimate]") {
     // ramps at the nearest coarse speed, a slightly different model.
     if (s.cruise_only) CHECK(t.neg_log_likelihood == Approx(x.neg_log_likelihood).margin(3.0));
     if (c.length < 1000) CHECK_FALSE(s.cruise_only);
+    // The work count: the coarse scan evaluates three loads at every coarse speed, the fine phases
+    // at least the candidate's load scan and the profile's three speeds; the exact search none.
+    const auto& tbl = *estimate::get_speed_table(car, estimate::bank_key(car, s, table.options()), table.options().min_speed_kmh / 3.6,
+                                                 table.options().max_speed_kmh / 3.6, table.options().table_phase_step_rad);
+    CHECK(t.work.coarse_rows >= 3 * tbl.coarse_speeds());
+    CHECK(t.work.fine_rows >= 10);
+    CHECK(x.work.fine_rows + x.work.coarse_rows == 0);
   }
 }
