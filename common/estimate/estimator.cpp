@@ -664,53 +664,57 @@ Estimate Estimator::estimate_table(const PsdSummary& s, const std::optional<Prio
     fit.approx_coarse3(c, scan_j, e);
     for (std::size_t r = 0; r < 3; ++r) scans[r * nc + c] = e[r];
   }
+  // A cell of the coarse grid refined on its fine speeds at load j: every fourth fine speed of
+  // the cell (every eighth over ±2 cells for whole rides, unless `own_cell`), then steps of 2 and
+  // 1 around the best; the result joins the candidates (the same speed found again at another
+  // load: the better fit of the two is kept). A cell found again is not refined again: step 2
+  // scans the loads and refines the speed of every candidate anyway.
+  std::vector<std::size_t> refined;  // coarse cells already refined
+  auto refine_cell = [&](std::size_t c, std::size_t j, bool own_cell = false) {
+    if (std::find(refined.begin(), refined.end(), c) != refined.end()) return false;
+    refined.push_back(c);
+    Cand best_fine{kInf, c * C, j};
+    const bool wide = !s.cruise_only && !own_cell;
+    const long reach = static_cast<long>(C) * (wide ? kCellReachWholeRide : 1);
+    fit.restart(clamp_i(static_cast<long>(c * C) - reach), j);
+    long fs = std::max<long>(1, static_cast<long>(C) / (wide ? 2 : 4));
+    for (long d = -reach; d <= reach; d += fs) {
+      const std::size_t i = clamp_i(static_cast<long>(c * C) + d);
+      const double e = fit.approx(i, j);
+      if (e < best_fine.val) best_fine = {e, i, j};
+    }
+    while (fs > 1) {
+      fs /= 2;
+      const std::size_t i0 = best_fine.i;
+      for (long d : {-fs, fs}) {
+        const std::size_t i = clamp_i(static_cast<long>(i0) + d);
+        const double e = fit.approx(i, j);
+        if (e < best_fine.val) best_fine = {e, i, j};
+      }
+    }
+    auto dup = std::find_if(cands.begin(), cands.end(), [&](const Cand& k) { return k.i + 2 >= best_fine.i && k.i <= best_fine.i + 2; });
+    if (dup == cands.end()) {
+      cands.push_back(best_fine);
+    } else if (best_fine.val < dup->val) {
+      *dup = best_fine;
+    }
+    return true;
+  };
+  // The local minima of a coarse scan, best first.
   std::vector<std::pair<double, std::size_t>> minima;
-  std::vector<std::size_t> refined;  // coarse cells already refined (at another scan's load)
-  for (std::size_t r = 0; r < 3; ++r) {
-    const std::size_t j = scan_j[r];
-    const double* scan = &scans[r * nc];
+  auto find_minima = [&](const double* scan) {
     minima.clear();
     for (std::size_t c = 0; c < nc; ++c)
       if ((c == 0 || scan[c] <= scan[c - 1]) && (c + 1 == nc || scan[c] <= scan[c + 1])) minima.emplace_back(scan[c], c);
     std::sort(minima.begin(), minima.end());
+  };
+  for (std::size_t r = 0; r < 3; ++r) {
+    find_minima(&scans[r * nc]);
     for (std::size_t m = 0; m < minima.size() && m < (s.cruise_only ? kMinimaPerScan : kMinimaPerScanWholeRide); ++m) {
       if (m >= kMinimaPerScan && minima[m].first > minima[0].first + kExtraMinimumWithin) break;
-      const std::size_t c = minima[m].second;
-      // A cell found again at another load is not refined again: step 2 scans the loads and
-      // refines the speed of every candidate anyway.
-      if (std::find(refined.begin(), refined.end(), c) != refined.end()) continue;
-      refined.push_back(c);
-      Cand best_fine{kInf, c * C, j};
-      // Every fourth fine speed of the cell, then steps of 2 and 1 around the best.
-      const long reach = static_cast<long>(C) * (s.cruise_only ? 1 : kCellReachWholeRide);
-      fit.restart(clamp_i(static_cast<long>(c * C) - reach), j);
-      long fs = std::max<long>(1, static_cast<long>(C) / (s.cruise_only ? 4 : 2));
-      for (long d = -reach; d <= reach; d += fs) {
-        const std::size_t i = clamp_i(static_cast<long>(c * C) + d);
-        const double e = fit.approx(i, j);
-        if (e < best_fine.val) best_fine = {e, i, j};
-      }
-      while (fs > 1) {
-        fs /= 2;
-        const std::size_t i0 = best_fine.i;
-        for (long d : {-fs, fs}) {
-          const std::size_t i = clamp_i(static_cast<long>(i0) + d);
-          const double e = fit.approx(i, j);
-          if (e < best_fine.val) best_fine = {e, i, j};
-        }
-      }
-      // The same speed found again (at another load): keep the better fit of the two.
-      auto dup = std::find_if(cands.begin(), cands.end(), [&](const Cand& k) { return k.i + 2 >= best_fine.i && k.i <= best_fine.i + 2; });
-      if (dup == cands.end()) {
-        cands.push_back(best_fine);
-      } else if (best_fine.val < dup->val) {
-        *dup = best_fine;
-      }
+      refine_cell(minima[m].second, scan_j[r]);
     }
   }
-  // Candidates at different loads compare poorly: keep every speed, but order by value so that
-  // the likeliest are refined first.
-  std::sort(cands.begin(), cands.end(), [](const Cand& x, const Cand& y) { return x.val < y.val; });
 
   // 2. For each candidate: a load scan every ~40 passengers, then alternate refinements of the
   //    speed and the load on the fine grid; the candidates are compared by the exact likelihood.
@@ -722,7 +726,7 @@ Estimate Estimator::estimate_table(const PsdSummary& s, const std::optional<Prio
   std::vector<std::pair<double, double>> modes;  // (exact −ℓ, load) of each refined candidate
   double best_level = 1;
   const long jstep = std::max<long>(1, std::lround(40.0 / n_step));
-  for (const Cand& cand : cands) {
+  auto refine_candidate = [&](const Cand& cand) {
     std::size_t i = cand.i, j = 0;
     double val = kInf;
     fit.restart(i, 0);
@@ -732,7 +736,7 @@ Estimate Estimator::estimate_table(const PsdSummary& s, const std::optional<Prio
     }
     // A candidate whose load scan is already far behind the best refined one (e^-100 in
     // likelihood) is not refined.
-    if (val > best + 100.0) continue;
+    if (val > best + 100.0) return;
     // Rounds of halving steps along the speed, then the load, from the best point so far (val
     // is −ℓ there): first 4, 2, 1 speeds and S, S/2, …, 1 loads (S the largest power of two
     // ≤ the load scan's step, so that ±(2S − 1) covers the scan's cell), then 2, 1 on both.
@@ -759,6 +763,37 @@ Estimate Estimator::estimate_table(const PsdSummary& s, const std::optional<Prio
     val = fit.exact(i, j, &level);
     modes.emplace_back(val, t.load(j));
     if (val < best) best = val, bi = i, bj = j, best_level = level;
+  };
+  // Candidates at different loads compare poorly: keep every speed, but order by value so that
+  // the likeliest are refined first.
+  std::sort(cands.begin(), cands.end(), [](const Cand& x, const Cand& y) { return x.val < y.val; });
+  for (const Cand& cand : cands) refine_candidate(cand);
+
+  // 2b. Whole rides: a coarse speed scan again at the best load found. A scan load far from the
+  //     true load can rank the true speed's minimum low in a whole ride's blurred comb (an empty
+  //     car's whole ride scanned at 50 passengers put its speed third, 94 behind, and the search
+  //     ended at 33 passengers and 71 km/h for 6 at 82; at the fitted 32 passengers that speed
+  //     scanned best). Its best minima that no candidate's speed lies in are refined within their
+  //     own cell (a wider refinement can wander off to a neighbouring minimum, as one of the
+  //     first scans' did: refined at 150 passengers, the cell at 87 km/h gave 75 km/h, and 179
+  //     passengers at 85 km/h ended at 198 at 97 km/h). Cruise spectra, whose
+  //     comb is sharp, showed no such miss in estimator_accuracy (dMAE_s of the long cruises
+  //     −0.01 to +0.01), and the scan would cost them a sixth more kernel work.
+  if (!s.cruise_only && !cands.empty()) {
+    const std::size_t scan_load = bj;
+    std::vector<double>& again = scans;  // reuses the first row
+    fit.restart(0, scan_load, true);
+    for (std::size_t c = 0; c < nc; ++c) again[c] = fit.approx(c, scan_load, true);
+    find_minima(again.data());
+    const std::size_t before = cands.size();
+    for (std::size_t m = 0; m < minima.size() && m < kMinimaPerScan; ++m) {
+      const std::size_t c = minima[m].second;
+      const bool covered = std::any_of(cands.begin(), cands.end(), [&](const Cand& k) { return k.i + C / 2 >= c * C && k.i <= c * C + C / 2; });
+      if (covered) continue;
+      std::erase(refined, c);
+      refine_cell(c, scan_load, true);
+    }
+    for (std::size_t k = before; k < cands.size(); ++k) refine_candidate(cands[k]);
   }
 
   // 3. The exact likelihood around the best grid point, profiled over speed: at each load grid

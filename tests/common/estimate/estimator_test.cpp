@@ -112,3 +112,32 @@ TEST_CASE("table search agrees with the exact search", "[estimate]") {
     CHECK(x.work.fine_rows + x.work.coarse_rows == 0);
   }
 }
+
+TEST_CASE("whole rides: the table search finds a speed its first scans rank low", "[estimate]") {
+  // Two rides of estimator_accuracy (a calibrated car's on the default seed, a model-known one on
+  // seed 2), simulated again as their class, where the table search ended at another speed mode
+  // than the exact search, 25 and 10 passengers off: an empty
+  // car whose speed the scan at 50 passengers ranked third, and a full one whose speed cell's
+  // refinement wandered to a neighbouring minimum. Both are caught by the scan at the fitted load.
+  const CarClass car = builtin_car_class("metro-zhou2009-air");
+  estimate::EstimatorOptions exact_opt;
+  exact_opt.search = estimate::EstimatorOptions::Search::kExact;
+  const estimate::Estimator table(car), exact(car, exact_opt);
+  struct Case {
+    int n;
+    double kmh, length;
+    int track;
+    std::uint64_t track_seed, sim_seed;
+  };
+  for (const Case c : {Case{6, 81.777658533202853, 978, 5, 8362556142322990471ULL, 8700840374332759730ULL},
+                       Case{179, 85.29302077402555, 789, 6, 13420473815037720386ULL, 3676628225971393922ULL}}) {
+    const PsdSummary s = testing::simulated_ride_summary(car, {c.length, c.track, c.track_seed, c.kmh, c.n}, 0.0, c.sim_seed);
+    REQUIRE_FALSE(s.cruise_only);
+    const auto t = table.estimate(s), x = exact.estimate(s);
+    INFO("truth " << c.n << " at " << c.kmh << " km/h: table " << t.passengers << " at " << t.speed_kmh << " km/h, -l "
+                  << t.neg_log_likelihood << "; exact " << x.passengers << " at " << x.speed_kmh << " km/h, -l " << x.neg_log_likelihood);
+    CHECK(std::fabs(t.speed_kmh - x.speed_kmh) <= 0.5);
+    CHECK(std::fabs(t.passengers - x.passengers) <= 2.0);
+    CHECK(t.neg_log_likelihood <= x.neg_log_likelihood + 3.0);
+  }
+}
