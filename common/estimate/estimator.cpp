@@ -773,12 +773,15 @@ Estimate Estimator::estimate_table(const PsdSummary& s, const std::optional<Prio
   //     true load can rank the true speed's minimum low in a whole ride's blurred comb (an empty
   //     car's whole ride scanned at 50 passengers put its speed third, 94 behind, and the search
   //     ended at 33 passengers and 71 km/h for 6 at 82; at the fitted 32 passengers that speed
-  //     scanned best). Its best minima that no candidate's speed lies in are refined within their
-  //     own cell (a wider refinement can wander off to a neighbouring minimum, as one of the
-  //     first scans' did: refined at 150 passengers, the cell at 87 km/h gave 75 km/h, and 179
-  //     passengers at 85 km/h ended at 198 at 97 km/h). Cruise spectra, whose
-  //     comb is sharp, showed no such miss in estimator_accuracy (dMAE_s of the long cruises
-  //     −0.01 to +0.01), and the scan would cost them a sixth more kernel work.
+  //     scanned best). Its best minimum, and the second when within kExtraMinimumWithin of it,
+  //     are refined when no candidate's speed lies in their cell (refining the second always
+  //     cost 33 more fine kernel rows per estimate on estimator_bench, for the same tables in
+  //     estimator_accuracy on four seeds), and only within their cell: a wider refinement can
+  //     wander off to a neighbouring minimum, as one of the first scans' did (refined at 150
+  //     passengers, the cell at 87 km/h gave 75 km/h, and 179 passengers at 85 km/h ended at
+  //     198 at 97 km/h). Cruise spectra, whose comb is sharp, showed no such miss in
+  //     estimator_accuracy (dMAE_s of the long cruises −0.01 to +0.01), and the scan would cost
+  //     them a sixth more kernel work.
   if (!s.cruise_only && !cands.empty()) {
     const std::size_t scan_load = bj;
     std::vector<double>& again = scans;  // reuses the first row
@@ -787,6 +790,7 @@ Estimate Estimator::estimate_table(const PsdSummary& s, const std::optional<Prio
     find_minima(again.data());
     const std::size_t before = cands.size();
     for (std::size_t m = 0; m < minima.size() && m < kMinimaPerScan; ++m) {
+      if (m > 0 && minima[m].first > minima[0].first + kExtraMinimumWithin) break;
       const std::size_t c = minima[m].second;
       const bool covered = std::any_of(cands.begin(), cands.end(), [&](const Cand& k) { return k.i + C / 2 >= c * C && k.i <= c * C + C / 2; });
       if (covered) continue;
