@@ -74,11 +74,23 @@ TEST_CASE("estimator refuses what it cannot use", "[estimate]") {
   CHECK_THROWS_AS(est.estimate(std::vector<PsdSummary>{}), estimate::EstimateError);
 }
 
+namespace {
+// The shipped table search and the exact search (the reference) for one car class.
+struct Searches {
+  explicit Searches(const CarClass& car) : table(car), exact(car, exact_options()) {}
+  static estimate::EstimatorOptions exact_options() {
+    estimate::EstimatorOptions o;
+    o.search = estimate::EstimatorOptions::Search::kExact;
+    return o;
+  }
+  const estimate::Estimator table, exact;
+};
+}  // namespace
+
 TEST_CASE("table search agrees with the exact search", "[estimate]") {
   const CarClass car = builtin_car_class("metro-zhou2009");
-  estimate::EstimatorOptions exact_opt;
-  exact_opt.search = estimate::EstimatorOptions::Search::kExact;
-  const estimate::Estimator table(car), exact(car, exact_opt);
+  const Searches searches(car);
+  const estimate::Estimator &table = searches.table, &exact = searches.exact;
   struct Case {
     int n;
     double kmh;
@@ -116,13 +128,12 @@ TEST_CASE("table search agrees with the exact search", "[estimate]") {
 TEST_CASE("whole rides: the table search finds a speed its first scans rank low", "[estimate]") {
   // Two rides of estimator_accuracy (a calibrated car's on the default seed, a model-known one on
   // seed 2), simulated again as their class, where the table search ended at another speed mode
-  // than the exact search, 25 and 10 passengers off: an empty
-  // car whose speed the scan at 50 passengers ranked third, and a full one whose speed cell's
-  // refinement wandered to a neighbouring minimum. Both are caught by the scan at the fitted load.
+  // than the exact search, 25 and 10 passengers off: an empty car whose speed the scan at 50
+  // passengers ranked third, and a full one whose speed cell's refinement wandered to a
+  // neighbouring minimum. Both are caught by the scan at the fitted load.
   const CarClass car = builtin_car_class("metro-zhou2009-air");
-  estimate::EstimatorOptions exact_opt;
-  exact_opt.search = estimate::EstimatorOptions::Search::kExact;
-  const estimate::Estimator table(car), exact(car, exact_opt);
+  const Searches searches(car);
+  const estimate::Estimator &table = searches.table, &exact = searches.exact;
   struct Case {
     int n;
     double kmh, length;
