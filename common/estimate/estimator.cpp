@@ -446,6 +446,8 @@ class TableFit {
   // ln of the level the last call ended at, and the level the next call starts from.
   double log_level() const { return la_; }
   void start_from(double log_level) { la_ = log_level; }
+  // The kernel rows evaluated so far (Estimate::work).
+  const SearchWork& work() const { return work_; }
 
   // The coarse scans at three loads at once: −ℓ at coarse speed c and loads j[0..2] into
   // out[0..2], as approx(c, j[r], true) would give with each load's level carried from that
@@ -619,10 +621,7 @@ class TableFit {
   std::vector<float> pf_, x_, pf2_, xc_;
   double ride_s_ = 0, ramp_accel_ = 0, la_ = 0, sum_ln_m_ = 0;  // la_: ln of the current level
   double la3_[3] = {0, 0, 0};  // the coarse scans' levels
-  mutable SearchWork work_;
-
- public:
-  const SearchWork& work() const { return work_; }
+  mutable SearchWork work_;  // kernel rows evaluated so far
 };
 
 // Vertex of the parabola through (−1, a), (0, b), (1, c): offset in [−1, 1] and value.
@@ -671,7 +670,7 @@ Estimate Estimator::estimate_table(const PsdSummary& s, const std::optional<Prio
   // scans the loads and refines the speed of every candidate anyway.
   std::vector<std::size_t> refined;  // coarse cells already refined
   auto refine_cell = [&](std::size_t c, std::size_t j, bool own_cell = false) {
-    if (std::find(refined.begin(), refined.end(), c) != refined.end()) return false;
+    if (std::find(refined.begin(), refined.end(), c) != refined.end()) return;
     refined.push_back(c);
     Cand best_fine{kInf, c * C, j};
     const bool wide = !s.cruise_only && !own_cell;
@@ -698,7 +697,6 @@ Estimate Estimator::estimate_table(const PsdSummary& s, const std::optional<Prio
     } else if (best_fine.val < dup->val) {
       *dup = best_fine;
     }
-    return true;
   };
   // The local minima of a coarse scan, best first.
   std::vector<std::pair<double, std::size_t>> minima;
