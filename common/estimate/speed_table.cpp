@@ -7,6 +7,7 @@
 #include <map>
 #include <numbers>
 #include <stdexcept>
+#include <thread>
 #include <tuple>
 
 #include "common/estimate/welch_model.hpp"
@@ -82,15 +83,24 @@ void SpeedTable::build_ramp() const {
   std::call_once(ramp_once_, [this] {
     const std::size_t nr = ramp_speeds();
     std::vector<float> r(nn_ * nr * ns_, 0.0f), rc(nn_ * nc_ * cns_, 0.0f);
-    WelchModel model(*bank_);
-    for (std::size_t jj = 0; jj < nn_; ++jj)
-      for (std::size_t c = 0; c < nr; ++c) {
-        const auto& m = model.ramp_mean(load(jj), speed(c * kRampStep));
-        std::copy(m.begin(), m.end(), &r[(jj * nr + c) * ns_]);
-        if ((c * kRampStep) % kCoarse == 0)
-          for (std::size_t k = 0; k < cnb_; ++k)
-            rc[(jj * nc_ + c * kRampStep / kCoarse) * cns_ + k] = static_cast<float>(0.5 * (m[2 * k] + m[2 * k + 1]));
-      }
+    // The loads split among the cores (each part its own WelchModel, each writing its own rows):
+    // a few seconds on one core, and a whole-ride upload waits for it.
+    auto part = [&](std::size_t j_begin, std::size_t j_end) {
+      WelchModel model(*bank_);
+      for (std::size_t jj = j_begin; jj < j_end; ++jj)
+        for (std::size_t c = 0; c < nr; ++c) {
+          const auto& m = model.ramp_mean(load(jj), speed(c * kRampStep));
+          std::copy(m.begin(), m.end(), &r[(jj * nr + c) * ns_]);
+          if ((c * kRampStep) % kCoarse == 0)
+            for (std::size_t k = 0; k < cnb_; ++k)
+              rc[(jj * nc_ + c * kRampStep / kCoarse) * cns_ + k] = static_cast<float>(0.5 * (m[2 * k] + m[2 * k + 1]));
+        }
+    };
+    const std::size_t parts = std::clamp<std::size_t>(std::thread::hardware_concurrency(), 1, 8);
+    std::vector<std::future<void>> running;
+    for (std::size_t p = 1; p < parts; ++p) running.push_back(std::async(std::launch::async, part, nn_ * p / parts, nn_ * (p + 1) / parts));
+    part(0, nn_ / parts);
+    for (auto& f : running) f.get();
     ramp_ = std::move(r);
     coarse_ramp_ = std::move(rc);
   });

@@ -19,7 +19,8 @@
 // For spectra of whole rides, ramp() holds the ramp-averaged m_k (WelchModel::ramp_mean) at every
 // kRampStep-th speed (a ramp sweeps through speeds, so its comb is blurred anyway), and
 // coarse_ramp() the same on the coarse copy's speeds and bin pairs; built on first use
-// (WelchModel::kRampPoints model evaluations per point; bench/estimator_bench prints the time).
+// (WelchModel::kRampPoints model evaluations per point, the loads shared among the cores;
+// bench/estimator_bench prints the time).
 //
 // Size and build time for the default car: bench/estimator_bench prints them. Immutable after construction (the lazy ramp part is built
 // once under a lock); shareable between threads.
