@@ -334,7 +334,7 @@ int main(int argc, char** argv) {
       std::printf("car %d (%s): true mass offset %+.0f kg, EI x%.3f; calibrated %+.0f +- %.0f kg, EI x%.3f +- %.3f (corr %+.2f) on %zu rides\n", c,
                   cls.name.c_str(), dm, es, cal.carbody_mass_offset_kg, cal.mass_offset_sd_kg, cal.bending_stiffness_scale,
                   cal.bending_stiffness_scale * cal.log_stiffness_sd, cal.mass_stiffness_correlation, labelled.size());
-      const estimate::Estimator used(estimate::apply_calibration(cls, cal), estimate::calibrated_options(cal)),
+      const estimate::Estimator used(cls, cal, estimate::calibrated_options(cal)),
           used_exact(estimate::apply_calibration(cls, cal), estimate::calibrated_options(cal, kExact)),
           truth(real), raw(cls);
       for (int i = 0; i < per_car; ++i) {

@@ -3,13 +3,14 @@
 // sensor positions; plus what a table costs to build and hold. Prints figures; asserts nothing.
 // The table search's kernel rows per estimate (Estimate::work) count its work independently of
 // the machine's speed: compare those when this machine's timings are noisy.
-//   build/bench/estimator_bench [rides=24] [repeats=50]
+//   build/bench/estimator_bench [rides=24] [repeats=50] [table]   (table: without the exact search)
 #include <algorithm>
 #include <cmath>
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
 #include <random>
+#include <string>
 #include <vector>
 
 #include "common/estimate/estimator.hpp"
@@ -83,6 +84,8 @@ void time_search(const char* name, const std::vector<Ride>& rides, const estimat
 int main(int argc, char** argv) {
   const int n_rides = argc > 1 ? std::atoi(argv[1]) : 24;
   const int repeats = argc > 2 ? std::atoi(argv[2]) : 50;
+  // A third argument "table" leaves the exact search out (for profiling the table search alone).
+  const bool with_exact = !(argc > 3 && std::string(argv[3]) == "table");
   const CarClass steel = builtin_car_class("metro-zhou2009"), air = builtin_car_class("metro-zhou2009-air");
   std::mt19937_64 rng(424242);
   std::uniform_real_distribution<double> U(0, 1);
@@ -107,7 +110,7 @@ int main(int argc, char** argv) {
   // Table build for one class and position (bank included), and its size.
   {
     const auto t0 = Clock::now();
-    const auto bank = estimate::get_model_bank(steel, estimate::bank_key(steel, rides[0].summary, table_opt));
+    const auto bank = estimate::get_model_bank(steel, estimate::bank_key(steel, rides[0].summary, table_opt), estimate::kTableLoads);
     const auto t1 = Clock::now();
     const estimate::SpeedTable table(bank, table_opt.min_speed_kmh / 3.6, table_opt.max_speed_kmh / 3.6, table_opt.table_phase_step_rad);
     const auto t2 = Clock::now();
@@ -120,9 +123,10 @@ int main(int argc, char** argv) {
   // Warm every table and bank the timed loops use.
   for (const auto& r : rides) {
     (r.air ? air_t : steel_t).estimate(r.summary);
-    (r.air ? air_x : steel_x).estimate(r.summary);
+    if (with_exact) (r.air ? air_x : steel_x).estimate(r.summary);
   }
   for (bool cruise : {true, false}) time_search("table", rides, steel_t, air_t, repeats, cruise);
-  for (bool cruise : {true, false}) time_search("exact", rides, steel_x, air_x, 1, cruise);
+  if (with_exact)
+    for (bool cruise : {true, false}) time_search("exact", rides, steel_x, air_x, 1, cruise);
   return 0;
 }

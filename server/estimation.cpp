@@ -15,14 +15,16 @@ std::shared_ptr<const estimate::Estimator> EstimationService::estimator_for(cons
   std::lock_guard l(mu_);
   auto it = estimators_.find(key);
   if (it != estimators_.end()) return it->second;
-  CarClass cls = builtin_car_class(car.car_class);
-  estimate::EstimatorOptions o;
+  const CarClass cls = builtin_car_class(car.car_class);
+  std::shared_ptr<const estimate::Estimator> e;
   if (car.calibration) {
+    // On the class's table through the calibration's load map (estimator.hpp): calibrated cars
+    // share their class's tables.
     const auto cal = estimate::calibration_from_json(nlohmann::json::parse(*car.calibration));
-    cls = estimate::apply_calibration(cls, cal);
-    o = estimate::calibrated_options(cal, o);
+    e = std::make_shared<const estimate::Estimator>(cls, cal, estimate::calibrated_options(cal));
+  } else {
+    e = std::make_shared<const estimate::Estimator>(cls);
   }
-  auto e = std::make_shared<const estimate::Estimator>(cls, o);
   if (estimators_.size() > 1000) estimators_.clear();
   estimators_.emplace(key, e);
   return e;

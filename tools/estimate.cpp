@@ -41,11 +41,14 @@ int run_estimate(int argc, char** argv) {
   }
   if (car.model != VehicleModel::kHalfCar) throw UsageError("car class '" + car.name + "' is not a half_car class");
   std::optional<estimate::TrackPrior> track;
+  std::optional<estimate::Calibration> calibration;
+  const CarClass cls = car;
   if (f.has("segment") && !f.has("calibration")) throw UsageError("--segment needs --calibration (the segment's track level is learned there)");
   if (f.has("calibration")) {
     try {
       const auto cal = estimate::load_calibration_file(f.get("calibration"));
       car = estimate::apply_calibration(car, cal);
+      calibration = cal;
       const double noise = eo.noise_ug_per_rthz;
       eo = estimate::calibrated_options(cal, eo);
       if (f.has("noise-ug")) eo.noise_ug_per_rthz = noise;
@@ -64,7 +67,8 @@ int run_estimate(int argc, char** argv) {
     }
   }
   if (std::fabs(so.position_m) > car.carbody_length_m / 2) throw UsageError("--position-m is off the carbody");
-  const estimate::Estimator est(car, eo);
+  // A calibrated car on its class's table (estimator.hpp).
+  const estimate::Estimator est = calibration ? estimate::Estimator(cls, *calibration, eo) : estimate::Estimator(car, eo);
   nlohmann::json rides = nlohmann::json::array();
   std::string failure;
   // Passengers change only at stops: the previous ride's estimate is a broad prior for the next.

@@ -10,6 +10,7 @@
 
 #include "common/io/imu_sample.hpp"
 #include "common/dsp/welch_correlation.hpp"
+#include "common/estimate/calibration.hpp"
 #include "common/estimate/level_terms.hpp"
 #include "common/estimate/whittle_inflation.hpp"
 #include "common/estimate/welch_model.hpp"
@@ -185,6 +186,19 @@ Estimator::Estimator(const CarClass& car, const EstimatorOptions& opt) : car_(ca
   car_json_ = car_class_to_json(car_).dump();
 }
 
+Estimator::Estimator(const CarClass& cls, const Calibration& cal, const EstimatorOptions& opt) : Estimator(apply_calibration(cls, cal), opt) {
+  const double s = cal.bending_stiffness_scale, mp = cls.passenger_mass_kg;
+  map_ = {1.0 / s, (cls.carbody_mass_kg * (1.0 / s - 1.0) + cal.carbody_mass_offset_kg / s) / mp};
+  // In range with a grid step to spare at either end (the search's end points are the grid
+  // points just outside 0 … kMaxPassengers).
+  const double lo = kTableLoads.lo + kTableLoads.step, hi = kTableLoads.lo + kTableLoads.step * static_cast<double>(kTableLoads.count - 2);
+  on_class_table_ = map_.offset >= lo && map_.scale * kMaxPassengers + map_.offset <= hi;
+  if (on_class_table_) {
+    table_class_ = cls;
+    table_class_json_ = car_class_to_json(cls).dump();
+  }
+}
+
 namespace {
 BankKey make_key(std::string car_class_json, const PsdSummary& s, const EstimatorOptions& opt) {
   BankKey key;
@@ -229,8 +243,10 @@ std::shared_ptr<const SpeedTable> Estimator::table_for(const PsdSummary& s) cons
           return t;
         }
   }
-  const BankKey key = key_for(s);
-  auto table = get_speed_table(car_, key, opt_.min_speed_kmh / 3.6, opt_.max_speed_kmh / 3.6, opt_.table_phase_step_rad);
+  BankKey key = key_for(s);
+  if (on_class_table_) key.car_class_json = table_class_json_;
+  auto table = get_speed_table(on_class_table_ ? *table_class_ : car_, key, opt_.min_speed_kmh / 3.6, opt_.max_speed_kmh / 3.6,
+                               opt_.table_phase_step_rad);
   check_covers(table->bank(), s);
   std::lock_guard l(tables_mu_);
   std::erase_if(tables_, [&](const auto& e) { return same(e.first) || e.second.expired(); });
@@ -638,12 +654,26 @@ Estimate Estimator::estimate_table(const PsdSummary& s, const std::optional<Prio
                                    const std::optional<TrackPrior>& track) const {
   auto table = table_for(s);
   const SpeedTable& t = *table;
-  const double nd = opt_.noise_ug_per_rthz * 1e-6 * kStandardGravity;
-  TableFit fit(t, s, nd * nd, prior, opt_.ramp_accel_mps2, track);
-  const std::size_t nv = t.speeds(), nn = t.loads();
+  // The search runs in the table's loads n' = scale·n + offset (the identity on the car's own
+  // table, the class car's loads for a calibrated car on its class's table) over the grid points
+  // jlo … jhi: the last at or below 0 passengers of the car, the first at or above kMaxPassengers.
+  const double scale = on_class_table_ ? map_.scale : 1.0, offset = on_class_table_ ? map_.offset : 0.0;
+  auto to_car = [&](double table_load) { return (table_load - offset) / scale; };
   const double n_step = t.load(1) - t.load(0);
+  const auto grid_at = [&](double n) { return (scale * n + offset - t.load(0)) / n_step; };
+  const std::size_t jlo = static_cast<std::size_t>(std::max(0.0, std::floor(grid_at(0) + 1e-9)));
+  const std::size_t jhi = static_cast<std::size_t>(std::min(static_cast<double>(t.loads() - 1), std::ceil(grid_at(kMaxPassengers) - 1e-9)));
+  const std::size_t span = jhi - jlo + 1;
+  // The priors in the table's terms: the load mapped, the track level a' = a·scale² (ClassLoadMap).
+  std::optional<Prior> table_prior;
+  if (prior) table_prior = Prior{scale * prior->mean + offset, scale * prior->sd};
+  std::optional<TrackPrior> table_track = track;
+  if (track) table_track->log_level_mean += 2 * std::log(scale);
+  const double nd = opt_.noise_ug_per_rthz * 1e-6 * kStandardGravity;
+  TableFit fit(t, s, nd * nd, table_prior, opt_.ramp_accel_mps2, table_track);
+  const std::size_t nv = t.speeds(), nn = t.loads();
   auto clamp_i = [&](long i) { return static_cast<std::size_t>(std::clamp<long>(i, 0, static_cast<long>(nv) - 1)); };
-  auto clamp_j = [&](long j) { return static_cast<std::size_t>(std::clamp<long>(j, 0, static_cast<long>(nn) - 1)); };
+  auto clamp_j = [&](long j) { return static_cast<std::size_t>(std::clamp<long>(j, static_cast<long>(jlo), static_cast<long>(jhi))); };
 
   // 1. Coarse speed scans at a light, a middle and a heavy load: the wheel-delay comb pins the
   //    speed; the best two local minima of each scan, each refined on the fine speeds of its
@@ -655,7 +685,7 @@ Estimate Estimator::estimate_table(const PsdSummary& s, const std::optional<Prio
   };
   std::vector<Cand> cands;
   const std::size_t nc = t.coarse_speeds(), C = SpeedTable::kCoarse;
-  const std::size_t scan_j[3] = {nn / 6, nn / 2, 5 * nn / 6};
+  const std::size_t scan_j[3] = {jlo + span / 6, jlo + span / 2, jlo + 5 * span / 6};
   std::vector<double> scans(3 * nc);  // scans[r * nc + c]: load scan_j[r], coarse speed c
   fit.restart_coarse3(scan_j);
   for (std::size_t c = 0; c < nc; ++c) {
@@ -720,15 +750,15 @@ Estimate Estimator::estimate_table(const PsdSummary& s, const std::optional<Prio
   //    their load scan; estimator_accuracy 240 12 gave the same model-known and calibrated tables
   //    to the last printed digit, one of estimator_bench's 24 rides moved by 0.6 passengers.)
   double best = kInf;
-  std::size_t bi = cands.empty() ? nv / 2 : cands[0].i, bj = nn / 2;
+  std::size_t bi = cands.empty() ? nv / 2 : cands[0].i, bj = jlo + span / 2;
   std::vector<std::pair<double, double>> modes;  // (exact −ℓ, load) of each refined candidate
   double best_level = 1;
-  const long jstep = std::max<long>(1, std::lround(40.0 / n_step));
+  const long jstep = std::max<long>(1, std::lround(40.0 * scale / n_step));
   auto refine_candidate = [&](const Cand& cand) {
-    std::size_t i = cand.i, j = 0;
+    std::size_t i = cand.i, j = jlo;
     double val = kInf;
-    fit.restart(i, 0);
-    for (std::size_t jj = 0; jj < nn; jj += jstep) {
+    fit.restart(i, jlo);
+    for (std::size_t jj = jlo; jj <= jhi; jj += jstep) {
       const double e = fit.approx(i, jj);
       if (e < val) val = e, j = jj;
     }
@@ -759,7 +789,7 @@ Estimate Estimator::estimate_table(const PsdSummary& s, const std::optional<Prio
     }
     double level = 0;
     val = fit.exact(i, j, &level);
-    modes.emplace_back(val, t.load(j));
+    modes.emplace_back(val, std::clamp(to_car(t.load(j)), 0.0, kMaxPassengers));
     if (val < best) best = val, bi = i, bj = j, best_level = level;
   };
   // Candidates at different loads compare poorly: keep every speed, but order by value so that
@@ -829,11 +859,12 @@ Estimate Estimator::estimate_table(const PsdSummary& s, const std::optional<Prio
     done[j] = 1;
     return prof[j] = Point{v, static_cast<double>(c) + x, fit.log_level()};
   };
-  const std::size_t j0 = bj > 0 ? bj - 1 : bj, j1 = bj + 1 < nn ? bj + 1 : bj;
+  const std::size_t j0 = bj > jlo ? bj - 1 : bj, j1 = bj < jhi ? bj + 1 : bj;
   const std::size_t i0 = bi > 0 ? bi - 1 : bi, i1 = bi + 1 < nv ? bi + 1 : bi;
   const Inflation inflation = fit.load_variance_inflation(bi, bj, i0, i1, j0, j1, best_level, s);
   double cal_sd = 0;
-  const double threshold = interval_threshold(s, inflation.f, inflation.information, t.load(bj), &cal_sd);
+  // (The information per passenger² of the car: scale² that per table load².)
+  const double threshold = interval_threshold(s, inflation.f, scale * scale * inflation.information, to_car(t.load(bj)), &cal_sd);
   std::size_t jm = bj;
   profile(jm, std::log(best_level));
   // Walk down and up from the best load until the profile rises past the threshold; a lower
@@ -845,18 +876,18 @@ Estimate Estimator::estimate_table(const PsdSummary& s, const std::optional<Prio
   auto start_at = [&](long j, int dir) {
     const long back = j - dir;
     const double la = prof[j].log_level;
-    return back >= 0 && back < static_cast<long>(nn) && done[back] ? 2 * la - prof[back].log_level : la;
+    return back >= static_cast<long>(jlo) && back <= static_cast<long>(jhi) && done[back] ? 2 * la - prof[back].log_level : la;
   };
   for (int guard = 0; guard < static_cast<int>(nn) * 2; ++guard) {
     const double floor = prof[jm].nll;
     bool grew = false;
-    if (lo > 0 && prof[lo].nll - floor <= threshold) {
+    if (lo > static_cast<long>(jlo) && prof[lo].nll - floor <= threshold) {
       ridge = static_cast<std::size_t>(std::lround(prof[lo].speed_index));
       const double from = start_at(lo, -1);
       if (profile(static_cast<std::size_t>(--lo), from).nll < prof[jm].nll) jm = static_cast<std::size_t>(lo);
       grew = true;
     }
-    if (hi + 1 < static_cast<long>(nn) && prof[hi].nll - floor <= threshold) {
+    if (hi < static_cast<long>(jhi) && prof[hi].nll - floor <= threshold) {
       ridge = static_cast<std::size_t>(std::lround(prof[hi].speed_index));
       const double from = start_at(hi, +1);
       if (profile(static_cast<std::size_t>(++hi), from).nll < prof[jm].nll) jm = static_cast<std::size_t>(hi);
@@ -870,7 +901,7 @@ Estimate Estimator::estimate_table(const PsdSummary& s, const std::optional<Prio
   //    around each crossing (linear where that fails), or the bound when it never crosses.
   Estimate e;
   double vertex = prof[jm].nll, n_hat = t.load(jm), speed_index = prof[jm].speed_index;
-  if (jm > 0 && jm + 1 < nn && done[jm - 1] && done[jm + 1]) {
+  if (jm > jlo && jm < jhi && done[jm - 1] && done[jm + 1]) {
     const auto [x, v] = parabola_min(prof[jm - 1].nll, prof[jm].nll, prof[jm + 1].nll);
     vertex = v;
     n_hat = t.load(jm) + x * n_step;
@@ -890,7 +921,7 @@ Estimate Estimator::estimate_table(const PsdSummary& s, const std::optional<Prio
     const double yi = prof[j].nll, yo = prof[j + dir].nll;
     double x = (level_at - yi) / (yo - yi);  // linear, in [0, 1]
     const long jb = j - dir;                 // a third point further inside, when there is one
-    if (jb >= lo && jb <= hi && jb >= 0 && jb < static_cast<long>(nn)) {
+    if (jb >= lo && jb <= hi) {
       // Parabola through (−1, yb), (0, yi), (1, yo): y = yi + β x + γ x².
       const double yb = prof[jb].nll;
       const double gam = 0.5 * (yo + yb) - yi, beta = 0.5 * (yo - yb);
@@ -904,16 +935,18 @@ Estimate Estimator::estimate_table(const PsdSummary& s, const std::optional<Prio
     }
     return t.load(static_cast<std::size_t>(j)) + dir * x * n_step;
   };
-  e.passengers = std::clamp(n_hat, t.load(0), t.load(nn - 1));
-  e.passengers_low = std::min(crossing(-1), e.passengers);
-  e.passengers_high = std::max(crossing(+1), e.passengers);
+  auto in_range = [&](double table_load) { return std::clamp(to_car(table_load), 0.0, kMaxPassengers); };
+  e.passengers = in_range(n_hat);
+  e.passengers_low = std::min(in_range(crossing(-1)), e.passengers);
+  e.passengers_high = std::max(in_range(crossing(+1)), e.passengers);
   widen_to_modes(modes, level_at, &e);
   e.speed_kmh = t.speed_at(speed_index) * 3.6;
   fit.exact(static_cast<std::size_t>(std::lround(prof[jm].speed_index)), jm, &e.track_level);
+  e.track_level /= scale * scale;
   e.neg_log_likelihood = vertex;
   e.variance_inflation = inflation.f;
   e.calibration_sd = cal_sd;
-  e.at_bound = e.passengers < 0.5 || e.passengers > t.load(nn - 1) - 0.5;
+  e.at_bound = e.passengers < 0.5 || e.passengers > kMaxPassengers - 0.5;
   e.work = fit.work();
   return e;
 }

@@ -120,9 +120,33 @@ struct Estimate {
   SearchWork work;
 };
 
+struct Calibration;  // calibration.hpp
+
+// Where a calibrated car's loads lie among its class's (calibration.hpp: a mass offset Δm and a
+// bending-stiffness scale s): the car at n passengers is modelled as the class car at
+// n' = scale·n + offset. The bending mode holds EI/(M + n·m_p), so the car's s·EI/(M + Δm + n·m_p)
+// is the class's at n' = n/s + (M(1/s − 1) + Δm/s)/m_p; the rigid-body and bogie modes, which the
+// mapping moves a little, matter little in the band. The class car then has 1/s of the car's
+// mass, so its model PSD is s² times the car's: the track level fitted on the class's table is
+// the car's times scale² (= 1/s²). Measured against the calibrated car's own model (profiles of
+// −ℓ on simulated rides, Δm ±1.5 t, s 0.95–1.05, both classes and mounts): the minimum in n
+// moved by 0.16 passengers rms, 0.08 of the estimate's sd, and ln a by −2 ln s to within 0.01
+// (docs/accuracy.md).
+struct ClassLoadMap {
+  double scale = 1, offset = 0;
+};
+
 class Estimator {
  public:
   Estimator(const CarClass& car, const EstimatorOptions& opt = {});
+  // A calibrated car: cls with cal applied (apply_calibration), opt as calibrated_options(cal, …)
+  // makes them. Its table search runs on the class's table through the ClassLoadMap, so that all
+  // calibrated cars of a class share one table per sensor position instead of a table each
+  // (about 1.5 s to build and 129 MB each), when the car's 0 … kMaxPassengers map inside the
+  // table's loads (kTableLoads: about ±1.5 t of mass and ±5 % of stiffness); otherwise on a
+  // table of its own. The exact search uses the calibrated car's own model. Throws
+  // CalibrationError as apply_calibration does.
+  Estimator(const CarClass& cls, const Calibration& cal, const EstimatorOptions& opt);
   // Estimates from the summaries of one ride (interim ones included: the one with the most
   // averages, the latest, is used). Throws EstimateError.
   // With track, the ride is on a segment whose track level is known from its history.
@@ -138,6 +162,10 @@ class Estimator {
   std::vector<double> model_psd(const PsdSummary& s, double n, double speed_mps, double level) const;
   const EstimatorOptions& options() const { return opt_; }
   const CarClass& car() const { return car_; }
+  // Whether the table search runs on the class's table (the calibrated constructor, in range),
+  // and through which map.
+  bool on_class_table() const { return on_class_table_; }
+  const ClassLoadMap& class_load_map() const { return map_; }
 
  private:
   std::shared_ptr<const ModelBank> bank_for(const PsdSummary& s) const;
@@ -151,6 +179,11 @@ class Estimator {
   CarClass car_;
   EstimatorOptions opt_;
   std::string car_json_;  // the class as BankKey wants it, serialised once
+  // The calibrated constructor's class, its JSON and the map (on_class_table_: in range).
+  std::optional<CarClass> table_class_;
+  std::string table_class_json_;
+  ClassLoadMap map_;
+  bool on_class_table_ = false;
   // The tables this estimator used, by summary geometry (a car has one or two sensor
   // positions); not owned: get_speed_table's cache decides how long they live.
   mutable std::mutex tables_mu_;

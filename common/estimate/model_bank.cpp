@@ -21,9 +21,28 @@ bool BankKey::operator<(const BankKey& o) const {
 ModelBank::ModelBank(const CarClass& car, const BankKey& key, double max_passengers, double n_step)
     : ModelBank(car, key, 0.0, n_step, static_cast<std::size_t>(std::floor(max_passengers / n_step)) + 1) {}
 
+namespace {
+
+// The car with n passengers; n < 0 is the car lighter by |n| passengers' mass, its pitch inertia
+// and air springs following the mass as they do for passengers (the table's margin below an empty
+// car: speed_table.hpp).
+vehicle::HalfCarModel model_at_load(const CarClass& car, double n) {
+  if (n >= 0) return vehicle::HalfCarModel(car, n);
+  CarClass lighter = car;
+  const double dm = n * car.passenger_mass_kg;
+  lighter.carbody_mass_kg += dm;
+  lighter.carbody_pitch_inertia_kgm2 += dm * car.carbody_length_m * car.carbody_length_m / 12.0;
+  if (car.secondary_type == SecondaryType::kAir) lighter.secondary_stiffness_N_per_m *= lighter.carbody_mass_kg / car.carbody_mass_kg;
+  return vehicle::HalfCarModel(lighter, 0.0);
+}
+
+}  // namespace
+
 ModelBank::ModelBank(const CarClass& car, const BankKey& key, double n_lo, double n_step, std::size_t count)
     : car_(car), n_step_(n_step), n_lo_(n_lo) {
-  if (count < 2 || !(n_step > 0) || n_lo < 0) throw std::invalid_argument("model bank: bad load grid");
+  // Below an empty car by at most a third of its carbody mass.
+  if (count < 2 || !(n_step > 0) || !(n_lo * car.passenger_mass_kg >= -car.carbody_mass_kg / 3))
+    throw std::invalid_argument("model bank: bad load grid");
   n_max_ = n_lo + n_step * static_cast<double>(count - 1);
   if (car.model != VehicleModel::kHalfCar) throw std::invalid_argument("the estimator needs a half_car car class");
   df_ = key.fs_hz / static_cast<double>(key.nperseg);
@@ -39,7 +58,7 @@ ModelBank::ModelBank(const CarClass& car, const BankKey& key, double n_lo, doubl
   grid_n_ = count;
   h_.resize(grid_n_ * m * 4);
   for (std::size_t g = 0; g < grid_n_; ++g) {
-    const vehicle::HalfCarModel model(car, n_lo_ + static_cast<double>(g) * n_step_);
+    const vehicle::HalfCarModel model = model_at_load(car, n_lo_ + static_cast<double>(g) * n_step_);
     for (std::size_t j = 0; j < m; ++j) {
       const double w = 2 * std::numbers::pi * fine_f_[j];
       const Eigen::Vector4cd h = model.wheel_to_displacement(fine_f_[j], key.position_m) * (-w * w);
@@ -75,15 +94,16 @@ void ModelBank::responses(double n, std::size_t j, std::complex<double>* out) co
   for (int k = 0; k < 4; ++k) out[k] = a[k] + t * (b[k] - a[k]);
 }
 
-std::shared_ptr<const ModelBank> get_model_bank(const CarClass& car, const BankKey& key) {
+std::shared_ptr<const ModelBank> get_model_bank(const CarClass& car, const BankKey& key, const LoadGrid& grid) {
   static std::mutex mu;
-  static std::map<BankKey, std::shared_ptr<const ModelBank>> cache;
+  static std::map<std::tuple<BankKey, double, double, std::size_t>, std::shared_ptr<const ModelBank>> cache;
+  const auto k = std::make_tuple(key, grid.lo, grid.step, grid.count);
   std::lock_guard l(mu);
-  auto it = cache.find(key);
+  auto it = cache.find(k);
   if (it != cache.end()) return it->second;
-  auto bank = std::make_shared<const ModelBank>(car, key);
+  auto bank = std::make_shared<const ModelBank>(car, key, grid.lo, grid.step, grid.count);
   if (cache.size() > 64) cache.clear();
-  cache.emplace(key, bank);
+  cache.emplace(k, bank);
   return bank;
 }
 

@@ -35,7 +35,9 @@ class ModelBank {
 
   // Load grid 0 … max_passengers in steps of n_step.
   ModelBank(const CarClass& car, const BankKey& key, double max_passengers = 300, double n_step = 2);
-  // Load grid n_lo, n_lo + n_step, … (count ≥ 2 points): a small bank for known loads (calibration).
+  // Load grid n_lo, n_lo + n_step, … (count ≥ 2 points): a small bank for known loads (calibration),
+  // or a grid reaching below an empty car (n_lo < 0, down to a third of the carbody mass in
+  // passengers): a negative load is the car lighter by that many passengers' mass.
   ModelBank(const CarClass& car, const BankKey& key, double n_lo, double n_step, std::size_t count);
 
   const CarClass& car() const { return car_; }
@@ -66,7 +68,15 @@ class ModelBank {
   double wheel_dx_[4];
 };
 
-// Shared, cached banks (thread-safe).
-std::shared_ptr<const ModelBank> get_model_bank(const CarClass& car, const BankKey& key);
+// A bank's load grid: count loads from lo in steps of step. The default is the estimator's
+// range, 0 … kMaxPassengers; speed tables use a wider one (kTableLoads, speed_table.hpp).
+inline constexpr double kMaxPassengers = 300;
+struct LoadGrid {
+  double lo = 0, step = 2;
+  std::size_t count = 151;
+};
+
+// Shared, cached banks (thread-safe), one per key and load grid.
+std::shared_ptr<const ModelBank> get_model_bank(const CarClass& car, const BankKey& key, const LoadGrid& grid = {});
 
 }  // namespace paxsense::estimate

@@ -13,6 +13,19 @@
 #include "common/estimate/welch_model.hpp"
 
 namespace paxsense::estimate {
+namespace {
+
+// part(begin, end) over [0, n) split among the cores (at most 8), this thread taking the first share.
+template <class Part>
+void on_cores(std::size_t n, Part&& part) {
+  const std::size_t parts = std::clamp<std::size_t>(std::thread::hardware_concurrency(), 1, 8);
+  std::vector<std::future<void>> running;
+  for (std::size_t p = 1; p < parts; ++p) running.push_back(std::async(std::launch::async, [&part, n, p, parts] { part(n * p / parts, n * (p + 1) / parts); }));
+  part(0, n / parts);
+  for (auto& f : running) f.get();
+}
+
+}  // namespace
 
 SpeedTable::SpeedTable(std::shared_ptr<const ModelBank> bank, double v_lo, double v_hi, double max_phase_rad, std::size_t load_stride)
     : bank_(std::move(bank)), stride_(load_stride) {
@@ -32,19 +45,22 @@ SpeedTable::SpeedTable(std::shared_ptr<const ModelBank> bank, double v_lo, doubl
   ns_ = (nb_ + kPad - 1) / kPad * kPad;
   inv_.resize(nn_ * nv_ * ns_);
   sum_log_.resize(nn_ * nv_);
-  WelchModel model(*bank_);
-  for (std::size_t j = 0; j < nn_; ++j)
-    for (std::size_t i = 0; i < nv_; ++i) {
-      const auto& m = model.at(load(j), speed(i));
-      float* out = &inv_[(j * nv_ + i) * ns_];
-      double sl = 0;
-      for (std::size_t b = 0; b < nb_; ++b) {
-        const double mb = std::max(m[b], 1e-300);
-        out[b] = static_cast<float>(1.0 / mb);
-        sl += std::log(mb);
+  // The loads split among the cores, as in build_ramp().
+  on_cores(nn_, [&](std::size_t j_begin, std::size_t j_end) {
+    WelchModel model(*bank_);
+    for (std::size_t j = j_begin; j < j_end; ++j)
+      for (std::size_t i = 0; i < nv_; ++i) {
+        const auto& m = model.at(load(j), speed(i));
+        float* out = &inv_[(j * nv_ + i) * ns_];
+        double sl = 0;
+        for (std::size_t b = 0; b < nb_; ++b) {
+          const double mb = std::max(m[b], 1e-300);
+          out[b] = static_cast<float>(1.0 / mb);
+          sl += std::log(mb);
+        }
+        sum_log_[j * nv_ + i] = sl;
       }
-      sum_log_[j * nv_ + i] = sl;
-    }
+  });
   nc_ = (nv_ - 1) / kCoarse + 1;
   cnb_ = nb_ / 2;
   cns_ = (cnb_ + kPad - 1) / kPad * kPad;
@@ -96,11 +112,7 @@ void SpeedTable::build_ramp() const {
               rc[(jj * nc_ + c * kRampStep / kCoarse) * cns_ + k] = static_cast<float>(0.5 * (m[2 * k] + m[2 * k + 1]));
         }
     };
-    const std::size_t parts = std::clamp<std::size_t>(std::thread::hardware_concurrency(), 1, 8);
-    std::vector<std::future<void>> running;
-    for (std::size_t p = 1; p < parts; ++p) running.push_back(std::async(std::launch::async, part, nn_ * p / parts, nn_ * (p + 1) / parts));
-    part(0, nn_ / parts);
-    for (auto& f : running) f.get();
+    on_cores(nn_, part);
     ramp_ = std::move(r);
     coarse_ramp_ = std::move(rc);
   });
@@ -184,7 +196,7 @@ std::shared_ptr<const SpeedTable> get_speed_table(const CarClass& car, const Ban
   // Built outside the lock, once: requests for the same table meanwhile wait on the entry.
   std::shared_ptr<const SpeedTable> table;
   try {
-    table = std::make_shared<const SpeedTable>(get_model_bank(car, key), v_lo, v_hi, max_phase_rad);
+    table = std::make_shared<const SpeedTable>(get_model_bank(car, key, kTableLoads), v_lo, v_hi, max_phase_rad);
   } catch (...) {
     promise.set_exception(std::current_exception());
     std::lock_guard l(c.mu);

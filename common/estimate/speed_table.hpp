@@ -89,7 +89,14 @@ class SpeedTable {
   mutable std::vector<float> ramp_, coarse_ramp_;
 };
 
-// Shared, cached tables (thread-safe), one per bank key, speed range and phase step. The cache
+// The load grid of the tables get_speed_table builds: −60 … 360 passengers in steps of 2, wider
+// than the estimator's 0 … kMaxPassengers so that a calibrated car can be searched on its class's
+// table (a car at n passengers as the class at a·n + b: Estimator, estimator.hpp); a negative load
+// is the class car lighter by that many passengers' mass (ModelBank).
+inline constexpr LoadGrid kTableLoads{-60, 2, 211};
+
+// Shared, cached tables (thread-safe), one per bank key, speed range and phase step, on the bank
+// with kTableLoads. The cache
 // keeps the most recently used tables within a byte budget (default 1 GiB, about ten tables:
 // each car class or calibration and sensor position has its own); a table dropped from it is
 // freed once no estimate uses it, and built again when next needed.

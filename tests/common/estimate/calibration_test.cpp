@@ -186,3 +186,67 @@ TEST_CASE("a segment's track level is learned from its labelled rides and sharpe
   j["segments"]["S"]["log_track_level_sd"] = 0;
   CHECK_THROWS_AS(estimate::calibration_from_json(j), estimate::CalibrationError);
 }
+
+TEST_CASE("calibrated cars are estimated on their class's shared table as on tables of their own", "[calibration]") {
+  const CarClass cls = builtin_car_class("metro-zhou2009");
+  estimate::Calibration heavy, light, far;
+  heavy.car_class = light.car_class = far.car_class = cls.name;
+  heavy.carbody_mass_offset_kg = 900, heavy.bending_stiffness_scale = 0.97;  // the class car's loads 46 … 355
+  light.carbody_mass_offset_kg = -700, light.bending_stiffness_scale = 1.03;  // −22 … 269
+  far.carbody_mass_offset_kg = 6000;                                         // 86 … 386: beyond the table
+  const estimate::Estimator on_heavy(cls, heavy, estimate::calibrated_options(heavy)), on_light(cls, light, estimate::calibrated_options(light)),
+      on_far(cls, far, estimate::calibrated_options(far));
+  CHECK(on_heavy.on_class_table());
+  CHECK(on_light.on_class_table());
+  CHECK_FALSE(on_far.on_class_table());
+  CHECK(on_heavy.class_load_map().scale == Approx(1 / 0.97));
+  CHECK(on_heavy.car().name == cls.name + "+cal");
+
+  // One table for both calibrated cars at a sensor position, the class's own.
+  const PsdSummary first = testing::simulated_ride_summary(estimate::apply_calibration(cls, heavy), {1800, 4, 5, 60, 100}, 0.0, 6);
+  const estimate::Estimator plain(cls);
+  plain.estimate(first);
+  const std::size_t cached = estimate::speed_table_cache_bytes();
+  on_heavy.estimate(first);
+  on_light.estimate(first);
+  CHECK(estimate::speed_table_cache_bytes() == cached);
+
+  // Each car's estimates on the class's table agree with those on its own table, on rides of
+  // that car: centre and bogie mounts, an empty and a full car, a whole-ride spectrum, a prior.
+  struct Case {
+    int n;
+    double kmh, length, x;
+    std::uint64_t seed;
+  };
+  const Case cases[] = {{0, 55, 1800, 0, 21}, {95, 70, 2400, 0, 22}, {210, 45, 1500, 8.8, 23}, {140, 60, 420, 0, 24}, {40, 80, 900, 8.8, 25}};
+  for (const auto* cal : {&heavy, &light}) {
+    const estimate::Estimator& shared = cal == &heavy ? on_heavy : on_light;
+    const CarClass car = estimate::apply_calibration(cls, *cal);
+    const estimate::Estimator own(car, estimate::calibrated_options(*cal));
+    for (const Case& c : cases) {
+      const PsdSummary s = testing::simulated_ride_summary(car, {c.length, 4, c.seed, c.kmh, c.n}, c.x, c.seed * 7);
+      const auto a = shared.estimate(s), b = own.estimate(s);
+      const estimate::Prior prior{c.n + 15.0, 6.0};
+      const auto ap = shared.estimate(s, prior), bp = own.estimate(s, prior);
+      INFO("offset " << cal->carbody_mass_offset_kg << " kg, n " << c.n << (s.cruise_only ? " cruise" : " whole ride") << ": shared "
+                     << a.passengers << " [" << a.passengers_low << ", " << a.passengers_high << "] " << a.speed_kmh << " km/h ln a "
+                     << std::log(a.track_level) << "; own " << b.passengers << " [" << b.passengers_low << ", " << b.passengers_high << "] "
+                     << b.speed_kmh << " km/h ln a " << std::log(b.track_level) << "; with prior " << ap.passengers << " / "
+                     << bp.passengers);
+      // (Measured: 0.2 passengers apart at most, the speeds 0.01 km/h, ln a 0.02.)
+      CHECK(std::fabs(a.passengers - b.passengers) < 0.5);
+      CHECK(std::fabs(a.passengers_low - b.passengers_low) < 0.5);
+      CHECK(std::fabs(a.passengers_high - b.passengers_high) < 0.5);
+      CHECK(std::fabs(a.speed_kmh - b.speed_kmh) < 0.1);
+      CHECK(std::fabs(std::log(a.track_level / b.track_level)) < 0.03);
+      CHECK(std::fabs(ap.passengers - bp.passengers) < 0.5);
+      CHECK(a.passengers >= 0);
+      CHECK(a.passengers_low >= 0);
+      CHECK(a.at_bound == b.at_bound);
+    }
+  }
+  // The car beyond the table's loads has a table of its own and estimates a ride of itself.
+  const PsdSummary s = testing::simulated_ride_summary(estimate::apply_calibration(cls, far), {1800, 4, 31, 60, 120}, 0.0, 32);
+  CHECK(std::fabs(on_far.estimate(s).passengers - 120) < 10);
+  CHECK(estimate::speed_table_cache_bytes() > cached);
+}
