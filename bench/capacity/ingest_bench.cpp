@@ -3,9 +3,12 @@
 // synchronous=FULL, estimation on ingest), after one untimed batch that builds the estimator's
 // tables. Then the same clients against a bare Beast HTTPS
 // endpoint (the project's HttpServer answering 200 with no work), and the ratio.
-//   ingest_bench [--server build/server/paxsense-server] [--clients 8] [--batch 10] [--seconds 10]
+// --calibrated 1: each client's car gets a calibration of its own first (PUT, mass offsets
+// spread over ±1.2 t and stiffness scales over 0.97–1.03), as a calibrated fleet's cars have.
+//   ingest_bench [--server build/server/paxsense-server] [--clients 8] [--batch 10] [--seconds 10] [--calibrated 0|1]
 #include <atomic>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <cstring>
 #include <mutex>
@@ -88,7 +91,8 @@ void print(const char* what, const Result& r, double cpu_s) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  const char* kUsage = "usage: ingest_bench [--server BIN] [--clients N] [--batch B] [--seconds S]";
+  const char* kUsage = "usage: ingest_bench [--server BIN] [--clients N] [--batch B] [--seconds S] [--calibrated 0|1]";
+  bool calibrated = false;
   std::string bin = "build/server/paxsense-server";
   int clients = 8, batch = 10;
   double seconds = 10;
@@ -97,13 +101,15 @@ int main(int argc, char** argv) {
     else if (n == "--clients") clients = std::atoi(v);
     else if (n == "--batch") batch = std::atoi(v);
     else if (n == "--seconds") seconds = std::atof(v);
+    else if (n == "--calibrated") calibrated = std::atoi(v) != 0;
     else return false;
     return true;
   }); rc >= 0)
     return rc;
   const auto pool = bench::simulated_summaries(40, 7);
-  std::printf("ingest: %d clients, batches of %d real summaries (%zu distinct, %zu B each on the wire), %.0f s per run, %u cores\n", clients,
-              batch, pool.size(), encode_summary(pool[0]).size(), seconds, std::thread::hardware_concurrency());
+  std::printf("ingest: %d clients%s, batches of %d real summaries (%zu distinct, %zu B each on the wire), %.0f s per run, %u cores\n", clients,
+              calibrated ? " (cars calibrated, one calibration each)" : "", batch, pool.size(), encode_summary(pool[0]).size(), seconds,
+              std::thread::hardware_concurrency());
 
   Result shipped;
   double shipped_cpu = 0;
@@ -114,6 +120,16 @@ int main(int argc, char** argv) {
     for (int c = 0; c < clients; ++c) {
       cars.push_back("car-" + std::to_string(c));
       devs.push_back(srv.provision(cars.back()));
+      if (calibrated) {
+        const double u = clients > 1 ? static_cast<double>(c) / (clients - 1) : 0.5;
+        const double offset = std::round(-1200 + 2400 * u), scale = 0.97 + 0.06 * std::fmod(0.618034 * c + 0.5, 1.0);
+        char body[256];
+        std::snprintf(body, sizeof body,
+                      R"({"car_class":"metro-zhou2009","carbody_mass_offset_kg":%.0f,"bending_stiffness_scale":%.4f,"noise_ug_per_rthz":150,)"
+                      R"("carbody_mass_offset_sd_kg":300,"bending_stiffness_log_sd":0.008,"mass_stiffness_correlation":0.99})",
+                      offset, scale);
+        srv.admin("PUT", "/api/v1/cars/" + cars.back() + "/calibration", body);
+      }
     }
     // Warm-up, not timed: one batch from a car of its own, so that the estimator's tables for the
     // car class (about 1.2 s to build, once per server) are built before the clock starts.

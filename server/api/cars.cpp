@@ -1,5 +1,6 @@
 // Cars and their devices: POST/GET /api/v1/cars, GET /api/v1/cars/{car_id},
-// POST /api/v1/cars/{car_id}/devices, GET /api/v1/cars/{car_id}/summaries/{seq}.
+// POST /api/v1/cars/{car_id}/devices, GET /api/v1/cars/{car_id}/summaries/{seq}, the car's
+// calibration (POST: refit from uploaded rides; PUT: install a calibration file).
 #include <nlohmann/json.hpp>
 
 #include "common/estimate/calibration.hpp"
@@ -139,6 +140,31 @@ void add_car_routes(Router& r, ApiContext& ctx) {
     } catch (const estimate::CalibrationError& e) {
       return error_response(422, "calibration_failed", e.what());
     }
+  }, 64 * 1024);
+
+  // A calibration fitted elsewhere (the file `paxsense calibrate --out` writes), installed as is:
+  // checked against the car's class and the physical ranges, stored in its canonical form.
+  r.add("PUT", "/api/v1/cars/{car_id}/calibration", [&ctx](Request& req) {
+    if (auto deny = require_admin(ctx, req)) return *deny;
+    auto car = ctx.store.car(req.params["car_id"]);
+    if (!car) return error_response(404, "not_found", "no car '" + req.params["car_id"] + "'");
+    json j;
+    Response err;
+    if (!parse_json_body(req, &j, &err)) return err;
+    estimate::Calibration cal;
+    try {
+      cal = estimate::calibration_from_json(j);
+    } catch (const estimate::CalibrationError& e) {
+      return error_response(400, "bad_field", e.what());
+    }
+    try {
+      estimate::validate(cal, builtin_car_class(car->car_class));
+    } catch (const estimate::CalibrationError& e) {
+      return error_response(422, "calibration_rejected", e.what());
+    }
+    const std::string text = estimate::calibration_to_json(cal).dump();
+    ctx.store.set_calibration(car->car_id, text);
+    return json_response(200, {{"car_id", car->car_id}, {"calibration", json::parse(text)}});
   }, 64 * 1024);
 
   r.add("GET", "/api/v1/cars/{car_id}/estimates", [&ctx](Request& req) {

@@ -87,3 +87,44 @@ TEST_CASE("a car calibrated through the API is estimated with its calibration", 
   INFO(car.dump());
   CHECK(car["estimate"]["passengers"].get<double>() == Approx(120).margin(8));
 }
+
+TEST_CASE("a calibration file is installed through the API after checks against the car's class", "[integration][calibration]") {
+  ServerFixture srv("calib-put");
+  srv.provision("car-3");
+  const std::map<std::string, std::string> admin{{"Authorization", "Bearer " + srv.admin_key()}};
+  auto c = srv.client();
+  // As `paxsense calibrate --out` writes it (the car's class is metro-zhou2009).
+  json cal{{"car_class", "metro-zhou2009"}, {"carbody_mass_offset_kg", 900.0}, {"bending_stiffness_scale", 0.97}, {"noise_ug_per_rthz", 150},
+           {"rides", 6}, {"carbody_mass_offset_sd_kg", 300.0}, {"bending_stiffness_log_sd", 0.008}, {"mass_stiffness_correlation", 0.99}};
+  auto put = [&](const json& body, const std::map<std::string, std::string>& h, const std::string& car = "car-3") {
+    return c->request("PUT", "/api/v1/cars/" + car + "/calibration", body.dump(), "application/json", h);
+  };
+  CHECK(put(cal, {}).status == 401);
+  CHECK(put(cal, admin, "car-404").status == 404);
+  json bad = cal;
+  bad.erase("bending_stiffness_scale");
+  CHECK(put(bad, admin).status == 400);
+  bad = cal;
+  bad["carbody_mass_offset_sd_kg"] = -1;
+  CHECK(put(bad, admin).status == 400);
+  bad = cal;
+  bad["car_class"] = "metro-zhou2009-air";
+  auto r = put(bad, admin);
+  CHECK(r.status == 422);
+  CHECK(r.body.find("not 'metro-zhou2009'") != std::string::npos);
+  bad = cal;
+  bad["bending_stiffness_scale"] = 2.5;
+  CHECK(put(bad, admin).status == 422);
+  // Nothing was stored by the refusals.
+  r = c->get("/api/v1/cars/car-3", admin);
+  CHECK(json::parse(r.body)["calibration"].is_null());
+
+  r = put(cal, admin);
+  INFO(r.body);
+  REQUIRE(r.status == 200);
+  r = c->get("/api/v1/cars/car-3", admin);
+  const json got = json::parse(r.body)["calibration"];
+  CHECK(got["carbody_mass_offset_kg"] == 900.0);
+  CHECK(got["bending_stiffness_scale"] == 0.97);
+  CHECK(got["carbody_mass_offset_sd_kg"] == 300.0);
+}
