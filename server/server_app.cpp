@@ -50,8 +50,8 @@ std::unique_ptr<ServerConfig> parse_server_flags(int argc, char** argv) {
       .value("rate-limit-per-token", "R", "requests per second per API key or device token, burst 2R; 0 = off", "50")
       .value("retention-days", "N", "delete raw summaries older than N days (estimates are kept)", "90")
       .value("estimator-cache-mb", "MB",
-             "memory for the estimator's precomputed tables, about 92 MB per car class or calibration and sensor position; "
-             "tables beyond it are rebuilt when needed (about 1 s each)",
+             "memory for the estimator's precomputed tables, about 129 MB per car class and sensor position (shared by the "
+             "class's calibrated cars); tables beyond it are rebuilt when needed (about 1-3 s each)",
              "1024")
       .value("backup-to", "FILE", "copy the database (--db) to FILE with SQLite's online backup and exit")
       .toggle("help", "show this help");

@@ -22,7 +22,7 @@ struct ServerConfig {
   double rate_per_address = 1000;  // requests/s per client address (burst 2×); 0 = off
   double rate_per_token = 50;      // requests/s per credential (burst 2×); 0 = off
   int retention_days = 90;         // raw summaries older than this are deleted; estimates kept
-  int estimator_cache_mb = 1024;   // estimator speed tables kept (~92 MB per class/calibration and sensor position)
+  int estimator_cache_mb = 1024;   // estimator speed tables kept (~129 MB per car class and sensor position)
   std::string backup_to;           // when set: copy the database there online and exit
 };
 

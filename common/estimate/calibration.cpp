@@ -69,8 +69,8 @@ double objective(const CarClass& car, const std::vector<LabelledRide>& rides, co
 // Each ride's speed from the estimator's full search under `model`, its load held near the
 // label by a prior of sd `load_sd` passengers (ride i's speed in v[i]). `exact`: the exact search
 // (18-90 ms a ride), which builds no speed table: a fitted car's intermediate parameters would
-// otherwise put a 92 MB table into the shared table cache per pass (1.2 s each), where the
-// server keeps the tables of the cars it estimates.
+// otherwise put a table of its own (129 MB, about 1 s) into the shared table cache per pass, where
+// the server keeps the tables of the cars it estimates.
 void search_speeds(const CarClass& model, const std::vector<LabelledRide>& rides, double noise, double load_sd, bool exact, std::vector<double>* v,
                    std::vector<double>* inflation = nullptr) {
   EstimatorOptions eo;

@@ -23,8 +23,9 @@
 // EstimatorOptions) for what the likelihood leaves out.
 //
 // Thread-safe (const). Cost per estimate: bench/estimator_bench (about 40 µs for a cruise
-// spectrum with the table, docs/performance.md; a table is built once per car class or
-// calibration, sensor position and Welch grid, about 1.2 s, and cached: get_speed_table).
+// spectrum with the table, docs/performance.md; a table is built once per car class, sensor
+// position and Welch grid, about 1 s on two cores, and cached: get_speed_table; calibrated cars
+// share their class's, below).
 // Errors: EstimateError for a summary the model cannot explain (no averages, band outside the
 // spectrum, another sample rate than the bank).
 
@@ -142,7 +143,7 @@ class Estimator {
   // A calibrated car: cls with cal applied (apply_calibration), opt as calibrated_options(cal, …)
   // makes them. Its table search runs on the class's table through the ClassLoadMap, so that all
   // calibrated cars of a class share one table per sensor position instead of a table each
-  // (about 1.5 s to build and 129 MB each), when the car's 0 … kMaxPassengers map inside the
+  // (129 MB and about 3 s of build each, the ramp part included), when the car's 0 … kMaxPassengers map inside the
   // table's loads (kTableLoads: about ±1.5 t of mass and ±5 % of stiffness); otherwise on a
   // table of its own. The exact search uses the calibrated car's own model. Throws
   // CalibrationError as apply_calibration does.

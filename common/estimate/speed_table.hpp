@@ -96,9 +96,9 @@ class SpeedTable {
 inline constexpr LoadGrid kTableLoads{-60, 2, 211};
 
 // Shared, cached tables (thread-safe), one per bank key, speed range and phase step, on the bank
-// with kTableLoads. The cache
-// keeps the most recently used tables within a byte budget (default 1 GiB, about ten tables:
-// each car class or calibration and sensor position has its own); a table dropped from it is
+// with kTableLoads. The cache keeps the most recently used tables within a byte budget (default
+// 1 GiB, seven tables of 129 MB: each car class and sensor position has its own, which its
+// calibrated cars share, estimator.hpp); a table dropped from it is
 // freed once no estimate uses it, and built again when next needed.
 std::shared_ptr<const SpeedTable> get_speed_table(const CarClass& car, const BankKey& key, double v_lo_mps, double v_hi_mps,
                                                   double max_phase_rad = 0.25);
