@@ -40,6 +40,10 @@ struct Row {
   double est, lo, hi, est_full, est_exact, crb_sd, sb_sd, speed_est;
   std::uint32_t k;
   std::uint64_t track_seed, sim_seed;  // to simulate the ride again
+  // A calibrated car's row: the car's true mass offset and stiffness scale, and its calibration.
+  bool calibrated;
+  double true_dm, true_es;
+  estimate::Calibration cal;
 };
 
 // Cramér–Rao bound on n from the expected Fisher information of the Whittle likelihood in
@@ -201,6 +205,14 @@ void report(const char* heading, const std::vector<Row>& rows) {
                   r.n, r.est, r.lo, r.hi, r.est_exact, r.speed_est, r.kmh, r.track, r.length, r.cruise_s, r.k, r.x, r.air ? "air" : "steel",
                   r.air ? "metro-zhou2009-air" : "metro-zhou2009", r.n, r.kmh, r.length, r.track, r.x, static_cast<unsigned long long>(r.track_seed),
                   static_cast<unsigned long long>(r.sim_seed));
+  for (const auto& r : rows)
+    if (std::fabs(r.est - r.n) > 10 && r.calibrated)
+      std::printf("  again (the calibrated car, truth %d est %.1f): estimator_accuracy ride %s %d %.17g %.0f %d %.2f %llu %llu %.17g %.17g %.17g %.17g %.17g "
+                  "%.17g %.17g\n",
+                  r.n, r.est, r.air ? "metro-zhou2009-air" : "metro-zhou2009", r.n, r.kmh, r.length, r.track, r.x,
+                  static_cast<unsigned long long>(r.track_seed), static_cast<unsigned long long>(r.sim_seed), r.true_dm, r.true_es,
+                  r.cal.carbody_mass_offset_kg, r.cal.bending_stiffness_scale, r.cal.mass_offset_sd_kg, r.cal.log_stiffness_sd,
+                  r.cal.mass_stiffness_correlation);
   std::map<std::string, Stats> all, pos, spring, track, cruise, centre_long, speed;
   for (const auto& r : rows) {
     all["all rides"].add(r);
@@ -232,9 +244,25 @@ void report(const char* heading, const std::vector<Row>& rows) {
 
 // `estimator_accuracy ride CLASS PASSENGERS KMH LENGTH TRACK_CLASS SENSOR_X TRACK_SEED SIM_SEED`: one
 // ride simulated again from a large-error line of the model-known table, estimated by the table
-// search and the exact search of the class, with −ℓ at each estimate.
-int one_ride(char** a) {
-  const CarClass car = builtin_car_class(a[0]);
+// search and the exact search of the class, with −ℓ at each estimate. Seven more arguments (TRUE_DM
+// TRUE_ES CAL_DM CAL_ES CAL_MASS_SD CAL_LOG_EI_SD CAL_CORR, from a calibrated car's line): the ride
+// of that car, estimated with its calibration on the class's table, on a table of its own, and by
+// the exact search.
+int one_ride(char** a, bool calibrated) {
+  const CarClass cls = builtin_car_class(a[0]);
+  CarClass car = cls;
+  estimate::Calibration cal;
+  if (calibrated) {
+    car.carbody_mass_kg += std::atof(a[8]);
+    car.carbody_pitch_inertia_kgm2 *= car.carbody_mass_kg / cls.carbody_mass_kg;
+    car.bending_stiffness_Nm2 *= std::atof(a[9]);
+    cal.car_class = cls.name;
+    cal.carbody_mass_offset_kg = std::atof(a[10]);
+    cal.bending_stiffness_scale = std::atof(a[11]);
+    cal.mass_offset_sd_kg = std::atof(a[12]);
+    cal.log_stiffness_sd = std::atof(a[13]);
+    cal.mass_stiffness_correlation = std::atof(a[14]);
+  }
   Row r{};
   r.n = std::atoi(a[1]);
   r.kmh = std::atof(a[2]);
@@ -247,6 +275,18 @@ int one_ride(char** a) {
   double vc = 0;
   if (!simulate(car, r, &full, &vc)) return 1;
   const PsdSummary d = decode_summary(encode_summary(full));
+  if (calibrated) {
+    const CarClass used = estimate::apply_calibration(cls, cal);
+    const estimate::Estimator shared(cls, cal, estimate::calibrated_options(cal)), own(used, estimate::calibrated_options(cal)),
+        exact(used, estimate::calibrated_options(cal, kExact));
+    for (const auto* est : {&shared, &own, &exact}) {
+      const auto e = est->estimate(d);
+      std::printf("%s: %.1f [%.1f, %.1f] passengers at %.1f km/h, -l %.2f (K %u, %s spectrum)\n",
+                  est == &shared ? "table search, class's table" : est == &own ? "table search, own table" : "exact search", e.passengers,
+                  e.passengers_low, e.passengers_high, e.speed_kmh, e.neg_log_likelihood, e.n_avg, d.cruise_only ? "cruise" : "whole-ride");
+    }
+    return 0;
+  }
   const estimate::Estimator table(car), exact(car, kExact);
   for (const auto* est : {&table, &exact}) {
     const auto e = est->estimate(d);
@@ -257,16 +297,17 @@ int one_ride(char** a) {
 }
 
 int main(int argc, char** argv) {
-  if (argc == 10 && std::string(argv[1]) == "ride") {
+  if ((argc == 10 || argc == 17) && std::string(argv[1]) == "ride") {
     try {
-      return one_ride(argv + 2);
+      return one_ride(argv + 2, argc == 17);
     } catch (const std::exception& e) {
       std::fprintf(stderr, "estimator_accuracy ride: %s\n", e.what());
       return 2;
     }
   }
   if (argc > 1 && std::string(argv[1]) == "ride") {
-    std::fprintf(stderr, "usage: estimator_accuracy ride CLASS PASSENGERS KMH LENGTH TRACK_CLASS SENSOR_X TRACK_SEED SIM_SEED\n");
+    std::fprintf(stderr, "usage: estimator_accuracy ride CLASS PASSENGERS KMH LENGTH TRACK_CLASS SENSOR_X TRACK_SEED SIM_SEED "
+                         "[TRUE_DM TRUE_ES CAL_DM CAL_ES CAL_MASS_SD CAL_LOG_EI_SD CAL_CORR]\n");
     return 2;
   }
   const int rides = argc > 1 ? std::atoi(argv[1]) : 240;
@@ -340,6 +381,7 @@ int main(int argc, char** argv) {
       for (int i = 0; i < per_car; ++i) {
         Row r = random_row(rng, i, cls.bogie_half_distance_m);
         r.air = c % 2;
+        r.calibrated = true, r.true_dm = dm, r.true_es = es, r.cal = cal;
         double ue = 0;
         if (evaluate(used, used_exact, truth, real, r, rng, &raw, &ue)) {
           rows.push_back(r);
