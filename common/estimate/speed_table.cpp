@@ -140,7 +140,7 @@ struct TableCache {
   std::mutex mu;
   std::size_t budget = std::size_t{1} << 30;
   std::size_t bytes = 0;
-  std::uint64_t tick = 0;
+  std::uint64_t tick = 0, builds = 0, evictions = 0;
   struct Entry {
     std::shared_future<std::shared_ptr<const SpeedTable>> table;  // ready once built
     std::size_t bytes;                                             // 0 while building
@@ -156,6 +156,7 @@ struct TableCache {
       if (lru == entries.end()) return;
       bytes -= lru->second.bytes;
       entries.erase(lru);
+      ++evictions;
     }
   }
 };
@@ -176,6 +177,14 @@ std::size_t speed_table_cache_bytes() {
   auto& c = cache();
   std::lock_guard l(c.mu);
   return c.bytes;
+}
+
+SpeedTableCacheStats speed_table_cache_stats() {
+  auto& c = cache();
+  std::lock_guard l(c.mu);
+  SpeedTableCacheStats s{c.bytes, 0, c.builds, c.evictions};
+  for (const auto& [k, e] : c.entries) s.tables += e.bytes > 0;
+  return s;
 }
 
 std::shared_ptr<const SpeedTable> get_speed_table(const CarClass& car, const BankKey& key, double v_lo, double v_hi, double max_phase_rad) {
@@ -205,6 +214,7 @@ std::shared_ptr<const SpeedTable> get_speed_table(const CarClass& car, const Ban
   }
   promise.set_value(table);
   std::lock_guard l(c.mu);
+  ++c.builds;
   auto it = c.entries.find(k);
   if (it != c.entries.end() && it->second.bytes == 0) {
     it->second.bytes = table->bytes();

@@ -26,6 +26,7 @@
 // once under a lock); shareable between threads.
 
 #include <cstddef>
+#include <cstdint>
 #include <memory>
 #include <mutex>
 #include <vector>
@@ -104,5 +105,13 @@ std::shared_ptr<const SpeedTable> get_speed_table(const CarClass& car, const Ban
                                                   double max_phase_rad = 0.25);
 void set_speed_table_budget(std::size_t bytes);
 std::size_t speed_table_cache_bytes();
+// What the cache holds and has done since the process started: tables built (a count that
+// keeps rising under steady traffic means the budget is too small for the fleet's classes and
+// sensor positions) and dropped for the budget.
+struct SpeedTableCacheStats {
+  std::size_t bytes = 0, tables = 0;
+  std::uint64_t builds = 0, evictions = 0;
+};
+SpeedTableCacheStats speed_table_cache_stats();
 
 }  // namespace paxsense::estimate

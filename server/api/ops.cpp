@@ -3,6 +3,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "common/estimate/speed_table.hpp"
 #include "server/api/api.hpp"
 #include "server/feed/feed_hub.hpp"
 
@@ -31,6 +32,9 @@ void add_ops_routes(Router& r, ApiContext& ctx) {
     std::map<std::string, double> gauges{{"paxsense_summaries_stored", static_cast<double>(ctx.store.summary_count())}};
     const auto s = ctx.feed ? ctx.feed->stats() : FeedHub::Stats{};
     if (ctx.feed) gauges["paxsense_websocket_clients"] = static_cast<double>(s.clients);
+    const auto tables = estimate::speed_table_cache_stats();
+    gauges["paxsense_estimator_table_bytes"] = static_cast<double>(tables.bytes);
+    gauges["paxsense_estimator_tables"] = static_cast<double>(tables.tables);
     res.body = ctx.metrics.render(gauges);
     if (ctx.feed) {
       res.body += counter("paxsense_feed_messages_total", "Feed messages handed to websocket connections.", s.messages);
@@ -38,6 +42,11 @@ void add_ops_routes(Router& r, ApiContext& ctx) {
       res.body += counter("paxsense_feed_slow_disconnects_total", "Feed clients disconnected for staying behind.", s.slow_disconnects);
       res.body += counter("paxsense_feed_connects_total", "Websocket feed connections accepted.", s.connects);
     }
+    // Estimator tables built and dropped for the cache budget (--estimator-cache-mb): builds that
+    // keep rising under steady traffic mean the budget is too small for the fleet's classes.
+    res.body += counter("paxsense_estimator_table_builds_total", "Estimator speed tables built (about 1 s each).", tables.builds);
+    res.body += counter("paxsense_estimator_table_evictions_total", "Estimator speed tables dropped to stay within the cache budget.",
+                        tables.evictions);
     if (const auto ck = ctx.store.wal_checkpoints()) {
       res.body += counter("paxsense_wal_checkpoints_total", "Checkpoints of the database's write-ahead log.", ck->checkpoints);
       res.body += counter("paxsense_wal_checkpoint_failures_total",

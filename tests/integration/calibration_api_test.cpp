@@ -86,6 +86,12 @@ TEST_CASE("a car calibrated through the API is estimated with its calibration", 
   const json car = json::parse(r.body);
   INFO(car.dump());
   CHECK(car["estimate"]["passengers"].get<double>() == Approx(120).margin(8));
+  // Estimated on the class's table, which the uncalibrated estimates built: one table in all.
+  const std::string m = c->get("/metrics").body;
+  INFO(m);
+  CHECK(m.find("paxsense_estimator_table_builds_total 1\n") != std::string::npos);
+  CHECK(m.find("paxsense_estimator_tables 1\n") != std::string::npos);
+  CHECK(m.find("paxsense_estimator_table_evictions_total 0\n") != std::string::npos);
 }
 
 TEST_CASE("a calibration file is installed through the API after checks against the car's class", "[integration][calibration]") {
