@@ -14,6 +14,26 @@ namespace paxsense::server {
 
 using nlohmann::json;
 
+namespace {
+// An admin's request about an existing car with a JSON body (the calibration routes): fills *car
+// and *j, or returns the error response.
+std::optional<Response> admin_car_json(ApiContext& ctx, Request& req, std::optional<CarRow>* car, json* j) {
+  if (auto deny = require_admin(ctx, req)) return deny;
+  *car = ctx.store.car(req.params["car_id"]);
+  if (!*car) return error_response(404, "not_found", "no car '" + req.params["car_id"] + "'");
+  Response err;
+  if (!parse_json_body(req, j, &err)) return err;
+  return std::nullopt;
+}
+
+// Stores a car's calibration in its canonical form and answers with it.
+Response store_calibration(ApiContext& ctx, const CarRow& car, const estimate::Calibration& cal) {
+  const std::string text = estimate::calibration_to_json(cal).dump();
+  ctx.store.set_calibration(car.car_id, text);
+  return json_response(200, {{"car_id", car.car_id}, {"calibration", json::parse(text)}});
+}
+}  // namespace
+
 void add_car_routes(Router& r, ApiContext& ctx) {
   r.add("POST", "/api/v1/cars", [&ctx](Request& req) {
     if (auto deny = require_admin(ctx, req)) return *deny;
@@ -114,12 +134,9 @@ void add_car_routes(Router& r, ApiContext& ctx) {
   });
 
   r.add("POST", "/api/v1/cars/{car_id}/calibration", [&ctx](Request& req) {
-    if (auto deny = require_admin(ctx, req)) return *deny;
-    auto car = ctx.store.car(req.params["car_id"]);
-    if (!car) return error_response(404, "not_found", "no car '" + req.params["car_id"] + "'");
+    std::optional<CarRow> car;
     json j;
-    Response err;
-    if (!parse_json_body(req, &j, &err)) return err;
+    if (auto refused = admin_car_json(ctx, req, &car, &j)) return *refused;
     if (!j.contains("rides") || !j["rides"].is_array() || j["rides"].size() < 2 || j["rides"].size() > 50)
       return error_response(400, "bad_field", "'rides' must be an array of 2-50 {\"seq\", \"passengers\"} objects");
     std::vector<estimate::LabelledRide> rides;
@@ -133,10 +150,7 @@ void add_car_routes(Router& r, ApiContext& ctx) {
       rides.push_back({s->summary, ride["passengers"].get<double>(), {}});  // uploads carry no segment id
     }
     try {
-      const auto cal = estimate::calibrate(builtin_car_class(car->car_class), rides);
-      const std::string text = estimate::calibration_to_json(cal).dump();
-      ctx.store.set_calibration(car->car_id, text);
-      return json_response(200, {{"car_id", car->car_id}, {"calibration", json::parse(text)}});
+      return store_calibration(ctx, *car, estimate::calibrate(builtin_car_class(car->car_class), rides));
     } catch (const estimate::CalibrationError& e) {
       return error_response(422, "calibration_failed", e.what());
     }
@@ -145,12 +159,9 @@ void add_car_routes(Router& r, ApiContext& ctx) {
   // A calibration fitted elsewhere (the file `paxsense calibrate --out` writes), installed as is:
   // checked against the car's class and the physical ranges, stored in its canonical form.
   r.add("PUT", "/api/v1/cars/{car_id}/calibration", [&ctx](Request& req) {
-    if (auto deny = require_admin(ctx, req)) return *deny;
-    auto car = ctx.store.car(req.params["car_id"]);
-    if (!car) return error_response(404, "not_found", "no car '" + req.params["car_id"] + "'");
+    std::optional<CarRow> car;
     json j;
-    Response err;
-    if (!parse_json_body(req, &j, &err)) return err;
+    if (auto refused = admin_car_json(ctx, req, &car, &j)) return *refused;
     estimate::Calibration cal;
     try {
       cal = estimate::calibration_from_json(j);
@@ -162,9 +173,7 @@ void add_car_routes(Router& r, ApiContext& ctx) {
     } catch (const estimate::CalibrationError& e) {
       return error_response(422, "calibration_rejected", e.what());
     }
-    const std::string text = estimate::calibration_to_json(cal).dump();
-    ctx.store.set_calibration(car->car_id, text);
-    return json_response(200, {{"car_id", car->car_id}, {"calibration", json::parse(text)}});
+    return store_calibration(ctx, *car, cal);
   }, 64 * 1024);
 
   r.add("GET", "/api/v1/cars/{car_id}/estimates", [&ctx](Request& req) {
