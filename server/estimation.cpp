@@ -22,6 +22,9 @@ std::shared_ptr<const estimate::Estimator> EstimationService::estimator_for(cons
     // share their class's tables.
     const auto cal = estimate::calibration_from_json(nlohmann::json::parse(*car.calibration));
     e = std::make_shared<const estimate::Estimator>(cls, cal, estimate::calibrated_options(cal));
+    if (!e->on_class_table())
+      std::cerr << "paxsense-server: car " << car.car_id << "'s calibration (" << cal.carbody_mass_offset_kg << " kg, stiffness x"
+                << cal.bending_stiffness_scale << ") lies beyond its class's table; it gets an estimator table of its own (about 129 MB)\n";
   } else {
     e = std::make_shared<const estimate::Estimator>(cls);
   }
