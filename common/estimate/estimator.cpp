@@ -186,14 +186,20 @@ Estimator::Estimator(const CarClass& car, const EstimatorOptions& opt) : car_(ca
   car_json_ = car_class_to_json(car_).dump();
 }
 
-Estimator::Estimator(const CarClass& cls, const Calibration& cal, const EstimatorOptions& opt) : Estimator(apply_calibration(cls, cal), opt) {
+std::optional<ClassLoadMap> class_table_map(const CarClass& cls, const Calibration& cal) {
   const double s = cal.bending_stiffness_scale, mp = cls.passenger_mass_kg;
-  map_ = {1.0 / s, (cls.carbody_mass_kg * (1.0 / s - 1.0) + cal.carbody_mass_offset_kg / s) / mp};
+  const ClassLoadMap map{1.0 / s, (cls.carbody_mass_kg * (1.0 / s - 1.0) + cal.carbody_mass_offset_kg / s) / mp};
   // In range with a grid step to spare at either end (the search's end points are the grid
   // points just outside 0 … kMaxPassengers).
   const double lo = kTableLoads.lo + kTableLoads.step, hi = kTableLoads.lo + kTableLoads.step * static_cast<double>(kTableLoads.count - 2);
-  on_class_table_ = map_.offset >= lo && map_.scale * kMaxPassengers + map_.offset <= hi;
-  if (on_class_table_) {
+  if (!(map.offset >= lo && map.scale * kMaxPassengers + map.offset <= hi)) return std::nullopt;
+  return map;
+}
+
+Estimator::Estimator(const CarClass& cls, const Calibration& cal, const EstimatorOptions& opt) : Estimator(apply_calibration(cls, cal), opt) {
+  if (const auto map = class_table_map(cls, cal)) {
+    map_ = *map;
+    on_class_table_ = true;
     table_class_ = cls;
     table_class_json_ = car_class_to_json(cls).dump();
   }

@@ -136,6 +136,9 @@ struct Calibration;  // calibration.hpp
 struct ClassLoadMap {
   double scale = 1, offset = 0;
 };
+// The map of a calibration for cls, when the car's 0 … kMaxPassengers lie within the class
+// table's loads (kTableLoads); otherwise none, and the car needs a table of its own.
+std::optional<ClassLoadMap> class_table_map(const CarClass& cls, const Calibration& cal);
 
 class Estimator {
  public:

@@ -4,6 +4,7 @@
 #include <nlohmann/json.hpp>
 
 #include "common/estimate/calibration.hpp"
+#include "common/estimate/estimator.hpp"
 #include "common/summary/summary.hpp"
 #include "common/util/time.hpp"
 #include "common/vehicle/car_class.hpp"
@@ -26,11 +27,13 @@ std::optional<Response> admin_car_json(ApiContext& ctx, Request& req, std::optio
   return std::nullopt;
 }
 
-// Stores a car's calibration in its canonical form and answers with it.
+// Stores a car's calibration in its canonical form and answers with it, and with whether the
+// car's estimates run on its class's shared table (false: a table of its own, about 129 MB).
 Response store_calibration(ApiContext& ctx, const CarRow& car, const estimate::Calibration& cal) {
   const std::string text = estimate::calibration_to_json(cal).dump();
   ctx.store.set_calibration(car.car_id, text);
-  return json_response(200, {{"car_id", car.car_id}, {"calibration", json::parse(text)}});
+  const bool shared = estimate::class_table_map(builtin_car_class(car.car_class), cal).has_value();
+  return json_response(200, {{"car_id", car.car_id}, {"calibration", json::parse(text)}, {"class_table", shared}});
 }
 }  // namespace
 

@@ -125,9 +125,17 @@ TEST_CASE("a calibration file is installed through the API after checks against 
   r = c->get("/api/v1/cars/car-3", admin);
   CHECK(json::parse(r.body)["calibration"].is_null());
 
+  // Valid, but beyond the class table's loads: installed, and the answer says it costs a table.
+  bad = cal;
+  bad["carbody_mass_offset_kg"] = 6000.0;
+  r = put(bad, admin);
+  REQUIRE(r.status == 200);
+  CHECK(json::parse(r.body)["class_table"] == false);
+
   r = put(cal, admin);
   INFO(r.body);
   REQUIRE(r.status == 200);
+  CHECK(json::parse(r.body)["class_table"] == true);
   r = c->get("/api/v1/cars/car-3", admin);
   const json got = json::parse(r.body)["calibration"];
   CHECK(got["carbody_mass_offset_kg"] == 900.0);
