@@ -5,6 +5,7 @@
 // endpoint (the project's HttpServer answering 200 with no work), and the ratio.
 // --calibrated 1: each client's car gets a calibration of its own first (PUT, mass offsets
 // spread over ±1.2 t and stiffness scales over 0.97–1.03), as a calibrated fleet's cars have.
+// After the run: the server's estimator table cache (builds, evictions) from /metrics.
 //   ingest_bench [--server build/server/paxsense-server] [--clients 8] [--batch 10] [--seconds 10] [--calibrated 0|1]
 #include <atomic>
 #include <chrono>
@@ -140,6 +141,16 @@ int main(int argc, char** argv) {
     shipped = run_clients(srv.client_options(), devs, cars, pool, batch, seconds);
     shipped_cpu = srv.cpu_seconds() - cpu0;
     print("paxsense-server (as shipped)", shipped, shipped_cpu);
+    // The estimator's table cache over the whole run, warm-up included (/metrics).
+    const std::string metrics = srv.admin("GET", "/metrics");
+    auto metric = [&](const std::string& name) {
+      const auto at = metrics.find("\n" + name + " ");
+      return at == std::string::npos ? std::string("?") : metrics.substr(at + name.size() + 2, metrics.find('\n', at + 1) - at - name.size() - 2);
+    };
+    const std::string bytes = metric("paxsense_estimator_table_bytes");
+    std::printf("  estimator tables: %s built, %s evicted, %s held (%.0f MB)\n", metric("paxsense_estimator_table_builds_total").c_str(),
+                metric("paxsense_estimator_table_evictions_total").c_str(), metric("paxsense_estimator_tables").c_str(),
+                bytes == "?" ? 0.0 : std::stod(bytes) / 1e6);
     std::printf("  database after the run: %.1f MiB in %s\n",
                 static_cast<double>(std::filesystem::file_size(srv.dir() / "fleet.db")) / 1048576.0, "fleet.db (WAL not counted)");
   }
