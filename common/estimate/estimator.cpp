@@ -199,7 +199,6 @@ std::optional<ClassLoadMap> class_table_map(const CarClass& cls, const Calibrati
 Estimator::Estimator(const CarClass& cls, const Calibration& cal, const EstimatorOptions& opt) : Estimator(apply_calibration(cls, cal), opt) {
   if (const auto map = class_table_map(cls, cal)) {
     map_ = *map;
-    on_class_table_ = true;
     table_class_ = cls;
     table_class_json_ = car_class_to_json(cls).dump();
   }
@@ -250,8 +249,8 @@ std::shared_ptr<const SpeedTable> Estimator::table_for(const PsdSummary& s) cons
         }
   }
   BankKey key = key_for(s);
-  if (on_class_table_) key.car_class_json = table_class_json_;
-  auto table = get_speed_table(on_class_table_ ? *table_class_ : car_, key, opt_.min_speed_kmh / 3.6, opt_.max_speed_kmh / 3.6,
+  if (table_class_) key.car_class_json = table_class_json_;
+  auto table = get_speed_table(table_class_ ? *table_class_ : car_, key, opt_.min_speed_kmh / 3.6, opt_.max_speed_kmh / 3.6,
                                opt_.table_phase_step_rad);
   check_covers(table->bank(), s);
   std::lock_guard l(tables_mu_);
@@ -663,8 +662,10 @@ Estimate Estimator::estimate_table(const PsdSummary& s, const std::optional<Prio
   // The search runs in the table's loads n' = scale·n + offset (the identity on the car's own
   // table, the class car's loads for a calibrated car on its class's table) over the grid points
   // jlo … jhi: the last at or below 0 passengers of the car, the first at or above kMaxPassengers.
-  const double scale = on_class_table_ ? map_.scale : 1.0, offset = on_class_table_ ? map_.offset : 0.0;
+  const double scale = map_.scale, offset = map_.offset;
   auto to_car = [&](double table_load) { return (table_load - offset) / scale; };
+  // A table load as the car's passengers, within 0 … kMaxPassengers.
+  auto in_range = [&](double table_load) { return std::clamp(to_car(table_load), 0.0, kMaxPassengers); };
   const double n_step = t.load(1) - t.load(0);
   const auto grid_at = [&](double n) { return (scale * n + offset - t.load(0)) / n_step; };
   const std::size_t jlo = static_cast<std::size_t>(std::max(0.0, std::floor(grid_at(0) + 1e-9)));
@@ -795,7 +796,7 @@ Estimate Estimator::estimate_table(const PsdSummary& s, const std::optional<Prio
     }
     double level = 0;
     val = fit.exact(i, j, &level);
-    modes.emplace_back(val, std::clamp(to_car(t.load(j)), 0.0, kMaxPassengers));
+    modes.emplace_back(val, in_range(t.load(j)));
     if (val < best) best = val, bi = i, bj = j, best_level = level;
   };
   // Candidates at different loads compare poorly: keep every speed, but order by value so that
@@ -941,7 +942,6 @@ Estimate Estimator::estimate_table(const PsdSummary& s, const std::optional<Prio
     }
     return t.load(static_cast<std::size_t>(j)) + dir * x * n_step;
   };
-  auto in_range = [&](double table_load) { return std::clamp(to_car(table_load), 0.0, kMaxPassengers); };
   e.passengers = in_range(n_hat);
   e.passengers_low = std::min(in_range(crossing(-1)), e.passengers);
   e.passengers_high = std::max(in_range(crossing(+1)), e.passengers);

@@ -168,7 +168,7 @@ class Estimator {
   const CarClass& car() const { return car_; }
   // Whether the table search runs on the class's table (the calibrated constructor, in range),
   // and through which map.
-  bool on_class_table() const { return on_class_table_; }
+  bool on_class_table() const { return table_class_.has_value(); }
   const ClassLoadMap& class_load_map() const { return map_; }
 
  private:
@@ -183,11 +183,11 @@ class Estimator {
   CarClass car_;
   EstimatorOptions opt_;
   std::string car_json_;  // the class as BankKey wants it, serialised once
-  // The calibrated constructor's class, its JSON and the map (on_class_table_: in range).
+  // The calibrated constructor's class and its JSON, when the car is searched on the class's
+  // table, and the map (the identity otherwise).
   std::optional<CarClass> table_class_;
   std::string table_class_json_;
   ClassLoadMap map_;
-  bool on_class_table_ = false;
   // The tables this estimator used, by summary geometry (a car has one or two sensor
   // positions); not owned: get_speed_table's cache decides how long they live.
   mutable std::mutex tables_mu_;
