@@ -6,6 +6,7 @@
 // 16-bit quantisation. The car model is the class itself (no calibration step: every simulated
 // car is exactly its class). Each ride is estimated twice: from the decoded wire summary (what
 // the server sees) and from the full-precision PSD (the cost of compression).
+#include <Eigen/Dense>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -37,7 +38,7 @@ struct Row {
   double kmh, length, x, cruise_s;
   int track;
   bool air;
-  double est, lo, hi, est_full, est_exact, crb_sd, sb_sd, speed_est;
+  double est, lo, hi, est_full, est_exact, crb_sd, sb_sd, cb_sd, speed_est;
   std::uint32_t k;
   std::uint64_t track_seed, sim_seed;  // to simulate the ride again
   // A calibrated car's row: the car's true mass offset and stiffness scale, and its calibration.
@@ -49,8 +50,12 @@ struct Row {
 // Cramér–Rao bound on n from the expected Fisher information of the Whittle likelihood in
 // (n, V, ln a): I = K Σ_k ∇E_k ∇E_kᵀ / E_k². Into *sandwich_sd: the sd the Whittle fit itself
 // can reach from a Welch average, whose neighbouring bins are correlated — the bound times √F
-// (estimate/whittle_inflation.hpp, dsp/welch_correlation.hpp).
-double crb_sd(const estimate::Estimator& est, const PsdSummary& s, double n, double v, double* sandwich_sd) {
+// (estimate/whittle_inflation.hpp, dsp/welch_correlation.hpp). Into *correlated_sd: the bound
+// itself with that correlation, from the information K·Gᵀ C⁻¹ G of the bins taken as Gaussian
+// with covariance E_k E_l c_|k−l| / K (G: the gradients of ln E in n, V and ln a; C: the Welch
+// bins' correlation), which no unbiased estimator from the summary beats — the Whittle fit
+// included, whatever search finds its optimum.
+double crb_sd(const estimate::Estimator& est, const PsdSummary& s, double n, double v, double* sandwich_sd, double* correlated_sd) {
   double a = 0;
   est.neg_log_likelihood(s, n, v, &a);
   auto E = [&](double nn, double vv, double la) { return est.model_psd(s, nn, vv, std::exp(la)); };
@@ -70,7 +75,19 @@ double crb_sd(const estimate::Estimator& est, const PsdSummary& s, double n, dou
       for (int j = 0; j < 3; ++j) I[i][j] += s.n_avg * g[i] * g[j] / (e0[k] * e0[k]);
     gn[k] = g[0] / e0[k], nuisance[0][k] = g[1] / e0[k], nuisance[1][k] = g[2] / e0[k];
   }
-  const double inflation = estimate::whittle_variance_inflation(gn, nuisance, dsp::hann_welch_bin_covariance(s.nperseg, s.n_avg));
+  const auto c = dsp::hann_welch_bin_covariance(s.nperseg, s.n_avg);
+  const double inflation = estimate::whittle_variance_inflation(gn, nuisance, c);
+  {
+    const auto nb = static_cast<Eigen::Index>(gn.size());
+    Eigen::MatrixXd C = Eigen::MatrixXd::Zero(nb, nb), G(nb, 3);
+    for (Eigen::Index k = 0; k < nb; ++k) {
+      for (std::size_t d = 0; d < c.size() && k + static_cast<Eigen::Index>(d) < nb; ++d)
+        C(k, k + static_cast<Eigen::Index>(d)) = C(k + static_cast<Eigen::Index>(d), k) = c[d];
+      G(k, 0) = gn[static_cast<std::size_t>(k)], G(k, 1) = nuisance[0][static_cast<std::size_t>(k)], G(k, 2) = nuisance[1][static_cast<std::size_t>(k)];
+    }
+    const Eigen::Matrix3d info = static_cast<double>(s.n_avg) * (G.transpose() * C.ldlt().solve(G));
+    *correlated_sd = std::sqrt(std::max(0.0, info.inverse()(0, 0)));
+  }
   // [I⁻¹]_00 by cofactors.
   const double det = I[0][0] * (I[1][1] * I[2][2] - I[1][2] * I[2][1]) - I[0][1] * (I[1][0] * I[2][2] - I[1][2] * I[2][0]) +
                      I[0][2] * (I[1][0] * I[2][1] - I[1][1] * I[2][0]);
@@ -176,7 +193,7 @@ bool evaluate(const estimate::Estimator& used, const estimate::Estimator& refere
     r.est_exact = reference.estimate(decoded).passengers;
     r.speed_est = e.speed_kmh;
     r.k = e.n_avg;
-    r.crb_sd = crb_sd(truth, decoded, r.n, vc, &r.sb_sd);
+    r.crb_sd = crb_sd(truth, decoded, r.n, vc, &r.sb_sd, &r.cb_sd);
     if (uncalibrated) *uncal_err = std::fabs(uncalibrated->estimate(decoded).passengers - r.n);
   } catch (const estimate::EstimateError& ex) {
     std::printf("ride: no estimate (%s)\n", ex.what());
@@ -239,6 +256,20 @@ void report(const char* heading, const std::vector<Row>& rows) {
   int speed_ok = 0;
   for (const auto& r : rows) speed_ok += std::fabs(r.speed_est - r.kmh) < 1.0;
   std::printf("\nspeed found within 1 km/h in %d of %zu rides\n", speed_ok, rows.size());
+  // The bound with the bins' correlation (crb_sd): what the 1.5 x CRB target asks against what
+  // any estimator from these summaries can reach.
+  if (!rows.empty()) {
+    double cb2 = 0, crb2 = 0, sq = 0, lo = 1e9, hi = 0;
+    for (const auto& r : rows) {
+      cb2 += r.cb_sd * r.cb_sd, crb2 += r.crb_sd * r.crb_sd, sq += (r.est - r.n) * (r.est - r.n);
+      lo = std::min(lo, r.sb_sd / r.cb_sd), hi = std::max(hi, r.sb_sd / r.cb_sd);
+    }
+    const double count = static_cast<double>(rows.size());
+    const double cb = std::sqrt(cb2 / count), crb = std::sqrt(crb2 / count), rmse = std::sqrt(sq / count);
+    std::printf("CB = the Cramer-Rao sd with the Welch bins' correlation (no unbiased estimator from these summaries beats it): "
+                "rms %.2f = %.2f x CRB; RMSE/CB %.2f; SB/CB per ride %.3f-%.3f\n",
+                cb, cb / crb, rmse / cb, lo, hi);
+  }
 }
 }  // namespace
 
