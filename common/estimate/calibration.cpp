@@ -5,6 +5,7 @@
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <map>
+#include <optional>
 #include <set>
 
 #include "common/estimate/estimator.hpp"
@@ -35,12 +36,18 @@ CarClass apply_calibration(const CarClass& car, const Calibration& c) {
 
 namespace {
 
-// −ℓ of one labelled ride at its labelled load, its speed refined locally around v0 (golden
-// section within ±0.4 %), the speed found in *v_out.
-double ride_objective(const CarClass& car, const LabelledRide& ride, double v0, double noise, double* v_out) {
+// −ℓ of one labelled ride at its labelled load under the class with calibration `cal`, its speed
+// refined locally around v0 (golden section within ±0.4 %), the speed found in *v_out. On a
+// two-point bank of the calibrated car at the label, not on the class's bank through the
+// ClassLoadMap as the table search models a calibrated car: the map holds the bending mode
+// exactly and the other modes only nearly, and the labelled rides separate mass from stiffness
+// by little more than that (along the ridge of the fit the mapped objective, its loads
+// interpolated on the class bank's 2-passenger grid, was not even convex: the Hessian of the
+// first test in tests/common/estimate/calibration_test.cpp came out indefinite).
+double ride_objective(const CarClass& cls, const Calibration& cal, const LabelledRide& ride, double v0, double noise, double* v_out) {
   EstimatorOptions o;
   o.noise_ug_per_rthz = noise;
-  // A two-point bank at the labelled load: only that load is ever evaluated.
+  const CarClass car = apply_calibration(cls, cal);
   const ModelBank bank(car, bank_key(car, ride.summary, o), ride.passengers, 1.0, 2);
   auto nll = [&](double v) { return whittle_neg_log_likelihood(bank, ride.summary, ride.passengers, v, noise); };
   const double r = 0.6180339887498949;
@@ -60,26 +67,33 @@ double ride_objective(const CarClass& car, const LabelledRide& ride, double v0, 
 }
 
 // Σ over rides of ride_objective.
-double objective(const CarClass& car, const std::vector<LabelledRide>& rides, const std::vector<double>& v0, double noise) {
+double objective(const CarClass& cls, const Calibration& cal, const std::vector<LabelledRide>& rides, const std::vector<double>& v0, double noise) {
   double total = 0;
-  for (std::size_t i = 0; i < rides.size(); ++i) total += ride_objective(car, rides[i], v0[i], noise, nullptr);
+  for (std::size_t i = 0; i < rides.size(); ++i) total += ride_objective(cls, cal, rides[i], v0[i], noise, nullptr);
   return total;
 }
 
-// Each ride's speed from the estimator's full search under `model`, its load held near the
-// label by a prior of sd `load_sd` passengers (ride i's speed in v[i]). `exact`: the exact search
-// (18-90 ms a ride), which builds no speed table: a fitted car's intermediate parameters would
-// otherwise put a table of its own (129 MB, about 1 s) into the shared table cache per pass, where
-// the server keeps the tables of the cars it estimates.
-void search_speeds(const CarClass& model, const std::vector<LabelledRide>& rides, double noise, double load_sd, bool exact, std::vector<double>* v,
-                   std::vector<double>* inflation = nullptr) {
+// Each ride's speed from the estimator's full search under the class with calibration `cal` (none:
+// the class), its load held near the label by a prior of sd `load_sd` passengers (ride i's speed
+// in v[i]). The table search runs on the class's table (Estimator's calibrated constructor); a
+// calibration beyond that table's loads is searched exactly (18-90 ms a ride) instead, which
+// builds no speed table: an intermediate fit would otherwise put a table of its own (129 MB,
+// about 1 s) into the shared table cache, where the server keeps the tables of the cars it
+// estimates.
+void search_speeds(const CarClass& cls, const std::optional<Calibration>& cal, const std::vector<LabelledRide>& rides, double noise, double load_sd,
+                   std::vector<double>* v, std::vector<double>* inflation = nullptr) {
   EstimatorOptions eo;
   eo.noise_ug_per_rthz = noise;
-  if (exact) eo.search = EstimatorOptions::Search::kExact;
-  const Estimator est(model, eo);
+  std::optional<Estimator> est;
+  if (!cal)
+    est.emplace(cls, eo);
+  else if (class_table_map(cls, *cal))
+    est.emplace(cls, *cal, eo);
+  else
+    eo.search = EstimatorOptions::Search::kExact, est.emplace(apply_calibration(cls, *cal), eo);
   for (std::size_t i = 0; i < rides.size(); ++i) {
     try {
-      const Estimate e = est.estimate(rides[i].summary, Prior{rides[i].passengers, load_sd});
+      const Estimate e = est->estimate(rides[i].summary, Prior{rides[i].passengers, load_sd});
       (*v)[i] = e.speed_kmh / 3.6;
       if (inflation) (*inflation)[i] = e.variance_inflation;
     } catch (const EstimateError& e) {
@@ -112,20 +126,20 @@ Calibration calibrate(const CarClass& car, const std::vector<LabelledRide>& ride
   // only where it fits that ride better, and the parameters fitted again while speeds change.
   constexpr double kClassLoadSd = 30, kFittedLoadSd = 5;
   std::vector<double> v(rides.size());
-  search_speeds(car, rides, noise, kClassLoadSd, false, &v);
+  search_speeds(car, std::nullopt, rides, noise, kClassLoadSd, &v);
   Calibration c;
   c.car_class = car.name;
   c.noise_ug_per_rthz = noise;
-  // The class with mass offset dm and EI scale e^ls applied.
-  auto model_at = [&](double dm, double ls) {
+  // The calibration with mass offset dm and EI scale e^ls.
+  auto cal_at = [&](double dm, double ls) {
     Calibration t = c;
     t.carbody_mass_offset_kg = dm;
     t.bending_stiffness_scale = std::exp(ls);
-    return apply_calibration(car, t);
+    return t;
   };
   auto eval = [&](double dm, double ls) {
     if (std::fabs(dm) > 0.3 * car.carbody_mass_kg || std::exp(ls) < 0.6 || std::exp(ls) > 1.6) return 1e300;
-    return objective(model_at(dm, ls), rides, v, noise);
+    return objective(car, cal_at(dm, ls), rides, v, noise);
   };
   // Coordinate search over (mass offset, ln EI scale), shrinking steps.
   double dm = 0, ls = 0, best = 0;
@@ -147,13 +161,14 @@ Calibration calibrate(const CarClass& car, const std::vector<LabelledRide>& ride
   fit(0.04 * car.carbody_mass_kg, 0.04);
   std::vector<double> inflation(rides.size(), 1.0);
   for (int pass = 0; pass < 3; ++pass) {
-    const CarClass fitted = model_at(dm, ls);
+    const Calibration fitted = cal_at(dm, ls);
     std::vector<double> w(rides.size());
-    search_speeds(fitted, rides, noise, kFittedLoadSd, true, &w, &inflation);
+    search_speeds(car, fitted, rides, noise, kFittedLoadSd, &w, &inflation);
     bool changed = false;
     for (std::size_t i = 0; i < rides.size(); ++i) {
       if (std::fabs(w[i] - v[i]) < 0.004 * v[i]) continue;  // within the local refinement's reach
-      if (ride_objective(fitted, rides[i], w[i], noise, nullptr) < ride_objective(fitted, rides[i], v[i], noise, nullptr)) v[i] = w[i], changed = true;
+      if (ride_objective(car, fitted, rides[i], w[i], noise, nullptr) < ride_objective(car, fitted, rides[i], v[i], noise, nullptr))
+        v[i] = w[i], changed = true;
     }
     if (!changed) break;
     fit(0.04 * car.carbody_mass_kg, 0.04);
@@ -194,7 +209,7 @@ Calibration calibrate(const CarClass& car, const std::vector<LabelledRide>& ride
   for (std::size_t i = 0; i < rides.size(); ++i) {
     if (rides[i].segment.empty()) continue;
     double v_fit = 0;
-    ride_objective(calibrated, rides[i], v[i], noise, &v_fit);
+    ride_objective(car, c, rides[i], v[i], noise, &v_fit);
     EstimatorOptions o;
     o.noise_ug_per_rthz = noise;
     const ModelBank bank(calibrated, bank_key(calibrated, rides[i].summary, o), rides[i].passengers, 1.0, 2);

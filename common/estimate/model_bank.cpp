@@ -36,6 +36,31 @@ vehicle::HalfCarModel model_at_load(const CarClass& car, double n) {
   return vehicle::HalfCarModel(lighter, 0.0);
 }
 
+// Spectral kernel of the periodic Hann window of n points: |W(δ)|² at δ = i/kFine bins,
+// normalised to sum 1. The same for every bank on that Welch grid, so computed once per n
+// (33 taps × n complex exponentials: for n = 1024 a good part of a small bank's construction,
+// which calibrate() does for every labelled ride at every trial).
+std::vector<double> hann_kernel(std::size_t n) {
+  static std::mutex mu;
+  static std::map<std::size_t, std::vector<double>> cache;
+  std::lock_guard l(mu);
+  if (auto it = cache.find(n); it != cache.end()) return it->second;
+  const auto win = dsp::hann_periodic(n);
+  constexpr int taps = 2 * ModelBank::kKernelBins * ModelBank::kFine + 1;
+  std::vector<double> kernel(taps);
+  double sum = 0;
+  for (int i = 0; i < taps; ++i) {
+    const double delta = static_cast<double>(i - ModelBank::kKernelBins * ModelBank::kFine) / ModelBank::kFine;
+    std::complex<double> acc = 0;
+    for (std::size_t t = 0; t < win.size(); ++t)
+      acc += win[t] * std::polar(1.0, -2 * std::numbers::pi * delta * static_cast<double>(t) / static_cast<double>(win.size()));
+    kernel[i] = std::norm(acc);
+    sum += kernel[i];
+  }
+  for (double& k : kernel) k /= sum;
+  return cache.emplace(n, std::move(kernel)).first->second;
+}
+
 }  // namespace
 
 ModelBank::ModelBank(const CarClass& car, const BankKey& key, double n_lo, double n_step, std::size_t count)
@@ -67,20 +92,7 @@ ModelBank::ModelBank(const CarClass& car, const BankKey& key, double n_lo, doubl
     if (g == 0)
       for (int k = 0; k < 4; ++k) wheel_dx_[k] = model.wheel_x(0) - model.wheel_x(k);
   }
-  // Spectral kernel of the periodic Hann window: |W(δ)|² at δ = i/R bins, normalised to sum 1.
-  const auto win = dsp::hann_periodic(key.nperseg);
-  const int taps = 2 * kKernelBins * kFine + 1;
-  kernel_.resize(taps);
-  double sum = 0;
-  for (int i = 0; i < taps; ++i) {
-    const double delta = static_cast<double>(i - kKernelBins * kFine) / kFine;
-    std::complex<double> acc = 0;
-    for (std::size_t t = 0; t < win.size(); ++t)
-      acc += win[t] * std::polar(1.0, -2 * std::numbers::pi * delta * static_cast<double>(t) / static_cast<double>(win.size()));
-    kernel_[i] = std::norm(acc);
-    sum += kernel_[i];
-  }
-  for (double& k : kernel_) k /= sum;
+  kernel_ = hann_kernel(key.nperseg);
 }
 
 void ModelBank::responses(double n, std::size_t j, std::complex<double>* out) const {
