@@ -231,7 +231,7 @@ ServerApp::ServerApp(const ServerConfig& cfg) : impl_(std::make_unique<Impl>()) 
   }
   if (!api.web_root.empty() && !fs::is_directory(api.web_root)) throw std::runtime_error("--web-root '" + api.web_root + "' is not a directory");
   impl_->estimation = std::make_unique<EstimationService>(*impl_->store, impl_->metrics);
-  impl_->ctx = std::make_unique<ApiContext>(ApiContext{*impl_->store, impl_->metrics, api, *impl_->estimation});
+  impl_->ctx = std::make_unique<ApiContext>(*impl_->store, impl_->metrics, api, *impl_->estimation);
   FeedOptions fo;
   fo.heartbeat_s = cfg.feed_heartbeat_s;
   impl_->feed = std::make_unique<FeedHub>(*impl_->ctx, fo);

@@ -2,6 +2,7 @@
 // The REST API under /api/v1, the operational endpoints and the web pages, on one Router.
 // Each add_*_routes() lives in its own file; they share an ApiContext.
 
+#include <atomic>
 #include <string>
 
 #include "server/estimation.hpp"
@@ -25,6 +26,8 @@ struct ApiContext {
   ApiOptions options;
   EstimationService& estimation;
   FeedHub* feed = nullptr;  // live feed to notify of changes; null when none runs
+  // Calibration fits in progress (POST /api/v1/cars/{id}/calibration runs one at a time).
+  std::atomic<int> calibrations_running{0};
 };
 
 void add_car_routes(Router& r, ApiContext& ctx);

@@ -152,6 +152,18 @@ void add_car_routes(Router& r, ApiContext& ctx) {
       if (!s) return error_response(400, "bad_field", "no summary " + std::to_string(seq) + " for this car");
       rides.push_back({s->summary, ride["passengers"].get<double>(), {}});  // uploads carry no segment id
     }
+    // One fit at a time: it holds this request's I/O thread and a core for about half a second
+    // per labelled ride (docs/performance.md), and the same threads serve the fleet's uploads.
+    if (ctx.calibrations_running.fetch_add(1) > 0) {
+      --ctx.calibrations_running;
+      Response busy = error_response(429, "calibration_busy", "another calibration is being fitted; try again when it has finished");
+      busy.headers["Retry-After"] = "10";
+      return busy;
+    }
+    struct Done {
+      std::atomic<int>& running;
+      ~Done() { --running; }
+    } done{ctx.calibrations_running};
     try {
       return store_calibration(ctx, *car, estimate::calibrate(builtin_car_class(car->car_class), rides));
     } catch (const estimate::CalibrationError& e) {

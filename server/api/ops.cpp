@@ -35,6 +35,7 @@ void add_ops_routes(Router& r, ApiContext& ctx) {
     const auto tables = estimate::speed_table_cache_stats();
     gauges["paxsense_estimator_table_bytes"] = static_cast<double>(tables.bytes);
     gauges["paxsense_estimator_tables"] = static_cast<double>(tables.tables);
+    gauges["paxsense_calibrations_running"] = static_cast<double>(ctx.calibrations_running.load());
     res.body = ctx.metrics.render(gauges);
     if (ctx.feed) {
       res.body += counter("paxsense_feed_messages_total", "Feed messages handed to websocket connections.", s.messages);

@@ -1,7 +1,11 @@
 // Calibration through the API: labelled rides already on the server → POST calibration → the
 // car's later estimates use it.
+#include <atomic>
 #include <catch2/catch.hpp>
+#include <chrono>
 #include <fstream>
+#include <optional>
+#include <thread>
 #include <nlohmann/json.hpp>
 
 #include "common/io/csv_log.hpp"
@@ -73,9 +77,42 @@ TEST_CASE("a car calibrated through the API is estimated with its calibration", 
   CHECK(c->request("POST", "/api/v1/cars/car-9/calibration", R"({"rides":[{"seq":999,"passengers":1},{"seq":998,"passengers":2}]})",
                    "application/json", admin).status == 400);
   CHECK(c->request("POST", "/api/v1/cars/car-9/calibration", json{{"rides", rides}}.dump(), "application/json").status == 401);
-  r = c->request("POST", "/api/v1/cars/car-9/calibration", json{{"rides", rides}}.dump(), "application/json", admin);
+  // The fit runs on its own connection; a second calibration sent while it runs is refused
+  // (one at a time), seen through /metrics' paxsense_calibrations_running.
+  std::atomic<bool> first_answered{false};
+  net::HttpResponse first;
+  std::thread fitting([&] {
+    auto c2 = srv.client();
+    first = c2->request("POST", "/api/v1/cars/car-9/calibration", json{{"rides", rides}}.dump(), "application/json", admin);
+    first_answered = true;
+  });
+  bool seen_running = false;
+  for (int i = 0; i < 3000 && !seen_running && !first_answered; ++i) {  // up to 60 s
+    seen_running = c->get("/metrics").body.find("paxsense_calibrations_running 1\n") != std::string::npos;
+    if (!seen_running) std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  std::optional<net::HttpResponse> second;
+  bool first_done_before = false;
+  if (seen_running) {
+    first_done_before = first_answered;
+    second = c->request("POST", "/api/v1/cars/car-9/calibration", json{{"rides", rides}}.dump(), "application/json", admin);
+  }
+  fitting.join();
+  r = first;
   INFO(r.body);
   REQUIRE(r.status == 200);
+  CHECK(seen_running);  // the fit takes seconds; the metric shows it
+  // (The metric is polled every 20 ms and a fit of these three rides takes over a second, so the
+  // second request arrives while the first fit runs.)
+  if (second && !first_done_before) {
+    INFO("second calibration: " << second->status << " " << second->body);
+    CHECK(second->status == 429);
+    if (second->status == 429) {
+      CHECK(json::parse(second->body)["error"]["code"] == "calibration_busy");
+      CHECK(!second->header("retry-after").empty());
+    }
+  }
+  CHECK(c->get("/metrics").body.find("paxsense_calibrations_running 0\n") != std::string::npos);
   r = c->get("/api/v1/cars/car-9", admin);
   CHECK(json::parse(r.body)["calibration"]["rides"] == 3);
 
