@@ -99,9 +99,22 @@ int main(int argc, char** argv) {
     if (simulate(is_air ? air : steel, static_cast<int>(std::lround(250 * U(rng))), 30 + 60 * U(rng), length, 3 + i % 4, x, rng(), &r.summary))
       rides.push_back(r);
   }
+  // Short rides (300–600 m, whole-ride spectra) beside them, so that the whole-ride figure is of
+  // more than the few short rides above.
+  const int n_short = n_rides;
+  for (int i = 0, tries = 0; i < n_short && tries < 4 * n_short; ++tries) {
+    const bool is_air = (i / 2) % 2;
+    const double x = (i % 2) ? steel.bogie_half_distance_m : 0.0;
+    Ride r{{}, is_air};
+    if (simulate(is_air ? air : steel, static_cast<int>(std::lround(250 * U(rng))), 30 + 60 * U(rng), 300 + 300 * U(rng), 3 + i % 4, x, rng(),
+                 &r.summary) &&
+        !r.summary.cruise_only)
+      rides.push_back(r), ++i;
+  }
   int whole = 0;
   for (const auto& r : rides) whole += !r.summary.cruise_only;
-  std::printf("%zu simulated rides (%d whole-ride spectra), both classes, centre and bogie mounts\n", rides.size(), whole);
+  std::printf("%zu simulated rides (%d whole-ride spectra: every sixth of %d rides of 600-3000 m, and %d of 300-600 m), both classes, centre and bogie mounts\n",
+              rides.size(), whole, n_rides, n_short);
 
   estimate::EstimatorOptions table_opt, exact_opt;
   exact_opt.search = estimate::EstimatorOptions::Search::kExact;
