@@ -678,7 +678,18 @@ Estimate Estimator::estimate_table(const PsdSummary& s, const std::optional<Prio
   if (track) table_track->log_level_mean += 2 * std::log(scale);
   const double nd = opt_.noise_ug_per_rthz * 1e-6 * kStandardGravity;
   TableFit fit(t, s, nd * nd, table_prior, opt_.ramp_accel_mps2, table_track);
-  const std::size_t nv = t.speeds(), nn = t.loads();
+  // A whole ride too short to reach a cruise speed at the modelled ramps peaks at a·T/2 (T its
+  // duration, ride_profile): every cruise speed above that gives the same model, the triangular
+  // profile. The speeds searched end at the first table speed at or above it (nv of them) —
+  // beyond, a scan only repeats that row (18 % of a short ride's rows on 24 rides of 300–600 m),
+  // and its plateau of near-equal values, which the level's warm start varies in the last digits,
+  // made local minima that took refinements from real ones.
+  std::size_t nv = t.speeds();
+  const std::size_t nn = t.loads();
+  if (!s.cruise_only && opt_.ramp_accel_mps2 > 0) {
+    const double v_peak = opt_.ramp_accel_mps2 * 0.5e-3 * static_cast<double>(s.ride_end_ms - s.ride_start_ms);
+    if (v_peak < t.speed(nv - 1)) nv = std::max<std::size_t>(3, static_cast<std::size_t>(std::ceil(t.speed_index(v_peak) - 1e-9)) + 1);
+  }
   auto clamp_i = [&](long i) { return static_cast<std::size_t>(std::clamp<long>(i, 0, static_cast<long>(nv) - 1)); };
   auto clamp_j = [&](long j) { return static_cast<std::size_t>(std::clamp<long>(j, static_cast<long>(jlo), static_cast<long>(jhi))); };
 
@@ -691,7 +702,8 @@ Estimate Estimator::estimate_table(const PsdSummary& s, const std::optional<Prio
     std::size_t i, j;
   };
   std::vector<Cand> cands;
-  const std::size_t nc = t.coarse_speeds(), C = SpeedTable::kCoarse;
+  // (The coarse speeds up to the first at or above the last speed searched.)
+  const std::size_t C = SpeedTable::kCoarse, nc = std::min(t.coarse_speeds(), (nv - 1 + C - 1) / C + 1);
   const std::size_t scan_j[3] = {jlo + span / 6, jlo + span / 2, jlo + 5 * span / 6};
   std::vector<double> scans(3 * nc);  // scans[r * nc + c]: load scan_j[r], coarse speed c
   fit.restart_coarse3(scan_j);

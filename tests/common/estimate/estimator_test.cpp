@@ -152,3 +152,27 @@ TEST_CASE("whole rides: the table search finds a speed its first scans rank low"
     CHECK(t.neg_log_likelihood <= x.neg_log_likelihood + 3.0);
   }
 }
+
+TEST_CASE("whole rides: cruise speeds beyond the ride's reach are not searched", "[estimate]") {
+  // A ride of 527 m set to cruise at 73 km/h (46.5 s in all, 6 s of it at cruise). Every cruise
+  // speed above a·T/2 = 84 km/h (ramps at 1 m/s²) gives the model of the same triangular profile,
+  // and the coarse scans' plateau there, of values that differ in their last digits, made local
+  // minima that took the refinements from the real ones: the search ended at 80 km/h and 52.9
+  // passengers for 64. Short rides of estimator_bench's kind spent 18 % of their kernel rows on
+  // that plateau.
+  const CarClass car = builtin_car_class("metro-zhou2009");
+  const Searches searches(car);
+  const PsdSummary s = testing::simulated_ride_summary(car, {526.72351042202899, 4, 10997741858636686065ULL, 73.074341078940193, 64},
+                                                       car.bogie_half_distance_m, 10997741858636686066ULL);
+  REQUIRE_FALSE(s.cruise_only);
+  const double peak_kmh = 3.6 * searches.table.options().ramp_accel_mps2 * 0.5e-3 * static_cast<double>(s.ride_end_ms - s.ride_start_ms);
+  const auto t = searches.table.estimate(s), x = searches.exact.estimate(s);
+  INFO("triangular peak " << peak_kmh << " km/h; table " << t.passengers << " [" << t.passengers_low << ", " << t.passengers_high << "] at "
+                          << t.speed_kmh << " km/h, -l " << t.neg_log_likelihood << "; exact " << x.passengers << " at " << x.speed_kmh
+                          << " km/h, -l " << x.neg_log_likelihood);
+  CHECK(t.speed_kmh <= peak_kmh + 0.5);
+  CHECK(std::fabs(t.passengers - 64) <= 4.0);
+  CHECK(t.passengers_low <= 64);
+  CHECK(t.passengers_high >= 64);
+  CHECK(t.neg_log_likelihood <= x.neg_log_likelihood + 3.0);
+}
