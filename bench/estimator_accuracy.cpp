@@ -1,5 +1,9 @@
 // Accuracy of the estimator on simulated rides it has never seen, against the Cramér–Rao bound
-// of its own likelihood. Prints tables; asserts nothing. Usage: estimator_accuracy [RIDES=240] [CARS=12] [LABELLED=10] [SEED]
+// of its own likelihood. Prints tables; asserts nothing. Usage: estimator_accuracy [RIDES=960] [CARS=12] [LABELLED=10] [SEED]
+// (960 rides, about 5 minutes: the tables' conditions hold 200-350 rides each. At 240 rides,
+// 50-90 per condition, a condition whose intervals cover exactly 95 % shows a coverage outside
+// 90-98 % with a probability of 10-30 %, so that in most runs some condition would:
+// docs/accuracy.md.)
 //
 // Rides: loads 0–250, cruise 30–90 km/h (not told to the estimator), FRA classes 3–6, lengths
 // 600–3000 m, sensor at the centre or above a bogie, steel or air springs, 150 µg/√Hz noise and
@@ -341,12 +345,12 @@ int main(int argc, char** argv) {
                          "[TRUE_DM TRUE_ES CAL_DM CAL_ES CAL_MASS_SD CAL_LOG_EI_SD CAL_CORR]\n");
     return 2;
   }
-  const int rides = argc > 1 ? std::atoi(argv[1]) : 240;
+  const int rides = argc > 1 ? std::atoi(argv[1]) : 960;
   const int cars = argc > 2 ? std::atoi(argv[2]) : 12;
   const int labels = argc > 3 ? std::atoi(argv[3]) : 10;
   const unsigned long long seed = argc > 4 ? std::strtoull(argv[4], nullptr, 10) : 20261213;
   if (rides < 1 || cars < 0 || labels < 2 || labels > 10) {
-    std::fprintf(stderr, "usage: estimator_accuracy [RIDES=240] [CARS=12] [LABELLED_RIDES_PER_CAR=10, 2-10] [SEED=20261213]\n");
+    std::fprintf(stderr, "usage: estimator_accuracy [RIDES=960] [CARS=12] [LABELLED_RIDES_PER_CAR=10, 2-10] [SEED=20261213]\n");
     return 2;
   }
   const CarClass steel = builtin_car_class("metro-zhou2009"), air = builtin_car_class("metro-zhou2009-air");
