@@ -715,12 +715,16 @@ Estimate Estimator::estimate_table(const PsdSummary& s, const std::optional<Prio
   // A cell of the coarse grid refined on its fine speeds at load j: every fourth fine speed of
   // the cell (every eighth over ±2 cells for whole rides, unless `own_cell`), then steps of 2 and
   // 1 around the best; the result joins the candidates (the same speed found again at another
-  // load: the better fit of the two is kept). A cell found again is not refined again: step 2
-  // scans the loads and refines the speed of every candidate anyway.
-  std::vector<std::size_t> refined;  // coarse cells already refined
+  // load: the better fit of the two is kept). A cell found again by another scan is refined
+  // again at that scan's load: which of a cell's comb minima fits best depends on the load, and
+  // step 2's speed descent reaches only ±7 fine speeds. (Refined only once, a calibrated car's
+  // 172-passenger ride on seed 99 kept the cell's minimum at 83.5 km/h that the light scan found,
+  // 25 fine speeds from the true 78.2, and the search ended at the 300-passenger bound; the
+  // middle scan, which found that cell again, refines it to 78.2.)
+  std::vector<std::pair<std::size_t, std::size_t>> refined;  // (coarse cell, load) already refined
   auto refine_cell = [&](std::size_t c, std::size_t j, bool own_cell = false) {
-    if (std::find(refined.begin(), refined.end(), c) != refined.end()) return;
-    refined.push_back(c);
+    if (std::find(refined.begin(), refined.end(), std::pair{c, j}) != refined.end()) return;
+    refined.emplace_back(c, j);
     Cand best_fine{kInf, c * C, j};
     const bool wide = !s.cruise_only && !own_cell;
     const long reach = static_cast<long>(C) * (wide ? kCellReachWholeRide : 1);
@@ -841,7 +845,7 @@ Estimate Estimator::estimate_table(const PsdSummary& s, const std::optional<Prio
       const std::size_t c = minima[m].second;
       const bool covered = std::any_of(cands.begin(), cands.end(), [&](const Cand& k) { return k.i + C / 2 >= c * C && k.i <= c * C + C / 2; });
       if (covered) continue;
-      std::erase(refined, c);
+      std::erase_if(refined, [&](const auto& r) { return r.first == c; });
       refine_cell(c, scan_load, true);
     }
     for (std::size_t k = before; k < cands.size(); ++k) refine_candidate(cands[k]);

@@ -250,3 +250,33 @@ TEST_CASE("calibrated cars are estimated on their class's shared table as on tab
   CHECK(std::fabs(on_far.estimate(s).passengers - 120) < 10);
   CHECK(estimate::speed_table_cache_bytes() > cached);
 }
+
+TEST_CASE("a coarse cell found again by another scan is refined again at that scan's load", "[calibration]") {
+  // A calibrated car of estimator_accuracy's seed 99 (1 491 kg lighter and 4.2 % stiffer than its
+  // class, calibrated at −1 312 kg and ×1.049) on a 2 970 m ride with 115 s of cruise at 78.2 km/h
+  // and 172 passengers. On the class's table the light scan refined the true speed's coarse cell
+  // to its comb minimum at 83.5 km/h; the middle scan found the cell again, and it was not refined
+  // again, so the search ended at the 300-passenger bound and 34.9 km/h, −ℓ 961 above the optimum.
+  const CarClass cls = builtin_car_class("metro-zhou2009");
+  CarClass real = cls;
+  real.carbody_mass_kg += -1490.6695991906888;
+  real.carbody_pitch_inertia_kgm2 *= real.carbody_mass_kg / cls.carbody_mass_kg;
+  real.bending_stiffness_Nm2 *= 1.0424655195427401;
+  estimate::Calibration cal;
+  cal.car_class = cls.name;
+  cal.carbody_mass_offset_kg = -1312.5;
+  cal.bending_stiffness_scale = 1.0489739542678975;
+  cal.mass_offset_sd_kg = 283.49680094265454;
+  cal.log_stiffness_sd = 0.0084447131343069453;
+  cal.mass_stiffness_correlation = 0.98834128917888131;
+  const PsdSummary s = testing::simulated_ride_summary(real, {2970, 6, 1744758268667298828ULL, 78.218881654714139, 172}, cls.bogie_half_distance_m,
+                                                       12420857238024150225ULL);
+  REQUIRE(s.cruise_only);
+  const estimate::Estimator est(cls, cal, estimate::calibrated_options(cal));
+  REQUIRE(est.on_class_table());
+  const auto e = est.estimate(s);
+  INFO(e.passengers << " [" << e.passengers_low << ", " << e.passengers_high << "] at " << e.speed_kmh << " km/h");
+  CHECK(std::fabs(e.speed_kmh - 78.2) < 0.5);
+  CHECK(e.passengers_low <= 172);
+  CHECK(e.passengers_high >= 172);
+}
