@@ -22,7 +22,7 @@
 // The 95 % interval is the profile-likelihood interval in n with the χ² threshold inflated (see
 // EstimatorOptions) for what the likelihood leaves out.
 //
-// Thread-safe (const). Cost per estimate: bench/estimator_bench (about 40 µs for a cruise
+// Thread-safe (const). Cost per estimate: bench/estimator_bench (about 50 µs for a cruise
 // spectrum with the table, docs/performance.md; a table is built once per car class, sensor
 // position and Welch grid, about 1 s on two cores, and cached: get_speed_table; calibrated cars
 // share their class's, below).
