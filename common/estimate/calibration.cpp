@@ -36,18 +36,17 @@ CarClass apply_calibration(const CarClass& car, const Calibration& c) {
 
 namespace {
 
-// −ℓ of one labelled ride at its labelled load under the class with calibration `cal`, its speed
-// refined locally around v0 (golden section within ±0.4 %), the speed found in *v_out. On a
-// two-point bank of the calibrated car at the label, not on the class's bank through the
+// −ℓ of one labelled ride at its labelled load under `car` (the class with a trial calibration),
+// its speed refined locally around v0 (golden section within ±0.4 %), the speed found in *v_out.
+// On a two-point bank of the car at the label, not on the class's bank through the
 // ClassLoadMap as the table search models a calibrated car: the map holds the bending mode
 // exactly and the other modes only nearly, and the labelled rides separate mass from stiffness
 // by little more than that (along the ridge of the fit the mapped objective, its loads
 // interpolated on the class bank's 2-passenger grid, was not even convex: the Hessian of the
 // first test in tests/common/estimate/calibration_test.cpp came out indefinite).
-double ride_objective(const CarClass& cls, const Calibration& cal, const LabelledRide& ride, double v0, double noise, double* v_out) {
+double ride_objective(const CarClass& car, const LabelledRide& ride, double v0, double noise, double* v_out) {
   EstimatorOptions o;
   o.noise_ug_per_rthz = noise;
-  const CarClass car = apply_calibration(cls, cal);
   const ModelBank bank(car, bank_key(car, ride.summary, o), ride.passengers, 1.0, 2);
   auto nll = [&](double v) { return whittle_neg_log_likelihood(bank, ride.summary, ride.passengers, v, noise); };
   const double r = 0.6180339887498949;
@@ -67,9 +66,9 @@ double ride_objective(const CarClass& cls, const Calibration& cal, const Labelle
 }
 
 // Σ over rides of ride_objective.
-double objective(const CarClass& cls, const Calibration& cal, const std::vector<LabelledRide>& rides, const std::vector<double>& v0, double noise) {
+double objective(const CarClass& car, const std::vector<LabelledRide>& rides, const std::vector<double>& v0, double noise) {
   double total = 0;
-  for (std::size_t i = 0; i < rides.size(); ++i) total += ride_objective(cls, cal, rides[i], v0[i], noise, nullptr);
+  for (std::size_t i = 0; i < rides.size(); ++i) total += ride_objective(car, rides[i], v0[i], noise, nullptr);
   return total;
 }
 
@@ -139,7 +138,7 @@ Calibration calibrate(const CarClass& car, const std::vector<LabelledRide>& ride
   };
   auto eval = [&](double dm, double ls) {
     if (std::fabs(dm) > 0.3 * car.carbody_mass_kg || std::exp(ls) < 0.6 || std::exp(ls) > 1.6) return 1e300;
-    return objective(car, cal_at(dm, ls), rides, v, noise);
+    return objective(apply_calibration(car, cal_at(dm, ls)), rides, v, noise);
   };
   // Coordinate search over (mass offset, ln EI scale), shrinking steps.
   double dm = 0, ls = 0, best = 0;
@@ -162,12 +161,13 @@ Calibration calibrate(const CarClass& car, const std::vector<LabelledRide>& ride
   std::vector<double> inflation(rides.size(), 1.0);
   for (int pass = 0; pass < 3; ++pass) {
     const Calibration fitted = cal_at(dm, ls);
+    const CarClass fitted_car = apply_calibration(car, fitted);
     std::vector<double> w(rides.size());
     search_speeds(car, fitted, rides, noise, kFittedLoadSd, &w, &inflation);
     bool changed = false;
     for (std::size_t i = 0; i < rides.size(); ++i) {
       if (std::fabs(w[i] - v[i]) < 0.004 * v[i]) continue;  // within the local refinement's reach
-      if (ride_objective(car, fitted, rides[i], w[i], noise, nullptr) < ride_objective(car, fitted, rides[i], v[i], noise, nullptr))
+      if (ride_objective(fitted_car, rides[i], w[i], noise, nullptr) < ride_objective(fitted_car, rides[i], v[i], noise, nullptr))
         v[i] = w[i], changed = true;
     }
     if (!changed) break;
@@ -209,7 +209,7 @@ Calibration calibrate(const CarClass& car, const std::vector<LabelledRide>& ride
   for (std::size_t i = 0; i < rides.size(); ++i) {
     if (rides[i].segment.empty()) continue;
     double v_fit = 0;
-    ride_objective(car, c, rides[i], v[i], noise, &v_fit);
+    ride_objective(calibrated, rides[i], v[i], noise, &v_fit);
     EstimatorOptions o;
     o.noise_ug_per_rthz = noise;
     const ModelBank bank(calibrated, bank_key(calibrated, rides[i].summary, o), rides[i].passengers, 1.0, 2);
