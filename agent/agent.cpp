@@ -2,7 +2,6 @@
 
 #include <chrono>
 #include <cstdio>
-#include <iostream>
 #include <random>
 #include <thread>
 
@@ -12,12 +11,13 @@
 #include "agent/uploader.hpp"
 #include "common/summary/codec.hpp"
 #include "common/summary/ride_summarizer.hpp"
+#include "common/util/log_line.hpp"
 #include "common/util/time.hpp"
 
 namespace paxsense::agent {
 
 namespace {
-void log(const std::string& msg) { std::cerr << format_iso8601_ms(utc_now_ms()) << " paxsense-agent: " << msg << "\n"; }
+void log(const std::string& msg) { LogLine() << format_iso8601_ms(utc_now_ms()) << " paxsense-agent: " << msg; }
 }  // namespace
 
 struct Agent::Impl {

@@ -20,6 +20,7 @@
 #include "agent/config.hpp"
 #include "agent/daemon/systemd_notify.hpp"
 #include "common/util/flags.hpp"
+#include "common/util/log_line.hpp"
 
 int main(int argc, char** argv) {
   using namespace paxsense;
@@ -34,7 +35,7 @@ int main(int argc, char** argv) {
   try {
     f.parse(argc, argv);
   } catch (const FlagError& e) {
-    std::cerr << "paxsense-agent: " << e.what() << "\n";
+    LogLine() << "paxsense-agent: " << e.what();
     return 2;
   }
   if (f.has("help")) {
@@ -45,7 +46,7 @@ int main(int argc, char** argv) {
   try {
     cfg = agent::load_agent_config(f.get("config"));
   } catch (const std::exception& e) {
-    std::cerr << "paxsense-agent: " << e.what() << "\n";
+    LogLine() << "paxsense-agent: " << e.what();
     return 2;
   }
   if (f.has("check-config")) {
@@ -56,7 +57,7 @@ int main(int argc, char** argv) {
   auto open_log = [&log_file]() -> bool {
     const int fd = ::open(log_file.c_str(), O_WRONLY | O_CREAT | O_APPEND | O_CLOEXEC, 0640);
     if (fd < 0) {
-      std::cerr << "paxsense-agent: cannot open log file '" << log_file << "': " << std::strerror(errno) << "\n";
+      LogLine() << "paxsense-agent: cannot open log file '" << log_file << "': " << std::strerror(errno);
       return false;
     }
     ::dup2(fd, 2);
@@ -82,10 +83,10 @@ int main(int argc, char** argv) {
         sigwait(&set, &sig);
         if (sig == SIGUSR1) return;
         if (sig == SIGHUP) {
-          if (!log_file.empty() && open_log()) std::cerr << "paxsense-agent: SIGHUP: log file reopened\n";
+          if (!log_file.empty() && open_log()) LogLine() << "paxsense-agent: SIGHUP: log file reopened";
           continue;
         }
-        std::cerr << "paxsense-agent: signal " << sig << ", flushing and stopping\n";
+        LogLine() << "paxsense-agent: signal " << sig << ", flushing and stopping";
         agent::notify_stopping();
         a.stop();
       }
@@ -117,7 +118,7 @@ int main(int argc, char** argv) {
     waiter.join();
     return rc;
   } catch (const std::exception& e) {
-    std::cerr << "paxsense-agent: " << e.what() << "\n";
+    LogLine() << "paxsense-agent: " << e.what();
     return 1;
   }
 }

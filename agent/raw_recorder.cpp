@@ -2,11 +2,11 @@
 
 #include <algorithm>
 #include <filesystem>
-#include <iostream>
 #include <stdexcept>
 #include <vector>
 
 #include "common/io/csv_log.hpp"
+#include "common/util/log_line.hpp"
 #include "common/util/time.hpp"
 
 namespace paxsense::agent {
@@ -63,7 +63,7 @@ void RawRecorder::write(const ImuSample& s) {
   write_csv_sample(out_, s, gyro_, mag_);
   if (!out_) {
     failed_ = true;
-    std::cerr << "paxsense-agent: raw recording stopped: cannot write " << path_ << " (disk full?); sampling goes on\n";
+    LogLine() << "paxsense-agent: raw recording stopped: cannot write " << path_ << " (disk full?); sampling goes on";
     return;
   }
   bytes_ += static_cast<std::uint64_t>(out_.tellp() - before);

@@ -10,6 +10,7 @@ add_library(paxsense_common STATIC
   util/crc32.cpp
   util/time.cpp
   util/flags.cpp
+  util/log_line.cpp
   dsp/fftw_planner.cpp
   dsp/window.cpp
   dsp/welch.cpp

@@ -1,11 +1,11 @@
 #include "server/estimation.hpp"
 
 #include <chrono>
-#include <iostream>
 
 #include <nlohmann/json.hpp>
 
 #include "common/estimate/calibration.hpp"
+#include "common/util/log_line.hpp"
 #include "common/util/time.hpp"
 
 namespace paxsense::server {
@@ -23,8 +23,8 @@ std::shared_ptr<const estimate::Estimator> EstimationService::estimator_for(cons
     const auto cal = estimate::calibration_from_json(nlohmann::json::parse(*car.calibration));
     e = std::make_shared<const estimate::Estimator>(cls, cal, estimate::calibrated_options(cal));
     if (!e->on_class_table())
-      std::cerr << "paxsense-server: car " << car.car_id << "'s calibration (" << cal.carbody_mass_offset_kg << " kg, stiffness x"
-                << cal.bending_stiffness_scale << ") lies beyond its class's table; it gets an estimator table of its own (about 129 MB)\n";
+      LogLine() << "paxsense-server: car " << car.car_id << "'s calibration (" << cal.carbody_mass_offset_kg << " kg, stiffness x"
+                << cal.bending_stiffness_scale << ") lies beyond its class's table; it gets an estimator table of its own (about 129 MB)";
   } else {
     e = std::make_shared<const estimate::Estimator>(cls);
   }
@@ -80,7 +80,7 @@ std::optional<EstimateRow> EstimationService::estimate_one(const PsdSummary& s, 
     return r;
   } catch (const std::exception& ex) {
     metrics_.record_estimate(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), false);
-    std::cerr << "paxsense-server: no estimate for car " << s.car_id << " seq " << s.seq << ": " << ex.what() << "\n";
+    LogLine() << "paxsense-server: no estimate for car " << s.car_id << " seq " << s.seq << ": " << ex.what();
     return std::nullopt;
   }
 }

@@ -2,10 +2,10 @@
 #include <pthread.h>
 #include <signal.h>
 
-#include <iostream>
 #include <thread>
 
 #include "common/util/flags.hpp"
+#include "common/util/log_line.hpp"
 #include "server/server_app.hpp"
 
 int main(int argc, char** argv) {
@@ -14,17 +14,17 @@ int main(int argc, char** argv) {
   try {
     cfg = server::parse_server_flags(argc, argv);
   } catch (const std::exception& e) {
-    std::cerr << "paxsense-server: " << e.what() << "\n";
+    LogLine() << "paxsense-server: " << e.what();
     return 2;
   }
   if (!cfg) return 0;
   if (!cfg->backup_to.empty()) {
     try {
       server::backup_database(cfg->db_path, cfg->backup_to);
-      std::cerr << "paxsense-server: backed up " << cfg->db_path << " to " << cfg->backup_to << "\n";
+      LogLine() << "paxsense-server: backed up " << cfg->db_path << " to " << cfg->backup_to;
       return 0;
     } catch (const std::exception& e) {
-      std::cerr << "paxsense-server: backup failed: " << e.what() << "\n";
+      LogLine() << "paxsense-server: backup failed: " << e.what();
       return 1;
     }
   }
@@ -40,16 +40,16 @@ int main(int argc, char** argv) {
     std::thread waiter([&] {
       int sig = 0;
       sigwait(&set, &sig);
-      std::cerr << "paxsense-server: signal " << sig << ", shutting down\n";
+      LogLine() << "paxsense-server: signal " << sig << ", shutting down";
       app.stop();
     });
     app.run();
     // Wake the waiter if run() ended for another reason.
     pthread_kill(waiter.native_handle(), SIGTERM);
     waiter.join();
-    std::cerr << "paxsense-server: stopped\n";
+    LogLine() << "paxsense-server: stopped";
   } catch (const std::exception& e) {
-    std::cerr << "paxsense-server: " << e.what() << "\n";
+    LogLine() << "paxsense-server: " << e.what();
     return 1;
   }
   return 0;

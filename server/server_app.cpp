@@ -10,6 +10,7 @@
 #include "common/estimate/speed_table.hpp"
 #include "common/net/tls.hpp"
 #include "common/util/flags.hpp"
+#include "common/util/log_line.hpp"
 #include "common/util/time.hpp"
 #include "server/api/api.hpp"
 #include "server/feed/feed_hub.hpp"
@@ -140,7 +141,7 @@ void provision_admin_key(Store& store, const std::string& file) {
   std::error_code ec;
   fs::rename(tmp, file, ec);
   if (ec) throw std::runtime_error("cannot write admin key file '" + file + "': " + ec.message());
-  std::cerr << "paxsense-server: created admin key file " << file << " (mode 0600)\n";
+  LogLine() << "paxsense-server: created admin key file " << file << " (mode 0600)";
 }
 
 }  // namespace
@@ -263,9 +264,14 @@ ServerApp::ServerApp(const ServerConfig& cfg) : impl_(std::make_unique<Impl>()) 
       [m](const Request& req, const Response& res, double secs) {
         m->metrics.record_request(req.route, req.method, res.status, secs);
         // One key=value line per request; never the Authorization header, a query or a body.
-        std::cerr << "ts=" << format_iso8601_ms(utc_now_ms()) << " remote=" << req.remote_address << " method=" << req.method
-                  << " path=" << req.path << " route=" << req.route << " status=" << res.status << " bytes=" << res.body.size()
-                  << " us=" << static_cast<long>(secs * 1e6) << "\n";
+        // Built as one string and written in one call (log_line): concurrent requests' lines stay whole.
+        std::string line;
+        line.reserve(96 + req.path.size() + req.route.size());
+        line.append("ts=").append(format_iso8601_ms(utc_now_ms())).append(" remote=").append(req.remote_address);
+        line.append(" method=").append(req.method).append(" path=").append(req.path).append(" route=").append(req.route);
+        line.append(" status=").append(std::to_string(res.status)).append(" bytes=").append(std::to_string(res.body.size()));
+        line.append(" us=").append(std::to_string(static_cast<long>(secs * 1e6)));
+        log_line(line);
       },
       [m, limited](Request& req) {
         UpgradeDecision d;
@@ -274,8 +280,8 @@ ServerApp::ServerApp(const ServerConfig& cfg) : impl_(std::make_unique<Impl>()) 
         req.route = "/api/v1/feed";
         return m->feed->upgrade(req);
       });
-  std::cerr << "paxsense-server: listening on " << (h.tls ? "https" : "http") << "://" << h.address << ":" << port()
-            << " (database " << cfg.db_path << ", schema v" << impl_->store->schema_version() << ")\n";
+  LogLine() << "paxsense-server: listening on " << (h.tls ? "https" : "http") << "://" << h.address << ":" << port()
+            << " (database " << cfg.db_path << ", schema v" << impl_->store->schema_version() << ")";
 }
 
 ServerApp::~ServerApp() { impl_->stop_background(); }
@@ -287,9 +293,9 @@ void ServerApp::run() {
   m->every(std::chrono::minutes(10), true, [m, keep_ms] {
     try {
       const auto n = m->store->delete_summaries_received_before(utc_now_ms() - keep_ms);
-      if (n > 0) std::cerr << "paxsense-server: retention deleted " << n << " summaries\n";
+      if (n > 0) LogLine() << "paxsense-server: retention deleted " << n << " summaries";
     } catch (const std::exception& e) {
-      std::cerr << "paxsense-server: retention failed: " << e.what() << "\n";
+      LogLine() << "paxsense-server: retention failed: " << e.what();
     }
   });
   // Failed WAL checkpoints (the data stays in the log; a full disk or an I/O error shows here),
@@ -297,7 +303,7 @@ void ServerApp::run() {
   m->every(std::chrono::minutes(1), false, [m, seen = std::make_shared<std::int64_t>(0)] {
     const auto ck = m->store->wal_checkpoints();
     if (ck && ck->failures > *seen) {
-      std::cerr << "paxsense-server: " << ck->failures - *seen << " WAL checkpoint(s) failed in the last minute; last: " << ck->last_error << "\n";
+      LogLine() << "paxsense-server: " << ck->failures - *seen << " WAL checkpoint(s) failed in the last minute; last: " << ck->last_error;
       *seen = ck->failures;
     }
   });

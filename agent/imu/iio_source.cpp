@@ -9,10 +9,10 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
-#include <iostream>
 #include <sstream>
 #include <thread>
 
+#include "common/util/log_line.hpp"
 #include "common/util/time.hpp"
 
 namespace paxsense::agent {
@@ -55,7 +55,7 @@ void set_rate(const fs::path& dir, double want) {
     if (best == 0) return;
     std::ofstream o(f);
     o << best << "\n";
-    if (!o) std::cerr << "paxsense-agent: IIO: cannot set " << f.string() << " to " << best << " Hz (kept the device's rate)\n";
+    if (!o) LogLine() << "paxsense-agent: IIO: cannot set " << f.string() << " to " << best << " Hz (kept the device's rate)";
     return;
   }
 }

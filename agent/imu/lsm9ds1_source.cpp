@@ -2,9 +2,9 @@
 
 #include <chrono>
 #include <cmath>
-#include <iostream>
 #include <thread>
 
+#include "common/util/log_line.hpp"
 #include "common/util/time.hpp"
 
 namespace paxsense::agent {
@@ -57,8 +57,8 @@ bool Lsm9ds1Source::refill() {
       dropped_ += lost;
       count_ += lost;
       if (gap < 0) t_start_ += gap;  // the device ran fast: pull the timeline back
-      std::cerr << "paxsense-agent: LSM9DS1 " << (overrun ? "FIFO overrun" : "timing slip") << ", about " << lost
-                << " samples lost (" << dropped_ << " in all)\n";
+      LogLine() << "paxsense-agent: LSM9DS1 " << (overrun ? "FIFO overrun" : "timing slip") << ", about " << lost
+                << " samples lost (" << dropped_ << " in all)";
     }
     for (auto& s : buf_) s.time_s = t_start_ + static_cast<double>(count_++) * dt;
     return true;

@@ -1,9 +1,9 @@
 #include "server/feed/feed_hub.hpp"
 
 #include <chrono>
-#include <iostream>
 #include <vector>
 
+#include "common/util/log_line.hpp"
 #include "server/feed/messages.hpp"
 
 namespace paxsense::server {
@@ -150,7 +150,7 @@ void FeedHub::unindex(Client* c) {
 
 void FeedHub::close_slow(const std::shared_ptr<Client>& c) {
   slow_++;
-  std::cerr << "paxsense-server: feed client " << c->peer->remote_address() << " fell behind; disconnected\n";
+  LogLine() << "paxsense-server: feed client " << c->peer->remote_address() << " fell behind; disconnected";
   c->peer->close(1013, "too slow: fell behind the feed");
 }
 

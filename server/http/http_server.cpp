@@ -1,5 +1,6 @@
 #include "server/http/http_server.hpp"
 
+#include "common/util/log_line.hpp"
 #include "server/http/detail/server_state.hpp"
 #include "server/http/detail/websocket_session.hpp"
 
@@ -16,7 +17,6 @@
 #include <boost/beast/ssl.hpp>
 #include <atomic>
 #include <chrono>
-#include <iostream>
 #include <mutex>
 #include <optional>
 #include <set>
@@ -239,7 +239,7 @@ void HttpServer::Impl::accept() {
       else
         std::make_shared<Session<beast::tcp_stream>>(self, std::move(sock))->start();
     } else if (ec == asio::error::no_descriptors) {
-      std::cerr << "warning: accept: " << ec.message() << "\n";
+      LogLine() << "warning: accept: " << ec.message();
     }
     self->accept();
   });

@@ -1,6 +1,6 @@
 #include "server/http/router.hpp"
 
-#include <iostream>
+#include "common/util/log_line.hpp"
 
 namespace paxsense::server {
 namespace {
@@ -87,7 +87,7 @@ Response Router::dispatch(Request& req) const {
     req.route = "(not found)";
     return error_response(404, "not_found", "no such resource: " + req.path);
   } catch (const std::exception& e) {
-    std::cerr << "error: handler for " << req.method << " " << req.path << " failed: " << e.what() << "\n";
+    LogLine() << "error: handler for " << req.method << " " << req.path << " failed: " << e.what();
     return error_response(500, "internal", "internal server error");
   }
 }

@@ -2,9 +2,13 @@
 #include <catch2/catch.hpp>
 #include <nlohmann/json.hpp>
 
+#include <atomic>
 #include <cstring>
+#include <regex>
+#include <sstream>
 #include <string>
 #include <thread>
+#include <vector>
 
 #include "common/summary/codec.hpp"
 #include "common/util/time.hpp"
@@ -295,4 +299,38 @@ TEST_CASE("credentials with an expiry are refused once it has passed", "[integra
   CHECK(code(c->request("POST", "/api/v1/keys", R"({"role":"viewer","expires_in_days":-1})", "application/json", admin)) == "bad_field");
   CHECK(code(c->request("POST", "/api/v1/keys", R"({"role":"viewer","expires":"soon"})", "application/json", admin)) == "bad_field");
   CHECK(c->request("POST", "/api/v1/keys", R"({"role":"viewer","expires_in_days":30})", "application/json", admin).status == 201);
+}
+
+TEST_CASE("the access log keeps every request's line whole under concurrent requests", "[integration][api]") {
+  // Eight clients, 60 requests each at once; each request must leave exactly one well-formed
+  // key=value line (the server's I/O threads write them concurrently).
+  ServerFixture srv("accesslog");
+  constexpr int kClients = 8, kRequests = 60;
+  const auto count_health = [](const std::string& text) {
+    int n = 0;
+    for (auto at = text.find("path=/healthz"); at != std::string::npos; at = text.find("path=/healthz", at + 1)) ++n;
+    return n;
+  };
+  const int probes = count_health(srv.process().log());  // the fixture's readiness checks
+  std::vector<std::thread> ts;
+  std::atomic<int> ok{0};
+  for (int t = 0; t < kClients; ++t)
+    ts.emplace_back([&srv, &ok, t] {
+      auto c = srv.client();
+      for (int i = 0; i < kRequests; ++i)
+        if (c->get("/healthz?client=" + std::to_string(t)).status == 200) ++ok;
+    });
+  for (auto& th : ts) th.join();
+  REQUIRE(ok == kClients * kRequests);
+  std::this_thread::sleep_for(std::chrono::milliseconds(200));  // the last lines are written after the responses
+  const std::regex line(R"(ts=\d{4}-\d\d-\d\dT\d\d:\d\d:\d\d\.\d{3}Z remote=127\.0\.0\.1 method=GET path=/healthz route=\S+ status=200 bytes=\d+ us=\d+)");
+  std::istringstream log(srv.process().log());
+  int health = 0, malformed = 0;
+  for (std::string l; std::getline(log, l);) {
+    if (l.rfind("paxsense-server: ", 0) == 0) continue;  // start-up lines
+    if (std::regex_match(l, line)) ++health;
+    else if (l.find("path=/healthz") != std::string::npos || l.rfind("ts=", 0) != 0) ++malformed, UNSCOPED_INFO("malformed: " << l);
+  }
+  CHECK(malformed == 0);
+  CHECK(health == probes + kClients * kRequests);
 }

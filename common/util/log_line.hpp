@@ -1,0 +1,40 @@
+#pragma once
+// Log lines to standard error, each in one write(2) call, so that lines from concurrent threads
+// (the server's I/O threads, the agent's sampler and uploader) never interleave. std::cerr is
+// unbuffered: every `<<` of a line was a write of its own, and two threads' pieces mixed
+// mid-line.
+//
+// The kernel keeps one write() whole: to a pipe (journald, a shell's redirect) up to PIPE_BUF,
+// 4 096 bytes; to a file at the file's offset (the agent's --log-file, opened O_APPEND). A line
+// longer than that, or a write the kernel cuts short, is continued where it stopped and may then
+// interleave. A '\n' is added unless the line ends with one. A write interrupted by a signal is
+// retried; an error (standard error closed, disk full) drops the line: logging never fails or
+// throws to its caller.
+
+#include <sstream>
+#include <string_view>
+
+namespace paxsense {
+
+void log_line(std::string_view line);
+
+// A line built with `<<` and written by log_line when the expression ends:
+//   LogLine() << "paxsense-server: retention deleted " << n << " summaries";
+class LogLine {
+ public:
+  LogLine() = default;
+  LogLine(const LogLine&) = delete;
+  LogLine& operator=(const LogLine&) = delete;
+  ~LogLine() { log_line(os_.view()); }
+
+  template <class T>
+  LogLine& operator<<(const T& v) {
+    os_ << v;
+    return *this;
+  }
+
+ private:
+  std::ostringstream os_;
+};
+
+}  // namespace paxsense

@@ -1,0 +1,97 @@
+#include "common/util/log_line.hpp"
+
+#include <fcntl.h>
+#include <unistd.h>
+
+#include <catch2/catch.hpp>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <set>
+#include <sstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+using namespace paxsense;
+
+namespace {
+
+// Standard error sent to a file for the scope's lifetime (as a shell's `2> file` does), then put back.
+struct StderrToFile {
+  explicit StderrToFile(const std::string& path) {
+    saved = ::dup(2);
+    const int fd = ::open(path.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0600);
+    REQUIRE(fd >= 0);
+    ::dup2(fd, 2);
+    ::close(fd);
+  }
+  ~StderrToFile() {
+    ::dup2(saved, 2);
+    ::close(saved);
+  }
+  int saved;
+};
+
+std::vector<std::string> lines_of(const std::string& path) {
+  std::ifstream in(path);
+  std::vector<std::string> out;
+  for (std::string l; std::getline(in, l);) out.push_back(l);
+  return out;
+}
+
+}  // namespace
+
+TEST_CASE("log lines: one line per call, a newline added once", "[util][log]") {
+  const auto path = (std::filesystem::temp_directory_path() / ("paxsense_log_line_" + std::to_string(::getpid()))).string();
+  {
+    StderrToFile to(path);
+    log_line("plain");
+    log_line("with its newline\n");
+    LogLine() << "built " << 42 << ' ' << 2.5 << " from parts";
+    log_line(std::string(3000, 'x'));  // past the stack buffer
+  }
+  const auto lines = lines_of(path);
+  std::filesystem::remove(path);
+  REQUIRE(lines.size() == 4);
+  CHECK(lines[0] == "plain");
+  CHECK(lines[1] == "with its newline");
+  CHECK(lines[2] == "built 42 2.5 from parts");
+  CHECK(lines[3] == std::string(3000, 'x'));
+}
+
+TEST_CASE("log lines: concurrent threads' lines never interleave", "[util][log]") {
+  // Eight threads each write 2 000 lines built from several `<<` pieces (an access-log line's
+  // shape); every line must come back whole, once.
+  const auto path = (std::filesystem::temp_directory_path() / ("paxsense_log_threads_" + std::to_string(::getpid()))).string();
+  constexpr int kThreads = 8, kLines = 2000;
+  {
+    StderrToFile to(path);
+    std::vector<std::thread> ts;
+    for (int t = 0; t < kThreads; ++t)
+      ts.emplace_back([t] {
+        for (int i = 0; i < kLines; ++i)
+          LogLine() << "t=" << t << " i=" << i << " pad=" << std::string(20 + (i * 7 + t) % 200, static_cast<char>('a' + t)) << " end";
+      });
+    for (auto& th : ts) th.join();
+  }
+  const auto lines = lines_of(path);
+  std::filesystem::remove(path);
+  REQUIRE(lines.size() == static_cast<std::size_t>(kThreads * kLines));
+  std::set<std::pair<int, int>> seen;
+  int malformed = 0;
+  for (const auto& l : lines) {
+    int t = -1, i = -1;
+    char pad[512] = {};
+    if (std::sscanf(l.c_str(), "t=%d i=%d pad=%511s", &t, &i, pad) != 3 || t < 0 || t >= kThreads || i < 0 || i >= kLines) {
+      ++malformed;
+      continue;
+    }
+    const std::string want = "t=" + std::to_string(t) + " i=" + std::to_string(i) + " pad=" +
+                             std::string(20 + (i * 7 + t) % 200, static_cast<char>('a' + t)) + " end";
+    if (l != want) ++malformed;
+    seen.insert({t, i});
+  }
+  CHECK(malformed == 0);
+  CHECK(seen.size() == static_cast<std::size_t>(kThreads * kLines));
+}
