@@ -25,23 +25,40 @@ async function loadHistory() {
   const since = new Date(Date.now() - hours * 3600e3).toISOString();
   const j = await getJson(`/api/v1/cars/${encodeURIComponent(carId)}/estimates?since=${encodeURIComponent(since)}&limit=10000`);
   const est = j.estimates.filter((e) => e.final).reverse();  // oldest first, one per ride
-  // Plotted at the time each was computed (server clock), over exactly the chosen period.
+  // Plotted at the time each was computed (server clock), up to now, over the chosen period —
+  // or from a little before the first estimate when the car's history is shorter than that (a
+  // new car's minutes would otherwise be a sliver at the right edge).
   const x = est.map((e) => Date.parse(e.computed) / 1000);
   const data = [x, est.map((e) => e.passengers_low), est.map((e) => e.passengers_high), est.map((e) => e.passengers)];
   const el = document.getElementById("history");
+  const now = Date.now() / 1000;
+  const xmin = historyStart(x, now, hours * 3600);
+  document.getElementById("period-note").textContent = xmin > now - hours * 3600 + 1
+    ? `History since ${new Date(x[0] * 1000).toLocaleTimeString()}; ${est.length} ride${est.length === 1 ? "" : "s"}.` : "";
   const opts = {
     width: width(el), height: 280,
-    scales: { x: { range: () => [Date.now() / 1000 - hours * 3600, Date.now() / 1000] } },
+    scales: { x: { range: () => [xmin, Date.now() / 1000] } },
     series: [{},
       { label: "95 % low", stroke: "rgba(30,90,200,0.4)", width: 1 },
       { label: "95 % high", stroke: "rgba(30,90,200,0.4)", width: 1 },
       { label: "passengers", stroke: "#1e5ac8", width: 2, points: { show: true, size: 5 } }],
     bands: [{ series: [2, 1], fill: "rgba(30,90,200,0.15)" }],
-    axes: [{}, { label: "passengers" }],
+    axes: [{ space: 90 }, { label: "passengers" }],
   };
   if (historyPlot) historyPlot.destroy();
   historyPlot = new uPlot(opts, data, el);
   el.dataset.points = String(est.length);
+  el.dataset.xmin = String(xmin);
+}
+
+// The history chart's start (unix s): the period's start, or, when every estimate is later, the
+// first estimate less a tenth of the span to now — at least ten minutes before now, so that a
+// single ride is not drawn on a zero-width axis.
+function historyStart(x, now, periodS) {
+  const periodStart = now - periodS;
+  if (!x.length || x[0] <= periodStart) return periodStart;
+  const span = Math.max(now - x[0], 1);
+  return Math.max(periodStart, Math.min(x[0] - 0.1 * span, now - 600));
 }
 
 async function loadFit() {
@@ -58,7 +75,7 @@ async function loadFit() {
   const data = [j.frequency_hz, j.psd.map((p) => (p > 0 ? p : null)), j.frequency_hz.map((f) => model.get(f.toFixed(6)) ?? null)];
   const e = j.estimate;
   document.getElementById("fit-sub").textContent =
-    `Summary ${j.seq}: ${Math.round(e.passengers)} passengers (${Math.round(e.passengers_low)}–${Math.round(e.passengers_high)}), ` +
+    `Summary ${j.seq}${e.final ? "" : " (interim, the ride goes on)"}: ${Math.round(e.passengers)} passengers (${Math.round(e.passengers_low)}–${Math.round(e.passengers_high)}), ` +
     `${e.speed_kmh.toFixed(0)} km/h fitted; model band ${j.band_hz[0]}–${j.band_hz[1]} Hz; ${j.units}.`;
   const opts = {
     width: width(el), height: 320,

@@ -187,6 +187,12 @@ try {
     await car.waitForSelector("#history canvas", { timeout: 15000 });
     await car.waitForSelector("#psd canvas", { timeout: 15000 });
     assert.ok(Number(await car.getAttribute("#history", "data-points")) >= 1);
+    // This car's history is minutes old: the chart starts shortly before it, not 6 hours back.
+    const xmin = Number(await car.getAttribute("#history", "data-xmin"));
+    const firstEst = (await fleet.admin("GET", `/api/v1/cars/${withEst.car_id}/estimates?limit=10000`)).estimates.filter((e) => e.final).at(-1);
+    const t0 = Date.parse(firstEst.computed) / 1000;
+    assert.ok(xmin <= t0 && xmin > Date.now() / 1000 - 3600, `history starts at ${xmin}, first estimate ${t0}`);
+    assert.match(await car.textContent("#period-note"), /^History since .+; \d+ rides?\.$/);
     assert.ok(Number(await car.getAttribute("#psd", "data-seq")) >= 1);
     // The canvases are drawn (not blank).
     const ink = await car.$$eval("canvas", (cs) => cs.map((c) => {
