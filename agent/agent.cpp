@@ -17,7 +17,7 @@
 namespace paxsense::agent {
 
 namespace {
-void log(const std::string& msg) { LogLine() << format_iso8601_ms(utc_now_ms()) << " paxsense-agent: " << msg; }
+void log(const std::string& msg) { LogLine() << "paxsense-agent: " << msg; }
 }  // namespace
 
 struct Agent::Impl {

@@ -35,7 +35,7 @@ int main(int argc, char** argv) {
   try {
     f.parse(argc, argv);
   } catch (const FlagError& e) {
-    LogLine() << "paxsense-agent: " << e.what();
+    LogLine(Unstamped{}) << "paxsense-agent: " << e.what();
     return 2;
   }
   if (f.has("help")) {

@@ -14,7 +14,7 @@ int main(int argc, char** argv) {
   try {
     cfg = server::parse_server_flags(argc, argv);
   } catch (const std::exception& e) {
-    LogLine() << "paxsense-server: " << e.what();
+    LogLine(Unstamped{}) << "paxsense-server: " << e.what();
     return 2;
   }
   if (!cfg) return 0;

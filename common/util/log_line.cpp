@@ -5,6 +5,8 @@
 #include <cerrno>
 #include <string>
 
+#include "common/util/time.hpp"
+
 namespace paxsense {
 
 namespace {
@@ -37,5 +39,7 @@ void log_line(std::string_view line) {
   s.append(line).push_back('\n');
   write_all(s.data(), s.size());
 }
+
+LogLine::LogLine() { os_ << format_iso8601_ms(utc_now_ms()) << ' '; }
 
 }  // namespace paxsense

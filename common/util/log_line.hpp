@@ -18,11 +18,17 @@ namespace paxsense {
 
 void log_line(std::string_view line);
 
-// A line built with `<<` and written by log_line when the expression ends:
+// A line built with `<<` and written by log_line when the expression ends, after the time (UTC,
+// ISO 8601 with milliseconds) so that a log file says when:
 //   LogLine() << "paxsense-server: retention deleted " << n << " summaries";
+//   → 2026-12-18T14:11:03.158Z paxsense-server: retention deleted 5000 summaries
+// LogLine(Unstamped{}) writes the text alone (a command line's usage error).
+struct Unstamped {};
+
 class LogLine {
  public:
-  LogLine() = default;
+  LogLine();
+  explicit LogLine(Unstamped) {}
   LogLine(const LogLine&) = delete;
   LogLine& operator=(const LogLine&) = delete;
   ~LogLine() { log_line(os_.view()); }

@@ -324,10 +324,11 @@ TEST_CASE("the access log keeps every request's line whole under concurrent requ
   REQUIRE(ok == kClients * kRequests);
   std::this_thread::sleep_for(std::chrono::milliseconds(200));  // the last lines are written after the responses
   const std::regex line(R"(ts=\d{4}-\d\d-\d\dT\d\d:\d\d:\d\d\.\d{3}Z remote=127\.0\.0\.1 method=GET path=/healthz route=\S+ status=200 bytes=\d+ us=\d+)");
+  const std::regex server_line(R"(\d{4}-\d\d-\d\dT\d\d:\d\d:\d\d\.\d{3}Z paxsense-server: .+)");
   std::istringstream log(srv.process().log());
   int health = 0, malformed = 0;
   for (std::string l; std::getline(log, l);) {
-    if (l.rfind("paxsense-server: ", 0) == 0) continue;  // start-up lines
+    if (std::regex_match(l, server_line)) continue;  // start-up lines
     if (std::regex_match(l, line)) ++health;
     else if (l.find("path=/healthz") != std::string::npos || l.rfind("ts=", 0) != 0) ++malformed, UNSCOPED_INFO("malformed: " << l);
   }

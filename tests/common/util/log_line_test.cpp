@@ -5,6 +5,7 @@
 
 #include <catch2/catch.hpp>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <set>
@@ -12,6 +13,8 @@
 #include <string>
 #include <thread>
 #include <vector>
+
+#include "common/util/time.hpp"
 
 using namespace paxsense;
 
@@ -48,16 +51,23 @@ TEST_CASE("log lines: one line per call, a newline added once", "[util][log]") {
     StderrToFile to(path);
     log_line("plain");
     log_line("with its newline\n");
-    LogLine() << "built " << 42 << ' ' << 2.5 << " from parts";
+    LogLine(Unstamped{}) << "built " << 42 << ' ' << 2.5 << " from parts";
     log_line(std::string(3000, 'x'));  // past the stack buffer
+    LogLine() << "stamped";
   }
   const auto lines = lines_of(path);
   std::filesystem::remove(path);
-  REQUIRE(lines.size() == 4);
+  REQUIRE(lines.size() == 5);
   CHECK(lines[0] == "plain");
   CHECK(lines[1] == "with its newline");
   CHECK(lines[2] == "built 42 2.5 from parts");
   CHECK(lines[3] == std::string(3000, 'x'));
+  // The time first: 2026-12-18T14:11:03.158Z, within a minute of now.
+  REQUIRE(lines[4].size() == 24 + 1 + 7);
+  CHECK(lines[4].substr(24) == " stamped");
+  const auto t = parse_iso8601_ms(lines[4].substr(0, 24));
+  REQUIRE(t);
+  CHECK(std::abs(*t - utc_now_ms()) < 60000);
 }
 
 TEST_CASE("log lines: concurrent threads' lines never interleave", "[util][log]") {
@@ -71,7 +81,7 @@ TEST_CASE("log lines: concurrent threads' lines never interleave", "[util][log]"
     for (int t = 0; t < kThreads; ++t)
       ts.emplace_back([t] {
         for (int i = 0; i < kLines; ++i)
-          LogLine() << "t=" << t << " i=" << i << " pad=" << std::string(20 + (i * 7 + t) % 200, static_cast<char>('a' + t)) << " end";
+          LogLine(Unstamped{}) << "t=" << t << " i=" << i << " pad=" << std::string(20 + (i * 7 + t) % 200, static_cast<char>('a' + t)) << " end";
       });
     for (auto& th : ts) th.join();
   }
