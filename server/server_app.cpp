@@ -250,7 +250,7 @@ ServerApp::ServerApp(const ServerConfig& cfg) : impl_(std::make_unique<Impl>()) 
     const std::string auth = req.header("authorization");
     if (wait == 0 && !auth.empty()) wait = m->per_token->take(std::to_string(std::hash<std::string>{}(auth)));
     if (wait == 0) return std::nullopt;
-    req.route = "(rate limited)";
+    req.route = "(rate-limited)";
     Response r = error_response(429, "rate_limited", "too many requests; retry later");
     r.headers["Retry-After"] = std::to_string(static_cast<long>(std::ceil(wait)));
     return r;
@@ -264,11 +264,13 @@ ServerApp::ServerApp(const ServerConfig& cfg) : impl_(std::make_unique<Impl>()) 
       [m](const Request& req, const Response& res, double secs) {
         m->metrics.record_request(req.route, req.method, res.status, secs);
         // One key=value line per request; never the Authorization header, a query or a body.
-        // Built as one string and written in one call (log_line): concurrent requests' lines stay whole.
+        // Built as one string and written in one call (log_line): concurrent requests' lines stay
+        // whole. The client's values are percent-encoded where they would break the line or a field.
         std::string line;
         line.reserve(96 + req.path.size() + req.route.size());
-        line.append("ts=").append(format_iso8601_ms(utc_now_ms())).append(" remote=").append(req.remote_address);
-        line.append(" method=").append(req.method).append(" path=").append(req.path).append(" route=").append(req.route);
+        line.append("ts=").append(format_iso8601_ms(utc_now_ms())).append(" remote=").append(log_value(req.remote_address));
+        line.append(" method=").append(log_value(req.method)).append(" path=").append(log_value(req.path));
+        line.append(" route=").append(log_value(req.route));
         line.append(" status=").append(std::to_string(res.status)).append(" bytes=").append(std::to_string(res.body.size()));
         line.append(" us=").append(std::to_string(static_cast<long>(secs * 1e6)));
         log_line(line);

@@ -10,13 +10,23 @@
 // interleave. A '\n' is added unless the line ends with one. A write interrupted by a signal is
 // retried; an error (standard error closed, disk full) drops the line: logging never fails or
 // throws to its caller.
+//
+// One event, one line: a control character inside the line (a client's "%0A" in a request path,
+// decoded, would otherwise start a forged line) is written escaped — \n, \r, \t, or \xHH for the
+// other bytes below 0x20 and 0x7F.
 
 #include <sstream>
+#include <string>
 #include <string_view>
 
 namespace paxsense {
 
 void log_line(std::string_view line);
+
+// A value for a key=value log field that stays one token: the bytes a space, '%', '"', a control
+// character or non-ASCII would be are percent-encoded (%20, %25, %22, %0A, %C3…), so the original
+// is recoverable; an empty value is "-".
+std::string log_value(std::string_view v);
 
 // A line built with `<<` and written by log_line when the expression ends, after the time (UTC,
 // ISO 8601 with milliseconds) so that a log file says when:

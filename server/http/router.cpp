@@ -75,7 +75,7 @@ Response Router::dispatch(Request& req) const {
       std::string allow;
       for (const auto& x : routes_)
         if (match_pattern(x.pattern, req.path, nullptr)) allow += (allow.empty() ? "" : ", ") + x.method;
-      req.route = "(method not allowed)";
+      req.route = "(method-not-allowed)";
       Response res = error_response(405, "method_not_allowed", "method " + req.method + " not allowed on " + req.path);
       res.headers["Allow"] = allow;
       return res;
@@ -84,7 +84,7 @@ Response Router::dispatch(Request& req) const {
       req.route = "(static)";
       return fallback_(req);
     }
-    req.route = "(not found)";
+    req.route = "(not-found)";
     return error_response(404, "not_found", "no such resource: " + req.path);
   } catch (const std::exception& e) {
     LogLine() << "error: handler for " << req.method << " " << req.path << " failed: " << e.what();

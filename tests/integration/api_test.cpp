@@ -334,4 +334,13 @@ TEST_CASE("the access log keeps every request's line whole under concurrent requ
   }
   CHECK(malformed == 0);
   CHECK(health == probes + kClients * kRequests);
+
+  // A path a client chose cannot write a line of its own or split a field: "%0A" decodes to a
+  // newline and "%20" to a space, and the log keeps both percent-encoded in one path= field.
+  auto c = srv.client();
+  CHECK(c->get("/x%0Ats=2026-01-01T00:00:00.000Z%20remote=6.6.6.6%20forged=1").status == 404);
+  std::this_thread::sleep_for(std::chrono::milliseconds(200));
+  const std::string after = srv.process().log();
+  CHECK(after.find("\nts=2026-01-01T00:00:00.000Z") == std::string::npos);
+  CHECK(after.find(" path=/x%0Ats=2026-01-01T00:00:00.000Z%20remote=6.6.6.6%20forged=1 route=(static) status=404 ") != std::string::npos);
 }

@@ -70,6 +70,28 @@ TEST_CASE("log lines: one line per call, a newline added once", "[util][log]") {
   CHECK(std::abs(*t - utc_now_ms()) < 60000);
 }
 
+TEST_CASE("log lines: control characters inside a line are escaped, never a line of their own", "[util][log]") {
+  const auto path = (std::filesystem::temp_directory_path() / ("paxsense_log_ctl_" + std::to_string(::getpid()))).string();
+  {
+    StderrToFile to(path);
+    log_line("path=/x\nts=forged remote=6.6.6.6\n");
+    log_line("a\rb\tc\x01" "d\x7f");
+  }
+  const auto lines = lines_of(path);
+  std::filesystem::remove(path);
+  REQUIRE(lines.size() == 2);
+  CHECK(lines[0] == "path=/x\\nts=forged remote=6.6.6.6");
+  CHECK(lines[1] == "a\\rb\\tc\\x01d\\x7F");
+}
+
+TEST_CASE("log values: one token, percent-encoded where a byte would split or fake a field", "[util][log]") {
+  CHECK(log_value("/api/v1/cars/c1") == "/api/v1/cars/c1");
+  CHECK(log_value("/x\nts=1 forged") == "/x%0Ats=1%20forged");
+  CHECK(log_value("100%\"") == "100%25%22");
+  CHECK(log_value("caf\xc3\xa9") == "caf%C3%A9");
+  CHECK(log_value("") == "-");
+}
+
 TEST_CASE("log lines: concurrent threads' lines never interleave", "[util][log]") {
   // Eight threads each write 2 000 lines built from several `<<` pieces (an access-log line's
   // shape); every line must come back whole, once.
