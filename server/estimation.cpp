@@ -85,4 +85,30 @@ std::optional<EstimateRow> EstimationService::estimate_one(const PsdSummary& s, 
   }
 }
 
+std::size_t EstimationService::warm_up(const std::function<bool()>& stop) {
+  std::set<std::string> seen;
+  std::size_t n = 0;
+  for (const CarRow& car : store_.cars()) {
+    if (stop()) break;
+    if (car.retired_ms) continue;
+    const auto latest = store_.latest_summary(car.car_id);
+    if (!latest) continue;
+    const PsdSummary& s = latest->summary;
+    const std::string key = car.car_class + "|" + car.calibration.value_or("") + "|" + std::to_string(s.position_m) + "|" +
+                            std::to_string(s.fs_hz) + "|" + std::to_string(s.nperseg);
+    if (!seen.insert(key).second) continue;
+    PsdSummary turned = s;
+    turned.cruise_only = !s.cruise_only;
+    for (const PsdSummary* x : {&s, static_cast<const PsdSummary*>(&turned)}) {
+      try {
+        estimator_for(car)->estimate(*x);
+      } catch (const std::exception&) {
+        // A summary the model cannot use warms nothing; its uploads will say why.
+      }
+    }
+    ++n;
+  }
+  return n;
+}
+
 }  // namespace paxsense::server

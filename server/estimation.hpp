@@ -6,6 +6,7 @@
 // A summary the model cannot use (e.g. too short for the band) gets no estimate; that is logged
 // and counted, and the summary stays stored.
 
+#include <functional>
 #include <map>
 #include <memory>
 #include <mutex>
@@ -31,6 +32,15 @@ class EstimationService {
   std::shared_ptr<const estimate::Estimator> estimator_for(const CarRow& car);
   // Estimates without storing; `previous` is the car's latest estimate so far (the prior).
   std::optional<EstimateRow> estimate_one(const PsdSummary& s, const CarRow& car, const std::optional<EstimateRow>& previous);
+  // Builds the estimator tables the fleet's next uploads will need before they arrive, so that
+  // after a restart the first upload of each car class and sensor position does not wait 1–4 s
+  // for its table (and every upload needing the same table behind it). Estimates the latest
+  // stored summary of each active car whose (class, calibration, sensor position, Welch grid)
+  // no earlier car had, once as stored and once with its cruise-only flag turned (a whole ride
+  // needs the table's ramp part as well); the results are dropped. Uploads that need a table
+  // meanwhile wait for the same build, never a second one. Checks `stop` between cars.
+  // Returns the number of cars estimated.
+  std::size_t warm_up(const std::function<bool()>& stop);
   Store& store_;
   Metrics& metrics_;
   std::mutex mu_;

@@ -2,6 +2,8 @@
 
 #include <sys/stat.h>
 
+#include <chrono>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
@@ -308,6 +310,23 @@ void ServerApp::run() {
       LogLine() << "paxsense-server: " << ck->failures - *seen << " WAL checkpoint(s) failed in the last minute; last: " << ck->last_error;
       *seen = ck->failures;
     }
+  });
+  // The estimator tables the stored fleet will need, built once at start beside the first
+  // requests (EstimationService::warm_up), so that a restart does not stall the first uploads.
+  m->every(std::chrono::hours(24 * 365), true, [m] {
+    const auto t0 = std::chrono::steady_clock::now();
+    const auto before = estimate::speed_table_cache_stats();
+    const std::size_t cars = m->estimation->warm_up([m] {
+      std::lock_guard l(m->stop_mu);
+      return m->stopping;
+    });
+    if (cars == 0) return;
+    const auto after = estimate::speed_table_cache_stats();
+    char secs[32];
+    std::snprintf(secs, sizeof secs, "%.1f", std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+    LogLine() << "paxsense-server: estimator tables warmed from " << cars << " stored car" << (cars == 1 ? "" : "s")
+              << " (one per class, calibration and sensor position): " << after.builds - before.builds << " built, "
+              << (after.bytes >> 20) << " MiB held, in " << secs << " s";
   });
   // Feed heartbeats and slow-client checks, once a second (or at half the heartbeat period).
   m->every(std::chrono::milliseconds(static_cast<long>(m->tick_s * 1000)), false, [m] { m->feed->tick(); });

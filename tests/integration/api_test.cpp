@@ -3,6 +3,7 @@
 #include <nlohmann/json.hpp>
 
 #include <atomic>
+#include <csignal>
 #include <cstring>
 #include <regex>
 #include <sstream>
@@ -343,4 +344,34 @@ TEST_CASE("the access log keeps every request's line whole under concurrent requ
   const std::string after = srv.process().log();
   CHECK(after.find("\nts=2026-01-01T00:00:00.000Z") == std::string::npos);
   CHECK(after.find(" path=/x%0Ats=2026-01-01T00:00:00.000Z%20remote=6.6.6.6%20forged=1 route=(static) status=404 ") != std::string::npos);
+}
+
+TEST_CASE("a restarted server builds its stored fleet's estimator tables before any upload", "[integration][api]") {
+  const auto metric = [](net::HttpClient& c, const std::string& name) {
+    const std::string m = c.get("/metrics").body;
+    const auto at = m.find("\n" + name + " ");
+    REQUIRE(at != std::string::npos);
+    return std::stol(m.substr(at + name.size() + 2));
+  };
+  ServerFixture srv("warm");
+  {
+    auto [dev, tok] = srv.provision("car-w");
+    auto c = srv.client();
+    CHECK(metric(*c, "paxsense_estimator_table_builds_total") == 0);  // an empty fleet warms nothing
+    REQUIRE(c->request("POST", "/api/v1/summaries", wire_of(dev, "car-w", 1), kSummaryContentType, {{"Authorization", "Bearer " + tok}})
+                .status == 200);
+    CHECK(metric(*c, "paxsense_estimator_table_builds_total") == 1);  // built by the upload
+  }
+  srv.process().signal(SIGTERM);
+  REQUIRE(srv.process().wait(30));
+  // On the same database, with no upload: the table is built at start.
+  ServerFixture again("warm-restart", {}, srv.dir());
+  auto c = again.client();
+  long builds = 0;
+  for (int i = 0; i < 600 && (builds = metric(*c, "paxsense_estimator_table_builds_total")) < 1; ++i)
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  CHECK(builds == 1);
+  for (int i = 0; i < 600 && again.process().log().find("estimator tables warmed from 1 stored car") == std::string::npos; ++i)
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  CHECK(again.process().log().find("estimator tables warmed from 1 stored car (one per class, calibration and sensor position): 1 built, ") != std::string::npos);
 }
