@@ -38,7 +38,10 @@ add_library(paxsense_common STATIC
   estimate/speed_table.cpp
   estimate/level_terms_scan.cpp
   estimate/whittle_inflation.cpp
+  estimate/search_terms.cpp
   estimate/estimator.cpp
+  estimate/estimator_exact.cpp
+  estimate/estimator_table.cpp
   estimate/calibration.cpp
   ${CMAKE_CURRENT_BINARY_DIR}/embedded_car_classes.cpp
 )
@@ -67,7 +70,8 @@ target_link_libraries(paxsense_net PUBLIC Boost::headers OpenSSL::SSL OpenSSL::C
 # on floating-point traps). The float kernels are built with -ffast-math, and on x86-64 with
 # -mrecip (the division as a reciprocal estimate and a Newton step): their rounding, about 1e-6
 # of the terms' magnitudes, is far below the likelihood differences the search compares.
-set_source_files_properties(estimate/estimator.cpp PROPERTIES COMPILE_OPTIONS "-fopenmp-simd;-fno-trapping-math")
+set_source_files_properties(estimate/estimator.cpp estimate/estimator_exact.cpp estimate/estimator_table.cpp estimate/search_terms.cpp
+                            PROPERTIES COMPILE_OPTIONS "-fopenmp-simd;-fno-trapping-math")
 set(PAXSENSE_SCAN_KERNEL_FLAGS -O3 -fopenmp-simd -ffast-math)
 if(CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64")
   list(APPEND PAXSENSE_SCAN_KERNEL_FLAGS -mrecip)

@@ -1,0 +1,598 @@
+// The table search (EstimatorOptions::Search::kTable, the shipped one): −ℓ on a SpeedTable's
+// grid in float kernels (level_terms.hpp), coarse scans over loads and speeds, their minima
+// refined on the fine grid, the candidates compared by the exact likelihood, and the interval
+// from the profile over load.
+#include <algorithm>
+#include <cmath>
+#include <optional>
+#include <vector>
+
+#include "common/estimate/estimator.hpp"
+#include "common/estimate/level_terms.hpp"
+#include "common/estimate/search_terms.hpp"
+#include "common/estimate/speed_table.hpp"
+#include "common/estimate/welch_model.hpp"
+#include "common/io/imu_sample.hpp"
+
+namespace paxsense::estimate {
+using namespace detail;
+namespace {
+
+constexpr std::size_t kMinimaPerScan = 2;  // coarse scan minima refined into candidates, per scan
+// For whole-ride spectra (combs blurred by the ramps, so the coarse scans rank speeds less
+// sharply): one minimum more per scan when it nearly ties the best, each refined over ±2 coarse
+// cells instead of ±1. The table-vs-exact test's 420 m ride at 60 km/h ranks its true speed third
+// in the heavy scan and between two coarse cells (tests/common/estimate/estimator_test.cpp).
+constexpr std::size_t kMinimaPerScanWholeRide = 3;
+constexpr long kCellReachWholeRide = 2;
+// The extra minimum only when its coarse −ℓ is within this of the scan's best (a near tie).
+constexpr double kExtraMinimumWithin = 20.0;
+
+// One summary against one speed table: −ℓ on the table's grid points.
+class TableFit {
+ public:
+  TableFit(const SpeedTable& t, const PsdSummary& s, double noise_floor, const std::optional<Prior>& prior, double ramp_accel,
+           const std::optional<TrackPrior>& track)
+      : t_(t), nb_(t.bins()), ns_(t.row_stride()), cnb_(t.coarse_bins()), cns_(t.coarse_row_stride()), k_(static_cast<double>(s.n_avg)), n0_(noise_floor), lp_(track) {
+    const std::size_t lo = t.bank().bin_lo();
+    pf_.assign(ns_, 0.0f);
+    pc_.resize(nb_);
+    x_.assign(ns_, 0.0f);
+    for (std::size_t b = 0; b < nb_; ++b) {
+      const double p = s.psd[lo + b - s.first_bin];
+      pf_[b] = static_cast<float>(p);
+      pc_[b] = std::max(p - n0_, 0.1 * p);
+    }
+    // The coarse rows' bin pairs.
+    pf2_.assign(cns_, 0.0f);
+    pc2_.resize(cnb_);
+    xc_.assign(cns_, 0.0f);
+    for (std::size_t k = 0; k < cnb_; ++k) {
+      const double pm = 0.5 * (s.psd[lo + 2 * k - s.first_bin] + s.psd[lo + 2 * k + 1 - s.first_bin]);
+      pf2_[k] = static_cast<float>(pm);
+      pc2_[k] = std::max(pm - n0_, 0.1 * pm);
+    }
+    if (!s.cruise_only && ramp_accel > 0) {
+      ride_s_ = static_cast<double>(s.ride_end_ms - s.ride_start_ms) / 1000.0;
+      ramp_accel_ = ramp_accel;
+    }
+    prior_at_.resize(t.loads(), 0.0);
+    if (prior)
+      for (std::size_t j = 0; j < t.loads(); ++j) prior_at_[j] = prior_term(*prior, t.load(j));
+  }
+
+  // Starts a scan: the level from the noise-corrected spectrum in closed form at (i, j).
+  void restart(std::size_t i, std::size_t j, bool coarse = false) {
+    const float* x = row(i, j, coarse);
+    const std::size_t nb = coarse ? cnb_ : nb_;
+    const double* pc = coarse ? pc2_.data() : pc_.data();
+    double q = 0;
+    for (std::size_t b = 0; b < nb; ++b) q += pc[b] * x[b];
+    la_ = std::log(std::max(q / static_cast<double>(nb), 1e-300));
+  }
+
+  // −ℓ with the level profiled by Newton steps in float from the level of the previous call
+  // (which it then updates), stopped once a step is below 0.5 in ln a and finished by that
+  // step's quadratic: for scans along the grid, where the level changes little between points
+  // and one step is the rule (measured: the same estimates as with a 0.05 stop).
+  // A whole ride's rows are not made: the kernel mixes them bin by bin (level_terms_ride_f).
+  double approx(std::size_t i, std::size_t j, bool coarse = false) {
+    if (ride_s_ > 0) {
+      const RideRows rr = ride_rows(ride_at(i, coarse), j, coarse);
+      return newton(coarse, nullptr, &la_, [&](double la) { return ride_terms(rr, coarse, la); }) + prior_at_[j];
+    }
+    const float* x = row(i, j, coarse);
+    return newton_f(x, sum_ln_m_, coarse, nullptr, &la_) + prior_at_[j];
+  }
+
+  // ln of the level the last call ended at, and the level the next call starts from.
+  double log_level() const { return la_; }
+  void start_from(double log_level) { la_ = log_level; }
+  // The kernel rows evaluated so far (Estimate::work).
+  const SearchWork& work() const { return work_; }
+
+  // The coarse scans at three loads at once: −ℓ at coarse speed c and loads j[0..2] into
+  // out[0..2], as approx(c, j[r], true) would give with each load's level carried from that
+  // load's previous call (the first Newton step of the three in one level_terms_f3 call).
+  void restart_coarse3(const std::size_t (&j)[3]) {
+    for (int r = 0; r < 3; ++r) restart(0, j[r], true), la3_[r] = la_;
+  }
+  void approx_coarse3(std::size_t c, const std::size_t (&j)[3], double (&out)[3]) {
+    if (ride_s_ > 0) {  // the three rows share coarse speed c, so one ride profile
+      const RideAt at = ride_at(c, true);
+      RideRows rr[3];
+      const float *x[3], *ramp[3];
+      double sl[3];
+      for (int r = 0; r < 3; ++r) rr[r] = ride_rows(at, j[r], true), x[r] = rr[r].x, ramp[r] = rr[r].ramp, sl[r] = rr[r].sum_ln_m;
+      LevelTerms t[3];
+      work_.coarse_rows += 3;
+      level_terms_ride_f3(x, ramp, at.cruise_share, at.ramp_share, pf2_.data(), cnb_, cns_, la3_, n0_, sl, t);
+      for (int r = 0; r < 3; ++r)
+        out[r] = newton(true, &t[r], &la3_[r], [&](double la) { return ride_terms(rr[r], true, la); }) + prior_at_[j[r]];
+      return;
+    }
+    const float* x[3];
+    double sl[3];
+    for (int r = 0; r < 3; ++r) x[r] = row(c, j[r], true), sl[r] = sum_ln_m_;
+    LevelTerms t[3];
+    work_.coarse_rows += 3;
+    level_terms_f3(x, pf2_.data(), cnb_, cns_, la3_, n0_, sl, t);
+    for (int r = 0; r < 3; ++r) out[r] = newton_f(x[r], sl[r], true, &t[r], &la3_[r]) + prior_at_[j[r]];
+  }
+
+  // Newton in ln a on a float row from *la (updated), the first step's terms given or not.
+  double newton_f(const float* x, double sum_ln_m, bool coarse, const LevelTerms* first, double* la) const {
+    return newton(coarse, first, la, [&](double l) {
+      ++(coarse ? work_.coarse_rows : work_.fine_rows);
+      return coarse ? level_terms_f(x, pf2_.data(), cnb_, cns_, l, n0_, sum_ln_m) : level_terms_f(x, pf_.data(), nb_, ns_, l, n0_, sum_ln_m);
+    });
+  }
+  // The same with terms(ln a) from any float kernel.
+  template <class Terms>
+  double newton(bool coarse, const LevelTerms* first, double* la, Terms&& terms) const {
+    const double k = coarse ? 2 * k_ : k_;  // a pair's mean has twice the Welch averages
+    double total = 0;
+    for (int it = 0; it < 8; ++it) {
+      const LevelTerms t = it == 0 && first ? *first : terms(*la);
+      const double G = k * t.g + lp_.grad(*la), H = k * t.h + lp_.iv;
+      total = k * t.nll + lp_.value(*la);
+      const double step = H > 0 ? std::clamp(-G / H, -1.0, 1.0) : -std::copysign(0.5, G);
+      *la += step;
+      if (H > 0 && std::fabs(step) < 0.5) {
+        total -= 0.5 * G * G / H;
+        break;
+      }
+    }
+    return total;
+  }
+
+  // The Whittle fit's variance inflation for the load and its information at grid point (i, j)
+  // and level a (load_variance_inflation above), from the model E = a·m + N0 there, at loads
+  // j0 < j1 and speeds i0 < i1 either side. Scratch per thread, no allocation once warm.
+  Inflation load_variance_inflation(std::size_t i, std::size_t j, std::size_t i0, std::size_t i1, std::size_t j0, std::size_t j1,
+                                    double level, const PsdSummary& s) {
+    thread_local std::vector<double> buf;
+    buf.resize(7 * nb_);
+    double *e = buf.data(), *g = e + nb_, *gv = g + nb_, *work = gv + nb_;
+    auto model_into = [&](std::size_t ii, std::size_t jj, double* out, double sign) {
+      const float* x = row(ii, jj);
+      for (std::size_t b = 0; b < nb_; ++b) out[b] += sign * (level / static_cast<double>(x[b]) + n0_);
+    };
+    std::fill(buf.begin(), buf.begin() + 3 * nb_, 0.0);
+    model_into(i, j, e, 1.0);
+    model_into(i, j1, g, 1.0), model_into(i, j0, g, -1.0);
+    model_into(i1, j, gv, 1.0), model_into(i0, j, gv, -1.0);
+    return estimate::load_variance_inflation(e, g, gv, nb_, std::max(t_.load(j1) - t_.load(j0), 1e-9), n0_, s, work);
+  }
+
+  // −ℓ with the level profiled out by Newton to convergence (warm-started from the last level),
+  // on the float kernels like the scans (a whole ride's row mixed inside level_terms_ride_f):
+  // their rounding, about 1e-6 of the terms' magnitudes summed over the band, is K·1e-4 in −ℓ
+  // at most, against an interval threshold of 2.3 and a profile that rises ~0.4 per load step.
+  // (The double kernel this replaced, at twice the cost of a call, gave every table of
+  // estimator_accuracy 240 12 the same to its last printed digit: docs/accuracy.md.)
+  double exact(std::size_t i, std::size_t j, double* level = nullptr) {
+    const bool ride = ride_s_ > 0;
+    const RideRows rr = ride ? ride_rows(ride_at(i, false), j, false) : RideRows{t_.inv(i, j), nullptr, 0, 0, t_.sum_log(i, j)};
+    double la = la_, total = 0;
+    for (int it = 0; it < 16; ++it) {
+      if (!ride) ++work_.fine_rows;  // (ride_terms counts its own)
+      const LevelTerms t = ride ? ride_terms(rr, false, la) : level_terms_f(rr.x, pf_.data(), nb_, ns_, la, n0_, rr.sum_ln_m);
+      const double G = k_ * t.g + lp_.grad(la), H = k_ * t.h + lp_.iv;
+      const double step = H > 0 ? std::clamp(-G / H, -2.0, 2.0) : -std::copysign(0.5, G);
+      total = k_ * t.nll + lp_.value(la);
+      if (H > 0 && std::fabs(step) < 1e-2) {
+        // Converged: the Newton step's own quadratic gives the minimum. Its error is of order
+        // T·step³/6 with T, the third derivative in ln a, of the order of K·bins (~5 000): below
+        // 1e-3 in −ℓ at a step of 1e-2, against an interval threshold of 2.3. (A stop at 1e-3
+        // took 56 exact-phase kernel calls per estimate instead of 42, for estimates that differ by
+        // 2e-4 passengers at most on estimator_bench's 24 rides; estimator_accuracy 240 12 with
+        // this and the profile walk below: every table the same to its last printed digit.)
+        total -= 0.5 * G * G / H;
+        la += step;
+        break;
+      }
+      la += step;
+    }
+    la_ = la;
+    if (level) *level = std::exp(la);
+    return total + prior_at_[j];
+  }
+
+ private:
+  // 1/m_k at grid point (i, j), with sum_ln_m_ = Σ ln m_k (a whole ride's row made in x_ or xc_).
+  const float* row(std::size_t i, std::size_t j, bool coarse = false) {
+    if (ride_s_ <= 0) {
+      sum_ln_m_ = coarse ? t_.coarse_sum_log(i, j) : t_.sum_log(i, j);
+      return coarse ? t_.coarse_inv(i, j) : t_.inv(i, j);
+    }
+    const RideRows rr = ride_rows(ride_at(i, coarse), j, coarse);
+    float* out = coarse ? xc_.data() : x_.data();
+    sum_ln_m_ = ride_row_f(rr.x, rr.ramp, coarse ? cns_ : ns_, rr.cruise_share, rr.ramp_share, out);
+    return out;
+  }
+
+  // A whole ride at cruise speed index i (coarse speed index if coarse), as WelchModel::over_ride
+  // on the table's grid: the speed index ic its rows are taken at (a ride too short to reach a
+  // speed below the table's lowest uses the lowest), cc the coarse one, and the time shares.
+  struct RideAt {
+    std::size_t ic, cc;
+    double cruise_share, ramp_share;
+  };
+  // The scans come back to the same speeds (a load scan stays at one, a refinement around one),
+  // so the last few are kept, by fine speed index.
+  RideAt ride_at(std::size_t i, bool coarse) const {
+    if (coarse) i *= SpeedTable::kCoarse;
+    RideSlot& slot = ride_slots_[i % kRideSlots];
+    if (slot.i == i) return slot.at;
+    const double v = t_.speed(i);
+    const RideProfile prof = ride_profile(v, ride_s_, ramp_accel_);
+    // A ride that reaches its cruise speed peaks at grid speed i itself.
+    const auto ic = prof.peak_mps == v ? i : static_cast<std::size_t>(std::lround(t_.speed_index(prof.peak_mps)));
+    const std::size_t cc = std::min(t_.coarse_speeds() - 1, (ic + SpeedTable::kCoarse / 2) / SpeedTable::kCoarse);
+    slot = {i, {ic, cc, prof.cruise_share, prof.ramp_share}};
+    return slot.at;
+  }
+  struct RideSlot {
+    std::size_t i = static_cast<std::size_t>(-1);
+    RideAt at{};
+  };
+  static constexpr std::size_t kRideSlots = 16;
+  mutable RideSlot ride_slots_[kRideSlots];
+  // Its rows at load j, with the cruise row's Σ ln m.
+  struct RideRows {
+    const float *x, *ramp;
+    double cruise_share, ramp_share, sum_ln_m;
+  };
+  RideRows ride_rows(const RideAt& at, std::size_t j, bool coarse) const {
+    if (coarse) return {t_.coarse_inv(at.cc, j), t_.coarse_ramp(at.ic, j), at.cruise_share, at.ramp_share, t_.coarse_sum_log(at.cc, j)};
+    return {t_.inv(at.ic, j), t_.ramp(at.ic, j), at.cruise_share, at.ramp_share, t_.sum_log(at.ic, j)};
+  }
+  // The float terms of such rows at ln a, the kernel mixing them bin by bin.
+  LevelTerms ride_terms(const RideRows& rr, bool coarse, double la) const {
+    ++(coarse ? work_.coarse_rows : work_.fine_rows);
+    return coarse ? level_terms_ride_f(rr.x, rr.ramp, rr.cruise_share, rr.ramp_share, pf2_.data(), cnb_, cns_, la, n0_, rr.sum_ln_m)
+                  : level_terms_ride_f(rr.x, rr.ramp, rr.cruise_share, rr.ramp_share, pf_.data(), nb_, ns_, la, n0_, rr.sum_ln_m);
+  }
+
+  const SpeedTable& t_;
+  std::size_t nb_, ns_, cnb_, cns_;
+  double k_, n0_;
+  LevelPrior lp_;
+  std::vector<double> pc_, pc2_, prior_at_;
+  std::vector<float> pf_, x_, pf2_, xc_;
+  double ride_s_ = 0, ramp_accel_ = 0, la_ = 0, sum_ln_m_ = 0;  // la_: ln of the current level
+  double la3_[3] = {0, 0, 0};  // the coarse scans' levels
+  mutable SearchWork work_;  // kernel rows evaluated so far
+};
+
+// Vertex of the parabola through (−1, a), (0, b), (1, c): offset in [−1, 1] and value.
+std::pair<double, double> parabola_min(double a, double b, double c) {
+  const double den = a - 2 * b + c;
+  if (!(den > 0)) return a < c ? std::pair{-1.0, std::min(a, b)} : std::pair{1.0, std::min(b, c)};
+  const double x = std::clamp(0.5 * (a - c) / den, -1.0, 1.0);
+  return {x, b + 0.5 * (c - a) * x + 0.5 * den * x * x};
+}
+
+
+}  // namespace
+
+Estimate Estimator::estimate_table(const PsdSummary& s, const std::optional<Prior>& prior,
+                                   const std::optional<TrackPrior>& track) const {
+  auto table = table_for(s);
+  const SpeedTable& t = *table;
+  // The search runs in the table's loads n' = scale·n + offset (the identity on the car's own
+  // table, the class car's loads for a calibrated car on its class's table) over the grid points
+  // jlo … jhi: the last at or below 0 passengers of the car, the first at or above kMaxPassengers.
+  const double scale = map_.scale, offset = map_.offset;
+  auto to_car = [&](double table_load) { return (table_load - offset) / scale; };
+  // A table load as the car's passengers, within 0 … kMaxPassengers.
+  auto in_range = [&](double table_load) { return std::clamp(to_car(table_load), 0.0, kMaxPassengers); };
+  const double n_step = t.load(1) - t.load(0);
+  const auto grid_at = [&](double n) { return (scale * n + offset - t.load(0)) / n_step; };
+  const std::size_t jlo = static_cast<std::size_t>(std::max(0.0, std::floor(grid_at(0) + 1e-9)));
+  const std::size_t jhi = static_cast<std::size_t>(std::min(static_cast<double>(t.loads() - 1), std::ceil(grid_at(kMaxPassengers) - 1e-9)));
+  const std::size_t span = jhi - jlo + 1;
+  // The priors in the table's terms: the load mapped, the track level a' = a·scale² (ClassLoadMap).
+  std::optional<Prior> table_prior;
+  if (prior) table_prior = Prior{scale * prior->mean + offset, scale * prior->sd};
+  std::optional<TrackPrior> table_track = track;
+  if (track) table_track->log_level_mean += 2 * std::log(scale);
+  const double nd = opt_.noise_ug_per_rthz * 1e-6 * kStandardGravity;
+  TableFit fit(t, s, nd * nd, table_prior, opt_.ramp_accel_mps2, table_track);
+  // A whole ride too short to reach a cruise speed at the modelled ramps peaks at a·T/2 (T its
+  // duration, ride_profile): every cruise speed above that gives the same model, the triangular
+  // profile. The speeds searched end at the first table speed at or above it (nv of them) —
+  // beyond, a scan only repeats that row (18 % of a short ride's rows on 24 rides of 300–600 m),
+  // and its plateau of near-equal values, which the level's warm start varies in the last digits,
+  // made local minima that took refinements from real ones.
+  std::size_t nv = t.speeds();
+  const std::size_t nn = t.loads();
+  if (!s.cruise_only && opt_.ramp_accel_mps2 > 0) {
+    const double v_peak = opt_.ramp_accel_mps2 * 0.5e-3 * static_cast<double>(s.ride_end_ms - s.ride_start_ms);
+    if (v_peak < t.speed(nv - 1)) nv = std::max<std::size_t>(3, static_cast<std::size_t>(std::ceil(t.speed_index(v_peak) - 1e-9)) + 1);
+  }
+  auto clamp_i = [&](long i) { return static_cast<std::size_t>(std::clamp<long>(i, 0, static_cast<long>(nv) - 1)); };
+  auto clamp_j = [&](long j) { return static_cast<std::size_t>(std::clamp<long>(j, static_cast<long>(jlo), static_cast<long>(jhi))); };
+
+  // 1. Coarse speed scans at a light, a middle and a heavy load: the wheel-delay comb pins the
+  //    speed; the best two local minima of each scan, each refined on the fine speeds of its
+  //    cell, become candidates (a third per scan cost a fifth of the time and gained nothing
+  //    in estimator_accuracy: docs/accuracy.md).
+  struct Cand {
+    double val;
+    std::size_t i, j;
+  };
+  std::vector<Cand> cands;
+  // (The coarse speeds up to the first at or above the last speed searched.)
+  const std::size_t C = SpeedTable::kCoarse, nc = std::min(t.coarse_speeds(), (nv - 1 + C - 1) / C + 1);
+  const std::size_t scan_j[3] = {jlo + span / 6, jlo + span / 2, jlo + 5 * span / 6};
+  std::vector<double> scans(3 * nc);  // scans[r * nc + c]: load scan_j[r], coarse speed c
+  fit.restart_coarse3(scan_j);
+  for (std::size_t c = 0; c < nc; ++c) {
+    double e[3];
+    fit.approx_coarse3(c, scan_j, e);
+    for (std::size_t r = 0; r < 3; ++r) scans[r * nc + c] = e[r];
+  }
+  // A cell of the coarse grid refined on its fine speeds at load j: every fourth fine speed of
+  // the cell (every eighth over ±2 cells for whole rides, unless `own_cell`), then steps of 2 and
+  // 1 around the best; the result joins the candidates (the same speed found again at another
+  // load: the better fit of the two is kept). A cell found again by another scan is refined
+  // again at that scan's load: which of a cell's comb minima fits best depends on the load, and
+  // step 2's speed descent reaches only ±7 fine speeds. (Refined only once, a calibrated car's
+  // 172-passenger ride on seed 99 kept the cell's minimum at 83.5 km/h that the light scan found,
+  // 25 fine speeds from the true 78.2, and the search ended at the 300-passenger bound; the
+  // middle scan, which found that cell again, refines it to 78.2.)
+  std::vector<std::pair<std::size_t, std::size_t>> refined;  // (coarse cell, load) already refined
+  auto refine_cell = [&](std::size_t c, std::size_t j, bool own_cell = false) {
+    if (std::find(refined.begin(), refined.end(), std::pair{c, j}) != refined.end()) return;
+    refined.emplace_back(c, j);
+    Cand best_fine{kInf, c * C, j};
+    const bool wide = !s.cruise_only && !own_cell;
+    const long reach = static_cast<long>(C) * (wide ? kCellReachWholeRide : 1);
+    fit.restart(clamp_i(static_cast<long>(c * C) - reach), j);
+    long fs = std::max<long>(1, static_cast<long>(C) / (wide ? 2 : 4));
+    for (long d = -reach; d <= reach; d += fs) {
+      const std::size_t i = clamp_i(static_cast<long>(c * C) + d);
+      const double e = fit.approx(i, j);
+      if (e < best_fine.val) best_fine = {e, i, j};
+    }
+    while (fs > 1) {
+      fs /= 2;
+      const std::size_t i0 = best_fine.i;
+      for (long d : {-fs, fs}) {
+        const std::size_t i = clamp_i(static_cast<long>(i0) + d);
+        const double e = fit.approx(i, j);
+        if (e < best_fine.val) best_fine = {e, i, j};
+      }
+    }
+    auto dup = std::find_if(cands.begin(), cands.end(), [&](const Cand& k) { return k.i + 2 >= best_fine.i && k.i <= best_fine.i + 2; });
+    if (dup == cands.end()) {
+      cands.push_back(best_fine);
+    } else if (best_fine.val < dup->val) {
+      *dup = best_fine;
+    }
+  };
+  // The local minima of a coarse scan, best first.
+  std::vector<std::pair<double, std::size_t>> minima;
+  auto find_minima = [&](const double* scan) {
+    minima.clear();
+    for (std::size_t c = 0; c < nc; ++c)
+      if ((c == 0 || scan[c] <= scan[c - 1]) && (c + 1 == nc || scan[c] <= scan[c + 1])) minima.emplace_back(scan[c], c);
+    std::sort(minima.begin(), minima.end());
+  };
+  for (std::size_t r = 0; r < 3; ++r) {
+    find_minima(&scans[r * nc]);
+    for (std::size_t m = 0; m < minima.size() && m < (s.cruise_only ? kMinimaPerScan : kMinimaPerScanWholeRide); ++m) {
+      if (m >= kMinimaPerScan && minima[m].first > minima[0].first + kExtraMinimumWithin) break;
+      refine_cell(minima[m].second, scan_j[r]);
+    }
+  }
+
+  // 2. For each candidate: a load scan every ~40 passengers, then alternate refinements of the
+  //    speed and the load on the fine grid; the candidates are compared by the exact likelihood.
+  //    (Every 20 before: 8 float evaluations more per candidate, and most candidates stop after
+  //    their load scan; estimator_accuracy 240 12 gave the same model-known and calibrated tables
+  //    to the last printed digit, one of estimator_bench's 24 rides moved by 0.6 passengers.)
+  double best = kInf;
+  std::size_t bi = cands.empty() ? nv / 2 : cands[0].i, bj = jlo + span / 2;
+  std::vector<std::pair<double, double>> modes;  // (exact −ℓ, load) of each refined candidate
+  double best_level = 1;
+  const long jstep = std::max<long>(1, std::lround(40.0 * scale / n_step));
+  auto refine_candidate = [&](const Cand& cand) {
+    std::size_t i = cand.i, j = jlo;
+    double val = kInf;
+    fit.restart(i, jlo);
+    for (std::size_t jj = jlo; jj <= jhi; jj += jstep) {
+      const double e = fit.approx(i, jj);
+      if (e < val) val = e, j = jj;
+    }
+    // A candidate whose load scan is already far behind the best refined one (e^-100 in
+    // likelihood) is not refined.
+    if (val > best + 100.0) return;
+    // Rounds of halving steps along the speed, then the load, from the best point so far (val
+    // is −ℓ there): first 4, 2, 1 speeds and S, S/2, …, 1 loads (S the largest power of two
+    // ≤ the load scan's step, so that ±(2S − 1) covers the scan's cell), then 2, 1 on both.
+    const long s_load = static_cast<long>(std::bit_floor(static_cast<unsigned long>(jstep)));
+    // Halving steps from `first` along one axis: *at moves to the better of ±step each time.
+    auto descend = [&](std::size_t* at, long first, auto&& clamp, auto&& eval) {
+      for (long step = first; step >= 1; step /= 2) {
+        const std::size_t from = *at;
+        for (long d : {-step, step}) {
+          const std::size_t to = clamp(static_cast<long>(from) + d);
+          if (to == from) continue;
+          const double e = eval(to);
+          if (e < val) val = e, *at = to;
+        }
+      }
+    };
+    for (int round = 0; round < 3; ++round) {
+      const std::size_t i0 = i, j0 = j;
+      descend(&i, round == 0 ? 4 : 2, clamp_i, [&](std::size_t ii) { return fit.approx(ii, j); });
+      descend(&j, round == 0 ? s_load : 2, clamp_j, [&](std::size_t jj) { return fit.approx(i, jj); });
+      if (i == i0 && j == j0) break;
+    }
+    double level = 0;
+    val = fit.exact(i, j, &level);
+    modes.emplace_back(val, in_range(t.load(j)));
+    if (val < best) best = val, bi = i, bj = j, best_level = level;
+  };
+  // Candidates at different loads compare poorly: keep every speed, but order by value so that
+  // the likeliest are refined first.
+  std::sort(cands.begin(), cands.end(), [](const Cand& x, const Cand& y) { return x.val < y.val; });
+  for (const Cand& cand : cands) refine_candidate(cand);
+
+  // 2b. Whole rides: a coarse speed scan again at the best load found. A scan load far from the
+  //     true load can rank the true speed's minimum low in a whole ride's blurred comb (an empty
+  //     car's whole ride scanned at 50 passengers put its speed third, 94 behind, and the search
+  //     ended at 33 passengers and 71 km/h for 6 at 82; at the fitted 32 passengers that speed
+  //     scanned best). Its best minimum, and the second when within kExtraMinimumWithin of it,
+  //     are refined when no candidate's speed lies in their cell (refining the second always
+  //     cost 33 more fine kernel rows per estimate on estimator_bench, for the same tables in
+  //     estimator_accuracy on four seeds), and only within their cell: a wider refinement can
+  //     wander off to a neighbouring minimum, as one of the first scans' did (refined at 150
+  //     passengers, the cell at 87 km/h gave 75 km/h, and 179 passengers at 85 km/h ended at
+  //     198 at 97 km/h). Cruise spectra, whose comb is sharp, showed no such miss in
+  //     estimator_accuracy (dMAE_s of the long cruises −0.01 to +0.01), and the scan would cost
+  //     them a sixth more kernel work.
+  if (!s.cruise_only && !cands.empty()) {
+    const std::size_t scan_load = bj;
+    std::vector<double>& again = scans;  // reuses the first row
+    fit.restart(0, scan_load, true);
+    for (std::size_t c = 0; c < nc; ++c) again[c] = fit.approx(c, scan_load, true);
+    find_minima(again.data());
+    const std::size_t before = cands.size();
+    for (std::size_t m = 0; m < minima.size() && m < kMinimaPerScan; ++m) {
+      if (m > 0 && minima[m].first > minima[0].first + kExtraMinimumWithin) break;
+      const std::size_t c = minima[m].second;
+      const bool covered = std::any_of(cands.begin(), cands.end(), [&](const Cand& k) { return k.i + C / 2 >= c * C && k.i <= c * C + C / 2; });
+      if (covered) continue;
+      std::erase_if(refined, [&](const auto& r) { return r.first == c; });
+      refine_cell(c, scan_load, true);
+    }
+    for (std::size_t k = before; k < cands.size(); ++k) refine_candidate(cands[k]);
+  }
+
+  // 3. The exact likelihood around the best grid point, profiled over speed: at each load grid
+  //    point, a parabola through three speed points (moved along while its minimum is at an end).
+  //    Each load's fits start from the level its neighbour ended at, extrapolated along the walk
+  //    (the walk below alternates between the interval's two ends, whose levels differ; started
+  //    from the other end's level instead, estimator_bench took 1.63 kernel calls per exact fit
+  //    for cruise spectra and 1.38 for whole rides, against 1.44 and 1.04).
+  struct Point {
+    double nll, speed_index, log_level;
+  };
+  std::vector<Point> prof(nn, Point{kInf, 0, 0});
+  std::vector<char> done(nn, 0);
+  std::size_t ridge = bi;
+  auto profile = [&](std::size_t j, double log_level) -> const Point& {
+    if (done[j]) return prof[j];
+    fit.start_from(log_level);
+    std::size_t c = std::clamp<std::size_t>(ridge, 1, nv - 2);
+    double a = fit.exact(c - 1, j), b = fit.exact(c, j), d = fit.exact(c + 1, j);
+    for (int moves = 0; moves < 6; ++moves) {
+      if (a < b && c > 1) {
+        --c, d = b, b = a, a = fit.exact(c - 1, j);
+      } else if (d < b && c + 2 < nv) {
+        ++c, a = b, b = d, d = fit.exact(c + 1, j);
+      } else {
+        break;
+      }
+    }
+    const auto [x, v] = parabola_min(a, b, d);
+    ridge = c;
+    done[j] = 1;
+    return prof[j] = Point{v, static_cast<double>(c) + x, fit.log_level()};
+  };
+  const std::size_t j0 = bj > jlo ? bj - 1 : bj, j1 = bj < jhi ? bj + 1 : bj;
+  const std::size_t i0 = bi > 0 ? bi - 1 : bi, i1 = bi + 1 < nv ? bi + 1 : bi;
+  const Inflation inflation = fit.load_variance_inflation(bi, bj, i0, i1, j0, j1, best_level, s);
+  double cal_sd = 0;
+  // (The information per passenger² of the car: scale² that per table load².)
+  const double threshold = interval_threshold(s, inflation.f, scale * scale * inflation.information, to_car(t.load(bj)), &cal_sd);
+  std::size_t jm = bj;
+  profile(jm, std::log(best_level));
+  // Walk down and up from the best load until the profile rises past the threshold; a lower
+  // value found on the way becomes the centre, and the walk goes on from it. (The walk went on
+  // to threshold + 1 before: 7 exact-phase kernel calls more per estimate for no estimate or interval
+  // changed on estimator_bench's 24 rides; see exact() for the accuracy tables.)
+  long lo = static_cast<long>(jm), hi = static_cast<long>(jm);
+  // The level for the load after j in direction dir: j's, extrapolated along the walk's last step.
+  auto start_at = [&](long j, int dir) {
+    const long back = j - dir;
+    const double la = prof[j].log_level;
+    return back >= static_cast<long>(jlo) && back <= static_cast<long>(jhi) && done[back] ? 2 * la - prof[back].log_level : la;
+  };
+  for (int guard = 0; guard < static_cast<int>(nn) * 2; ++guard) {
+    const double floor = prof[jm].nll;
+    bool grew = false;
+    if (lo > static_cast<long>(jlo) && prof[lo].nll - floor <= threshold) {
+      ridge = static_cast<std::size_t>(std::lround(prof[lo].speed_index));
+      const double from = start_at(lo, -1);
+      if (profile(static_cast<std::size_t>(--lo), from).nll < prof[jm].nll) jm = static_cast<std::size_t>(lo);
+      grew = true;
+    }
+    if (hi < static_cast<long>(jhi) && prof[hi].nll - floor <= threshold) {
+      ridge = static_cast<std::size_t>(std::lround(prof[hi].speed_index));
+      const double from = start_at(hi, +1);
+      if (profile(static_cast<std::size_t>(++hi), from).nll < prof[jm].nll) jm = static_cast<std::size_t>(hi);
+      grew = true;
+    }
+    if (!grew) break;
+  }
+
+  // 4. Estimate: the vertex of the parabola through the profile's three lowest grid points;
+  //    interval: where the profile crosses vertex + threshold, by a parabola through the points
+  //    around each crossing (linear where that fails), or the bound when it never crosses.
+  Estimate e;
+  double vertex = prof[jm].nll, n_hat = t.load(jm), speed_index = prof[jm].speed_index;
+  if (jm > jlo && jm < jhi && done[jm - 1] && done[jm + 1]) {
+    const auto [x, v] = parabola_min(prof[jm - 1].nll, prof[jm].nll, prof[jm + 1].nll);
+    vertex = v;
+    n_hat = t.load(jm) + x * n_step;
+    const std::size_t side = x < 0 ? jm - 1 : jm + 1;
+    speed_index += std::fabs(x) * (prof[side].speed_index - prof[jm].speed_index);
+  }
+  const double level_at = vertex + threshold;
+  auto crossing = [&](int dir) {
+    long j = static_cast<long>(jm);
+    while (true) {
+      const long nj = j + dir;
+      if (nj < lo || nj > hi) return dir < 0 ? t.load(static_cast<std::size_t>(lo)) : t.load(static_cast<std::size_t>(hi));
+      if (prof[nj].nll > level_at) break;
+      j = nj;
+    }
+    // Crossing between j (inside) and j + dir (outside).
+    const double yi = prof[j].nll, yo = prof[j + dir].nll;
+    double x = (level_at - yi) / (yo - yi);  // linear, in [0, 1]
+    const long jb = j - dir;                 // a third point further inside, when there is one
+    if (jb >= lo && jb <= hi) {
+      // Parabola through (−1, yb), (0, yi), (1, yo): y = yi + β x + γ x².
+      const double yb = prof[jb].nll;
+      const double gam = 0.5 * (yo + yb) - yi, beta = 0.5 * (yo - yb);
+      if (gam > 0) {
+        const double disc = beta * beta + 4 * gam * (level_at - yi);
+        if (disc >= 0) {
+          const double r = (-beta + std::sqrt(disc)) / (2 * gam);
+          if (r >= 0 && r <= 1) x = r;
+        }
+      }
+    }
+    return t.load(static_cast<std::size_t>(j)) + dir * x * n_step;
+  };
+  e.passengers = in_range(n_hat);
+  e.passengers_low = std::min(in_range(crossing(-1)), e.passengers);
+  e.passengers_high = std::max(in_range(crossing(+1)), e.passengers);
+  widen_to_modes(modes, level_at, &e);
+  e.speed_kmh = t.speed_at(speed_index) * 3.6;
+  fit.exact(static_cast<std::size_t>(std::lround(prof[jm].speed_index)), jm, &e.track_level);
+  e.track_level /= scale * scale;
+  e.neg_log_likelihood = vertex;
+  e.variance_inflation = inflation.f;
+  e.calibration_sd = cal_sd;
+  e.at_bound = e.passengers < 0.5 || e.passengers > kMaxPassengers - 0.5;
+  e.work = fit.work();
+  return e;
+}
+
+}  // namespace paxsense::estimate

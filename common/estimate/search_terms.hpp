@@ -1,0 +1,53 @@
+#pragma once
+// What the estimator's two searches (estimator_exact.cpp, estimator_table.cpp) share: the load
+// prior's term, the level prior, the widening of an interval to other speed modes, and the Whittle
+// fit's variance inflation for the load. Internal to common/estimate; not an interface for callers.
+
+#include <algorithm>
+#include <cstddef>
+#include <limits>
+#include <optional>
+#include <utility>
+#include <vector>
+
+#include "common/estimate/estimator.hpp"
+
+namespace paxsense::estimate::detail {
+
+inline constexpr double kInf = std::numeric_limits<double>::infinity();
+
+inline double prior_term(const Prior& p, double n) { return 0.5 * (n - p.mean) * (n - p.mean) / (p.sd * p.sd); }
+
+// A likelihood with more than one speed mode (a short ride's whole-ride spectrum can fit two
+// speeds about equally): the interval is where the profile over speed stays below `level`, so it
+// takes in the load of every other mode found below it (modes: the search's candidates, (−ℓ, n)).
+inline void widen_to_modes(const std::vector<std::pair<double, double>>& modes, double level, Estimate* e) {
+  for (const auto& [val, n] : modes)
+    if (val <= level) e->passengers_low = std::min(e->passengers_low, n), e->passengers_high = std::max(e->passengers_high, n);
+}
+
+// The Whittle fit's variance inflation (whittle_inflation.hpp) for the load, from the model's
+// expected PSD e at the fit (nb bins), the differences of E across loads dn apart (d_load) and
+// across neighbouring speeds (d_speed): g = ∂ln E/∂n = d_load/(dn·e), nuisances the speed's
+// (d_speed/e) and the level's (a m/E = 1 − N0/E); with the Whittle information K·g⊥ᵀg⊥ per
+// passenger². d_load and d_speed become the gradients in place; work holds 4·nb doubles. Both
+// searches use it (the table search on its rows, the exact one on model evaluations).
+struct Inflation {
+  double f = 1;            // F
+  double information = 0;  // K · g⊥ᵀg⊥, per passenger² (0: unknown)
+};
+Inflation load_variance_inflation(const double* e, double* d_load, double* d_speed, std::size_t nb, double dn, double n0, const PsdSummary& s,
+                                  double* work);
+
+// The track-level prior's part of the objective in ln a: 0.5 (ln a − μ)²/σ², with gradient
+// and curvature; nothing without a prior.
+struct LevelPrior {
+  double mu = 0, iv = 0;  // iv = 1/σ² (0: no prior)
+  explicit LevelPrior(const std::optional<TrackPrior>& t) {
+    if (t) mu = t->log_level_mean, iv = 1.0 / (t->log_level_sd * t->log_level_sd);
+  }
+  double value(double la) const { return 0.5 * iv * (la - mu) * (la - mu); }
+  double grad(double la) const { return iv * (la - mu); }
+};
+
+}  // namespace paxsense::estimate::detail
