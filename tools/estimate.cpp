@@ -15,7 +15,9 @@ namespace paxsense::cli {
 int run_estimate(int argc, char** argv) {
   Flags f("paxsense estimate [--car-class F] [--calibration F] [--segment ID] [--position-m X] [--noise-ug D] [FILE|-]",
           "Estimates the passengers of every ride in a CSV log: JSON {\"rides\":[{start_s, end_s, passengers,\n"
-          "passengers_low, passengers_high (95 %), load_percent, occupancy_status, speed_kmh, n_avg}]}.\n"
+          "passengers_low, passengers_high (95 %), load_percent, occupancy_status, speed_kmh, n_avg, cruise_only,\n"
+          "variance_inflation (F: how much the Welch bins' correlation widens the interval), calibration_sd (the\n"
+          "calibration's own uncertainty at this load, passengers; 0 without one)}]}.\n"
           "The estimate is made from the decoded wire-format summary, exactly as the server makes it; each ride\n"
           "after the first takes the previous ride's estimate as a broad prior (sd = half the rated capacity).\n"
           "--segment ID: the log's rides ran on track segment ID, whose track level the calibration learned from\n"
@@ -81,7 +83,8 @@ int run_estimate(int argc, char** argv) {
       rides.push_back({{"start_s", r.start_s}, {"end_s", r.end_s}, {"passengers", r1(e.passengers)}, {"passengers_low", r1(e.passengers_low)},
                        {"passengers_high", r1(e.passengers_high)}, {"load_percent", r1(e.load_percent)},
                        {"occupancy_status", estimate::to_string(e.status)}, {"speed_kmh", r1(e.speed_kmh)}, {"n_avg", e.n_avg},
-                       {"cruise_only", r.summary.cruise_only}});
+                       {"cruise_only", r.summary.cruise_only}, {"variance_inflation", std::round(e.variance_inflation * 100) / 100},
+                       {"calibration_sd", r1(e.calibration_sd)}});
     } catch (const estimate::EstimateError& e) {
       failure = e.what();
     }

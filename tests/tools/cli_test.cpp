@@ -3,6 +3,7 @@
 #include <filesystem>
 #include <fstream>
 #include <sstream>
+#include <nlohmann/json.hpp>
 
 #include "integration/process.hpp"
 #include "test_paths.hpp"
@@ -90,6 +91,13 @@ TEST_CASE("CLI: estimate reports each ride of a log", "[cli]") {
   REQUIRE(r.rc == 0);
   CHECK(r.out.find("\"occupancy_status\"") != std::string::npos);
   CHECK(r.out.find("\"passengers_low\"") != std::string::npos);
+  const auto j = nlohmann::json::parse(r.out);
+  REQUIRE(!j.at("rides").empty());
+  for (const auto& ride : j.at("rides")) {
+    CHECK(ride.at("variance_inflation").get<double>() > 0.5);
+    CHECK(ride.at("variance_inflation").get<double>() < 4);
+    CHECK(ride.at("calibration_sd").get<double>() == 0);  // no calibration
+  }
   std::filesystem::remove(csv);
 }
 
@@ -111,7 +119,9 @@ TEST_CASE("CLI: calibrate writes a calibration that estimate accepts; bad labels
   INFO(r.out);
   REQUIRE(r.rc == 0);
   CHECK(std::filesystem::exists(dir + "/cal.json"));
-  CHECK(run({"estimate", "--calibration", dir + "/cal.json", dir + "/r1.csv"}).rc == 0);
+  r = run({"estimate", "--calibration", dir + "/cal.json", dir + "/r1.csv"});
+  REQUIRE(r.rc == 0);
+  CHECK(nlohmann::json::parse(r.out).at("rides").at(0).at("calibration_sd").get<double>() > 0);  // two rides leave it uncertain
   CHECK(run({"estimate", "--car-class", "metro-zhou2009-air", "--calibration", dir + "/cal.json", dir + "/r1.csv"}).rc == 2);
   write_text(dir + "/bad.csv", "file,passengers\nmissing.csv,10\nr0.csv,0\n");
   r = run({"calibrate", "--labels", dir + "/bad.csv", "--out", dir + "/x.json"});
