@@ -173,11 +173,22 @@ form("f-train", async (f) => {
   const j = await admin("PUT", `/api/v1/trains/${encodeURIComponent(f.train_id.trim())}`, { cars: list });
   if (j) { document.getElementById("admin-out").textContent = `Train ${j.train_id}: ${list.join(" → ")}.`; load(); }
 });
-form("f-cal", async (f) => {
+form("f-cal", async (f, el) => {
+  const out = document.getElementById("admin-out");
   let body;
-  try { body = JSON.parse(f.body); } catch (e) { document.getElementById("admin-out").textContent = "The calibration must be JSON."; return; }
-  const j = await admin("POST", `/api/v1/cars/${encodeURIComponent(f.car_id.trim())}/calibration`, body);
-  if (j) document.getElementById("admin-out").textContent = `Calibrated ${j.car_id}: ${JSON.stringify(j.calibration)}`;
+  try { body = JSON.parse(f.body); } catch (e) { out.textContent = "The calibration must be JSON."; return; }
+  // The fit takes about half a second per labelled ride on the server; say so while it runs.
+  const button = el.querySelector("button");
+  const rides = Array.isArray(body.rides) ? body.rides.length : 0;
+  out.className = "";
+  out.textContent = `Fitting ${f.car_id.trim()}'s calibration on ${rides} labelled ride${rides === 1 ? "" : "s"} (about ${Math.max(1, Math.round(rides / 2))} s)…`;
+  button.disabled = true;
+  try {
+    const j = await admin("POST", `/api/v1/cars/${encodeURIComponent(f.car_id.trim())}/calibration`, body);
+    if (j) out.textContent = `Calibrated ${j.car_id}: ${JSON.stringify(j.calibration)}`;
+  } finally {
+    button.disabled = false;
+  }
 });
 
 load();

@@ -171,6 +171,7 @@ try {
     const mark = problems.length;
     await dash.click("#f-cal button");
     await until("the calibration answer", async () => /^400: 'rides' must be an array of 2-50/.test(await dash.textContent("#admin-out")), 10000);
+    assert.equal(await dash.$eval("#f-cal button", (b) => b.disabled), false, "the button is usable again after the answer");
     // Chromium logs the deliberate 400 as a console error; that one (and only that) is expected.
     const logged = problems.splice(mark).filter((p) => !/dashboard: console error: .*status of 400/.test(p));
     problems.push(...logged);
