@@ -23,9 +23,9 @@ namespace paxsense {
 
 void log_line(std::string_view line);
 
-// A value for a key=value log field that stays one token: the bytes a space, '%', '"', a control
-// character or non-ASCII would be are percent-encoded (%20, %25, %22, %0A, %C3…), so the original
-// is recoverable; an empty value is "-".
+// A value for a key=value log field that stays one token: spaces, '%', '"', control characters
+// and non-ASCII bytes are percent-encoded (%20, %25, %22, %0A, %C3…), so the original is
+// recoverable; an empty value is "-".
 std::string log_value(std::string_view v);
 
 // A line built with `<<` and written by log_line when the expression ends, after the time (UTC,
