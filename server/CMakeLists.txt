@@ -21,6 +21,8 @@ add_library(paxsense_server STATIC
   http/http_server.cpp
   store/migrations.cpp
   store/store.cpp
+  store/store_fleet.cpp
+  store/store_ingest.cpp
   store/commit_group.cpp
   auth/auth.cpp
   api/api.cpp

@@ -1,0 +1,385 @@
+// The fleet's rows in the store: cars, devices and their health, API keys, trains and lines.
+#include <algorithm>
+#include <chrono>
+
+#include "common/net/crypto.hpp"
+#include "server/store/read_lease.hpp"
+#include "server/store/store.hpp"
+
+namespace paxsense::server {
+
+namespace {
+
+CarRow car_from(db::Statement& s) {
+  CarRow c;
+  c.car_id = s.text(0);
+  c.label = s.text(1);
+  c.car_class = s.text(2);
+  c.created_ms = s.int64(3);
+  if (!s.is_null(4)) c.retired_ms = s.int64(4);
+  if (!s.is_null(5)) c.train_id = s.text(5);
+  if (!s.is_null(6)) c.position = static_cast<int>(s.int64(6));
+  c.calibration = s.opt_text(7);
+  return c;
+}
+
+const char* kCarSelect =
+    "SELECT c.car_id, c.label, c.car_class, c.created_ms, c.retired_ms, t.train_id, t.position, c.calibration "
+    "FROM cars c LEFT JOIN train_cars t ON t.car_id = c.car_id";
+
+DeviceRow device_from(db::Statement& s) {
+  DeviceRow d;
+  d.device_id = s.text(0);
+  d.car_id = s.text(1);
+  d.created_ms = s.int64(2);
+  if (!s.is_null(3)) d.revoked_ms = s.int64(3);
+  if (!s.is_null(4)) d.last_seen_ms = s.int64(4);
+  d.agent_version = s.opt_text(5);
+  if (!s.is_null(6)) d.spool_depth = s.int64(6);
+  if (!s.is_null(7)) d.drops = s.int64(7);
+  if (!s.is_null(8)) d.expires_ms = s.int64(8);
+  if (!s.is_null(9)) d.uptime_s = s.int64(9);
+  d.sensor_status = s.opt_text(10);
+  if (!s.is_null(11)) d.dropped_samples = s.int64(11);
+  if (!s.is_null(12)) d.cpu_temp_c = s.real(12);
+  return d;
+}
+
+const char* kDeviceSelect =
+    "SELECT device_id, car_id, created_ms, revoked_ms, last_seen_ms, agent_version, spool_depth, drops, expires_ms, uptime_s, sensor_status,"
+    " dropped_samples, cpu_temp_c FROM devices";
+
+std::int64_t now_ms() {
+  return std::chrono::duration_cast<std::chrono::milliseconds>(std::chrono::system_clock::now().time_since_epoch()).count();
+}
+
+}  // namespace
+
+CarRow Store::create_car(const std::string& car_id, const std::string& label, const std::string& car_class) {
+  std::lock_guard l(write_mu_);
+  db::Statement s(*writer_, "INSERT INTO cars(car_id, label, car_class, created_ms) VALUES (?,?,?,?)");
+  s.bind(1, car_id).bind(2, label).bind(3, car_class).bind(4, now_ms());
+  try {
+    s.run();
+  } catch (const db::SqliteError& e) {
+    if (e.is_constraint()) throw Conflict("car '" + car_id + "' already exists");
+    throw;
+  }
+  CarRow c;
+  c.car_id = car_id;
+  c.label = label;
+  c.car_class = car_class;
+  return c;
+}
+
+std::optional<CarRow> Store::car(const std::string& car_id) {
+  auto lease = read();
+  db::Statement s(*lease, std::string(kCarSelect) + " WHERE c.car_id = ?");
+  s.bind(1, car_id);
+  if (!s.step()) return std::nullopt;
+  return car_from(s);
+}
+
+std::vector<CarRow> Store::cars() {
+  auto lease = read();
+  db::Statement s(*lease, std::string(kCarSelect) + " ORDER BY c.car_id");
+  std::vector<CarRow> out;
+  while (s.step()) out.push_back(car_from(s));
+  return out;
+}
+
+void Store::set_calibration(const std::string& car_id, const std::string& calibration_json) {
+  std::lock_guard l(write_mu_);
+  db::Statement s(*writer_, "UPDATE cars SET calibration = ? WHERE car_id = ?");
+  s.bind(1, calibration_json).bind(2, car_id).run();
+  if (writer_->changes() != 1) throw NotFound("no car '" + car_id + "'");
+}
+
+std::pair<DeviceRow, std::string> Store::create_device(const std::string& car_id, std::optional<std::int64_t> expires_ms) {
+  const std::string token = crypto::random_token(32);
+  DeviceRow d;
+  d.car_id = car_id;
+  d.device_id = "dev-" + car_id.substr(0, 20) + "-" + crypto::random_token(6).substr(0, 6);
+  for (char& c : d.device_id)
+    if (c == '_') c = '-';
+  d.created_ms = now_ms();
+  d.expires_ms = expires_ms;
+  std::lock_guard l(write_mu_);
+  db::Transaction tx(*writer_);
+  {
+    db::Statement c(*writer_, "SELECT 1 FROM cars WHERE car_id = ? AND retired_ms IS NULL");
+    c.bind(1, car_id);
+    if (!c.step()) throw NotFound("no active car '" + car_id + "'");
+  }
+  db::Statement r(*writer_, "UPDATE devices SET revoked_ms = ? WHERE car_id = ? AND revoked_ms IS NULL");
+  r.bind(1, d.created_ms).bind(2, car_id).run();
+  db::Statement s(*writer_, "INSERT INTO devices(device_id, car_id, token_sha256, created_ms, expires_ms) VALUES (?,?,?,?,?)");
+  s.bind(1, d.device_id).bind(2, car_id).bind(3, crypto::sha256_hex(token)).bind(4, d.created_ms);
+  if (expires_ms)
+    s.bind(5, *expires_ms);
+  else
+    s.bind_null(5);
+  s.run();
+  tx.commit();
+  return {d, token};
+}
+
+std::optional<DeviceRow> Store::device_by_token(const std::string& token) {
+  const std::string h = crypto::sha256_hex(token);
+  auto lease = read();
+  db::Statement s(*lease, std::string(kDeviceSelect) + " WHERE token_sha256 = ? AND revoked_ms IS NULL");
+  s.bind(1, h);
+  if (!s.step()) return std::nullopt;
+  return device_from(s);
+}
+
+std::vector<DeviceRow> Store::devices_of_car(const std::string& car_id) {
+  auto lease = read();
+  db::Statement s(*lease, std::string(kDeviceSelect) + " WHERE car_id = ? ORDER BY created_ms");
+  s.bind(1, car_id);
+  std::vector<DeviceRow> out;
+  while (s.step()) out.push_back(device_from(s));
+  return out;
+}
+
+void Store::touch_device(const std::string& device_id, std::int64_t now, const DeviceHealth& h) {
+  std::lock_guard l(write_mu_);
+  touch_device_locked(device_id, now, h);
+}
+
+void Store::touch_device_locked(const std::string& device_id, std::int64_t now, const DeviceHealth& h) {
+  db::Statement s(*writer_,
+                  "UPDATE devices SET last_seen_ms = ?, agent_version = COALESCE(?, agent_version), "
+                  "spool_depth = COALESCE(?, spool_depth), drops = COALESCE(?, drops), uptime_s = COALESCE(?, uptime_s), "
+                  "sensor_status = COALESCE(?, sensor_status), dropped_samples = COALESCE(?, dropped_samples), "
+                  "cpu_temp_c = COALESCE(?, cpu_temp_c) WHERE device_id = ?");
+  s.bind(1, now);
+  if (h.agent_version.empty()) s.bind_null(2);
+  else s.bind(2, h.agent_version);
+  if (h.spool_depth < 0) s.bind_null(3);
+  else s.bind(3, h.spool_depth);
+  if (h.drops < 0) s.bind_null(4);
+  else s.bind(4, h.drops);
+  if (h.uptime_s < 0) s.bind_null(5);
+  else s.bind(5, h.uptime_s);
+  if (h.sensor_status.empty()) s.bind_null(6);
+  else s.bind(6, h.sensor_status);
+  if (h.dropped_samples < 0) s.bind_null(7);
+  else s.bind(7, h.dropped_samples);
+  if (h.cpu_temp_c) s.bind(8, *h.cpu_temp_c);
+  else s.bind_null(8);
+  s.bind(9, device_id).run();
+}
+
+std::string Store::create_api_key(Role role, const std::string& label) {
+  std::string id;
+  return create_api_key_with_id(role, label, &id);
+}
+
+std::optional<ApiKeyRow> Store::api_key(const std::string& key) {
+  auto lease = read();
+  db::Statement s(*lease, "SELECT key_id, role, label, key_sha256, expires_ms FROM api_keys WHERE key_sha256 = ? AND revoked_ms IS NULL");
+  const std::string h = crypto::sha256_hex(key);
+  s.bind(1, h);
+  if (!s.step() || !crypto::constant_time_equal(s.text(3), h)) return std::nullopt;
+  ApiKeyRow k;
+  k.key_id = s.text(0);
+  k.role = s.text(1) == "admin" ? Role::kAdmin : Role::kViewer;
+  k.label = s.text(2);
+  if (!s.is_null(4)) k.expires_ms = s.int64(4);
+  return k;
+}
+
+int Store::api_key_count(Role role) {
+  auto lease = read();
+  db::Statement s(*lease, "SELECT COUNT(*) FROM api_keys WHERE role = ? AND revoked_ms IS NULL");
+  s.bind(1, role == Role::kAdmin ? "admin" : "viewer");
+  s.step();
+  return static_cast<int>(s.int64(0));
+}
+
+TrainRow Store::put_train(const std::string& train_id, const std::vector<std::string>& cars) {
+  for (std::size_t i = 0; i < cars.size(); ++i)
+    for (std::size_t j = 0; j < i; ++j)
+      if (cars[i] == cars[j]) throw Invalid("car '" + cars[i] + "' is listed twice");
+  std::lock_guard l(write_mu_);
+  db::Transaction tx(*writer_);
+  TrainRow t{train_id, cars, now_ms()};
+  db::Statement up(*writer_, "INSERT INTO trains(train_id, updated_ms) VALUES (?, ?) ON CONFLICT(train_id) DO UPDATE SET updated_ms = excluded.updated_ms");
+  up.bind(1, train_id).bind(2, t.updated_ms).run();
+  db::Statement del(*writer_, "DELETE FROM train_cars WHERE train_id = ?");
+  del.bind(1, train_id).run();
+  for (std::size_t i = 0; i < cars.size(); ++i) {
+    db::Statement chk(*writer_, "SELECT c.retired_ms, tc.train_id FROM cars c LEFT JOIN train_cars tc ON tc.car_id = c.car_id WHERE c.car_id = ?");
+    chk.bind(1, cars[i]);
+    if (!chk.step()) throw Invalid("car '" + cars[i] + "' does not exist");
+    if (!chk.is_null(0)) throw Invalid("car '" + cars[i] + "' is retired");
+    if (!chk.is_null(1)) throw Conflict("car '" + cars[i] + "' is already in train '" + chk.text(1) + "'");
+    db::Statement ins(*writer_, "INSERT INTO train_cars(train_id, position, car_id) VALUES (?,?,?)");
+    ins.bind(1, train_id).bind(2, static_cast<std::int64_t>(i + 1)).bind(3, cars[i]).run();
+  }
+  tx.commit();
+  return t;
+}
+
+namespace {
+std::optional<TrainRow> load_train(db::Database& d, const std::string& id) {
+  db::Statement t(d, "SELECT updated_ms FROM trains WHERE train_id = ?");
+  t.bind(1, id);
+  if (!t.step()) return std::nullopt;
+  TrainRow r{id, {}, t.int64(0)};
+  db::Statement c(d, "SELECT car_id FROM train_cars WHERE train_id = ? ORDER BY position");
+  c.bind(1, id);
+  while (c.step()) r.cars.push_back(c.text(0));
+  return r;
+}
+}  // namespace
+
+std::optional<TrainRow> Store::train(const std::string& train_id) {
+  auto lease = read();
+  return load_train(*lease, train_id);
+}
+
+std::vector<TrainRow> Store::trains() {
+  auto lease = read();
+  std::vector<std::string> ids;
+  {
+    db::Statement s(*lease, "SELECT train_id FROM trains ORDER BY rowid");
+    while (s.step()) ids.push_back(s.text(0));
+  }
+  std::vector<TrainRow> out;
+  for (const auto& id : ids)
+    if (auto t = load_train(*lease, id)) out.push_back(*t);
+  return out;
+}
+
+void Store::update_car(const std::string& car_id, const std::string& label, const std::string& car_class) {
+  std::lock_guard l(write_mu_);
+  db::Statement c(*writer_, "SELECT retired_ms FROM cars WHERE car_id = ?");
+  c.bind(1, car_id);
+  if (!c.step()) throw NotFound("no car '" + car_id + "'");
+  if (!c.is_null(0)) throw Invalid("car '" + car_id + "' is retired");
+  db::Statement s(*writer_, "UPDATE cars SET label = COALESCE(NULLIF(?, ''), label), car_class = COALESCE(NULLIF(?, ''), car_class) WHERE car_id = ?");
+  s.bind(1, label).bind(2, car_class).bind(3, car_id).run();
+}
+
+void Store::retire_car(const std::string& car_id) {
+  std::lock_guard l(write_mu_);
+  db::Transaction tx(*writer_);
+  const std::int64_t now = now_ms();
+  db::Statement s(*writer_, "UPDATE cars SET retired_ms = COALESCE(retired_ms, ?) WHERE car_id = ?");
+  s.bind(1, now).bind(2, car_id).run();
+  if (writer_->changes() != 1) throw NotFound("no car '" + car_id + "'");
+  db::Statement d(*writer_, "UPDATE devices SET revoked_ms = ? WHERE car_id = ? AND revoked_ms IS NULL");
+  d.bind(1, now).bind(2, car_id).run();
+  db::Statement t(*writer_, "DELETE FROM train_cars WHERE car_id = ?");
+  t.bind(1, car_id).run();
+  tx.commit();
+}
+
+void Store::revoke_device(const std::string& device_id) {
+  std::lock_guard l(write_mu_);
+  db::Statement s(*writer_, "UPDATE devices SET revoked_ms = COALESCE(revoked_ms, ?) WHERE device_id = ?");
+  s.bind(1, now_ms()).bind(2, device_id).run();
+  if (writer_->changes() != 1) throw NotFound("no device '" + device_id + "'");
+}
+
+std::vector<DeviceRow> Store::devices() {
+  auto lease = read();
+  db::Statement s(*lease, std::string(kDeviceSelect) + " ORDER BY car_id, created_ms");
+  std::vector<DeviceRow> out;
+  while (s.step()) out.push_back(device_from(s));
+  return out;
+}
+
+std::string Store::create_api_key_with_id(Role role, const std::string& label, std::string* key_id, std::optional<std::int64_t> expires_ms) {
+  const std::string key = "pxk_" + crypto::random_token(32);
+  *key_id = "key-" + crypto::random_token(9);
+  std::lock_guard l(write_mu_);
+  db::Statement s(*writer_, "INSERT INTO api_keys(key_id, key_sha256, role, label, created_ms, expires_ms) VALUES (?,?,?,?,?,?)");
+  s.bind(1, *key_id).bind(2, crypto::sha256_hex(key)).bind(3, role == Role::kAdmin ? "admin" : "viewer").bind(4, label).bind(5, now_ms());
+  if (expires_ms)
+    s.bind(6, *expires_ms);
+  else
+    s.bind_null(6);
+  s.run();
+  return key;
+}
+
+void Store::revoke_api_key(const std::string& key_id) {
+  std::lock_guard l(write_mu_);
+  db::Statement s(*writer_, "UPDATE api_keys SET revoked_ms = COALESCE(revoked_ms, ?) WHERE key_id = ?");
+  s.bind(1, now_ms()).bind(2, key_id).run();
+  if (writer_->changes() != 1) throw NotFound("no API key '" + key_id + "'");
+}
+
+void Store::delete_train(const std::string& train_id) {
+  std::lock_guard l(write_mu_);
+  db::Statement s(*writer_, "DELETE FROM trains WHERE train_id = ?");
+  s.bind(1, train_id).run();
+  if (writer_->changes() != 1) throw NotFound("no train '" + train_id + "'");
+}
+
+Store::LineRow Store::put_line(const std::string& line_id, const std::string& name, const std::vector<std::string>& trains) {
+  for (std::size_t i = 0; i < trains.size(); ++i)
+    for (std::size_t j = 0; j < i; ++j)
+      if (trains[i] == trains[j]) throw Invalid("train '" + trains[i] + "' is listed twice");
+  std::lock_guard l(write_mu_);
+  db::Transaction tx(*writer_);
+  LineRow r{line_id, name, trains, now_ms()};
+  db::Statement up(*writer_, "INSERT INTO lines(line_id, name, updated_ms) VALUES (?,?,?) ON CONFLICT(line_id) DO UPDATE SET name = excluded.name, updated_ms = excluded.updated_ms");
+  up.bind(1, line_id).bind(2, name).bind(3, r.updated_ms).run();
+  db::Statement del(*writer_, "DELETE FROM line_trains WHERE line_id = ?");
+  del.bind(1, line_id).run();
+  for (const auto& t : trains) {
+    db::Statement chk(*writer_, "SELECT lt.line_id FROM trains tr LEFT JOIN line_trains lt ON lt.train_id = tr.train_id WHERE tr.train_id = ?");
+    chk.bind(1, t);
+    if (!chk.step()) throw Invalid("train '" + t + "' does not exist");
+    if (!chk.is_null(0)) throw Conflict("train '" + t + "' is already on line '" + chk.text(0) + "'");
+    db::Statement ins(*writer_, "INSERT INTO line_trains(line_id, train_id) VALUES (?, ?)");
+    ins.bind(1, line_id).bind(2, t).run();
+  }
+  tx.commit();
+  return r;
+}
+
+namespace {
+std::optional<Store::LineRow> load_line(db::Database& d, const std::string& id) {
+  db::Statement s(d, "SELECT name, updated_ms FROM lines WHERE line_id = ?");
+  s.bind(1, id);
+  if (!s.step()) return std::nullopt;
+  Store::LineRow r{id, s.text(0), {}, s.int64(1)};
+  db::Statement t(d, "SELECT train_id FROM line_trains WHERE line_id = ? ORDER BY rowid");
+  t.bind(1, id);
+  while (t.step()) r.trains.push_back(t.text(0));
+  return r;
+}
+}  // namespace
+
+std::optional<Store::LineRow> Store::line(const std::string& line_id) {
+  auto lease = read();
+  return load_line(*lease, line_id);
+}
+
+std::vector<Store::LineRow> Store::lines() {
+  auto lease = read();
+  std::vector<std::string> ids;
+  {
+    db::Statement s(*lease, "SELECT line_id FROM lines ORDER BY line_id");
+    while (s.step()) ids.push_back(s.text(0));
+  }
+  std::vector<LineRow> out;
+  for (const auto& id : ids)
+    if (auto l = load_line(*lease, id)) out.push_back(*l);
+  return out;
+}
+
+std::optional<std::string> Store::line_of_train(const std::string& train_id) {
+  auto lease = read();
+  db::Statement s(*lease, "SELECT line_id FROM line_trains WHERE train_id = ?");
+  s.bind(1, train_id);
+  if (!s.step()) return std::nullopt;
+  return s.text(0);
+}
+
+}  // namespace paxsense::server
