@@ -49,6 +49,21 @@ const char* kDeviceSelect =
     "SELECT device_id, car_id, created_ms, revoked_ms, last_seen_ms, agent_version, spool_depth, drops, expires_ms, uptime_s, sensor_status,"
     " dropped_samples, cpu_temp_c FROM devices";
 
+// Every row whose id ids_sql lists, in its order, each read by load(d, id) (a train or a line
+// with its members); an id whose row load no longer finds is left out.
+template <class Row, class Load>
+std::vector<Row> load_each(db::Database& d, const char* ids_sql, Load load) {
+  std::vector<std::string> ids;
+  {
+    db::Statement s(d, ids_sql);
+    while (s.step()) ids.push_back(s.text(0));
+  }
+  std::vector<Row> out;
+  for (const auto& id : ids)
+    if (auto r = load(d, id)) out.push_back(std::move(*r));
+  return out;
+}
+
 std::int64_t now_ms() {
   return std::chrono::duration_cast<std::chrono::milliseconds>(std::chrono::system_clock::now().time_since_epoch()).count();
 }
@@ -242,15 +257,7 @@ std::optional<TrainRow> Store::train(const std::string& train_id) {
 
 std::vector<TrainRow> Store::trains() {
   auto lease = read();
-  std::vector<std::string> ids;
-  {
-    db::Statement s(*lease, "SELECT train_id FROM trains ORDER BY rowid");
-    while (s.step()) ids.push_back(s.text(0));
-  }
-  std::vector<TrainRow> out;
-  for (const auto& id : ids)
-    if (auto t = load_train(*lease, id)) out.push_back(*t);
-  return out;
+  return load_each<TrainRow>(*lease, "SELECT train_id FROM trains ORDER BY rowid", load_train);
 }
 
 void Store::update_car(const std::string& car_id, const std::string& label, const std::string& car_class) {
@@ -363,15 +370,7 @@ std::optional<Store::LineRow> Store::line(const std::string& line_id) {
 
 std::vector<Store::LineRow> Store::lines() {
   auto lease = read();
-  std::vector<std::string> ids;
-  {
-    db::Statement s(*lease, "SELECT line_id FROM lines ORDER BY line_id");
-    while (s.step()) ids.push_back(s.text(0));
-  }
-  std::vector<LineRow> out;
-  for (const auto& id : ids)
-    if (auto l = load_line(*lease, id)) out.push_back(*l);
-  return out;
+  return load_each<LineRow>(*lease, "SELECT line_id FROM lines ORDER BY line_id", load_line);
 }
 
 std::optional<std::string> Store::line_of_train(const std::string& train_id) {
