@@ -5,6 +5,7 @@
 #include <nlohmann/json.hpp>
 
 #include "common/estimate/calibration.hpp"
+#include "common/estimate/speed_table.hpp"
 #include "common/util/log_line.hpp"
 #include "common/util/time.hpp"
 
@@ -88,8 +89,16 @@ std::optional<EstimateRow> EstimationService::estimate_one(const PsdSummary& s, 
 std::size_t EstimationService::warm_up(const std::function<bool()>& stop) {
   std::set<std::string> seen;
   std::size_t n = 0;
+  const std::uint64_t evictions = estimate::speed_table_cache_stats().evictions;
   for (const CarRow& car : store_.cars()) {
     if (stop()) break;
+    if (estimate::speed_table_cache_stats().evictions > evictions) {
+      // A table warmed was dropped for the budget: the fleet's tables do not all fit, and warming
+      // on would only drop the ones just built.
+      LogLine() << "paxsense-server: estimator table warm-up stopped after " << n
+                << " cars: the fleet needs more tables than --estimator-cache-mb holds (uploads will build and drop them in turn)";
+      break;
+    }
     if (car.retired_ms) continue;
     const auto latest = store_.latest_summary(car.car_id);
     if (!latest) continue;

@@ -38,8 +38,9 @@ class EstimationService {
   // stored summary of each active car whose (class, calibration, sensor position, Welch grid)
   // no earlier car had, once as stored and once with its cruise-only flag turned (a whole ride
   // needs the table's ramp part as well); the results are dropped. Uploads that need a table
-  // meanwhile wait for the same build, never a second one. Checks `stop` between cars.
-  // Returns the number of cars estimated.
+  // meanwhile wait for the same build, never a second one. Checks `stop` between cars, and
+  // stops (with a log line) once the table cache has dropped a table for its budget: a fleet
+  // whose tables do not fit gains nothing from warming. Returns the number of cars estimated.
   std::size_t warm_up(const std::function<bool()>& stop);
   Store& store_;
   Metrics& metrics_;

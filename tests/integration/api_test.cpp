@@ -375,3 +375,42 @@ TEST_CASE("a restarted server builds its stored fleet's estimator tables before 
     std::this_thread::sleep_for(std::chrono::milliseconds(50));
   CHECK(again.process().log().find("estimator tables warmed from 1 stored car (one per class, calibration and sensor position): 1 built, ") != std::string::npos);
 }
+
+TEST_CASE("the table warm-up stops once the fleet's tables do not fit the cache", "[integration][api]") {
+  // Three cars with the sensor at three positions need three tables of about 122 MB; a 200 MB
+  // cache holds one. Warming the second drops the first, and the warm-up stops there.
+  const std::vector<std::string> flags{"--estimator-cache-mb", "200"};
+  const auto builds = [](net::HttpClient& c) {
+    const std::string m = c.get("/metrics").body;
+    const std::string name = "\npaxsense_estimator_table_builds_total ";
+    const auto at = m.find(name);
+    REQUIRE(at != std::string::npos);
+    return std::stol(m.substr(at + name.size()));
+  };
+  ServerFixture srv("warmfull", flags);
+  {
+    auto c = srv.client();
+    const double positions[] = {0.0, 4.0, -4.0};
+    for (int i = 0; i < 3; ++i) {
+      const std::string car = "car-p" + std::to_string(i);
+      auto [dev, tok] = srv.provision(car);
+      PsdSummary s = testing::flat_summary(dev, car, 1, 2e-4);
+      s.position_m = static_cast<float>(positions[i]);
+      const auto wire = encode_summary(s);
+      REQUIRE(c->request("POST", "/api/v1/summaries", std::string(wire.begin(), wire.end()), kSummaryContentType,
+                         {{"Authorization", "Bearer " + tok}})
+                  .status == 200);
+    }
+    CHECK(builds(*c) == 3);
+  }
+  srv.process().signal(SIGTERM);
+  REQUIRE(srv.process().wait(30));
+  ServerFixture again("warmfull-restart", flags, srv.dir());
+  for (int i = 0; i < 600 && again.process().log().find("warm-up stopped") == std::string::npos; ++i)
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  INFO(again.process().log());
+  CHECK(again.process().log().find("estimator table warm-up stopped after 2 cars: the fleet needs more tables than --estimator-cache-mb holds") !=
+        std::string::npos);
+  auto c = again.client();
+  CHECK(builds(*c) == 2);
+}
