@@ -57,7 +57,7 @@ class Session : public SessionBase, public std::enable_shared_from_this<Session<
     auto self = this->weak_from_this().lock();
     if (!self) return;  // being destroyed (SessionBase)
     asio::post(stream_.get_executor(), [self = std::move(self)] {
-      if (self->idle_) self->close();
+      if (self->idle_) self->close_now();
     });
   }
 
@@ -198,6 +198,18 @@ class Session : public SessionBase, public std::enable_shared_from_this<Session<
       if (ec || !keep_alive) return self->close();
       self->read_header();
     });
+  }
+
+  // At the server's stop an idle connection is cut at once, without TLS's close_notify exchange:
+  // its client is between requests (HTTP lets a server close an idle persistent connection), and
+  // a client that does not read would hold the exchange until the stop's grace ran out (5 s for
+  // one silent keep-alive client, measured).
+  void close_now() {
+    if (closed_) return;
+    closed_ = true;
+    beast::error_code e;
+    beast::get_lowest_layer(stream_).socket().shutdown(tcp::socket::shutdown_both, e);
+    beast::get_lowest_layer(stream_).close();
   }
 
   void close() {

@@ -63,3 +63,19 @@ TEST_CASE("SIGTERM amid connection churn stops the server cleanly", "[integratio
     CHECK(feeds >= 2);
   }
 }
+
+TEST_CASE("an idle keep-alive TLS client does not hold the stop for its grace period", "[integration][shutdown]") {
+  // The client keeps its connection after one request and reads nothing more, as an agent between
+  // uploads does. The stop used to wait for its TLS close_notify until the 5 s grace ran out; it
+  // now cuts idle connections at once (well within 3 s on a loaded machine).
+  ServerFixture srv("idle-tls");
+  auto c = srv.client();
+  REQUIRE(c->get("/healthz").status == 200);
+  srv.process().signal(SIGTERM);
+  const auto rc = srv.process().wait(3);
+  INFO(srv.process().log());
+  REQUIRE(rc);
+  CHECK(*rc == 0);
+  // The client finds the connection closed and a later request fails cleanly (nothing listens).
+  CHECK_THROWS_AS(c->get("/healthz"), net::HttpError);
+}
