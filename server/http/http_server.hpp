@@ -10,7 +10,9 @@
 // - Threads: `threads` I/O threads (0 = hardware concurrency) run handlers synchronously, so a
 //   handler must be thread-safe.
 // - Graceful stop: stop() closes the listening socket, lets requests in flight finish and be
-//   written, closes idle keep-alive connections, and run() returns (at most after grace_s).
+//   written, cuts idle keep-alive connections at once (without TLS's close_notify exchange, which
+//   a client that reads nothing would hold until the grace ran out), and run() returns (at most
+//   after grace_s).
 // - Websockets: a GET with "Upgrade: websocket" goes to the upgrade handler instead (when one is
 //   set), which refuses with a Response or accepts with callbacks (see WebSocketPeer). The
 //   server pings an idle websocket every ws_idle_timeout_s / 2 and closes it when nothing (not
