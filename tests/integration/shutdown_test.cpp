@@ -79,3 +79,22 @@ TEST_CASE("an idle keep-alive TLS client does not hold the stop for its grace pe
   // The client finds the connection closed and a later request fails cleanly (nothing listens).
   CHECK_THROWS_AS(c->get("/healthz"), net::HttpError);
 }
+
+TEST_CASE("an idle websocket client that reads nothing does not hold the stop for its grace period", "[integration][shutdown]") {
+  // The stop sends the close frame and waits half a second for the answer this client never
+  // sends; it used to wait out the 5 s grace (well within 3 s now, on a loaded machine too).
+  ServerFixture srv("idle-ws");
+  net::HttpClientOptions o;
+  o.base_url = srv.url();
+  o.ca_file = srv.ca_file();
+  net::WsClient ws(o, "/api/v1/feed?all=1&key=" + srv.admin_key());
+  REQUIRE(ws.read(5.0));  // the snapshot; nothing is read after it
+  const auto t0 = std::chrono::steady_clock::now();
+  srv.process().signal(SIGTERM);
+  const auto rc = srv.process().wait(10);
+  INFO(srv.process().log());
+  REQUIRE(rc);
+  CHECK(*rc == 0);
+  UNSCOPED_INFO("stopped after " << std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() << " s");
+  CHECK(std::chrono::steady_clock::now() - t0 < std::chrono::seconds(3));
+}

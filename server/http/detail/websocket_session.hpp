@@ -5,11 +5,13 @@
 // stops answering. Every callback into the application runs on the connection's strand.
 
 #include <boost/asio/dispatch.hpp>
+#include <boost/asio/steady_timer.hpp>
 #include <boost/beast/core.hpp>
 #include <boost/beast/http.hpp>
 #include <boost/beast/ssl.hpp>
 #include <boost/beast/websocket.hpp>
 #include <boost/beast/websocket/ssl.hpp>
+#include <chrono>
 #include <deque>
 #include <memory>
 #include <string>
@@ -71,8 +73,19 @@ class WebSocketSession : public SessionBase,
 
   const std::string& remote_address() const override { return remote_; }
 
+  // At the server's stop: the close frame (1001, going away), and the connection cut if the peer
+  // has not answered it within kStopCloseWait — a client that reads nothing would otherwise hold
+  // the stop until its grace ran out (5.0 s for one such client, measured).
   void close_if_idle() override {
-    if (auto self = this->weak_from_this().lock()) self->close(1001, "server shutting down");  // else being destroyed (SessionBase)
+    auto self = this->weak_from_this().lock();
+    if (!self) return;  // being destroyed (SessionBase)
+    boost::asio::post(ws_.get_executor(), [self = std::move(self)] {
+      self->do_close(1001, "server shutting down");
+      self->stop_timer_.expires_after(kStopCloseWait);
+      self->stop_timer_.async_wait([self](boost::beast::error_code ec) {
+        if (!ec && !self->finished_) boost::beast::get_lowest_layer(self->ws_).close();
+      });
+    });
   }
 
  private:
@@ -123,14 +136,18 @@ class WebSocketSession : public SessionBase,
   void finish() {
     if (finished_) return;
     finished_ = true;
+    stop_timer_.cancel();
     queue_.clear();
     auto h = std::move(handlers_);
     handlers_ = {};
     if (h.on_closed) h.on_closed();
   }
 
+  static constexpr std::chrono::milliseconds kStopCloseWait{500};
+
   std::shared_ptr<HttpServer::Impl> srv_;
   boost::beast::websocket::stream<Stream> ws_;
+  boost::asio::steady_timer stop_timer_{ws_.get_executor()};
   std::string remote_;
   boost::beast::http::request<boost::beast::http::string_body> req_;
   std::function<WebSocketHandlers(std::shared_ptr<WebSocketPeer>)> accept_;
