@@ -16,7 +16,8 @@
 // - Websockets: a GET with "Upgrade: websocket" goes to the upgrade handler instead (when one is
 //   set), which refuses with a Response or accepts with callbacks (see WebSocketPeer). The
 //   server pings an idle websocket every ws_idle_timeout_s / 2 and closes it when nothing (not
-//   even a pong) arrived for ws_idle_timeout_s; stop() closes websockets with 1001 (going away).
+//   even a pong) arrived for ws_idle_timeout_s; stop() closes websockets with 1001 (going away)
+//   and cuts those whose client has not answered the close within half a second.
 // Construction binds the socket: a port in use or a bad certificate throws std::runtime_error
 // with a one-line reason. Boost.Beast is confined to http_server.cpp.
 
