@@ -4,7 +4,6 @@
 
 #include <atomic>
 #include <csignal>
-#include <cstring>
 #include <regex>
 #include <sstream>
 #include <string>
@@ -27,16 +26,17 @@ std::string wire_of(const std::string& dev, const std::string& car, std::uint64_
   return testing::flat_summary_wire(dev, car, seq, 2e-4);
 }
 std::string code(const net::HttpResponse& r) { return json::parse(r.body)["error"]["code"]; }
+// One series' value in a /metrics text: `series` as it stands before the value (a name, or a
+// name with its labels); the series must be there.
+long metric_value(const std::string& metrics, const std::string& series) {
+  const auto at = metrics.find("\n" + series + " ");
+  REQUIRE(at != std::string::npos);
+  return std::stol(metrics.substr(at + series.size() + 2));
+}
 // Estimates computed on ingest so far, both outcomes, from /metrics.
 long estimates_computed(net::HttpClient& c) {
   const std::string m = c.get("/metrics").body;
-  long n = 0;
-  for (const char* key : {"paxsense_estimates_total{outcome=\"ok\"} ", "paxsense_estimates_total{outcome=\"failed\"} "}) {
-    const auto at = m.find(key);
-    REQUIRE(at != std::string::npos);
-    n += std::stol(m.substr(at + std::strlen(key)));
-  }
-  return n;
+  return metric_value(m, "paxsense_estimates_total{outcome=\"ok\"}") + metric_value(m, "paxsense_estimates_total{outcome=\"failed\"}");
 }
 }  // namespace
 
@@ -347,20 +347,14 @@ TEST_CASE("the access log keeps every request's line whole under concurrent requ
 }
 
 TEST_CASE("a restarted server builds its stored fleet's estimator tables before any upload", "[integration][api]") {
-  const auto metric = [](net::HttpClient& c, const std::string& name) {
-    const std::string m = c.get("/metrics").body;
-    const auto at = m.find("\n" + name + " ");
-    REQUIRE(at != std::string::npos);
-    return std::stol(m.substr(at + name.size() + 2));
-  };
   ServerFixture srv("warm");
   {
     auto [dev, tok] = srv.provision("car-w");
     auto c = srv.client();
-    CHECK(metric(*c, "paxsense_estimator_table_builds_total") == 0);  // an empty fleet warms nothing
+    CHECK(metric_value(c->get("/metrics").body, "paxsense_estimator_table_builds_total") == 0);  // an empty fleet warms nothing
     REQUIRE(c->request("POST", "/api/v1/summaries", wire_of(dev, "car-w", 1), kSummaryContentType, {{"Authorization", "Bearer " + tok}})
                 .status == 200);
-    CHECK(metric(*c, "paxsense_estimator_table_builds_total") == 1);  // built by the upload
+    CHECK(metric_value(c->get("/metrics").body, "paxsense_estimator_table_builds_total") == 1);  // built by the upload
   }
   srv.process().signal(SIGTERM);
   REQUIRE(srv.process().wait(30));
@@ -368,7 +362,7 @@ TEST_CASE("a restarted server builds its stored fleet's estimator tables before 
   ServerFixture again("warm-restart", {}, srv.dir());
   auto c = again.client();
   long builds = 0;
-  for (int i = 0; i < 600 && (builds = metric(*c, "paxsense_estimator_table_builds_total")) < 1; ++i)
+  for (int i = 0; i < 600 && (builds = metric_value(c->get("/metrics").body, "paxsense_estimator_table_builds_total")) < 1; ++i)
     std::this_thread::sleep_for(std::chrono::milliseconds(50));
   CHECK(builds == 1);
   for (int i = 0; i < 600 && again.process().log().find("estimator tables warmed from 1 stored car") == std::string::npos; ++i)
@@ -380,13 +374,7 @@ TEST_CASE("the table warm-up stops once the fleet's tables do not fit the cache"
   // Three cars with the sensor at three positions need three tables of about 122 MB; a 200 MB
   // cache holds one. Warming the second drops the first, and the warm-up stops there.
   const std::vector<std::string> flags{"--estimator-cache-mb", "200"};
-  const auto builds = [](net::HttpClient& c) {
-    const std::string m = c.get("/metrics").body;
-    const std::string name = "\npaxsense_estimator_table_builds_total ";
-    const auto at = m.find(name);
-    REQUIRE(at != std::string::npos);
-    return std::stol(m.substr(at + name.size()));
-  };
+  const auto builds = [](net::HttpClient& c) { return metric_value(c.get("/metrics").body, "paxsense_estimator_table_builds_total"); };
   ServerFixture srv("warmfull", flags);
   {
     auto c = srv.client();
