@@ -1,5 +1,6 @@
 #include "server/metrics.hpp"
 
+#include <charconv>
 #include <sstream>
 
 namespace paxsense::server {
@@ -37,6 +38,15 @@ std::string esc(const std::string& s) {
   }
   return o;
 }
+// A sample value in the exposition format: the shortest text that reads back as the same
+// double ("135056384", "0.25"), where a stream's default six digits would print
+// "1.35056e+08" and lose the count's last digits.
+std::string sample(double v) {
+  char buf[32];
+  const auto r = std::to_chars(buf, buf + sizeof buf, v);
+  return std::string(buf, r.ptr);
+}
+
 }  // namespace
 
 void Metrics::record_estimate(double seconds, bool ok) {
@@ -69,7 +79,7 @@ std::string Metrics::render(const std::map<std::string, double>& gauges) const {
       o << "paxsense_http_request_duration_seconds_bucket{route=\"" << esc(route) << "\",le=\"" << buckets_[i] << "\"} "
         << h.counts[i] << "\n";
     o << "paxsense_http_request_duration_seconds_bucket{route=\"" << esc(route) << "\",le=\"+Inf\"} " << h.n << "\n";
-    o << "paxsense_http_request_duration_seconds_sum{route=\"" << esc(route) << "\"} " << h.sum << "\n";
+    o << "paxsense_http_request_duration_seconds_sum{route=\"" << esc(route) << "\"} " << sample(h.sum) << "\n";
     o << "paxsense_http_request_duration_seconds_count{route=\"" << esc(route) << "\"} " << h.n << "\n";
   }
   o << "# HELP paxsense_summaries_ingested_total Summaries received, by outcome.\n"
@@ -81,14 +91,14 @@ std::string Metrics::render(const std::map<std::string, double>& gauges) const {
     << "paxsense_estimates_total{outcome=\"ok\"} " << estimates_ok_ << "\n"
     << "paxsense_estimates_total{outcome=\"failed\"} " << estimates_failed_ << "\n"
     << "# HELP paxsense_estimator_seconds_total CPU time spent in the estimator.\n# TYPE paxsense_estimator_seconds_total counter\n"
-    << "paxsense_estimator_seconds_total " << estimate_seconds_ << "\n";
+    << "paxsense_estimator_seconds_total " << sample(estimate_seconds_) << "\n";
   o << "# HELP paxsense_db_ingest_seconds Time in the database for one ingest batch (transaction included).\n"
        "# TYPE paxsense_db_ingest_seconds histogram\n";
   for (std::size_t i = 0; i < buckets_.size(); ++i)
     o << "paxsense_db_ingest_seconds_bucket{le=\"" << buckets_[i] << "\"} " << (db_.counts.empty() ? 0 : db_.counts[i]) << "\n";
-  o << "paxsense_db_ingest_seconds_bucket{le=\"+Inf\"} " << db_.n << "\npaxsense_db_ingest_seconds_sum " << db_.sum
+  o << "paxsense_db_ingest_seconds_bucket{le=\"+Inf\"} " << db_.n << "\npaxsense_db_ingest_seconds_sum " << sample(db_.sum)
     << "\npaxsense_db_ingest_seconds_count " << db_.n << "\n";
-  for (const auto& [name, v] : gauges) o << "# TYPE " << name << " gauge\n" << name << " " << v << "\n";
+  for (const auto& [name, v] : gauges) o << "# TYPE " << name << " gauge\n" << name << " " << sample(v) << "\n";
   return o.str();
 }
 

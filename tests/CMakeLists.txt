@@ -33,7 +33,7 @@ paxsense_test(common_tests
 
 paxsense_test(server_tests
   SOURCES server/store_test.cpp server/store/commit_group_test.cpp server/router_test.cpp server/openapi_test.cpp server/feed/outbox_test.cpp
-          server/feed/feed_hub_test.cpp support/flat_summary.cpp
+          server/feed/feed_hub_test.cpp server/metrics_test.cpp support/flat_summary.cpp
   LIBS paxsense_server)
 
 endif()
