@@ -1,5 +1,6 @@
 #include "agent/config.hpp"
 
+#include <cctype>
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <sstream>
@@ -33,6 +34,28 @@ double num(const json& j, const char* key, double def, double lo, double hi) {
   return v;
 }
 
+// "server_key_sha256": one pin or a list of them, each 64 hex digits in either case (kept in lowercase).
+std::vector<std::string> key_pins(const json& j) {
+  std::vector<std::string> pins;
+  if (!j.contains("server_key_sha256")) return pins;
+  const json& v = j["server_key_sha256"];
+  const auto add = [&pins](const json& e) {
+    if (!e.is_string()) throw ConfigError("'server_key_sha256' must be a string or a list of strings");
+    std::string h = e.get<std::string>();
+    for (char& ch : h) ch = static_cast<char>(std::tolower(static_cast<unsigned char>(ch)));
+    if (h.size() != 64 || h.find_first_not_of("0123456789abcdef") != std::string::npos)
+      throw ConfigError("'server_key_sha256' must be 64 hex digits (the SHA-256 of the server's public key), got '" + e.get<std::string>() + "'");
+    pins.push_back(std::move(h));
+  };
+  if (v.is_array()) {
+    if (v.empty()) throw ConfigError("'server_key_sha256' is an empty list; leave it out for no pin");
+    for (const auto& e : v) add(e);
+  } else {
+    add(v);
+  }
+  return pins;
+}
+
 bool boolean(const json& j, const char* key, bool def) {
   if (!j.contains(key)) return def;
   if (!j[key].is_boolean()) throw ConfigError(std::string("'") + key + "' must be true or false");
@@ -59,7 +82,7 @@ AgentConfig agent_config_from_json(const json& j) {
     if (c.token.empty()) throw ConfigError("'token_file': '" + token_file + "' is empty");
   }
   c.ca_file = str(j, "ca_file", false);
-  c.server_key_sha256 = str(j, "server_key_sha256", false);
+  c.server_key_sha256 = key_pins(j);
   c.tls_verify = boolean(j, "tls_verify", true);
   c.car_id = str(j, "car_id", true);
   if (!valid_id(c.car_id)) throw ConfigError("'car_id' must be 1-32 chars of [A-Za-z0-9._-]");

@@ -5,7 +5,9 @@
 //   "server_url": "https://fleet.example:8443",   required
 //   "token": "…" | "token_file": "/etc/paxsense/token",  one required
 //   "ca_file": "/etc/paxsense/ca.pem",              optional (system store otherwise)
-//   "server_key_sha256": "hex",                     optional public-key pin
+//   "server_key_sha256": "hex" | ["hex", …],        optional public-key pins (64 hex digits each,
+//                                                   the SPKI SHA-256 the server logs at start);
+//                                                   the key in use and the next one when it changes
 //   "car_id": "car-101", "device_id": "dev-…",      required (as issued by the server)
 //   "spool_dir": "/var/lib/paxsense",               required
 //   "source": {"type": "simulator"|"replay"|"lsm9ds1"|"iio", …},
@@ -24,6 +26,7 @@
 #include <cstdint>
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 #include <nlohmann/json_fwd.hpp>
 
@@ -62,7 +65,7 @@ struct AgentConfig {
   std::string server_url;
   std::string token;
   std::string ca_file;
-  std::string server_key_sha256;
+  std::vector<std::string> server_key_sha256;  // lowercase; empty: no pin
   bool tls_verify = true;
   std::string car_id;
   std::string device_id;

@@ -119,7 +119,9 @@ struct HttpClient::Impl {
     if (n <= 0) throw HttpError("cannot read server public key");
     const std::string h = crypto::sha256_hex(std::string_view(reinterpret_cast<char*>(der), static_cast<std::size_t>(n)));
     OPENSSL_free(der);
-    if (!crypto::constant_time_equal(h, opt.pin_sha256)) throw HttpError("server public key does not match the pinned SHA-256");
+    bool pinned = false;
+    for (const auto& pin : opt.pin_sha256) pinned |= crypto::constant_time_equal(h, pin);
+    if (!pinned) throw HttpError("server public key (sha256 " + h + ") matches no pinned SHA-256");
   }
 
   void close() {

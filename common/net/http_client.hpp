@@ -4,8 +4,9 @@
 // One connection, opened on first use and reused; a request after the server closed it
 // reconnects once. Connect and per-request timeouts are enforced (a stalled server surfaces as
 // HttpError, never a hang). TLS verifies the server certificate against ca_file (or the system
-// store when empty) and its host name or IP, unless verify is false; pin_sha256, when set,
-// also requires the server's public key (SPKI) to hash to that value.
+// store when empty) and its host name or IP, unless verify is false; pin_sha256, when not
+// empty, also requires the server's public key (SPKI) to hash to one of its values (the key in
+// use and the next one, so that a server can change its key without cutting its clients off).
 //
 // Errors: transport failures (resolve, connect, TLS, timeouts, a connection cut mid-response)
 // throw HttpError; any HTTP status is a normal return. Not thread-safe: one client per thread.
@@ -15,6 +16,7 @@
 #include <memory>
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 namespace paxsense::net {
 
@@ -27,7 +29,7 @@ struct HttpClientOptions {
   std::string base_url;              // "https://127.0.0.1:8443"
   std::string ca_file;               // PEM bundle; empty: system default store
   bool verify = true;                // verify the certificate chain and name
-  std::string pin_sha256;            // optional SPKI SHA-256 (hex) of the server key
+  std::vector<std::string> pin_sha256;  // SPKI SHA-256s (lowercase hex) the server key may have; empty: no pin
   double connect_timeout_s = 10.0;
   double request_timeout_s = 30.0;   // whole request and response
   std::string user_agent = "paxsense";

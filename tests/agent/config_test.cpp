@@ -69,3 +69,20 @@ TEST_CASE("CPU temperature from a thermal zone file, in °C; absent when unreada
   std::filesystem::remove(p);
   CHECK_FALSE(paxsense::agent::read_cpu_temp_c(p.string()));
 }
+
+TEST_CASE("agent config: server key pins, one or a list, checked as SHA-256 hex", "[config]") {
+  const std::string a(64, 'a'), b = "0123456789ABCDEF0123456789abcdef0123456789abcdef0123456789ABCDEF";
+  CHECK(agent_config_from_json(good()).server_key_sha256.empty());
+  auto j = good();
+  j["server_key_sha256"] = a;
+  CHECK(agent_config_from_json(j).server_key_sha256 == std::vector<std::string>{a});
+  j["server_key_sha256"] = json::array({a, b});  // the key in use and the next one; any case
+  const auto pins = agent_config_from_json(j).server_key_sha256;
+  REQUIRE(pins.size() == 2);
+  CHECK(pins[1] == "0123456789abcdef0123456789abcdef0123456789abcdef0123456789abcdef");
+  for (const json& bad : {json(a.substr(1)), json(a + "0"), json(std::string(63, 'a') + "g"), json::array(), json::array({a, 5}), json(7)}) {
+    j["server_key_sha256"] = bad;
+    INFO(bad.dump());
+    CHECK(error_of(j).find("'server_key_sha256'") != std::string::npos);
+  }
+}
