@@ -19,6 +19,7 @@ add_library(paxsense_server STATIC
   http/message.cpp
   http/router.cpp
   http/http_server.cpp
+  tls_status.cpp
   store/migrations.cpp
   store/store.cpp
   store/store_fleet.cpp

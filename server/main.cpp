@@ -1,4 +1,5 @@
-// paxsense-server: parse flags, start, serve until SIGINT/SIGTERM, stop gracefully.
+// paxsense-server: parse flags, start, serve until SIGINT/SIGTERM, stop gracefully; SIGHUP reloads
+// the TLS certificate and key.
 #include <pthread.h>
 #include <signal.h>
 
@@ -33,13 +34,18 @@ int main(int argc, char** argv) {
   sigemptyset(&set);
   sigaddset(&set, SIGINT);
   sigaddset(&set, SIGTERM);
+  sigaddset(&set, SIGHUP);
   pthread_sigmask(SIG_BLOCK, &set, nullptr);
   signal(SIGPIPE, SIG_IGN);
   try {
     server::ServerApp app(*cfg);
     std::thread waiter([&] {
       int sig = 0;
-      sigwait(&set, &sig);
+      // SIGHUP: the TLS certificate and key again (a renewal); SIGINT or SIGTERM: the stop.
+      while (sigwait(&set, &sig) == 0 && sig == SIGHUP) {
+        LogLine() << "paxsense-server: SIGHUP, reloading the TLS certificate";
+        app.reload_tls();
+      }
       LogLine() << "paxsense-server: signal " << sig << ", shutting down";
       app.stop();
     });

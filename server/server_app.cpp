@@ -39,7 +39,7 @@ std::unique_ptr<ServerConfig> parse_server_flags(int argc, char** argv) {
           "(/api/v1), /healthz, /metrics and the web pages over HTTPS.");
   f.value("listen", "ADDR:PORT", "address and port to listen on", d.listen)
       .value("db", "FILE", "SQLite database file (created and migrated on start)", d.db_path)
-      .value("tls-cert", "FILE", "TLS certificate chain (PEM)")
+      .value("tls-cert", "FILE", "TLS certificate chain (PEM); SIGHUP reads it and --tls-key again, for new connections")
       .value("tls-key", "FILE", "TLS private key (PEM)")
       .value("self-signed", "DIR", "make (or reuse) a self-signed demo certificate in DIR")
       .toggle("insecure-http", "serve plain HTTP instead of HTTPS (testing only)")
@@ -192,6 +192,16 @@ struct ServerApp::Impl {
   std::unique_ptr<FeedHub> feed;
   double tick_s = 1;
   std::unique_ptr<HttpServer> http;
+  std::string cert_file;  // empty: plain HTTP
+
+  // The certificate file as served now: the status for /metrics, and its line in the log.
+  void note_certificate(const char* what) {
+    const auto info = tls::certificate_info(cert_file);
+    ctx->tls.not_after_s = info.not_after_s;
+    const std::int64_t now_s = utc_now_ms() / 1000;
+    LogLine() << "paxsense-server: " << what << " " << cert_file << ": " << describe_certificate(info, now_s);
+    if (const auto w = expiry_warning(info, now_s); !w.empty()) LogLine() << "paxsense-server: " << w;
+  }
 };
 
 ServerApp::ServerApp(const ServerConfig& cfg) : impl_(std::make_unique<Impl>()) {
@@ -286,6 +296,24 @@ ServerApp::ServerApp(const ServerConfig& cfg) : impl_(std::make_unique<Impl>()) 
       });
   LogLine() << "paxsense-server: listening on " << (h.tls ? "https" : "http") << "://" << h.address << ":" << port()
             << " (database " << cfg.db_path << ", schema v" << impl_->store->schema_version() << ")";
+  if (h.tls) {
+    impl_->cert_file = h.cert_file;
+    impl_->note_certificate("TLS certificate");
+  }
+}
+
+bool ServerApp::reload_tls() {
+  Impl* m = impl_.get();
+  try {
+    m->http->reload_tls();
+    ++m->ctx->tls.reloads;
+    m->note_certificate("TLS certificate reloaded from");
+    return true;
+  } catch (const std::exception& e) {
+    ++m->ctx->tls.reload_failures;
+    LogLine() << "paxsense-server: TLS reload failed, the current certificate stays: " << e.what();
+    return false;
+  }
 }
 
 ServerApp::~ServerApp() { impl_->stop_background(); }
@@ -328,6 +356,17 @@ void ServerApp::run() {
               << " (one per class, calibration and sensor position): " << after.builds - before.builds << " built, "
               << (after.bytes >> 20) << " MiB held, in " << secs << " s";
   });
+  // A certificate near its end (or past it) warned of once a day, beside the warning at start
+  // and at each reload.
+  if (!m->cert_file.empty())
+    m->every(std::chrono::hours(24), false, [m] {
+      try {
+        const auto w = expiry_warning(tls::certificate_info(m->cert_file), utc_now_ms() / 1000);
+        if (!w.empty()) LogLine() << "paxsense-server: " << w;
+      } catch (const std::exception& e) {
+        LogLine() << "paxsense-server: warning: cannot read the TLS certificate: " << e.what();
+      }
+    });
   // Feed heartbeats and slow-client checks, once a second (or at half the heartbeat period).
   m->every(std::chrono::milliseconds(static_cast<long>(m->tick_s * 1000)), false, [m] { m->feed->tick(); });
   m->http->run();

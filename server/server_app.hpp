@@ -43,6 +43,10 @@ class ServerApp {
   unsigned short port() const;
   void run();   // until stop()
   void stop();  // safe from any thread (not from a signal handler)
+  // Reads the TLS certificate and key files again for new connections (open ones keep theirs);
+  // logs the certificate or why it was refused, in which case the current one stays. Safe from
+  // any thread (not from a signal handler). False when refused or serving plain HTTP.
+  bool reload_tls();
 
  private:
   struct Impl;

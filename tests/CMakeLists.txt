@@ -28,12 +28,12 @@ paxsense_test(common_tests
   SOURCES common/io/csv_log_test.cpp common/util/time_test.cpp common/util/log_line_test.cpp common/dsp/welch_test.cpp common/dsp/welch_correlation_test.cpp common/dsp/segmenter_test.cpp
           common/summary/codec_test.cpp common/track/track_test.cpp common/vehicle/car_class_test.cpp
           common/vehicle/two_dof_test.cpp common/vehicle/half_car_test.cpp common/sim/line_simulator_test.cpp
-          common/estimate/estimator_test.cpp common/estimate/model_bank_test.cpp common/estimate/level_terms_test.cpp common/estimate/speed_table_test.cpp common/estimate/calibration_test.cpp common/estimate/whittle_inflation_test.cpp common/db/sqlite_test.cpp common/db/wal_gather_vfs_test.cpp common/db/wal_checkpointer_test.cpp support/simulated_ride.cpp
-  LIBS paxsense_common)
+          common/estimate/estimator_test.cpp common/estimate/model_bank_test.cpp common/estimate/level_terms_test.cpp common/estimate/speed_table_test.cpp common/estimate/calibration_test.cpp common/estimate/whittle_inflation_test.cpp common/db/sqlite_test.cpp common/db/wal_gather_vfs_test.cpp common/db/wal_checkpointer_test.cpp common/net/tls_test.cpp support/simulated_ride.cpp
+  LIBS paxsense_common paxsense_net)
 
 paxsense_test(server_tests
   SOURCES server/store_test.cpp server/store/commit_group_test.cpp server/router_test.cpp server/openapi_test.cpp server/feed/outbox_test.cpp
-          server/feed/feed_hub_test.cpp server/metrics_test.cpp support/flat_summary.cpp
+          server/feed/feed_hub_test.cpp server/tls_status_test.cpp server/metrics_test.cpp support/flat_summary.cpp
   LIBS paxsense_server)
 
 endif()
@@ -49,7 +49,7 @@ endif()
 # Tests that run the real executables.
 paxsense_test(integration_tests
   SOURCES integration/process.cpp integration/server_fixture.cpp integration/walking_skeleton_test.cpp integration/api_test.cpp
-          integration/calibration_api_test.cpp integration/durability_test.cpp integration/feed_test.cpp integration/gtfs_rt_test.cpp integration/agent_daemon_test.cpp integration/agent_faults_test.cpp integration/shutdown_test.cpp tools/cli_test.cpp support/flat_summary.cpp
+          integration/calibration_api_test.cpp integration/durability_test.cpp integration/feed_test.cpp integration/gtfs_rt_test.cpp integration/agent_daemon_test.cpp integration/agent_faults_test.cpp integration/shutdown_test.cpp integration/tls_reload_test.cpp tools/cli_test.cpp support/flat_summary.cpp
   LIBS paxsense_server)
 add_dependencies(integration_tests paxsense-server paxsense-agent paxsense paxsense_web)
 
@@ -77,7 +77,7 @@ if(PAXSENSE_NODE)
   set_tests_properties(browser_tests PROPERTIES TIMEOUT 600)
 endif()
 
-# The agent's systemd unit passes systemd-analyze verify.
+# The agent's and the server's systemd units pass systemd-analyze verify.
 find_program(PAXSENSE_SYSTEMD_ANALYZE systemd-analyze)
 if(PAXSENSE_SYSTEMD_ANALYZE)
   add_test(NAME systemd_unit_verify COMMAND bash ${PAXSENSE_ROOT}/scripts/verify-unit.sh ${CMAKE_BINARY_DIR})

@@ -1,5 +1,6 @@
 #include "common/net/tls.hpp"
 
+#include <openssl/bio.h>
 #include <openssl/evp.h>
 #include <openssl/pem.h>
 #include <openssl/x509.h>
@@ -27,7 +28,7 @@ void fail(const std::string& what) { throw std::runtime_error("self-signed certi
 
 }  // namespace
 
-CertPaths ensure_self_signed(const std::string& dir) {
+CertPaths ensure_self_signed(const std::string& dir, int valid_days) {
   namespace fs = std::filesystem;
   CertPaths p{(fs::path(dir) / "cert.pem").string(), (fs::path(dir) / "key.pem").string()};
   std::error_code ec;
@@ -41,7 +42,7 @@ CertPaths ensure_self_signed(const std::string& dir) {
   X509_set_version(x.get(), 2);
   ASN1_INTEGER_set(X509_get_serialNumber(x.get()), static_cast<long>(std::hash<std::string>{}(crypto::random_token(8)) & 0x7fffffff));
   X509_gmtime_adj(X509_getm_notBefore(x.get()), -3600);
-  X509_gmtime_adj(X509_getm_notAfter(x.get()), 825L * 24 * 3600);
+  X509_gmtime_adj(X509_getm_notAfter(x.get()), static_cast<long>(valid_days) * 24 * 3600);
   X509_set_pubkey(x.get(), key.get());
   X509_NAME* name = X509_get_subject_name(x.get());
   X509_NAME_add_entry_by_txt(name, "CN", MBSTRING_ASC, reinterpret_cast<const unsigned char*>("paxsense demo"), -1, -1, 0);
@@ -86,19 +87,35 @@ CertPaths ensure_self_signed(const std::string& dir) {
   return p;
 }
 
-std::string public_key_sha256_of_pem(const std::string& cert_file) {
+CertificateInfo certificate_info(const std::string& cert_file) {
   FILE* f = std::fopen(cert_file.c_str(), "r");
   if (!f) throw std::runtime_error("cannot open certificate '" + cert_file + "'");
   X509Ptr x(PEM_read_X509(f, nullptr, nullptr, nullptr));
   std::fclose(f);
   if (!x) throw std::runtime_error("'" + cert_file + "' holds no PEM certificate");
-  EVP_PKEY* pk = X509_get0_pubkey(x.get());
+  CertificateInfo info;
+  char line[512];
+  BIO* bio = BIO_new(BIO_s_mem());
+  if (bio && X509_NAME_print_ex(bio, X509_get_subject_name(x.get()), 0, XN_FLAG_ONELINE & ~ASN1_STRFLGS_ESC_MSB) >= 0) {
+    const int n = BIO_read(bio, line, sizeof line - 1);
+    if (n > 0) info.subject.assign(line, static_cast<std::size_t>(n));
+  }
+  BIO_free(bio);
+  // notAfter as Unix seconds: its distance from the epoch.
+  ASN1_TIME* epoch = ASN1_TIME_set(nullptr, 0);
+  int days = 0, secs = 0;
+  const bool diff_ok = epoch && ASN1_TIME_diff(&days, &secs, epoch, X509_get0_notAfter(x.get())) == 1;
+  ASN1_TIME_free(epoch);
+  if (!diff_ok) throw std::runtime_error("'" + cert_file + "': unreadable notAfter time");
+  info.not_after_s = static_cast<std::int64_t>(days) * 86400 + secs;
   unsigned char* der = nullptr;
-  const int n = i2d_PUBKEY(pk, &der);
-  if (n <= 0) throw std::runtime_error("cannot encode public key");
-  std::string h = crypto::sha256_hex(std::string_view(reinterpret_cast<char*>(der), static_cast<std::size_t>(n)));
+  const int n = i2d_PUBKEY(X509_get0_pubkey(x.get()), &der);
+  if (n <= 0) throw std::runtime_error("'" + cert_file + "': cannot encode public key");
+  info.public_key_sha256 = crypto::sha256_hex(std::string_view(reinterpret_cast<char*>(der), static_cast<std::size_t>(n)));
   OPENSSL_free(der);
-  return h;
+  return info;
 }
+
+std::string public_key_sha256_of_pem(const std::string& cert_file) { return certificate_info(cert_file).public_key_sha256; }
 
 }  // namespace paxsense::tls

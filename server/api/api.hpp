@@ -9,6 +9,7 @@
 #include "server/http/router.hpp"
 #include "server/metrics.hpp"
 #include "server/store/store.hpp"
+#include "server/tls_status.hpp"
 
 namespace paxsense::server {
 
@@ -28,6 +29,8 @@ struct ApiContext {
   FeedHub* feed = nullptr;  // live feed to notify of changes; null when none runs
   // Calibration fits in progress (POST /api/v1/cars/{id}/calibration runs one at a time).
   std::atomic<int> calibrations_running{0};
+  // The served certificate's validity and reloads, for /metrics.
+  TlsStatus tls{};
 };
 
 void add_car_routes(Router& r, ApiContext& ctx);

@@ -36,6 +36,7 @@ void add_ops_routes(Router& r, ApiContext& ctx) {
     gauges["paxsense_estimator_table_bytes"] = static_cast<double>(tables.bytes);
     gauges["paxsense_estimator_tables"] = static_cast<double>(tables.tables);
     gauges["paxsense_calibrations_running"] = static_cast<double>(ctx.calibrations_running.load());
+    if (const auto t = ctx.tls.not_after_s.load()) gauges["paxsense_tls_certificate_expiry_timestamp_seconds"] = static_cast<double>(t);
     res.body = ctx.metrics.render(gauges);
     if (ctx.feed) {
       res.body += counter("paxsense_feed_messages_total", "Feed messages handed to websocket connections.", s.messages);
@@ -48,6 +49,12 @@ void add_ops_routes(Router& r, ApiContext& ctx) {
     res.body += counter("paxsense_estimator_table_builds_total", "Estimator speed tables built (about 1 s each).", tables.builds);
     res.body += counter("paxsense_estimator_table_evictions_total", "Estimator speed tables dropped to stay within the cache budget.",
                         tables.evictions);
+    // Certificate reloads (SIGHUP): a failure keeps the old certificate, which then runs out.
+    if (ctx.tls.not_after_s.load()) {
+      res.body += counter("paxsense_tls_reloads_total", "TLS certificate reloads (SIGHUP) that installed the files' certificate.", ctx.tls.reloads.load());
+      res.body += counter("paxsense_tls_reload_failures_total", "TLS certificate reloads refused (the current certificate stays).",
+                          ctx.tls.reload_failures.load());
+    }
     if (const auto ck = ctx.store.wal_checkpoints()) {
       res.body += counter("paxsense_wal_checkpoints_total", "Checkpoints of the database's write-ahead log.", ck->checkpoints);
       res.body += counter("paxsense_wal_checkpoint_failures_total",

@@ -36,6 +36,23 @@ using detail::SessionBase;
 
 namespace {
 
+// A server TLS context (TLS 1.2 and later) with the certificate chain and key from PEM files;
+// std::runtime_error with a one-line reason when either cannot be loaded or the key is not the
+// certificate's.
+std::shared_ptr<ssl::context> load_tls_context(const std::string& cert_file, const std::string& key_file) {
+  auto ctx = std::make_shared<ssl::context>(ssl::context::tls_server);
+  ctx->set_options(ssl::context::default_workarounds | ssl::context::no_sslv2 | ssl::context::no_sslv3 | ssl::context::no_tlsv1 |
+                   ssl::context::no_tlsv1_1 | ssl::context::single_dh_use);
+  beast::error_code ec;
+  ctx->use_certificate_chain_file(cert_file, ec);
+  if (ec) throw std::runtime_error("cannot load TLS certificate '" + cert_file + "': " + ec.message());
+  ctx->use_private_key_file(key_file, ssl::context::pem, ec);
+  if (ec) throw std::runtime_error("cannot load TLS key '" + key_file + "': " + ec.message());
+  if (SSL_CTX_check_private_key(ctx->native_handle()) != 1)
+    throw std::runtime_error("TLS key '" + key_file + "' is not the key of the certificate '" + cert_file + "'");
+  return ctx;
+}
+
 template <class Stream>
 class Session : public SessionBase, public std::enable_shared_from_this<Session<Stream>> {
  public:
@@ -247,7 +264,7 @@ void HttpServer::Impl::accept() {
     if (self->stopping) return;
     if (!ec) {
       if (self->opt.tls)
-        std::make_shared<Session<beast::ssl_stream<beast::tcp_stream>>>(self, std::move(sock), self->ctx)->start();
+        std::make_shared<Session<beast::ssl_stream<beast::tcp_stream>>>(self, std::move(sock), *self->tls_context())->start();
       else
         std::make_shared<Session<beast::tcp_stream>>(self, std::move(sock))->start();
     } else if (ec == asio::error::no_descriptors) {
@@ -255,6 +272,13 @@ void HttpServer::Impl::accept() {
     }
     self->accept();
   });
+}
+
+void HttpServer::reload_tls() {
+  if (!impl_->opt.tls) throw std::runtime_error("the server speaks plain HTTP: there is no certificate to reload");
+  auto next = load_tls_context(impl_->opt.cert_file, impl_->opt.key_file);
+  std::lock_guard l(impl_->ctx_mu);
+  impl_->ctx = std::move(next);
 }
 
 void HttpServer::Impl::begin_stop() {
@@ -284,15 +308,7 @@ HttpServer::HttpServer(const HttpServerOptions& opt, RequestHandler handler, Bod
   m.handler = std::move(handler);
   m.body_limit = std::move(body_limit);
   m.access_log = std::move(log);
-  if (opt.tls) {
-    m.ctx.set_options(ssl::context::default_workarounds | ssl::context::no_sslv2 | ssl::context::no_sslv3 |
-                      ssl::context::no_tlsv1 | ssl::context::no_tlsv1_1 | ssl::context::single_dh_use);
-    beast::error_code ec;
-    m.ctx.use_certificate_chain_file(opt.cert_file, ec);
-    if (ec) throw std::runtime_error("cannot load TLS certificate '" + opt.cert_file + "': " + ec.message());
-    m.ctx.use_private_key_file(opt.key_file, ssl::context::pem, ec);
-    if (ec) throw std::runtime_error("cannot load TLS key '" + opt.key_file + "': " + ec.message());
-  }
+  if (opt.tls) m.ctx = load_tls_context(opt.cert_file, opt.key_file);
   beast::error_code ec;
   const auto addr = asio::ip::make_address(opt.address, ec);
   if (ec) throw std::runtime_error("bad listen address '" + opt.address + "'");

@@ -2,7 +2,8 @@
 // The HTTP(S) front end: accepts connections, parses requests with per-route body limits and
 // timeouts, calls one request handler, writes responses, keeps connections alive.
 //
-// - TLS 1.2+ with the given certificate and key, or plain HTTP when tls is false.
+// - TLS 1.2+ with the given certificate and key, or plain HTTP when tls is false; reload_tls()
+//   reads the two files again for the connections that follow.
 // - Timeouts: a request's header must arrive within idle_timeout_s of the connection becoming
 //   idle (header_timeout_s once its first byte is in), its body within body_timeout_s; a slow
 //   client is disconnected. Headers larger than header_limit get 431, bodies larger than the
@@ -93,6 +94,11 @@ class HttpServer {
   void run();
   // Thread- and signal-context-safe request to stop (it only posts work).
   void stop();
+  // Reads the certificate and key files again (the same paths) for the connections accepted
+  // from now on; connections already open keep the certificate they began with. Thread-safe.
+  // On any failure (a file missing or malformed, a key that is not the certificate's, plain
+  // HTTP) throws std::runtime_error with a one-line reason and keeps the current certificate.
+  void reload_tls();
 
   struct Impl;  // implementation detail (sessions refer to it)
 

@@ -9,6 +9,7 @@
 #include <boost/asio/steady_timer.hpp>
 #include <atomic>
 #include <chrono>
+#include <memory>
 #include <mutex>
 #include <optional>
 #include <set>
@@ -40,7 +41,15 @@ struct HttpServer::Impl : std::enable_shared_from_this<HttpServer::Impl> {
   AccessLogFn access_log;
   UpgradeHandler upgrade;
   boost::asio::io_context ioc;
-  boost::asio::ssl::context ctx{boost::asio::ssl::context::tls_server};
+  // The TLS context new connections take (reload_tls swaps it; a connection's SSL object holds
+  // its own reference to the SSL_CTX it began with, so an old context outlives the swap as long
+  // as its connections do).
+  std::mutex ctx_mu;
+  std::shared_ptr<boost::asio::ssl::context> ctx;
+  std::shared_ptr<boost::asio::ssl::context> tls_context() {
+    std::lock_guard l(ctx_mu);
+    return ctx;
+  }
   boost::asio::ip::tcp::acceptor acceptor{ioc};
   std::atomic<bool> stopping{false};
   std::mutex mu;
