@@ -39,7 +39,7 @@ paxsense_test(server_tests
 endif()
 
 paxsense_test(agent_tests
-  SOURCES agent/spool_test.cpp agent/config_test.cpp agent/lsm9ds1_test.cpp agent/fake_lsm9ds1.cpp agent/iio_source_test.cpp agent/raw_recorder_test.cpp
+  SOURCES agent/spool_test.cpp agent/config_test.cpp agent/lsm9ds1_test.cpp agent/fake_lsm9ds1.cpp agent/iio_source_test.cpp agent/raw_recorder_test.cpp agent/source_test.cpp
   LIBS paxsense_agent)
 
 if(PAXSENSE_AGENT_ONLY)

@@ -2,12 +2,15 @@
 
 #include <chrono>
 #include <cmath>
+#include <cstdio>
+#include <cstdlib>
 #include <thread>
 
 #include "agent/imu/iio_source.hpp"
 #include "agent/imu/lsm9ds1_source.hpp"
 #include "agent/imu/replay_source.hpp"
 #include "agent/imu/simulator_source.hpp"
+#include "common/util/log_line.hpp"
 #include "common/util/time.hpp"
 
 namespace paxsense::agent {
@@ -20,9 +23,23 @@ std::unique_ptr<ImuSource> make_source(const AgentConfig& cfg) {
   throw ConfigError("source type '" + cfg.source.type + "' is not available");
 }
 
-MonotonicUtc::MonotonicUtc() : offset_ms_(utc_now_ms() - static_cast<std::int64_t>(std::llround(monotonic_s() * 1000.0))) {}
+namespace {
+std::int64_t wall_minus_monotonic_ms() { return utc_now_ms() - static_cast<std::int64_t>(std::llround(monotonic_s() * 1000.0)); }
+}  // namespace
 
-std::int64_t MonotonicUtc::utc_ms(double t) const { return offset_ms_ + static_cast<std::int64_t>(std::llround(t * 1000.0)); }
+MonotonicUtc::MonotonicUtc(std::function<std::int64_t()> offset_ms)
+    : read_(offset_ms ? std::move(offset_ms) : std::function<std::int64_t()>(wall_minus_monotonic_ms)), offset_ms_(read_()) {}
+
+std::int64_t MonotonicUtc::utc_ms(double t) const {
+  const std::int64_t now = read_();
+  const std::int64_t was = offset_ms_.exchange(now);
+  if (std::llabs(now - was) > 1000) {
+    char by[32];
+    std::snprintf(by, sizeof by, "%+.1f", static_cast<double>(now - was) / 1000.0);
+    LogLine() << "paxsense-agent: the wall clock moved by " << by << " s (NTP, or a clock set after boot); rides are timed by it from now on";
+  }
+  return now + static_cast<std::int64_t>(std::llround(t * 1000.0));
+}
 
 bool Pacer::wait_until(double t, const std::atomic<bool>* stop) {
   const double now = monotonic_s();

@@ -6,6 +6,7 @@
 
 #include <atomic>
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <string>
 
@@ -36,16 +37,24 @@ class ImuSource {
 // Throws ConfigError / std::runtime_error when the source cannot be opened.
 std::unique_ptr<ImuSource> make_source(const AgentConfig& cfg);
 
-// UTC for live sources whose sample times are CLOCK_MONOTONIC seconds: the offset is taken
-// once, at construction, so a later wall-clock step (NTP, a fake hwclock at boot) never moves
-// the times of rides.
+// UTC for live sources whose sample times are CLOCK_MONOTONIC seconds: t plus the offset of
+// the wall clock from the monotonic clock, read again at each call. A Raspberry Pi has no
+// real-time clock: it boots on fake-hwclock's last saved time, and the agent may start before
+// NTP has set the clock (hours or days off). Rides are then timed by the clock as set from then
+// on, not by the offset the agent started with. A move of the offset by more than a second (NTP
+// steps the clock; it slews smaller errors) is logged once with its size. A ride's start and
+// end are converted at the same moment (RideSummarizer), so its duration stays its own.
+// Thread-safe.
 class MonotonicUtc {
  public:
-  MonotonicUtc();
+  // offset_ms: the wall clock minus the monotonic clock, in ms (the system's clocks; tests give
+  // their own).
+  explicit MonotonicUtc(std::function<std::int64_t()> offset_ms = {});
   std::int64_t utc_ms(double monotonic_t) const;
 
  private:
-  std::int64_t offset_ms_;
+  std::function<std::int64_t()> read_;
+  mutable std::atomic<std::int64_t> offset_ms_;
 };
 
 // Sleeps so that source time t is reached at wall time start + (t − t0)/scale; returns early
