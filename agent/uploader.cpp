@@ -2,6 +2,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "agent/health.hpp"
 #include "common/net/http_client.hpp"
 #include "common/summary/codec.hpp"
 #include "common/util/time.hpp"
@@ -38,7 +39,11 @@ UploadResult Uploader::upload_once() {
       {"X-Paxsense-Spool-Depth", std::to_string(spool_.depth())},
       {"X-Paxsense-Drops", std::to_string(spool_.drops())},
       {"X-Paxsense-Uptime-S", std::to_string(static_cast<long>(monotonic_s() - started_s_))},
+      // The agent's wall clock as the request leaves, which its rides are timed by: the server
+      // compares it with its own (a Pi's clock before NTP can be hours off).
+      {"X-Paxsense-Clock-Ms", std::to_string(utc_now_ms())},
   };
+  if (const auto synced = wall_clock_synchronized()) headers["X-Paxsense-Clock-Synced"] = *synced ? "1" : "0";
   if (health_) {
     const Health h = health_();
     headers["X-Paxsense-Sensor"] = h.sensor_status.substr(0, 120);

@@ -54,7 +54,9 @@ void add_fleet_routes(Router& r, ApiContext& ctx) {
       arr.push_back({{"device_id", d.device_id}, {"car_id", d.car_id}, {"created", format_iso8601_ms(d.created_ms)},
                      {"revoked", opt_time(d.revoked_ms)}, {"last_seen", opt_time(d.last_seen_ms)},
                      {"agent_version", d.agent_version ? json(*d.agent_version) : json(nullptr)}, {"spool_depth", opt_int(d.spool_depth)},
-                     {"drops", opt_int(d.drops)}, {"expires", opt_time(d.expires_ms)}});
+                     {"drops", opt_int(d.drops)}, {"expires", opt_time(d.expires_ms)},
+                     {"clock_offset_s", d.clock_offset_ms ? json(static_cast<double>(*d.clock_offset_ms) / 1000.0) : json(nullptr)},
+                     {"clock_synchronized", d.clock_synced ? json(*d.clock_synced) : json(nullptr)}});
     return json_response(200, {{"devices", arr}});
   });
 

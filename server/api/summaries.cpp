@@ -60,6 +60,10 @@ void add_summary_routes(Router& r, ApiContext& ctx) {
     h.uptime_s = header_int(req, "x-paxsense-uptime-s");
     h.dropped_samples = header_int(req, "x-paxsense-dropped-samples");
     h.sensor_status = req.header("x-paxsense-sensor").substr(0, 120);
+    // The device's clock against ours as the request arrived (the request's own travel, a few
+    // ms, included): the rides it uploads are timed by that clock.
+    if (const std::int64_t clock = header_int(req, "x-paxsense-clock-ms"); clock > 0) h.clock_offset_ms = clock - utc_now_ms();
+    if (const std::string v = req.header("x-paxsense-clock-synced"); v == "1" || v == "0") h.clock_synced = v == "1";
     if (const std::string t = req.header("x-paxsense-cpu-temp-c"); !t.empty() && t.size() < 12) {
       char* end = nullptr;
       const double v = std::strtod(t.c_str(), &end);

@@ -30,7 +30,9 @@ json car_view(ApiContext& ctx, const CarRow& c, bool full) {
               {"uptime_s", d.uptime_s ? json(*d.uptime_s) : json(nullptr)},
               {"sensor_status", d.sensor_status ? json(*d.sensor_status) : json(nullptr)},
               {"dropped_samples", d.dropped_samples ? json(*d.dropped_samples) : json(nullptr)},
-              {"cpu_temp_c", d.cpu_temp_c ? json(*d.cpu_temp_c) : json(nullptr)}};
+              {"cpu_temp_c", d.cpu_temp_c ? json(*d.cpu_temp_c) : json(nullptr)},
+              {"clock_offset_s", d.clock_offset_ms ? json(static_cast<double>(*d.clock_offset_ms) / 1000.0) : json(nullptr)},
+              {"clock_synchronized", d.clock_synced ? json(*d.clock_synced) : json(nullptr)}};
   }
   j["device"] = device;
   auto latest = ctx.store.latest_summary(c.car_id);

@@ -57,6 +57,8 @@ struct DeviceRow {
   std::optional<std::int64_t> uptime_s, dropped_samples;
   std::optional<std::string> sensor_status;
   std::optional<double> cpu_temp_c;
+  std::optional<std::int64_t> clock_offset_ms;  // the device's clock minus the server's at its last upload
+  std::optional<bool> clock_synced;
 };
 
 enum class Role { kViewer, kAdmin };
@@ -100,6 +102,8 @@ struct DeviceHealth {
   std::int64_t dropped_samples = -1;
   std::string sensor_status;
   std::optional<double> cpu_temp_c;
+  std::optional<std::int64_t> clock_offset_ms;  // the device's clock minus the server's as the upload arrived
+  std::optional<bool> clock_synced;             // its kernel's word on that clock
 };
 
 class Store {

@@ -42,12 +42,14 @@ DeviceRow device_from(db::Statement& s) {
   d.sensor_status = s.opt_text(10);
   if (!s.is_null(11)) d.dropped_samples = s.int64(11);
   if (!s.is_null(12)) d.cpu_temp_c = s.real(12);
+  if (!s.is_null(13)) d.clock_offset_ms = s.int64(13);
+  if (!s.is_null(14)) d.clock_synced = s.int64(14) != 0;
   return d;
 }
 
 const char* kDeviceSelect =
     "SELECT device_id, car_id, created_ms, revoked_ms, last_seen_ms, agent_version, spool_depth, drops, expires_ms, uptime_s, sensor_status,"
-    " dropped_samples, cpu_temp_c FROM devices";
+    " dropped_samples, cpu_temp_c, clock_offset_ms, clock_synced FROM devices";
 
 // Every row whose id ids_sql lists, in its order, each read by load(d, id) (a train or a line
 // with its members); an id whose row load no longer finds is left out.
@@ -167,7 +169,8 @@ void Store::touch_device_locked(const std::string& device_id, std::int64_t now, 
                   "UPDATE devices SET last_seen_ms = ?, agent_version = COALESCE(?, agent_version), "
                   "spool_depth = COALESCE(?, spool_depth), drops = COALESCE(?, drops), uptime_s = COALESCE(?, uptime_s), "
                   "sensor_status = COALESCE(?, sensor_status), dropped_samples = COALESCE(?, dropped_samples), "
-                  "cpu_temp_c = COALESCE(?, cpu_temp_c) WHERE device_id = ?");
+                  "cpu_temp_c = COALESCE(?, cpu_temp_c), clock_offset_ms = COALESCE(?, clock_offset_ms), "
+                  "clock_synced = COALESCE(?, clock_synced) WHERE device_id = ?");
   s.bind(1, now);
   if (h.agent_version.empty()) s.bind_null(2);
   else s.bind(2, h.agent_version);
@@ -183,7 +186,11 @@ void Store::touch_device_locked(const std::string& device_id, std::int64_t now, 
   else s.bind(7, h.dropped_samples);
   if (h.cpu_temp_c) s.bind(8, *h.cpu_temp_c);
   else s.bind_null(8);
-  s.bind(9, device_id).run();
+  if (h.clock_offset_ms) s.bind(9, *h.clock_offset_ms);
+  else s.bind_null(9);
+  if (h.clock_synced) s.bind(10, static_cast<std::int64_t>(*h.clock_synced));
+  else s.bind_null(10);
+  s.bind(11, device_id).run();
 }
 
 std::string Store::create_api_key(Role role, const std::string& label) {

@@ -3,6 +3,7 @@
 #include <nlohmann/json.hpp>
 
 #include <atomic>
+#include <cmath>
 #include <csignal>
 #include <regex>
 #include <sstream>
@@ -149,7 +150,10 @@ TEST_CASE("fleet administration: viewer keys, revocation, retirement, lines", "[
   // Device health after an upload; a revoked device cannot upload.
   REQUIRE(c->request("POST", "/api/v1/summaries", wire_of(dev_a, "car-a", 1), ct,
                      {{"Authorization", "Bearer " + tok_a}, {"X-Paxsense-Spool-Depth", "3"}, {"X-Paxsense-Drops", "1"},
-                      {"X-Paxsense-Agent-Version", "9.9"}}).status == 200);
+                      {"X-Paxsense-Agent-Version", "9.9"},
+                      // A Pi's clock 3 h 20 min behind before NTP: the server says so.
+                      {"X-Paxsense-Clock-Ms", std::to_string(paxsense::utc_now_ms() - 12'000'000)}, {"X-Paxsense-Clock-Synced", "0"}})
+              .status == 200);
   r = c->get("/api/v1/devices", admin);
   bool seen = false;
   const json devices = json::parse(r.body)["devices"];
@@ -160,8 +164,25 @@ TEST_CASE("fleet administration: viewer keys, revocation, retirement, lines", "[
       CHECK(d["drops"] == 1);
       CHECK(d["agent_version"] == "9.9");
       CHECK(d["last_seen"].is_string());
+      CHECK(d["clock_offset_s"].get<double>() == Approx(-12000).margin(10));
+      CHECK(d["clock_synchronized"] == false);
     }
   CHECK(seen);
+  {
+    const json car_a = json::parse(c->get("/api/v1/cars/car-a", admin).body);
+    CHECK(car_a["device"]["clock_offset_s"].get<double>() == Approx(-12000).margin(10));
+    CHECK(car_a["device"]["clock_synchronized"] == false);
+    // An upload without the clock headers leaves what the last one said; a later one replaces it.
+    REQUIRE(c->request("POST", "/api/v1/summaries", wire_of(dev_a, "car-a", 5), ct, {{"Authorization", "Bearer " + tok_a}}).status == 200);
+    CHECK(json::parse(c->get("/api/v1/cars/car-a", admin).body)["device"]["clock_synchronized"] == false);
+    REQUIRE(c->request("POST", "/api/v1/summaries", wire_of(dev_a, "car-a", 6), ct,
+                       {{"Authorization", "Bearer " + tok_a}, {"X-Paxsense-Clock-Ms", std::to_string(paxsense::utc_now_ms())},
+                        {"X-Paxsense-Clock-Synced", "1"}})
+                .status == 200);
+    const json after = json::parse(c->get("/api/v1/cars/car-a", admin).body)["device"];
+    CHECK(std::fabs(after["clock_offset_s"].get<double>()) < 10);
+    CHECK(after["clock_synchronized"] == true);
+  }
   CHECK(c->request("DELETE", "/api/v1/devices/" + dev_a, "", "", admin).status == 200);
   CHECK(c->request("POST", "/api/v1/summaries", wire_of(dev_a, "car-a", 2), ct, {{"Authorization", "Bearer " + tok_a}}).status == 401);
   CHECK(c->request("DELETE", "/api/v1/devices/nope", "", "", admin).status == 404);

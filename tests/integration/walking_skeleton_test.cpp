@@ -1,5 +1,6 @@
 // The thinnest real path: simulated car → agent → HTTPS → server → SQLite → REST → web page.
 #include <catch2/catch.hpp>
+#include <cmath>
 #include <fstream>
 #include <nlohmann/json.hpp>
 
@@ -89,6 +90,10 @@ TEST_CASE("a simulated ride travels from the agent to the REST API and the web p
   CHECK(car["device"]["dropped_samples"] == 0);
   const std::string sensor = car["device"]["sensor_status"].get<std::string>();
   CHECK((sensor == "ok" || sensor == "ended"));
+  // The agent's clock is this machine's: no offset to speak of; synchronised or not as the
+  // kernel says (the test cannot choose).
+  CHECK(std::fabs(car["device"]["clock_offset_s"].get<double>()) < 5);
+  CHECK(car["device"]["clock_synchronized"].is_boolean());
 
   // Every summary the agent made reached the server exactly once.
   const std::size_t made = made_before_count(agent.log());

@@ -171,7 +171,7 @@ TEST_CASE("store: a car's latest summary and estimate, with cars interleaved", "
   CHECK(st.latest_estimate("c2")->passengers == 11);
 }
 
-TEST_CASE("store: migrations 8 and 9 from a version 7 database; car_latest filled", "[store]") {
+TEST_CASE("store: migrations 8 to 10 from a version 7 database; car_latest filled", "[store]") {
   const auto dir = std::filesystem::temp_directory_path() / ("paxsense-store-v7-" + std::to_string(::getpid()));
   std::filesystem::create_directories(dir);
   const std::string path = (dir / "fleet.db").string();
@@ -199,10 +199,11 @@ TEST_CASE("store: migrations 8 and 9 from a version 7 database; car_latest fille
   }
   {
     // Back to version 7 as that schema left it: no car_latest or devices_car, the (car_id, id)
-    // indexes.
+    // indexes, no device clock columns.
     db::Database d(path);
     d.exec("DROP TABLE car_latest; DROP INDEX devices_car; CREATE INDEX summaries_car_latest ON summaries(car_id, id);"
-           "CREATE INDEX estimates_car_latest ON estimates(car_id, id); PRAGMA user_version=7");
+           "CREATE INDEX estimates_car_latest ON estimates(car_id, id); ALTER TABLE devices DROP COLUMN clock_offset_ms;"
+           "ALTER TABLE devices DROP COLUMN clock_synced; PRAGMA user_version=7");
   }
   Store st(path);
   CHECK(st.schema_version() == latest_schema_version());
@@ -212,6 +213,14 @@ TEST_CASE("store: migrations 8 and 9 from a version 7 database; car_latest fille
   CHECK(st.latest_estimate("c1")->passengers == 42);
   CHECK_FALSE(st.latest_estimate("c2"));
   CHECK(st.summary("c1", 2)->summary.seq == 2);
+  // Version 10's device clock: none reported yet, then what an upload said.
+  CHECK_FALSE(st.devices_of_car("c1").at(0).clock_offset_ms);
+  DeviceHealth h;
+  h.clock_offset_ms = -12'000'000;
+  h.clock_synced = false;
+  st.touch_device(dev1, 2000, h);
+  CHECK(st.devices_of_car("c1").at(0).clock_offset_ms == -12'000'000);
+  CHECK(st.devices_of_car("c1").at(0).clock_synced == false);
   std::filesystem::remove_all(dir);
 }
 
