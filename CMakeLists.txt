@@ -53,6 +53,7 @@ add_custom_command(OUTPUT ${CMAKE_BINARY_DIR}/web/.bundled
   COMMENT "Bundling the web pages into ${CMAKE_BINARY_DIR}/web")
 add_custom_target(paxsense_web ALL DEPENDS ${CMAKE_BINARY_DIR}/web/.bundled)
 endif()
+include(${PAXSENSE_ROOT}/cmake/packaging.cmake)
 if(PAXSENSE_BUILD_BENCH)
   add_subdirectory(bench)
 endif()

@@ -44,7 +44,7 @@ std::unique_ptr<ServerConfig> parse_server_flags(int argc, char** argv) {
       .value("self-signed", "DIR", "make (or reuse) a self-signed demo certificate in DIR")
       .toggle("insecure-http", "serve plain HTTP instead of HTTPS (testing only)")
       .value("admin-key-file", "FILE", "admin API key file: read it, or create it with a new key (mode 0600)", d.admin_key_file)
-      .value("web-root", "DIR", "directory of the web pages served at / (default: this build's bundled pages, build/web)")
+      .value("web-root", "DIR", "directory of the web pages served at / (default: this build's bundled pages, build/web, or installed, PREFIX/share/paxsense/web)")
       .toggle("public-read", "allow reading cars, trains, the feed and GTFS-realtime without a key")
       .toggle("public-feed", "public signage mode: the websocket feed and GTFS-realtime without a key (REST stays keyed)")
       .value("feed-heartbeat", "S", "seconds between feed heartbeats (displays call a feed stale without them)", "10")
@@ -236,10 +236,13 @@ ServerApp::ServerApp(const ServerConfig& cfg) : impl_(std::make_unique<Impl>()) 
   api.public_read = cfg.public_read;
   api.public_feed = cfg.public_feed;
   api.web_root = cfg.web_root;
-  if (api.web_root.empty()) {  // the bundled pages of this build (build/web), else ./web
+  if (api.web_root.empty()) {
+    // The bundled pages of this build (build/web), else the installed ones (PREFIX/share/
+    // paxsense/web beside PREFIX/bin: cmake/packaging.cmake), else ./web.
     std::error_code ec;
-    const fs::path bundled = fs::read_symlink("/proc/self/exe", ec).parent_path().parent_path() / "web";
-    if (!ec && fs::is_regular_file(bundled / ".bundled")) api.web_root = bundled.string();
+    const fs::path prefix = fs::read_symlink("/proc/self/exe", ec).parent_path().parent_path();
+    if (!ec && fs::is_regular_file(prefix / "web" / ".bundled")) api.web_root = (prefix / "web").string();
+    else if (!ec && fs::is_regular_file(prefix / "share" / "paxsense" / "web" / "index.html")) api.web_root = (prefix / "share" / "paxsense" / "web").string();
     else if (fs::is_directory("web")) api.web_root = "web";
   }
   if (!api.web_root.empty() && !fs::is_directory(api.web_root)) throw std::runtime_error("--web-root '" + api.web_root + "' is not a directory");

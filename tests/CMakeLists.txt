@@ -77,6 +77,10 @@ if(PAXSENSE_NODE)
   set_tests_properties(browser_tests PROPERTIES TIMEOUT 600)
 endif()
 
+# The installed layout and the Debian packages (cmake/packaging.cmake).
+add_test(NAME packaging COMMAND bash ${PAXSENSE_ROOT}/scripts/test-package.sh ${CMAKE_BINARY_DIR})
+set_tests_properties(packaging PROPERTIES TIMEOUT 600)
+
 # The agent's and the server's systemd units pass systemd-analyze verify.
 find_program(PAXSENSE_SYSTEMD_ANALYZE systemd-analyze)
 if(PAXSENSE_SYSTEMD_ANALYZE)
