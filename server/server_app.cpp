@@ -8,6 +8,7 @@
 #include <fstream>
 #include <iostream>
 #include <memory>
+#include <mutex>
 
 #include "common/estimate/speed_table.hpp"
 #include "common/net/tls.hpp"
@@ -193,10 +194,15 @@ struct ServerApp::Impl {
   double tick_s = 1;
   std::unique_ptr<HttpServer> http;
   std::string cert_file;  // empty: plain HTTP
+  std::mutex served_mu;
+  tls::CertificateInfo served;  // the certificate served now (not the file, which may be newer)
 
-  // The certificate file as served now: the status for /metrics, and its line in the log.
-  void note_certificate(const char* what) {
-    const auto info = tls::certificate_info(cert_file);
+  // A certificate now served: the status for /metrics, and its line in the log.
+  void note_certificate(const char* what, const tls::CertificateInfo& info) {
+    {
+      std::lock_guard l(served_mu);
+      served = info;
+    }
     ctx->tls.not_after_s = info.not_after_s;
     const std::int64_t now_s = utc_now_ms() / 1000;
     LogLine() << "paxsense-server: " << what << " " << cert_file << ": " << describe_certificate(info, now_s);
@@ -301,7 +307,7 @@ ServerApp::ServerApp(const ServerConfig& cfg) : impl_(std::make_unique<Impl>()) 
             << " (database " << cfg.db_path << ", schema v" << impl_->store->schema_version() << ")";
   if (h.tls) {
     impl_->cert_file = h.cert_file;
-    impl_->note_certificate("TLS certificate");
+    impl_->note_certificate("TLS certificate", tls::certificate_info(h.cert_file));
   }
 }
 
@@ -309,14 +315,18 @@ bool ServerApp::reload_tls() {
   Impl* m = impl_.get();
   try {
     m->http->reload_tls();
-    ++m->ctx->tls.reloads;
-    m->note_certificate("TLS certificate reloaded from");
-    return true;
   } catch (const std::exception& e) {
     ++m->ctx->tls.reload_failures;
     LogLine() << "paxsense-server: TLS reload failed, the current certificate stays: " << e.what();
     return false;
   }
+  ++m->ctx->tls.reloads;
+  try {
+    m->note_certificate("TLS certificate reloaded from", tls::certificate_info(m->cert_file));
+  } catch (const std::exception& e) {  // the file changed again since it was loaded
+    LogLine() << "paxsense-server: TLS certificate reloaded from " << m->cert_file << "; cannot describe it: " << e.what();
+  }
+  return true;
 }
 
 ServerApp::~ServerApp() { impl_->stop_background(); }
@@ -363,12 +373,12 @@ void ServerApp::run() {
   // and at each reload.
   if (!m->cert_file.empty())
     m->every(std::chrono::hours(24), false, [m] {
-      try {
-        const auto w = expiry_warning(tls::certificate_info(m->cert_file), utc_now_ms() / 1000);
-        if (!w.empty()) LogLine() << "paxsense-server: " << w;
-      } catch (const std::exception& e) {
-        LogLine() << "paxsense-server: warning: cannot read the TLS certificate: " << e.what();
+      tls::CertificateInfo info;
+      {
+        std::lock_guard l(m->served_mu);
+        info = m->served;
       }
+      if (const auto w = expiry_warning(info, utc_now_ms() / 1000); !w.empty()) LogLine() << "paxsense-server: " << w;
     });
   // Feed heartbeats and slow-client checks, once a second (or at half the heartbeat period).
   m->every(std::chrono::milliseconds(static_cast<long>(m->tick_s * 1000)), false, [m] { m->feed->tick(); });
