@@ -148,6 +148,17 @@ try {
     await dash.click('th[data-sort="position"]');
     assert.deepEqual(await dash.$$eval("#cars tbody tr", (r) => r.map((x) => x.dataset.car)), [...ORDER].reverse());
     await until("an estimate in the table", async () => (await dash.$$eval("#cars tbody tr td:nth-child(4)", (t) => t.filter((x) => /^\d+ \(\d+–\d+\)$/.test(x.textContent)).length)) > 0, 60000);
+    // The device cell names a clock that is off or not synchronised (web/device.js), and the cell
+    // of each car agrees with what the API says of its device.
+    const notes = await dash.evaluate(() => [deviceClockNote({ clock_offset_s: -12000, clock_synchronized: false }),
+      deviceClockNote({ clock_offset_s: 300 }), deviceClockNote({ clock_offset_s: 0.2, clock_synchronized: false }),
+      deviceClockNote({ clock_offset_s: -0.4, clock_synchronized: true }), deviceClockNote(null)]);
+    assert.deepEqual(notes, ["clock 3.3 h behind", "clock 5 min ahead", "clock not synchronised", null, null]);
+    const cars = await fleet.admin("GET", "/api/v1/cars");
+    for (const c of cars.cars.filter((x) => x.device && x.device.clock_synchronized != null)) {
+      const text = await dash.textContent(`#cars tbody tr[data-car="${c.car_id}"] td:last-child`);
+      assert.equal(/clock not synchronised/.test(text), c.device.clock_synchronized === false && Math.abs(c.device.clock_offset_s) < 60, `${c.car_id}: ${text}`);
+    }
   });
 
   await step("dashboard admin: register a car and issue its token (shown once)", async () => {
@@ -209,15 +220,15 @@ try {
 
   await step("transferred size of the pages", async () => {
     const sizes = {};
-    for (const p of ["/signage", "/signage.js", "/signage.css", "/feed.js", "/", "/app.js", "/style.css", "/car", "/car.js",
+    for (const p of ["/signage", "/signage.js", "/signage.css", "/feed.js", "/", "/app.js", "/device.js", "/style.css", "/car", "/car.js",
       "/vendor/uPlot.iife.min.js", "/vendor/uPlot.min.css"]) {
       const r = await fleet.request("GET", p);
       assert.equal(r.status, 200, p);
       sizes[p] = Buffer.byteLength(r.body);
     }
     const sum = (ks) => ks.reduce((a, k) => a + sizes[k], 0);
-    console.log(`     signage: ${sum(["/signage", "/signage.js", "/signage.css", "/feed.js"])} B; dashboard: ${sum(["/", "/app.js", "/style.css", "/feed.js"])} B; ` +
-      `car page: ${sum(["/car", "/car.js", "/style.css", "/feed.js", "/vendor/uPlot.iife.min.js", "/vendor/uPlot.min.css"])} B (uncompressed)`);
+    console.log(`     signage: ${sum(["/signage", "/signage.js", "/signage.css", "/feed.js"])} B; dashboard: ${sum(["/", "/app.js", "/device.js", "/style.css", "/feed.js"])} B; ` +
+      `car page: ${sum(["/car", "/car.js", "/device.js", "/style.css", "/feed.js", "/vendor/uPlot.iife.min.js", "/vendor/uPlot.min.css"])} B (uncompressed)`);
   });
 
   await step("no console errors on any page", async () => {
