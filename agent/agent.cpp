@@ -1,5 +1,7 @@
 #include "agent/agent.hpp"
 
+#include "agent/health.hpp"
+
 #include <chrono>
 #include <cstdio>
 #include <random>
@@ -143,6 +145,8 @@ void Agent::stop() {
 int Agent::run() {
   Impl& m = *impl_;
   log(describe());
+  if (wall_clock_synchronized() == false)
+    log("the wall clock is not synchronised (no NTP time yet?): rides are timed by it as it stands, and by the network's time once it is set");
   std::thread producer([&] { m.produce(); });
   Uploader up(m.cfg, *m.spool, kAgentVersion);
   up.set_health([&m] { return m.health(); });

@@ -1,6 +1,7 @@
 #include "agent/imu/simulator_source.hpp"
 
 #include <cmath>
+#include <cstdio>
 
 #include "common/sim/line.hpp"
 #include "common/util/time.hpp"
@@ -27,8 +28,10 @@ bool SimulatorSource::read(ImuSample* out) {
 }
 
 std::string SimulatorSource::describe() const {
+  char scale[32];
+  std::snprintf(scale, sizeof scale, "real time x%g", src_.time_scale);  // "x10", "x0.5"
   return "simulator (seed " + std::to_string(src_.seed) + ", " + std::to_string(sim_->truth().size()) + " rides, " +
-         (src_.realtime ? "real time x" + std::to_string(src_.time_scale) : std::string("as fast as possible")) + ")";
+         (src_.realtime ? std::string(scale) : std::string("as fast as possible")) + ")";
 }
 
 std::int64_t SimulatorSource::utc_ms(double t) const {
