@@ -20,6 +20,7 @@ add_library(paxsense_server STATIC
   http/router.cpp
   http/http_server.cpp
   tls_status.cpp
+  process_stats.cpp
   store/migrations.cpp
   store/store.cpp
   store/store_fleet.cpp
@@ -49,6 +50,7 @@ add_library(paxsense_server STATIC
   ${CMAKE_CURRENT_BINARY_DIR}/embedded_migrations.cpp
 )
 target_link_libraries(paxsense_server PUBLIC paxsense_common paxsense_net PRIVATE SQLite::SQLite3 paxsense_gtfs_proto)
+target_compile_definitions(paxsense_server PRIVATE PAXSENSE_VERSION="${PROJECT_VERSION}")
 
 add_executable(paxsense-server main.cpp)
 target_link_libraries(paxsense-server PRIVATE paxsense_server)

@@ -2,7 +2,9 @@
 // the TLS certificate and key.
 #include <pthread.h>
 #include <signal.h>
+#include <sys/resource.h>
 
+#include <string>
 #include <thread>
 
 #include "common/util/flags.hpp"
@@ -28,6 +30,15 @@ int main(int argc, char** argv) {
       LogLine() << "paxsense-server: backup failed: " << e.what();
       return 1;
     }
+  }
+  // Every connection is a file descriptor: 5 000 signage clients need more than the soft limit
+  // of 1 024 that a shell or a systemd unit gives by default. The soft limit goes up to the hard
+  // one (LimitNOFILE= in the unit sets both).
+  if (rlimit lim{}; ::getrlimit(RLIMIT_NOFILE, &lim) == 0 && lim.rlim_cur != RLIM_INFINITY && lim.rlim_cur < lim.rlim_max) {
+    const rlim_t was = lim.rlim_cur;
+    lim.rlim_cur = lim.rlim_max;
+    if (::setrlimit(RLIMIT_NOFILE, &lim) == 0)
+      LogLine() << "paxsense-server: open file limit raised from " << was << " to " << (lim.rlim_max == RLIM_INFINITY ? std::string("unlimited") : std::to_string(lim.rlim_max));
   }
   // Signals are taken by one thread with sigwait; every other thread blocks them.
   sigset_t set;

@@ -303,7 +303,7 @@ ServerApp::ServerApp(const ServerConfig& cfg) : impl_(std::make_unique<Impl>()) 
         req.route = "/api/v1/feed";
         return m->feed->upgrade(req);
       });
-  LogLine() << "paxsense-server: listening on " << (h.tls ? "https" : "http") << "://" << h.address << ":" << port()
+  LogLine() << "paxsense-server: version " PAXSENSE_VERSION ", listening on " << (h.tls ? "https" : "http") << "://" << h.address << ":" << port()
             << " (database " << cfg.db_path << ", schema v" << impl_->store->schema_version() << ")";
   if (h.tls) {
     impl_->cert_file = h.cert_file;

@@ -6,6 +6,7 @@
 #include "common/estimate/speed_table.hpp"
 #include "server/api/api.hpp"
 #include "server/feed/feed_hub.hpp"
+#include "server/process_stats.hpp"
 
 namespace paxsense::server {
 namespace {
@@ -38,6 +39,8 @@ void add_ops_routes(Router& r, ApiContext& ctx) {
     gauges["paxsense_calibrations_running"] = static_cast<double>(ctx.calibrations_running.load());
     if (const auto t = ctx.tls.not_after_s.load()) gauges["paxsense_tls_certificate_expiry_timestamp_seconds"] = static_cast<double>(t);
     res.body = ctx.metrics.render(gauges);
+    res.body += "# HELP paxsense_build_info The server's version.\n# TYPE paxsense_build_info gauge\npaxsense_build_info{version=\"" PAXSENSE_VERSION "\"} 1\n";
+    res.body += process_metrics();
     if (ctx.feed) {
       res.body += counter("paxsense_feed_messages_total", "Feed messages handed to websocket connections.", s.messages);
       res.body += counter("paxsense_feed_coalesced_total", "Feed updates replaced by a newer one before a slow client took them.", s.coalesced);

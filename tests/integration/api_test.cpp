@@ -1,4 +1,6 @@
 // The REST API against a real server: auth boundaries, bad input, idempotent ingest.
+#include <sys/resource.h>
+
 #include <catch2/catch.hpp>
 #include <nlohmann/json.hpp>
 
@@ -422,4 +424,47 @@ TEST_CASE("the table warm-up stops once the fleet's tables do not fit the cache"
         std::string::npos);
   auto c = again.client();
   CHECK(builds(*c) == 2);
+}
+
+TEST_CASE("/metrics describes the server process and its version", "[integration][metrics]") {
+  ServerFixture srv("process-metrics");
+  auto c = srv.client();
+  for (int i = 0; i < 20; ++i) REQUIRE(c->get("/healthz").status == 200);  // some CPU time
+  const std::string m = c->get("/metrics").body;
+  auto value = [&](const std::string& series) {
+    const auto at = m.find("\n" + series + " ");
+    REQUIRE(at != std::string::npos);
+    return std::stod(m.substr(at + series.size() + 2));
+  };
+  CHECK(m.find("\npaxsense_build_info{version=\"0.1.0\"} 1\n") != std::string::npos);
+  CHECK(m.find("# TYPE process_cpu_seconds_total counter\n") != std::string::npos);
+  CHECK(value("process_cpu_seconds_total") > 0);
+  CHECK(value("process_resident_memory_bytes") > 4e6);
+  CHECK(value("process_virtual_memory_bytes") >= value("process_resident_memory_bytes"));
+  CHECK(value("process_open_fds") >= 4);  // stdio, the listening socket, the database
+  CHECK(value("process_open_fds") <= value("process_max_fds"));
+  const double now_s = static_cast<double>(paxsense::utc_now_ms()) / 1000;
+  CHECK(value("process_start_time_seconds") <= now_s + 1);
+  CHECK(value("process_start_time_seconds") > now_s - 120);
+  CHECK(srv.process().log().find("paxsense-server: version 0.1.0, listening on https://127.0.0.1:") != std::string::npos);
+}
+
+TEST_CASE("the server raises its soft open-file limit to the hard one", "[integration][metrics]") {
+  // A soft limit of 512 as a shell might give (the server inherits the test's limits).
+  rlimit saved{};
+  REQUIRE(::getrlimit(RLIMIT_NOFILE, &saved) == 0);
+  if (saved.rlim_max <= 512) {
+    WARN("the hard limit is at or below 512: nothing to raise");
+    return;
+  }
+  rlimit low = saved;
+  low.rlim_cur = 512;
+  REQUIRE(::setrlimit(RLIMIT_NOFILE, &low) == 0);
+  ServerFixture srv("nofile");
+  REQUIRE(::setrlimit(RLIMIT_NOFILE, &saved) == 0);
+  const std::string m = srv.client()->get("/metrics").body;
+  const auto at = m.find("\nprocess_max_fds ");
+  REQUIRE(at != std::string::npos);
+  if (saved.rlim_max != RLIM_INFINITY) CHECK(std::stod(m.substr(at + 17)) == static_cast<double>(saved.rlim_max));
+  CHECK(srv.process().log().find("open file limit raised from 512 to ") != std::string::npos);
 }
