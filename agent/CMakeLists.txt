@@ -12,12 +12,9 @@ add_library(paxsense_agent STATIC
   uploader.cpp
   health.cpp
   raw_recorder.cpp
-  daemon/systemd_notify.cpp
   agent.cpp
 )
-# sd_notify for Type=notify and the watchdog (Debian's libsystemd-dev).
-pkg_check_modules(SYSTEMD REQUIRED IMPORTED_TARGET libsystemd)
-target_link_libraries(paxsense_agent PUBLIC paxsense_common PRIVATE paxsense_net PkgConfig::SYSTEMD)
+target_link_libraries(paxsense_agent PUBLIC paxsense_common paxsense_daemon PRIVATE paxsense_net)
 
 add_executable(paxsense-agent main.cpp)
 target_link_libraries(paxsense-agent PRIVATE paxsense_agent)

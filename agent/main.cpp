@@ -18,7 +18,7 @@
 
 #include "agent/agent.hpp"
 #include "agent/config.hpp"
-#include "agent/daemon/systemd_notify.hpp"
+#include "common/daemon/systemd_notify.hpp"
 #include "common/util/flags.hpp"
 #include "common/util/log_line.hpp"
 
@@ -87,7 +87,7 @@ int main(int argc, char** argv) {
           continue;
         }
         LogLine() << "paxsense-agent: signal " << sig << ", flushing and stopping";
-        agent::notify_stopping();
+        daemon::notify_stopping();
         a.stop();
       }
     });
@@ -97,17 +97,17 @@ int main(int argc, char** argv) {
     std::condition_variable wd_cv;
     bool done = false;
     std::thread watchdog([&] {
-      const double every = agent::watchdog_interval_s() / 2;
+      const double every = daemon::watchdog_interval_s() / 2;
       std::unique_lock l(wd_mu);
       while (!wd_cv.wait_for(l, std::chrono::duration<double>(every > 0 ? every : 5.0), [&] { return done; })) {
         const agent::Health h = a.health();
-        if (every > 0 && (h.sensor_status == "ok" || h.sensor_status == "starting" || h.sensor_status == "ended")) agent::notify_watchdog();
-        agent::notify_status("sensor " + h.sensor_status + ", " + std::to_string(h.dropped_samples) + " samples dropped");
+        if (every > 0 && (h.sensor_status == "ok" || h.sensor_status == "starting" || h.sensor_status == "ended")) daemon::notify_watchdog();
+        daemon::notify_status("sensor " + h.sensor_status + ", " + std::to_string(h.dropped_samples) + " samples dropped");
       }
     });
-    agent::notify_ready(a.describe());
+    daemon::notify_ready(a.describe());
     const int rc = a.run();
-    agent::notify_stopping();
+    daemon::notify_stopping();
     {
       std::lock_guard l(wd_mu);
       done = true;

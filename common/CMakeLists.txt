@@ -77,3 +77,10 @@ if(CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64")
   list(APPEND PAXSENSE_SCAN_KERNEL_FLAGS -mrecip)
 endif()
 set_source_files_properties(estimate/level_terms_scan.cpp PROPERTIES COMPILE_OPTIONS "${PAXSENSE_SCAN_KERNEL_FLAGS}")
+
+# paxsense_daemon: sd_notify for Type=notify services and their watchdog (Debian's
+# libsystemd-dev), for the agent and the server.
+pkg_check_modules(SYSTEMD REQUIRED IMPORTED_TARGET libsystemd)
+add_library(paxsense_daemon STATIC daemon/systemd_notify.cpp)
+target_include_directories(paxsense_daemon PUBLIC ${PAXSENSE_ROOT})
+target_link_libraries(paxsense_daemon PRIVATE PkgConfig::SYSTEMD)

@@ -53,4 +53,4 @@ target_link_libraries(paxsense_server PUBLIC paxsense_common paxsense_net PRIVAT
 target_compile_definitions(paxsense_server PRIVATE PAXSENSE_VERSION="${PROJECT_VERSION}")
 
 add_executable(paxsense-server main.cpp)
-target_link_libraries(paxsense-server PRIVATE paxsense_server)
+target_link_libraries(paxsense-server PRIVATE paxsense_server paxsense_daemon)

@@ -1,12 +1,17 @@
 // paxsense-server: parse flags, start, serve until SIGINT/SIGTERM, stop gracefully; SIGHUP reloads
-// the TLS certificate and key.
+// the TLS certificate and key. Under systemd (Type=notify): READY once listening, watchdog pings
+// while the I/O threads answer, RELOADING around a reload, STOPPING on the way out.
 #include <pthread.h>
 #include <signal.h>
 #include <sys/resource.h>
 
+#include <chrono>
+#include <condition_variable>
+#include <mutex>
 #include <string>
 #include <thread>
 
+#include "common/daemon/systemd_notify.hpp"
 #include "common/util/flags.hpp"
 #include "common/util/log_line.hpp"
 #include "server/server_app.hpp"
@@ -55,12 +60,41 @@ int main(int argc, char** argv) {
       // SIGHUP: the TLS certificate and key again (a renewal); SIGINT or SIGTERM: the stop.
       while (sigwait(&set, &sig) == 0 && sig == SIGHUP) {
         LogLine() << "paxsense-server: SIGHUP, reloading the TLS certificate";
+        daemon::notify_reloading();
         app.reload_tls();
+        daemon::notify_ready(app.status_line());
       }
       LogLine() << "paxsense-server: signal " << sig << ", shutting down";
+      daemon::notify_stopping();
       app.stop();
     });
+    // Under systemd (Type=notify, WatchdogSec=): a ping at half the watchdog period while the I/O
+    // threads take new work within a quarter of it (a wedged server stops the pings, and systemd
+    // restarts it); the STATUS line follows the feed clients and the summaries stored.
+    std::mutex wd_mu;
+    std::condition_variable wd_cv;
+    bool done = false;
+    std::thread watchdog([&] {
+      const double period = daemon::watchdog_interval_s();
+      std::unique_lock l(wd_mu);
+      while (!wd_cv.wait_for(l, std::chrono::duration<double>(period > 0 ? period / 2 : 15.0), [&] { return done; })) {
+        l.unlock();
+        if (period > 0 && app.responsive(period / 4)) daemon::notify_watchdog();
+        try {
+          daemon::notify_status(app.status_line());
+        } catch (const std::exception&) {  // the database busy or gone: the next tick says it again
+        }
+        l.lock();
+      }
+    });
+    daemon::notify_ready(app.status_line());
     app.run();
+    {
+      std::lock_guard l(wd_mu);
+      done = true;
+    }
+    wd_cv.notify_all();
+    watchdog.join();
     // Wake the waiter if run() ended for another reason.
     pthread_kill(waiter.native_handle(), SIGTERM);
     waiter.join();

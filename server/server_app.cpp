@@ -329,6 +329,14 @@ bool ServerApp::reload_tls() {
   return true;
 }
 
+bool ServerApp::responsive(double timeout_s) { return impl_->http->responsive(timeout_s); }
+
+std::string ServerApp::status_line() {
+  const auto clients = impl_->feed->stats().clients;
+  return "serving; " + std::to_string(clients) + " feed client" + (clients == 1 ? "" : "s") + ", " +
+         std::to_string(impl_->store->summary_count()) + " summaries stored";
+}
+
 ServerApp::~ServerApp() { impl_->stop_background(); }
 unsigned short ServerApp::port() const { return impl_->http->port(); }
 void ServerApp::run() {

@@ -47,6 +47,11 @@ class ServerApp {
   // logs the certificate or why it was refused, in which case the current one stays. Safe from
   // any thread (not from a signal handler). False when refused or serving plain HTTP.
   bool reload_tls();
+  // Whether the server takes new work within timeout_s (HttpServer::responsive), for the
+  // systemd watchdog. Safe from any thread.
+  bool responsive(double timeout_s);
+  // One line for systemd's STATUS: the websocket clients and summaries stored.
+  std::string status_line();
 
  private:
   struct Impl;

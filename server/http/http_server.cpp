@@ -17,6 +17,7 @@
 #include <boost/beast/ssl.hpp>
 #include <atomic>
 #include <chrono>
+#include <future>
 #include <mutex>
 #include <optional>
 #include <set>
@@ -279,6 +280,13 @@ void HttpServer::reload_tls() {
   auto next = load_tls_context(impl_->opt.cert_file, impl_->opt.key_file);
   std::lock_guard l(impl_->ctx_mu);
   impl_->ctx = std::move(next);
+}
+
+bool HttpServer::responsive(double timeout_s) {
+  auto ran = std::make_shared<std::promise<void>>();
+  auto done = ran->get_future();
+  asio::post(impl_->ioc, [ran] { ran->set_value(); });
+  return done.wait_for(std::chrono::duration<double>(timeout_s)) == std::future_status::ready;
 }
 
 void HttpServer::Impl::begin_stop() {

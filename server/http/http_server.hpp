@@ -99,6 +99,9 @@ class HttpServer {
   // On any failure (a file missing or malformed, a key that is not the certificate's, plain
   // HTTP) throws std::runtime_error with a one-line reason and keeps the current certificate.
   void reload_tls();
+  // Whether the I/O threads take new work: a no-op posted to them ran within timeout_s (for a
+  // watchdog; false while every thread has been stuck that long). Thread-safe.
+  bool responsive(double timeout_s);
 
   struct Impl;  // implementation detail (sessions refer to it)
 
