@@ -1,6 +1,5 @@
 #include "agent/imu/source.hpp"
 
-#include <fcntl.h>
 #include <unistd.h>
 
 #include <catch2/catch.hpp>
@@ -10,24 +9,12 @@
 #include <fstream>
 #include <sstream>
 
+#include "support/stderr_to_file.hpp"
+
 using namespace paxsense::agent;
+using paxsense::testing::StderrToFile;
 
 namespace {
-// Standard error into a file for the scope (the agent's log lines go there).
-struct StderrToFile {
-  explicit StderrToFile(const std::string& path) {
-    saved = ::dup(2);
-    const int fd = ::open(path.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0600);
-    REQUIRE(fd >= 0);
-    ::dup2(fd, 2);
-    ::close(fd);
-  }
-  ~StderrToFile() {
-    ::dup2(saved, 2);
-    ::close(saved);
-  }
-  int saved;
-};
 std::string slurp(const std::string& path) {
   std::ifstream f(path);
   std::stringstream ss;

@@ -1,6 +1,5 @@
 #include "common/util/log_line.hpp"
 
-#include <fcntl.h>
 #include <unistd.h>
 
 #include <catch2/catch.hpp>
@@ -15,26 +14,12 @@
 #include <vector>
 
 #include "common/util/time.hpp"
+#include "support/stderr_to_file.hpp"
 
 using namespace paxsense;
+using paxsense::testing::StderrToFile;
 
 namespace {
-
-// Standard error sent to a file for the scope's lifetime (as a shell's `2> file` does), then put back.
-struct StderrToFile {
-  explicit StderrToFile(const std::string& path) {
-    saved = ::dup(2);
-    const int fd = ::open(path.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0600);
-    REQUIRE(fd >= 0);
-    ::dup2(fd, 2);
-    ::close(fd);
-  }
-  ~StderrToFile() {
-    ::dup2(saved, 2);
-    ::close(saved);
-  }
-  int saved;
-};
 
 std::vector<std::string> lines_of(const std::string& path) {
   std::ifstream in(path);
