@@ -80,6 +80,7 @@ class WebSocketSession : public SessionBase,
     auto self = this->weak_from_this().lock();
     if (!self) return;  // being destroyed (SessionBase)
     boost::asio::post(ws_.get_executor(), [self = std::move(self)] {
+      if (self->finished_) return;  // ended already: no close to send, nothing to wait for
       self->do_close(1001, "server shutting down");
       self->stop_timer_.expires_after(kStopCloseWait);
       self->stop_timer_.async_wait([self](boost::beast::error_code ec) {
