@@ -11,7 +11,8 @@ if(NOT PAXSENSE_AGENT_ONLY)
   install(TARGETS paxsense-server RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR} COMPONENT server)
   install(DIRECTORY ${CMAKE_BINARY_DIR}/web/ DESTINATION ${CMAKE_INSTALL_DATADIR}/paxsense/web COMPONENT server
           PATTERN ".bundled" EXCLUDE)
-  install(FILES ${PAXSENSE_ROOT}/packaging/systemd/paxsense-server.service DESTINATION lib/systemd/system COMPONENT server)
+  install(FILES ${PAXSENSE_ROOT}/packaging/systemd/paxsense-server.service ${PAXSENSE_ROOT}/packaging/systemd/paxsense-server-backup.service
+                ${PAXSENSE_ROOT}/packaging/systemd/paxsense-server-backup.timer DESTINATION lib/systemd/system COMPONENT server)
   install(TARGETS paxsense RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR} COMPONENT tools)
 endif()
 

@@ -46,7 +46,8 @@ for name in paxsense-server paxsense-agent paxsense-tools; do
   grep -q "libc6" <<<"$depends" || fail "$name: Depends lacks libc6: '$depends'"
   files=$(dpkg-deb -c "$deb")
   case $name in
-    paxsense-server) want="./usr/bin/paxsense-server ./usr/share/paxsense/web/index.html ./usr/lib/systemd/system/paxsense-server.service"
+    paxsense-server) want="./usr/bin/paxsense-server ./usr/share/paxsense/web/index.html ./usr/lib/systemd/system/paxsense-server.service
+                           ./usr/lib/systemd/system/paxsense-server-backup.service ./usr/lib/systemd/system/paxsense-server-backup.timer"
                      grep -q "libsqlite3" <<<"$depends" || fail "$name: Depends lacks libsqlite3: '$depends'" ;;
     paxsense-agent)  want="./usr/bin/paxsense-agent ./usr/lib/systemd/system/paxsense-agent.service" ;;
     paxsense-tools)  want="./usr/bin/paxsense" ;;
