@@ -15,10 +15,11 @@
 
 #include "agent/config.hpp"
 #include "agent/health.hpp"
+#include "common/util/version.hpp"
 
 namespace paxsense::agent {
 
-inline constexpr const char* kAgentVersion = "0.1.0";
+inline constexpr const char* kAgentVersion = kVersion;
 
 struct AgentOptions {
   bool exit_when_drained = false;

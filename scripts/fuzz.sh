@@ -21,8 +21,9 @@ case "$TARGET" in
   request)
     [ -f "$BUILD/server/proto/gtfs-realtime.pb.cc" ] || { echo "fuzz: build the CMake tree first ($BUILD)"; exit 1; }
     SRC=(tests/fuzz/request_fuzz.cpp server/http/message.cpp server/http/router.cpp server/store/*.cpp server/auth/auth.cpp
-         server/api/*.cpp server/feed/*.cpp server/gtfs/*.cpp server/metrics.cpp server/estimation.cpp common/net/crypto.cpp
-         $(ls common/*/*.cpp | grep -v -e common/net/ -e common/sim/) "$BUILD/server/embedded_migrations.cpp"
+         server/api/*.cpp server/feed/*.cpp server/gtfs/*.cpp server/metrics.cpp server/process_stats.cpp server/tls_status.cpp
+         server/estimation.cpp common/net/crypto.cpp
+         $(ls common/*/*.cpp | grep -v -e common/net/ -e common/sim/ -e common/daemon/) "$BUILD/server/embedded_migrations.cpp"
          "$BUILD/common/embedded_car_classes.cpp" "$BUILD/server/proto/gtfs-realtime.pb.cc")
     FLAGS+=(-I"$BUILD/server/proto")
     LIBS=(-lsqlite3 -lfftw3 -lcrypto -lprotobuf) ;;

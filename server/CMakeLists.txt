@@ -50,7 +50,6 @@ add_library(paxsense_server STATIC
   ${CMAKE_CURRENT_BINARY_DIR}/embedded_migrations.cpp
 )
 target_link_libraries(paxsense_server PUBLIC paxsense_common paxsense_net PRIVATE SQLite::SQLite3 paxsense_gtfs_proto)
-target_compile_definitions(paxsense_server PRIVATE PAXSENSE_VERSION="${PROJECT_VERSION}")
 
 add_executable(paxsense-server main.cpp)
 target_link_libraries(paxsense-server PRIVATE paxsense_server paxsense_daemon)

@@ -15,6 +15,7 @@
 #include "common/util/flags.hpp"
 #include "common/util/log_line.hpp"
 #include "common/util/time.hpp"
+#include "common/util/version.hpp"
 #include "server/api/api.hpp"
 #include "server/feed/feed_hub.hpp"
 #include "server/http/http_server.hpp"
@@ -303,7 +304,7 @@ ServerApp::ServerApp(const ServerConfig& cfg) : impl_(std::make_unique<Impl>()) 
         req.route = "/api/v1/feed";
         return m->feed->upgrade(req);
       });
-  LogLine() << "paxsense-server: version " PAXSENSE_VERSION ", listening on " << (h.tls ? "https" : "http") << "://" << h.address << ":" << port()
+  LogLine() << "paxsense-server: version " << kVersion << ", listening on " << (h.tls ? "https" : "http") << "://" << h.address << ":" << port()
             << " (database " << cfg.db_path << ", schema v" << impl_->store->schema_version() << ")";
   if (h.tls) {
     impl_->cert_file = h.cert_file;

@@ -4,6 +4,7 @@
 #include <nlohmann/json.hpp>
 
 #include "common/estimate/speed_table.hpp"
+#include "common/util/version.hpp"
 #include "server/api/api.hpp"
 #include "server/feed/feed_hub.hpp"
 #include "server/process_stats.hpp"
@@ -39,7 +40,7 @@ void add_ops_routes(Router& r, ApiContext& ctx) {
     gauges["paxsense_calibrations_running"] = static_cast<double>(ctx.calibrations_running.load());
     if (const auto t = ctx.tls.not_after_s.load()) gauges["paxsense_tls_certificate_expiry_timestamp_seconds"] = static_cast<double>(t);
     res.body = ctx.metrics.render(gauges);
-    res.body += "# HELP paxsense_build_info The server's version.\n# TYPE paxsense_build_info gauge\npaxsense_build_info{version=\"" PAXSENSE_VERSION "\"} 1\n";
+    res.body += std::string("# HELP paxsense_build_info The server's version.\n# TYPE paxsense_build_info gauge\npaxsense_build_info{version=\"") + kVersion + "\"} 1\n";
     res.body += process_metrics();
     if (ctx.feed) {
       res.body += counter("paxsense_feed_messages_total", "Feed messages handed to websocket connections.", s.messages);
