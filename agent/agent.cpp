@@ -1,7 +1,5 @@
 #include "agent/agent.hpp"
 
-#include "agent/health.hpp"
-
 #include <chrono>
 #include <cstdio>
 #include <random>
