@@ -39,6 +39,16 @@ void add_ops_routes(Router& r, ApiContext& ctx) {
     gauges["paxsense_estimator_tables"] = static_cast<double>(tables.tables);
     gauges["paxsense_calibrations_running"] = static_cast<double>(ctx.calibrations_running.load());
     if (const auto t = ctx.tls.not_after_s.load()) gauges["paxsense_tls_certificate_expiry_timestamp_seconds"] = static_cast<double>(t);
+    // Devices (not revoked) whose clock their last upload said was off by a minute or more, or
+    // not synchronised: their rides carry wrong times (the dashboard names them).
+    double clock_off = 0, clock_unsynced = 0;
+    for (const auto& d : ctx.store.devices()) {
+      if (d.revoked_ms) continue;
+      if (d.clock_offset_ms && (*d.clock_offset_ms >= 60000 || *d.clock_offset_ms <= -60000)) ++clock_off;
+      if (d.clock_synced == false) ++clock_unsynced;
+    }
+    gauges["paxsense_devices_clock_off"] = clock_off;
+    gauges["paxsense_devices_clock_unsynchronized"] = clock_unsynced;
     res.body = ctx.metrics.render(gauges);
     res.body += std::string("# HELP paxsense_build_info The server's version.\n# TYPE paxsense_build_info gauge\npaxsense_build_info{version=\"") + kVersion + "\"} 1\n";
     res.body += process_metrics();

@@ -174,6 +174,10 @@ TEST_CASE("fleet administration: viewer keys, revocation, retirement, lines", "[
     const json car_a = json::parse(c->get("/api/v1/cars/car-a", admin).body);
     CHECK(car_a["device"]["clock_offset_s"].get<double>() == Approx(-12000).margin(10));
     CHECK(car_a["device"]["clock_synchronized"] == false);
+    // Counted for alerts: car-a's device (car-b's has reported no clock).
+    std::string m = c->get("/metrics", admin).body;
+    CHECK(metric_value(m, "paxsense_devices_clock_off") == 1);
+    CHECK(metric_value(m, "paxsense_devices_clock_unsynchronized") == 1);
     // An upload without the clock headers leaves what the last one said; a later one replaces it.
     REQUIRE(c->request("POST", "/api/v1/summaries", wire_of(dev_a, "car-a", 5), ct, {{"Authorization", "Bearer " + tok_a}}).status == 200);
     CHECK(json::parse(c->get("/api/v1/cars/car-a", admin).body)["device"]["clock_synchronized"] == false);
@@ -184,6 +188,9 @@ TEST_CASE("fleet administration: viewer keys, revocation, retirement, lines", "[
     const json after = json::parse(c->get("/api/v1/cars/car-a", admin).body)["device"];
     CHECK(std::fabs(after["clock_offset_s"].get<double>()) < 10);
     CHECK(after["clock_synchronized"] == true);
+    m = c->get("/metrics", admin).body;
+    CHECK(metric_value(m, "paxsense_devices_clock_off") == 0);
+    CHECK(metric_value(m, "paxsense_devices_clock_unsynchronized") == 0);
   }
   CHECK(c->request("DELETE", "/api/v1/devices/" + dev_a, "", "", admin).status == 200);
   CHECK(c->request("POST", "/api/v1/summaries", wire_of(dev_a, "car-a", 2), ct, {{"Authorization", "Bearer " + tok_a}}).status == 401);
