@@ -21,6 +21,7 @@
 #include "common/daemon/systemd_notify.hpp"
 #include "common/util/flags.hpp"
 #include "common/util/log_line.hpp"
+#include "common/util/version.hpp"
 
 int main(int argc, char** argv) {
   using namespace paxsense;
@@ -31,6 +32,7 @@ int main(int argc, char** argv) {
       .toggle("check-config", "validate the configuration, print a one-line verdict and exit")
       .toggle("exit-when-drained", "with a replay or finite simulator source: exit 0 once all is uploaded")
       .value("log-file", "FILE", "append the log to FILE instead of stderr; SIGHUP reopens it (default: stderr, for journald)")
+      .toggle("version", "print the version and exit")
       .toggle("help", "show this help");
   try {
     f.parse(argc, argv);
@@ -40,6 +42,10 @@ int main(int argc, char** argv) {
   }
   if (f.has("help")) {
     std::cout << f.help_text();
+    return 0;
+  }
+  if (f.has("version")) {
+    std::cout << "paxsense-agent " << kVersion << "\n";
     return 0;
   }
   agent::AgentConfig cfg;

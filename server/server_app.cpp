@@ -59,10 +59,15 @@ std::unique_ptr<ServerConfig> parse_server_flags(int argc, char** argv) {
              "class's calibrated cars); tables beyond it are rebuilt when needed (about 1-3 s each)",
              "1024")
       .value("backup-to", "FILE", "copy the database (--db) to FILE with SQLite's online backup and exit")
+      .toggle("version", "print the version and exit")
       .toggle("help", "show this help");
   f.parse(argc, argv);
   if (f.has("help")) {
     std::cout << f.help_text();
+    return nullptr;
+  }
+  if (f.has("version")) {
+    std::cout << "paxsense-server " << kVersion << "\n";
     return nullptr;
   }
   if (!f.positional().empty()) throw FlagError("unexpected argument '" + f.positional()[0] + "'");

@@ -30,7 +30,7 @@ struct ServerConfig {
 // Throws std::runtime_error.
 void backup_database(const std::string& db_path, const std::string& out_path);
 
-// Parses argv; prints help and returns nullptr for --help. Throws FlagError / std::runtime_error
+// Parses argv; prints help and returns nullptr for --help (the version for --version). Throws FlagError / std::runtime_error
 // (one-line reasons) on bad flags.
 std::unique_ptr<ServerConfig> parse_server_flags(int argc, char** argv);
 

@@ -3,6 +3,7 @@
 #include <iostream>
 
 #include "tools/cli.hpp"
+#include "common/util/version.hpp"
 
 namespace {
 struct Sub {
@@ -23,7 +24,7 @@ const Sub kSubs[] = {
 };
 
 void usage(std::ostream& o) {
-  o << "usage: paxsense <command> [options]   (paxsense <command> --help for its options)\n\ncommands:\n";
+  o << "usage: paxsense <command> [options]   (paxsense <command> --help for its options; paxsense --version)\n\ncommands:\n";
   for (const auto& s : kSubs) o << "  " << s.name << std::string(12 - std::strlen(s.name), ' ') << s.help << "\n";
 }
 }  // namespace
@@ -35,6 +36,10 @@ int main(int argc, char** argv) {
   }
   if (!std::strcmp(argv[1], "--help") || !std::strcmp(argv[1], "-h") || !std::strcmp(argv[1], "help")) {
     usage(std::cout);
+    return 0;
+  }
+  if (!std::strcmp(argv[1], "--version")) {
+    std::cout << "paxsense " << paxsense::kVersion << "\n";
     return 0;
   }
   for (const auto& s : kSubs) {

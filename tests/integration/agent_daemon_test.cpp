@@ -9,7 +9,10 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 #include <thread>
+#include <tuple>
+#include <vector>
 
+#include "common/util/version.hpp"
 #include "integration/notify_socket.hpp"
 #include "integration/process.hpp"
 #include "integration/server_fixture.hpp"
@@ -67,4 +70,35 @@ TEST_CASE("agent under systemd: ready, watchdog pings, stopping; SIGHUP reopens 
   REQUIRE(rc);
   CHECK(*rc == 0);
   CHECK(slurp(log).find("flushing and stopping") != std::string::npos);
+}
+
+TEST_CASE("agent --version, and --check-config on a good and a mistyped key pin", "[integration][agent]") {
+  const auto dir = std::filesystem::temp_directory_path() / ("paxsense-agent-flags-" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  auto run = [&](std::vector<std::string> args) {
+    args.insert(args.begin(), PAXSENSE_AGENT_BIN);
+    Process p(args, (dir / "out.log").string());
+    const auto rc = p.wait(15);
+    REQUIRE(rc);
+    const std::string log = p.log();
+    std::filesystem::remove(dir / "out.log");
+    return std::make_pair(*rc, log);
+  };
+  auto [rc, out] = run({"--version"});
+  CHECK(rc == 0);
+  CHECK(out == std::string("paxsense-agent ") + paxsense::kVersion + "\n");
+
+  json cfg{{"server_url", "https://127.0.0.1:8443"}, {"token", "t"}, {"car_id", "car-1"}, {"device_id", "dev-1"},
+           {"spool_dir", (dir / "spool").string()}, {"source", {{"type", "simulator"}}},
+           {"server_key_sha256", json::array({std::string(64, 'a'), std::string(64, 'B')})}};
+  std::ofstream(dir / "good.json") << cfg.dump();
+  std::tie(rc, out) = run({"--config", (dir / "good.json").string(), "--check-config"});
+  CHECK(rc == 0);
+  CHECK(out.find("config ok: car car-1") != std::string::npos);
+  cfg["server_key_sha256"] = std::string(63, 'a');  // one digit short
+  std::ofstream(dir / "bad.json") << cfg.dump();
+  std::tie(rc, out) = run({"--config", (dir / "bad.json").string(), "--check-config"});
+  CHECK(rc == 2);
+  CHECK(out.find("'server_key_sha256' must be 64 hex digits") != std::string::npos);
+  std::filesystem::remove_all(dir);
 }

@@ -15,6 +15,7 @@
 
 #include "common/summary/codec.hpp"
 #include "common/util/time.hpp"
+#include "common/util/version.hpp"
 #include "server/store/store.hpp"
 #include "support/flat_summary.hpp"
 #include "integration/server_fixture.hpp"
@@ -298,6 +299,9 @@ TEST_CASE("server start-up refuses bad flags with one line and a non-zero exit",
   CHECK(rc5 == 0);
   for (const char* flag : {"--listen", "--db", "--tls-cert", "--tls-key", "--self-signed", "--insecure-http", "--admin-key-file", "--web-root"})
     CHECK(log5.find(flag) != std::string::npos);
+  auto [rc6, log6] = run({"--version"});
+  CHECK(rc6 == 0);
+  CHECK(log6 == std::string("paxsense-server ") + paxsense::kVersion + "\n");
   std::filesystem::remove_all(dir);
 }
 

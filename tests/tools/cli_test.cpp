@@ -5,6 +5,7 @@
 #include <sstream>
 #include <nlohmann/json.hpp>
 
+#include "common/util/version.hpp"
 #include "integration/process.hpp"
 #include "test_paths.hpp"
 
@@ -170,5 +171,8 @@ TEST_CASE("CLI: bad input exits 2 with one line", "[cli]") {
   CHECK(run({"simulate", "--track-class", "9", "--out", tmp("x.csv")}).rc == 2);
   CHECK(run({"nonsense"}).rc == 2);
   CHECK(run({"psd", "--help"}).rc == 0);
+  const auto version = run({"--version"});
+  CHECK(version.rc == 0);
+  CHECK(version.out == std::string("paxsense ") + paxsense::kVersion + "\n");
   std::filesystem::remove(bad);
 }
