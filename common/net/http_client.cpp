@@ -11,6 +11,7 @@
 #include <boost/beast/ssl.hpp>
 #include <cctype>
 #include <chrono>
+#include <filesystem>
 #include <optional>
 
 #include "common/net/crypto.hpp"
@@ -60,7 +61,11 @@ struct HttpClient::Impl {
   HttpClientOptions opt;
   ParsedUrl url;
   asio::io_context ioc;
-  ssl::context ctx{ssl::context::tls_client};
+  std::unique_ptr<ssl::context> ctx;
+  // The CA file as ctx loaded it (its modification time and size): a connection made after the
+  // file changed loads it again (make_context).
+  std::filesystem::file_time_type ca_mtime{};
+  std::uintmax_t ca_size = 0;
   std::optional<beast::tcp_stream> plain;
   std::optional<beast::ssl_stream<beast::tcp_stream>> secure;
   beast::flat_buffer buffer;
@@ -73,6 +78,38 @@ struct HttpClient::Impl {
   void run() {
     ioc.restart();
     ioc.run();
+  }
+
+  // A client TLS context: TLS 1.2 and later, verifying against the CA file (or the system
+  // store) unless verify is off. HttpError when the CA file cannot be loaded.
+  std::unique_ptr<ssl::context> make_context() {
+    auto c = std::make_unique<ssl::context>(ssl::context::tls_client);
+    c->set_options(ssl::context::default_workarounds | ssl::context::no_sslv2 | ssl::context::no_sslv3 | ssl::context::no_tlsv1 |
+                   ssl::context::no_tlsv1_1);
+    if (!opt.verify) {
+      c->set_verify_mode(ssl::verify_none);
+      return c;
+    }
+    c->set_verify_mode(ssl::verify_peer);
+    beast::error_code ec;
+    if (opt.ca_file.empty()) {
+      c->set_default_verify_paths(ec);
+    } else {
+      std::error_code fec;
+      ca_mtime = std::filesystem::last_write_time(opt.ca_file, fec);
+      ca_size = fec ? 0 : std::filesystem::file_size(opt.ca_file, fec);
+      c->load_verify_file(opt.ca_file, ec);
+    }
+    if (ec) throw HttpError("cannot load CA file '" + opt.ca_file + "': " + ec.message());
+    return c;
+  }
+  bool ca_file_changed() const {
+    if (!opt.verify || opt.ca_file.empty()) return false;
+    std::error_code ec;
+    const auto mtime = std::filesystem::last_write_time(opt.ca_file, ec);
+    if (ec) return false;
+    const auto size = std::filesystem::file_size(opt.ca_file, ec);
+    return !ec && (mtime != ca_mtime || size != ca_size);
   }
 
   void connect() {
@@ -89,7 +126,15 @@ struct HttpClient::Impl {
     if (ec) throw HttpError("cannot resolve " + url.host + ": " + ec.message());
     const auto connect_timeout = std::chrono::milliseconds(static_cast<long>(opt.connect_timeout_s * 1000));
     if (url.tls) {
-      secure.emplace(ioc, ctx);
+      if (ca_file_changed()) {
+        // A CA bundle updated in place (a server's new certificate added beside the old one)
+        // takes effect at the next connection; one that cannot be read leaves the last.
+        try {
+          ctx = make_context();
+        } catch (const HttpError&) {
+        }
+      }
+      secure.emplace(ioc, *ctx);
       if (!SSL_set_tlsext_host_name(secure->native_handle(), url.host.c_str()))
         throw HttpError("cannot set TLS server name");
       if (opt.verify) secure->set_verify_callback(ssl::host_name_verification(url.host));
@@ -168,18 +213,7 @@ struct HttpClient::Impl {
 HttpClient::HttpClient(const HttpClientOptions& opt) : impl_(std::make_unique<Impl>()) {
   impl_->opt = opt;
   impl_->url = parse_url(opt.base_url);
-  auto& ctx = impl_->ctx;
-  ctx.set_options(ssl::context::default_workarounds | ssl::context::no_sslv2 | ssl::context::no_sslv3 |
-                  ssl::context::no_tlsv1 | ssl::context::no_tlsv1_1);
-  if (opt.verify) {
-    ctx.set_verify_mode(ssl::verify_peer);
-    beast::error_code ec;
-    if (!opt.ca_file.empty()) ctx.load_verify_file(opt.ca_file, ec);
-    else ctx.set_default_verify_paths(ec);
-    if (ec) throw HttpError("cannot load CA file '" + opt.ca_file + "': " + ec.message());
-  } else {
-    ctx.set_verify_mode(ssl::verify_none);
-  }
+  impl_->ctx = impl_->make_context();
 }
 
 HttpClient::~HttpClient() { impl_->close(); }

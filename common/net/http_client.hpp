@@ -4,7 +4,9 @@
 // One connection, opened on first use and reused; a request after the server closed it
 // reconnects once. Connect and per-request timeouts are enforced (a stalled server surfaces as
 // HttpError, never a hang). TLS verifies the server certificate against ca_file (or the system
-// store when empty) and its host name or IP, unless verify is false; pin_sha256, when not
+// store when empty) and its host name or IP, unless verify is false (a CA file changed since it
+// was loaded is loaded again for the next connection: a bundle that gains a server's renewed
+// certificate takes effect without a new client); pin_sha256, when not
 // empty, also requires the server's public key (SPKI) to hash to one of its values (the key in
 // use and the next one, so that a server can change its key without cutting its clients off).
 //

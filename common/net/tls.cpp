@@ -54,7 +54,12 @@ CertPaths ensure_self_signed(const std::string& dir, int valid_days) {
   const char* exts[][2] = {{"subjectAltName", "DNS:localhost,IP:127.0.0.1,IP:0:0:0:0:0:0:0:1"},
                            {"basicConstraints", "critical,CA:TRUE"},
                            {"keyUsage", "critical,digitalSignature,keyCertSign"},
-                           {"extendedKeyUsage", "serverAuth"}};
+                           {"extendedKeyUsage", "serverAuth"},
+                           // Key identifiers (RFC 5280 asks them of a CA certificate): a client's CA
+                           // bundle holding two of these certificates, whose names are the same
+                           // (the old and a renewed one), finds the right one by them.
+                           {"subjectKeyIdentifier", "hash"},
+                           {"authorityKeyIdentifier", "keyid:always"}};
   for (auto& e : exts) {
     X509_EXTENSION* ext = X509V3_EXT_conf(nullptr, &ctx, e[0], e[1]);
     if (!ext) fail(std::string("extension ") + e[0]);

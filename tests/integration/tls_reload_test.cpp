@@ -179,3 +179,26 @@ TEST_CASE("a pinned client accepts the server's key when one of its pins matches
   CHECK(error.find("matches no pinned SHA-256") != std::string::npos);
   CHECK(error.find(served) != std::string::npos);  // the message names the key the server has
 }
+
+TEST_CASE("a client's CA file that gains the renewed certificate is read again at its next connection", "[integration][tls]") {
+  ServerFixture srv("tls-ca-file");
+  const std::string ca = (srv.dir() / "client-ca.pem").string();
+  fs::copy_file(srv.ca_file(), ca);
+  net::HttpClient client(options_for(srv, ca));  // as an agent's uploader: one client for its whole run
+  REQUIRE(client.get("/healthz").status == 200);
+
+  const auto renewed = tls::ensure_self_signed((srv.dir() / "renewed").string());
+  install(renewed, srv);
+  srv.process().signal(SIGHUP);
+  REQUIRE(log_has(srv, "TLS certificate reloaded from"));
+  client.close();  // the next request makes a new connection
+  CHECK_THROWS_AS(client.get("/healthz"), net::HttpError);  // the renewed certificate is not in the CA file yet
+
+  // The bundle on the car gains the renewed certificate beside the old one.
+  {
+    std::ofstream out(ca, std::ios::app);
+    std::ifstream b(renewed.cert_file);
+    out << b.rdbuf();
+  }
+  CHECK(client.get("/healthz").status == 200);
+}
