@@ -77,11 +77,8 @@ TEST_CASE("agent --version, and --check-config on a good and a mistyped key pin"
   std::filesystem::create_directories(dir);
   auto run = [&](std::vector<std::string> args) {
     args.insert(args.begin(), PAXSENSE_AGENT_BIN);
-    Process p(args, (dir / "out.log").string());
-    const auto rc = p.wait(15);
+    auto [rc, log] = run_to_end(args, (dir / "out.log").string());
     REQUIRE(rc);
-    const std::string log = p.log();
-    std::filesystem::remove(dir / "out.log");
     return std::make_pair(*rc, log);
   };
   auto [rc, out] = run({"--version"});

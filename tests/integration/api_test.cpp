@@ -272,11 +272,8 @@ TEST_CASE("server start-up refuses bad flags with one line and a non-zero exit",
   std::filesystem::create_directories(dir);
   auto run = [&](std::vector<std::string> args) {
     args.insert(args.begin(), PAXSENSE_SERVER_BIN);
-    Process p(args, (dir / "out.log").string());
-    const auto rc = p.wait(15);
+    auto [rc, log] = run_to_end(args, (dir / "out.log").string());
     REQUIRE(rc);
-    const std::string log = p.log();
-    std::filesystem::remove(dir / "out.log");
     return std::make_pair(*rc, log);
   };
   auto [rc1, log1] = run({"--bogus"});

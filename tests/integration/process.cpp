@@ -3,6 +3,8 @@
 #include <netinet/in.h>
 #include <sys/socket.h>
 
+#include <cstdio>
+
 namespace paxsense::testing {
 
 int free_port() {
@@ -17,6 +19,18 @@ int free_port() {
   const int port = ntohs(a.sin_port);
   ::close(s);
   return port;
+}
+
+std::pair<std::optional<int>, std::string> run_to_end(const std::vector<std::string>& argv, const std::string& log_path, double timeout_s) {
+  std::optional<int> rc;
+  std::string out;
+  {
+    Process p(argv, log_path);
+    rc = p.wait(timeout_s);
+    out = p.log();
+  }  // killed here if it did not end
+  std::remove(log_path.c_str());
+  return {rc, out};
 }
 
 }  // namespace paxsense::testing

@@ -15,6 +15,7 @@
 #include <stdexcept>
 #include <string>
 #include <thread>
+#include <utility>
 #include <vector>
 
 extern char** environ;
@@ -81,5 +82,10 @@ class Process {
 
 // A loopback port that was free a moment ago.
 int free_port();
+
+// Runs argv to its end (killed after timeout_s) with its output in log_path, which is removed
+// after; returns the exit code (nullopt when it had to be killed) and the output.
+std::pair<std::optional<int>, std::string> run_to_end(const std::vector<std::string>& argv, const std::string& log_path,
+                                                      double timeout_s = 15);
 
 }  // namespace paxsense::testing
