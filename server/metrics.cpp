@@ -5,6 +5,18 @@
 
 namespace paxsense::server {
 
+// (A stream's default six significant digits would print "1.35056e+08" and lose a count's last
+// digits.)
+std::string format_sample(double v) {
+  char buf[32];
+  const auto r = std::to_chars(buf, buf + sizeof buf, v);
+  return std::string(buf, r.ptr);
+}
+
+std::string exposition(const char* name, const char* type, const char* help, double value) {
+  return std::string("# HELP ") + name + " " + help + "\n# TYPE " + name + " " + type + "\n" + name + " " + format_sample(value) + "\n";
+}
+
 Metrics::Metrics() : buckets_{0.0005, 0.001, 0.0025, 0.005, 0.01, 0.025, 0.05, 0.1, 0.25, 0.5, 1, 2.5} {}
 
 void Metrics::record_request(const std::string& route, const std::string& method, int status, double seconds) {
@@ -37,14 +49,6 @@ std::string esc(const std::string& s) {
     o.push_back(c);
   }
   return o;
-}
-// A sample value in the exposition format: the shortest text that reads back as the same
-// double ("135056384", "0.25"), where a stream's default six digits would print
-// "1.35056e+08" and lose the count's last digits.
-std::string sample(double v) {
-  char buf[32];
-  const auto r = std::to_chars(buf, buf + sizeof buf, v);
-  return std::string(buf, r.ptr);
 }
 
 }  // namespace
@@ -79,7 +83,7 @@ std::string Metrics::render(const std::map<std::string, double>& gauges) const {
       o << "paxsense_http_request_duration_seconds_bucket{route=\"" << esc(route) << "\",le=\"" << buckets_[i] << "\"} "
         << h.counts[i] << "\n";
     o << "paxsense_http_request_duration_seconds_bucket{route=\"" << esc(route) << "\",le=\"+Inf\"} " << h.n << "\n";
-    o << "paxsense_http_request_duration_seconds_sum{route=\"" << esc(route) << "\"} " << sample(h.sum) << "\n";
+    o << "paxsense_http_request_duration_seconds_sum{route=\"" << esc(route) << "\"} " << format_sample(h.sum) << "\n";
     o << "paxsense_http_request_duration_seconds_count{route=\"" << esc(route) << "\"} " << h.n << "\n";
   }
   o << "# HELP paxsense_summaries_ingested_total Summaries received, by outcome.\n"
@@ -91,14 +95,14 @@ std::string Metrics::render(const std::map<std::string, double>& gauges) const {
     << "paxsense_estimates_total{outcome=\"ok\"} " << estimates_ok_ << "\n"
     << "paxsense_estimates_total{outcome=\"failed\"} " << estimates_failed_ << "\n"
     << "# HELP paxsense_estimator_seconds_total CPU time spent in the estimator.\n# TYPE paxsense_estimator_seconds_total counter\n"
-    << "paxsense_estimator_seconds_total " << sample(estimate_seconds_) << "\n";
+    << "paxsense_estimator_seconds_total " << format_sample(estimate_seconds_) << "\n";
   o << "# HELP paxsense_db_ingest_seconds Time in the database for one ingest batch (transaction included).\n"
        "# TYPE paxsense_db_ingest_seconds histogram\n";
   for (std::size_t i = 0; i < buckets_.size(); ++i)
     o << "paxsense_db_ingest_seconds_bucket{le=\"" << buckets_[i] << "\"} " << (db_.counts.empty() ? 0 : db_.counts[i]) << "\n";
-  o << "paxsense_db_ingest_seconds_bucket{le=\"+Inf\"} " << db_.n << "\npaxsense_db_ingest_seconds_sum " << sample(db_.sum)
+  o << "paxsense_db_ingest_seconds_bucket{le=\"+Inf\"} " << db_.n << "\npaxsense_db_ingest_seconds_sum " << format_sample(db_.sum)
     << "\npaxsense_db_ingest_seconds_count " << db_.n << "\n";
-  for (const auto& [name, v] : gauges) o << "# TYPE " << name << " gauge\n" << name << " " << sample(v) << "\n";
+  for (const auto& [name, v] : gauges) o << "# TYPE " << name << " gauge\n" << name << " " << format_sample(v) << "\n";
   return o.str();
 }
 

@@ -11,6 +11,12 @@
 
 namespace paxsense::server {
 
+// A sample value in the exposition format: the shortest text that reads back as the same
+// double ("135056384", "0.25").
+std::string format_sample(double v);
+// One metric without labels: its HELP and TYPE lines and its sample.
+std::string exposition(const char* name, const char* type, const char* help, double value);
+
 class Metrics {
  public:
   Metrics();

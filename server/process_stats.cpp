@@ -3,20 +3,15 @@
 #include <sys/resource.h>
 #include <unistd.h>
 
-#include <charconv>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
 #include <vector>
 
+#include "server/metrics.hpp"
+
 namespace paxsense::server {
 namespace {
-
-std::string line(const char* name, const char* type, const char* help, double v) {
-  char buf[32];
-  const auto r = std::to_chars(buf, buf + sizeof buf, v);
-  return std::string("# HELP ") + name + " " + help + "\n# TYPE " + name + " " + type + "\n" + name + " " + std::string(buf, r.ptr) + "\n";
-}
 
 // The fields of /proc/self/stat after the command name (which may hold spaces and parentheses):
 // fields[0] is the state, field 3 of proc(5); fields[k] is field k + 3.
@@ -54,19 +49,19 @@ std::string process_metrics() {
   const auto f = stat_fields();
   // proc(5): utime 14, stime 15, starttime 22, vsize 23, rss 24.
   if (f.size() > 21 && tick > 0) {
-    o += line("process_cpu_seconds_total", "counter", "User and system CPU time spent in seconds.", (std::stod(f[11]) + std::stod(f[12])) / tick);
+    o += exposition("process_cpu_seconds_total", "counter", "User and system CPU time spent in seconds.", (std::stod(f[11]) + std::stod(f[12])) / tick);
     if (const double boot = boot_time_s(); boot > 0)
-      o += line("process_start_time_seconds", "gauge", "Start time of the process since the Unix epoch in seconds.", boot + std::stod(f[19]) / tick);
-    o += line("process_virtual_memory_bytes", "gauge", "Virtual memory size in bytes.", std::stod(f[20]));
-    o += line("process_resident_memory_bytes", "gauge", "Resident memory size in bytes.", std::stod(f[21]) * page);
+      o += exposition("process_start_time_seconds", "gauge", "Start time of the process since the Unix epoch in seconds.", boot + std::stod(f[19]) / tick);
+    o += exposition("process_virtual_memory_bytes", "gauge", "Virtual memory size in bytes.", std::stod(f[20]));
+    o += exposition("process_resident_memory_bytes", "gauge", "Resident memory size in bytes.", std::stod(f[21]) * page);
   }
   std::error_code ec;
   double fds = 0;
   for (auto it = std::filesystem::directory_iterator("/proc/self/fd", ec); !ec && it != std::filesystem::directory_iterator(); it.increment(ec)) ++fds;
-  if (!ec) o += line("process_open_fds", "gauge", "Number of open file descriptors.", fds);
+  if (!ec) o += exposition("process_open_fds", "gauge", "Number of open file descriptors.", fds);
   rlimit lim{};
   if (::getrlimit(RLIMIT_NOFILE, &lim) == 0 && lim.rlim_cur != RLIM_INFINITY)
-    o += line("process_max_fds", "gauge", "Maximum number of open file descriptors.", static_cast<double>(lim.rlim_cur));
+    o += exposition("process_max_fds", "gauge", "Maximum number of open file descriptors.", static_cast<double>(lim.rlim_cur));
   return o;
 }
 

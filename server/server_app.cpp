@@ -200,16 +200,11 @@ struct ServerApp::Impl {
   double tick_s = 1;
   std::unique_ptr<HttpServer> http;
   std::string cert_file;  // empty: plain HTTP
-  std::mutex served_mu;
-  tls::CertificateInfo served;  // the certificate served now (not the file, which may be newer)
 
-  // A certificate now served: the status for /metrics, and its line in the log.
+  // A certificate now served (ctx->tls, for /metrics and the daily warning: not the file, which
+  // may be newer), and its line in the log.
   void note_certificate(const char* what, const tls::CertificateInfo& info) {
-    {
-      std::lock_guard l(served_mu);
-      served = info;
-    }
-    ctx->tls.not_after_s = info.not_after_s;
+    ctx->tls.set_served(info);
     const std::int64_t now_s = utc_now_ms() / 1000;
     LogLine() << "paxsense-server: " << what << " " << cert_file << ": " << describe_certificate(info, now_s);
     if (const auto w = expiry_warning(info, now_s); !w.empty()) LogLine() << "paxsense-server: " << w;
@@ -387,12 +382,7 @@ void ServerApp::run() {
   // and at each reload.
   if (!m->cert_file.empty())
     m->every(std::chrono::hours(24), false, [m] {
-      tls::CertificateInfo info;
-      {
-        std::lock_guard l(m->served_mu);
-        info = m->served;
-      }
-      if (const auto w = expiry_warning(info, utc_now_ms() / 1000); !w.empty()) LogLine() << "paxsense-server: " << w;
+      if (const auto w = expiry_warning(m->ctx->tls.served(), utc_now_ms() / 1000); !w.empty()) LogLine() << "paxsense-server: " << w;
     });
   // Feed heartbeats and slow-client checks, once a second (or at half the heartbeat period).
   m->every(std::chrono::milliseconds(static_cast<long>(m->tick_s * 1000)), false, [m] { m->feed->tick(); });

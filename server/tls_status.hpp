@@ -5,16 +5,32 @@
 
 #include <atomic>
 #include <cstdint>
+#include <mutex>
 #include <string>
 
 #include "common/net/tls.hpp"
 
 namespace paxsense::server {
 
-struct TlsStatus {
-  std::atomic<std::int64_t> not_after_s{0};  // the served certificate's end of validity (Unix s); 0: plain HTTP
-  std::atomic<std::int64_t> reloads{0};      // reloads that installed a certificate (SIGHUP)
+// Thread-safe.
+class TlsStatus {
+ public:
+  // The certificate now served (at start, and after each reload that installed one).
+  void set_served(const tls::CertificateInfo& c) {
+    std::lock_guard l(mu_);
+    served_ = c;
+  }
+  // The certificate served; not_after_s 0 while there is none (plain HTTP).
+  tls::CertificateInfo served() const {
+    std::lock_guard l(mu_);
+    return served_;
+  }
+  std::atomic<std::int64_t> reloads{0};  // reloads that installed a certificate (SIGHUP)
   std::atomic<std::int64_t> reload_failures{0};
+
+ private:
+  mutable std::mutex mu_;
+  tls::CertificateInfo served_;
 };
 
 // Days left before not_after_s at now_s, rounded down (negative once expired).

@@ -14,7 +14,7 @@ namespace {
 // One counter in the Prometheus text format: its HELP and TYPE lines and its value.
 template <class N>
 std::string counter(const char* name, const char* help, N value) {
-  return std::string("# HELP ") + name + " " + help + "\n# TYPE " + name + " counter\n" + name + " " + std::to_string(value) + "\n";
+  return exposition(name, "counter", help, static_cast<double>(value));
 }
 }  // namespace
 
@@ -38,7 +38,8 @@ void add_ops_routes(Router& r, ApiContext& ctx) {
     gauges["paxsense_estimator_table_bytes"] = static_cast<double>(tables.bytes);
     gauges["paxsense_estimator_tables"] = static_cast<double>(tables.tables);
     gauges["paxsense_calibrations_running"] = static_cast<double>(ctx.calibrations_running.load());
-    if (const auto t = ctx.tls.not_after_s.load()) gauges["paxsense_tls_certificate_expiry_timestamp_seconds"] = static_cast<double>(t);
+    const std::int64_t cert_end_s = ctx.tls.served().not_after_s;  // 0: plain HTTP
+    if (cert_end_s) gauges["paxsense_tls_certificate_expiry_timestamp_seconds"] = static_cast<double>(cert_end_s);
     // Devices (not revoked) whose clock their last upload said was off by a minute or more, or
     // not synchronised: their rides carry wrong times (the dashboard names them).
     double clock_off = 0, clock_unsynced = 0;
@@ -64,7 +65,7 @@ void add_ops_routes(Router& r, ApiContext& ctx) {
     res.body += counter("paxsense_estimator_table_evictions_total", "Estimator speed tables dropped to stay within the cache budget.",
                         tables.evictions);
     // Certificate reloads (SIGHUP): a failure keeps the old certificate, which then runs out.
-    if (ctx.tls.not_after_s.load()) {
+    if (cert_end_s) {
       res.body += counter("paxsense_tls_reloads_total", "TLS certificate reloads (SIGHUP) that installed the files' certificate.", ctx.tls.reloads.load());
       res.body += counter("paxsense_tls_reload_failures_total", "TLS certificate reloads refused (the current certificate stays).",
                           ctx.tls.reload_failures.load());
