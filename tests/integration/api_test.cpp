@@ -30,17 +30,10 @@ std::string wire_of(const std::string& dev, const std::string& car, std::uint64_
   return testing::flat_summary_wire(dev, car, seq, 2e-4);
 }
 std::string code(const net::HttpResponse& r) { return json::parse(r.body)["error"]["code"]; }
-// One series' value in a /metrics text: `series` as it stands before the value (a name, or a
-// name with its labels); the series must be there.
-long metric_value(const std::string& metrics, const std::string& series) {
-  const auto at = metrics.find("\n" + series + " ");
-  REQUIRE(at != std::string::npos);
-  return std::stol(metrics.substr(at + series.size() + 2));
-}
 // Estimates computed on ingest so far, both outcomes, from /metrics.
 long estimates_computed(net::HttpClient& c) {
   const std::string m = c.get("/metrics").body;
-  return metric_value(m, "paxsense_estimates_total{outcome=\"ok\"}") + metric_value(m, "paxsense_estimates_total{outcome=\"failed\"}");
+  return std::lround(metric_value(m, "paxsense_estimates_total{outcome=\"ok\"}") + metric_value(m, "paxsense_estimates_total{outcome=\"failed\"}"));
 }
 }  // namespace
 
@@ -392,7 +385,7 @@ TEST_CASE("a restarted server builds its stored fleet's estimator tables before 
   // On the same database, with no upload: the table is built at start.
   ServerFixture again("warm-restart", {}, srv.dir());
   auto c = again.client();
-  long builds = 0;
+  double builds = 0;
   for (int i = 0; i < 600 && (builds = metric_value(c->get("/metrics").body, "paxsense_estimator_table_builds_total")) < 1; ++i)
     std::this_thread::sleep_for(std::chrono::milliseconds(50));
   CHECK(builds == 1);
@@ -439,11 +432,7 @@ TEST_CASE("/metrics describes the server process and its version", "[integration
   auto c = srv.client();
   for (int i = 0; i < 20; ++i) REQUIRE(c->get("/healthz").status == 200);  // some CPU time
   const std::string m = c->get("/metrics").body;
-  auto value = [&](const std::string& series) {
-    const auto at = m.find("\n" + series + " ");
-    REQUIRE(at != std::string::npos);
-    return std::stod(m.substr(at + series.size() + 2));
-  };
+  auto value = [&](const std::string& series) { return metric_value(m, series); };
   CHECK(m.find("\npaxsense_build_info{version=\"0.1.0\"} 1\n") != std::string::npos);
   CHECK(m.find("# TYPE process_cpu_seconds_total counter\n") != std::string::npos);
   CHECK(value("process_cpu_seconds_total") > 0);

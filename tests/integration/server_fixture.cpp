@@ -70,4 +70,10 @@ std::pair<std::string, std::string> ServerFixture::provision(const std::string& 
   return {j["device_id"], j["token"]};
 }
 
+double metric_value(const std::string& metrics, const std::string& series) {
+  const auto at = metrics.find("\n" + series + " ");
+  REQUIRE(at != std::string::npos);
+  return std::stod(metrics.substr(at + series.size() + 2));
+}
+
 }  // namespace paxsense::testing

@@ -36,4 +36,8 @@ class ServerFixture {
   bool owns_dir_ = true;
 };
 
+// One series' value in a /metrics text: `series` as it stands before the value (a name, or a
+// name with its labels); the series must be there (REQUIREd).
+double metric_value(const std::string& metrics, const std::string& series);
+
 }  // namespace paxsense::testing

@@ -55,12 +55,6 @@ bool log_has(ServerFixture& srv, const std::string& text, int count = 1) {
   return false;
 }
 
-// The value of one series in a /metrics text; -1 when absent.
-double metric(const std::string& text, const std::string& series) {
-  const auto at = text.find("\n" + series + " ");
-  return at == std::string::npos ? -1 : std::stod(text.substr(at + series.size() + 2));
-}
-
 // Copies a certificate/key pair over the served files, key first (as a renewal tool would).
 void install(const tls::CertPaths& from, const ServerFixture& srv) {
   const fs::path dir = srv.dir() / "tls";
@@ -109,9 +103,9 @@ TEST_CASE("SIGHUP serves a renewed certificate to new connections and keeps open
   net::HttpClient admin(options_for(srv, renewed.cert_file));
   const auto m = admin.get("/metrics", {{"Authorization", "Bearer " + srv.admin_key()}});
   REQUIRE(m.status == 200);
-  CHECK(metric(m.body, "paxsense_tls_certificate_expiry_timestamp_seconds") == static_cast<double>(new_info.not_after_s));
-  CHECK(metric(m.body, "paxsense_tls_reloads_total") == 1);
-  CHECK(metric(m.body, "paxsense_tls_reload_failures_total") == 0);
+  CHECK(metric_value(m.body, "paxsense_tls_certificate_expiry_timestamp_seconds") == static_cast<double>(new_info.not_after_s));
+  CHECK(metric_value(m.body, "paxsense_tls_reloads_total") == 1);
+  CHECK(metric_value(m.body, "paxsense_tls_reload_failures_total") == 0);
 }
 
 TEST_CASE("a reload it cannot use keeps the served certificate", "[integration][tls]") {
@@ -147,9 +141,9 @@ TEST_CASE("a reload it cannot use keeps the served certificate", "[integration][
 
   net::HttpClient admin(options_for(srv, ca));
   const auto m = admin.get("/metrics", {{"Authorization", "Bearer " + srv.admin_key()}});
-  CHECK(metric(m.body, "paxsense_tls_reload_failures_total") == 2);
-  CHECK(metric(m.body, "paxsense_tls_reloads_total") == 1);
-  CHECK(metric(m.body, "paxsense_tls_certificate_expiry_timestamp_seconds") == static_cast<double>(served.not_after_s));
+  CHECK(metric_value(m.body, "paxsense_tls_reload_failures_total") == 2);
+  CHECK(metric_value(m.body, "paxsense_tls_reloads_total") == 1);
+  CHECK(metric_value(m.body, "paxsense_tls_certificate_expiry_timestamp_seconds") == static_cast<double>(served.not_after_s));
   // The server is still the one it was: it stops cleanly.
   srv.process().signal(SIGTERM);
   const auto rc = srv.process().wait(10);
