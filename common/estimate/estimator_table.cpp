@@ -85,6 +85,24 @@ class TableFit {
     return newton_f(x, sum_ln_m_, coarse, nullptr, &la_) + prior_at_[j];
   }
 
+  // Asks the memory system for fine grid point (i, j)'s rows ahead of their use: a load step
+  // is a row of the table's length in speeds away (about 0.5 MB), beyond the hardware's
+  // prefetchers, so each such row would otherwise wait for memory when its kernel reads it.
+  void prefetch(std::size_t i, std::size_t j) const {
+    const float* ramp = nullptr;
+    if (ride_s_ > 0) {
+      const RideAt at = ride_at(i, false);
+      i = at.ic, ramp = t_.ramp(i, j);
+    }
+    const float* x = t_.inv(i, j);
+    __builtin_prefetch(t_.sum_log_at(i, j));
+    for (std::size_t b = 0; b < ns_ + 15; b += 16) {  // 64-byte lines; a row need not start on one
+      const std::size_t k = std::min(b, ns_ - 1);
+      __builtin_prefetch(x + k);
+      if (ramp) __builtin_prefetch(ramp + k);
+    }
+  }
+
   // ln of the level the last call ended at, and the level the next call starts from.
   double log_level() const { return la_; }
   void start_from(double log_level) { la_ = log_level; }
@@ -404,6 +422,7 @@ Estimate Estimator::estimate_table(const PsdSummary& s, const std::optional<Prio
     double val = kInf;
     fit.restart(i, jlo);
     for (std::size_t jj = jlo; jj <= jhi; jj += jstep) {
+      if (jj + jstep <= jhi) fit.prefetch(i, jj + jstep);
       const double e = fit.approx(i, jj);
       if (e < val) val = e, j = jj;
     }
@@ -415,9 +434,10 @@ Estimate Estimator::estimate_table(const PsdSummary& s, const std::optional<Prio
     // ≤ the load scan's step, so that ±(2S − 1) covers the scan's cell), then 2, 1 on both.
     const long s_load = static_cast<long>(std::bit_floor(static_cast<unsigned long>(jstep)));
     // Halving steps from `first` along one axis: *at moves to the better of ±step each time.
-    auto descend = [&](std::size_t* at, long first, auto&& clamp, auto&& eval) {
+    auto descend = [&](std::size_t* at, long first, auto&& clamp, auto&& eval, auto&& prefetch_at) {
       for (long step = first; step >= 1; step /= 2) {
         const std::size_t from = *at;
+        prefetch_at(clamp(static_cast<long>(from) - step)), prefetch_at(clamp(static_cast<long>(from) + step));
         for (long d : {-step, step}) {
           const std::size_t to = clamp(static_cast<long>(from) + d);
           if (to == from) continue;
@@ -428,8 +448,8 @@ Estimate Estimator::estimate_table(const PsdSummary& s, const std::optional<Prio
     };
     for (int round = 0; round < 3; ++round) {
       const std::size_t i0 = i, j0 = j;
-      descend(&i, round == 0 ? 4 : 2, clamp_i, [&](std::size_t ii) { return fit.approx(ii, j); });
-      descend(&j, round == 0 ? s_load : 2, clamp_j, [&](std::size_t jj) { return fit.approx(i, jj); });
+      descend(&i, round == 0 ? 4 : 2, clamp_i, [&](std::size_t ii) { return fit.approx(ii, j); }, [&](std::size_t ii) { fit.prefetch(ii, j); });
+      descend(&j, round == 0 ? s_load : 2, clamp_j, [&](std::size_t jj) { return fit.approx(i, jj); }, [&](std::size_t jj) { fit.prefetch(i, jj); });
       if (i == i0 && j == j0) break;
     }
     double level = 0;
@@ -525,6 +545,9 @@ Estimate Estimator::estimate_table(const PsdSummary& s, const std::optional<Prio
   };
   for (int guard = 0; guard < static_cast<int>(nn) * 2; ++guard) {
     const double floor = prof[jm].nll;
+    for (long j : {lo - 1, hi + 1})
+      if (j >= static_cast<long>(jlo) && j <= static_cast<long>(jhi))
+        for (long d = -1; d <= 1; ++d) fit.prefetch(clamp_i(std::lround(prof[j == lo - 1 ? lo : hi].speed_index) + d), static_cast<std::size_t>(j));
     bool grew = false;
     if (lo > static_cast<long>(jlo) && prof[lo].nll - floor <= threshold) {
       ridge = static_cast<std::size_t>(std::lround(prof[lo].speed_index));

@@ -57,6 +57,7 @@ class SpeedTable {
   std::size_t row_stride() const { return ns_; }
   const float* inv(std::size_t i, std::size_t j) const { return &inv_[(j * nv_ + i) * ns_]; }
   double sum_log(std::size_t i, std::size_t j) const { return sum_log_[j * nv_ + i]; }
+  const double* sum_log_at(std::size_t i, std::size_t j) const { return &sum_log_[j * nv_ + i]; }  // (for prefetching)
   // The coarse copy: coarse speed c is fine speed c·kCoarse; coarse bin k is fine bins 2k, 2k+1.
   // 16 (0.25 rad steps: ±4 rad of blur at the band's top); 32 loses the speed on some rides
   // (docs/accuracy.md).
