@@ -1,6 +1,7 @@
 // Cars and their devices: POST/GET /api/v1/cars, GET /api/v1/cars/{car_id},
 // POST /api/v1/cars/{car_id}/devices, GET /api/v1/cars/{car_id}/summaries/{seq}, the car's
-// calibration (POST: refit from uploaded rides; PUT: install a calibration file).
+// calibration (POST: refit from uploaded rides; PUT: install a calibration file; DELETE: back to
+// the class's model).
 #include <nlohmann/json.hpp>
 
 #include "common/estimate/calibration.hpp"
@@ -190,6 +191,19 @@ void add_car_routes(Router& r, ApiContext& ctx) {
     }
     return store_calibration(ctx, *car, cal);
   }, 64 * 1024);
+
+  // Back to the class's model: for a calibration that proved wrong, a car rebuilt, or before a
+  // change of the car's class (refused while a calibration is in place).
+  r.add("DELETE", "/api/v1/cars/{car_id}/calibration", [&ctx](Request& req) {
+    if (auto deny = require_admin(ctx, req)) return *deny;
+    bool removed = false;
+    try {
+      removed = ctx.store.clear_calibration(req.params["car_id"]);
+    } catch (const NotFound& e) {
+      return error_response(404, "not_found", e.what());
+    }
+    return json_response(200, {{"car_id", req.params["car_id"]}, {"calibration", nullptr}, {"removed", removed}});
+  });
 
   r.add("GET", "/api/v1/cars/{car_id}/estimates", [&ctx](Request& req) {
     if (auto deny = require_reader(ctx, req)) return *deny;

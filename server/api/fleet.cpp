@@ -1,5 +1,5 @@
 // Fleet administration: API keys, devices (health, revocation), lines.
-//   POST /api/v1/keys, DELETE /api/v1/keys/{key_id}, GET /api/v1/devices,
+//   POST/GET /api/v1/keys, DELETE /api/v1/keys/{key_id}, GET /api/v1/devices,
 //   DELETE /api/v1/devices/{device_id}, PUT/GET /api/v1/lines/{line_id}, GET /api/v1/lines.
 #include <nlohmann/json.hpp>
 
@@ -35,6 +35,19 @@ void add_fleet_routes(Router& r, ApiContext& ctx) {
     const std::string key = ctx.store.create_api_key_with_id(j["role"] == "admin" ? Role::kAdmin : Role::kViewer, label, &id, expires);
     return json_response(201, {{"key_id", id}, {"role", j["role"]}, {"key", key}, {"expires", opt_time(expires)},
                                {"note", "the key is shown only once; it is stored hashed"}});
+  });
+
+  // The keys for an audit, or to find the one to revoke: ids, roles, labels and dates, never a
+  // key (each is stored as its hash only).
+  r.add("GET", "/api/v1/keys", [&ctx](Request& req) {
+    if (auto deny = require_admin(ctx, req)) return *deny;
+    const std::int64_t now = utc_now_ms();
+    json arr = json::array();
+    for (const auto& k : ctx.store.api_keys())
+      arr.push_back({{"key_id", k.key_id}, {"role", k.role == Role::kAdmin ? "admin" : "viewer"}, {"label", k.label},
+                     {"created", format_iso8601_ms(k.created_ms)}, {"expires", opt_time(k.expires_ms)}, {"revoked", opt_time(k.revoked_ms)},
+                     {"active", !k.revoked_ms && (!k.expires_ms || *k.expires_ms > now)}});
+    return json_response(200, {{"keys", arr}});
   });
 
   r.add("DELETE", "/api/v1/keys/{key_id}", [&ctx](Request& req) {

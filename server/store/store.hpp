@@ -67,6 +67,8 @@ struct ApiKeyRow {
   std::string key_id, label;
   Role role = Role::kViewer;
   std::optional<std::int64_t> expires_ms;  // the key is refused from then on
+  std::int64_t created_ms = 0;             // (api_keys() only)
+  std::optional<std::int64_t> revoked_ms;  // (api_keys() only)
 };
 
 struct StoredSummary {
@@ -117,7 +119,11 @@ class Store {
   std::optional<CarRow> car(const std::string& car_id);
   std::vector<CarRow> cars();
   void set_calibration(const std::string& car_id, const std::string& calibration_json);
-  // Updates label and/or class (empty: unchanged). NotFound, Invalid for a retired car.
+  // Removes the car's calibration (its estimates go back to the class's model); false when it
+  // had none. NotFound.
+  bool clear_calibration(const std::string& car_id);
+  // Updates label and/or class (empty: unchanged). NotFound; Invalid for a retired car, and for
+  // a new class on a calibrated car (a calibration holds for the class it was fitted on).
   void update_car(const std::string& car_id, const std::string& label, const std::string& car_class);
   // Retires a car: marks it, revokes its devices, takes it out of its train. NotFound.
   void retire_car(const std::string& car_id);
@@ -140,6 +146,8 @@ class Store {
   std::string create_api_key_with_id(Role role, const std::string& label, std::string* key_id,
                                      std::optional<std::int64_t> expires_ms = std::nullopt);
   void revoke_api_key(const std::string& key_id);
+  // Every key ever made, revoked ones included, oldest first (never the key or its hash).
+  std::vector<ApiKeyRow> api_keys();
 
   // Trains: replaces the consist; every car must exist and not be in another train.
   TrainRow put_train(const std::string& train_id, const std::vector<std::string>& cars);

@@ -112,6 +112,17 @@ void Store::set_calibration(const std::string& car_id, const std::string& calibr
   if (writer_->changes() != 1) throw NotFound("no car '" + car_id + "'");
 }
 
+bool Store::clear_calibration(const std::string& car_id) {
+  std::lock_guard l(write_mu_);
+  db::Statement c(*writer_, "SELECT calibration IS NOT NULL FROM cars WHERE car_id = ?");
+  c.bind(1, car_id);
+  if (!c.step()) throw NotFound("no car '" + car_id + "'");
+  if (c.int64(0) == 0) return false;
+  db::Statement s(*writer_, "UPDATE cars SET calibration = NULL WHERE car_id = ?");
+  s.bind(1, car_id).run();
+  return true;
+}
+
 std::pair<DeviceRow, std::string> Store::create_device(const std::string& car_id, std::optional<std::int64_t> expires_ms) {
   const std::string token = crypto::random_token(32);
   DeviceRow d;
@@ -269,10 +280,14 @@ std::vector<TrainRow> Store::trains() {
 
 void Store::update_car(const std::string& car_id, const std::string& label, const std::string& car_class) {
   std::lock_guard l(write_mu_);
-  db::Statement c(*writer_, "SELECT retired_ms FROM cars WHERE car_id = ?");
+  db::Statement c(*writer_, "SELECT retired_ms, car_class, calibration IS NOT NULL FROM cars WHERE car_id = ?");
   c.bind(1, car_id);
   if (!c.step()) throw NotFound("no car '" + car_id + "'");
   if (!c.is_null(0)) throw Invalid("car '" + car_id + "' is retired");
+  // (Used as it stands, the old class's calibration would make every estimate of the car fail.)
+  if (!car_class.empty() && car_class != c.text(1) && c.int64(2) != 0)
+    throw Invalid("car '" + car_id + "' is calibrated for class '" + c.text(1) + "'; remove its calibration (DELETE /api/v1/cars/" + car_id +
+                  "/calibration) before changing its class");
   db::Statement s(*writer_, "UPDATE cars SET label = COALESCE(NULLIF(?, ''), label), car_class = COALESCE(NULLIF(?, ''), car_class) WHERE car_id = ?");
   s.bind(1, label).bind(2, car_class).bind(3, car_id).run();
 }
@@ -325,6 +340,23 @@ void Store::revoke_api_key(const std::string& key_id) {
   db::Statement s(*writer_, "UPDATE api_keys SET revoked_ms = COALESCE(revoked_ms, ?) WHERE key_id = ?");
   s.bind(1, now_ms()).bind(2, key_id).run();
   if (writer_->changes() != 1) throw NotFound("no API key '" + key_id + "'");
+}
+
+std::vector<ApiKeyRow> Store::api_keys() {
+  auto lease = read();
+  db::Statement s(*lease, "SELECT key_id, role, label, created_ms, expires_ms, revoked_ms FROM api_keys ORDER BY created_ms, key_id");
+  std::vector<ApiKeyRow> out;
+  while (s.step()) {
+    ApiKeyRow k;
+    k.key_id = s.text(0);
+    k.role = s.text(1) == "admin" ? Role::kAdmin : Role::kViewer;
+    k.label = s.text(2);
+    k.created_ms = s.int64(3);
+    if (!s.is_null(4)) k.expires_ms = s.int64(4);
+    if (!s.is_null(5)) k.revoked_ms = s.int64(5);
+    out.push_back(std::move(k));
+  }
+  return out;
 }
 
 void Store::delete_train(const std::string& train_id) {

@@ -140,8 +140,37 @@ TEST_CASE("fleet administration: viewer keys, revocation, retirement, lines", "[
   CHECK(c->request("PUT", "/api/v1/trains/t1", R"({"cars":["car-a"]})", "application/json", viewer).status == 403);
   CHECK(c->request("POST", "/api/v1/keys", R"({"role":"admin"})", "application/json", viewer).status == 403);
   CHECK(c->request("POST", "/api/v1/keys", R"({"role":"root"})", "application/json", admin).status == 400);
+  // The key list, for an audit: admins only, every key with its label, never a key itself.
+  CHECK(c->get("/api/v1/keys").status == 401);
+  CHECK(c->get("/api/v1/keys", viewer).status == 403);
+  auto key_entry = [&](const std::string& id) {
+    r = c->get("/api/v1/keys", admin);
+    INFO(r.body);
+    REQUIRE(r.status == 200);
+    CHECK(r.body.find(key["key"].get<std::string>()) == std::string::npos);
+    CHECK(r.body.find(srv.admin_key()) == std::string::npos);
+    json found;
+    int admins = 0;
+    const json keys = json::parse(r.body)["keys"];
+    for (const auto& k : keys) {
+      CHECK(!k.contains("key"));
+      admins += k["role"] == "admin" && k["active"] == true;
+      if (k["key_id"] == id) found = k;
+    }
+    CHECK(admins >= 1);  // the server's own admin key
+    return found;
+  };
+  json listed = key_entry(key["key_id"]);
+  CHECK(listed["role"] == "viewer");
+  CHECK(listed["label"] == "signage");
+  CHECK(listed["active"] == true);
+  CHECK(listed["revoked"].is_null());
+  CHECK(listed["created"].is_string());
   CHECK(c->request("DELETE", "/api/v1/keys/" + key["key_id"].get<std::string>(), "", "", admin).status == 200);
   CHECK(c->get("/api/v1/cars", viewer).status == 401);
+  listed = key_entry(key["key_id"]);
+  CHECK(listed["active"] == false);
+  CHECK(listed["revoked"].is_string());
 
   // Device health after an upload; a revoked device cannot upload.
   REQUIRE(c->request("POST", "/api/v1/summaries", wire_of(dev_a, "car-a", 1), ct,
@@ -319,6 +348,17 @@ TEST_CASE("credentials with an expiry are refused once it has passed", "[integra
   CHECK(r.status == 401);
   CHECK(code(r) == "credential_expired");
   CHECK(json::parse(c->get("/api/v1/devices", admin).body)["devices"][0]["expires"] == soon);
+  // The key list says the key has expired (not revoked).
+  bool listed = false;
+  const json keys = json::parse(c->get("/api/v1/keys", admin).body)["keys"];
+  for (const auto& key : keys)
+    if (key["key_id"] == json::parse(k.body)["key_id"]) {
+      listed = true;
+      CHECK(key["expires"] == soon);
+      CHECK(key["active"] == false);
+      CHECK(key["revoked"].is_null());
+    }
+  CHECK(listed);
   // Bad expiries are refused precisely.
   CHECK(code(c->request("POST", "/api/v1/keys", R"({"role":"viewer","expires":"2001-01-01T00:00:00Z"})", "application/json", admin)) == "bad_field");
   CHECK(code(c->request("POST", "/api/v1/keys", R"({"role":"viewer","expires_in_days":-1})", "application/json", admin)) == "bad_field");

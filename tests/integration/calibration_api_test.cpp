@@ -178,4 +178,34 @@ TEST_CASE("a calibration file is installed through the API after checks against 
   CHECK(got["carbody_mass_offset_kg"] == 900.0);
   CHECK(got["bending_stiffness_scale"] == 0.97);
   CHECK(got["carbody_mass_offset_sd_kg"] == 300.0);
+
+  // The calibration holds for its class: a change of class is refused while it is in place
+  // (the car's estimates would all have failed), and allowed once it is removed.
+  auto patch = [&](const json& body) { return c->request("PATCH", "/api/v1/cars/car-3", body.dump(), "application/json", admin); };
+  r = patch({{"car_class", "metro-zhou2009-air"}});
+  CHECK(r.status == 409);
+  CHECK(r.body.find("calibrated for class 'metro-zhou2009'") != std::string::npos);
+  CHECK(patch({{"car_class", "metro-zhou2009"}}).status == 200);  // the same class: nothing changes
+  CHECK(patch({{"label", "renamed"}}).status == 200);
+  r = c->get("/api/v1/cars/car-3", admin);
+  CHECK(json::parse(r.body)["car_class"] == "metro-zhou2009");
+  CHECK(json::parse(r.body)["calibration"]["carbody_mass_offset_kg"] == 900.0);
+
+  auto del = [&](const std::map<std::string, std::string>& h, const std::string& car = "car-3") {
+    return c->request("DELETE", "/api/v1/cars/" + car + "/calibration", "", "", h);
+  };
+  CHECK(del({}).status == 401);
+  CHECK(del(admin, "car-404").status == 404);
+  r = del(admin);
+  REQUIRE(r.status == 200);
+  CHECK(json::parse(r.body)["removed"] == true);
+  CHECK(json::parse(del(admin).body)["removed"] == false);  // idempotent
+  r = c->get("/api/v1/cars/car-3", admin);
+  CHECK(json::parse(r.body)["calibration"].is_null());
+  r = patch({{"car_class", "metro-zhou2009-air"}});
+  INFO(r.body);
+  CHECK(r.status == 200);
+  CHECK(json::parse(r.body)["car_class"] == "metro-zhou2009-air");
+  // The old class's calibration is now refused as any other class's is.
+  CHECK(put(cal, admin).status == 422);
 }
