@@ -2,6 +2,7 @@
 // paxsense-server as a library: configuration from flags, start-up (database, admin key, TLS),
 // serving and graceful shutdown. main.cpp only wires argv and signals to this.
 
+#include <cstdint>
 #include <memory>
 #include <string>
 
@@ -23,6 +24,7 @@ struct ServerConfig {
   double rate_per_token = 50;      // requests/s per credential (burst 2×); 0 = off
   int retention_days = 90;         // raw summaries older than this are deleted; estimates kept
   int estimator_cache_mb = 1024;   // estimator speed tables kept (~129 MB per car class and sensor position)
+  std::int64_t max_db_mb = 0;      // cap on the database's size (0: none); beyond it writes fail as on a full disk
   std::string backup_to;           // when set: copy the database there online and exit
 };
 

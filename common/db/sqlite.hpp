@@ -27,6 +27,7 @@ class SqliteError : public std::runtime_error {
   int code() const { return code_; }  // extended result code
   bool is_constraint() const { return (code_ & 0xff) == 19; }  // SQLITE_CONSTRAINT
   bool is_full() const { return (code_ & 0xff) == 13; }        // SQLITE_FULL
+  bool is_busy() const { return (code_ & 0xff) == 5 || (code_ & 0xff) == 6; }  // SQLITE_BUSY, SQLITE_LOCKED
 
  private:
   int code_;

@@ -2,12 +2,38 @@
 
 #include <nlohmann/json.hpp>
 
+#include "common/db/sqlite.hpp"
+#include "common/util/log_line.hpp"
 #include "common/util/time.hpp"
 #include "server/auth/auth.hpp"
 
 namespace paxsense::server {
 
+std::optional<Response> storage_error_response(ApiContext& ctx, const Request& req, const std::exception& e) {
+  const auto* db_error = dynamic_cast<const db::SqliteError*>(&e);
+  if (!db_error || !(db_error->is_full() || db_error->is_busy())) return std::nullopt;
+  Response res;
+  if (db_error->is_full()) {
+    ++ctx.storage_full;
+    // Once a minute in the log, not once a request: a fleet keeps uploading (and its agents keep
+    // what is refused in their spools).
+    const std::int64_t now = utc_now_ms();
+    std::int64_t last = ctx.storage_full_logged_ms.load();
+    if (now - last >= 60000 && ctx.storage_full_logged_ms.compare_exchange_strong(last, now))
+      LogLine() << "paxsense-server: storage full: writes are refused with 503 (" << ctx.storage_full.load()
+                << " so far; " << req.method << " " << req.path << ": " << e.what()
+                << "); free disk space, raise --max-db-mb or shorten --retention-days";
+    res = error_response(503, "storage_full", "the server cannot store data now (storage full); retry later");
+    res.headers["Retry-After"] = "60";
+  } else {
+    res = error_response(503, "busy", "the database is busy; retry shortly");
+    res.headers["Retry-After"] = "1";
+  }
+  return res;
+}
+
 void add_all_routes(Router& r, ApiContext& ctx) {
+  r.set_error_mapper([&ctx](const Request& req, const std::exception& e) { return storage_error_response(ctx, req, e); });
   add_ops_routes(r, ctx);
   add_car_routes(r, ctx);
   add_train_routes(r, ctx);

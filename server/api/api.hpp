@@ -3,6 +3,9 @@
 // Each add_*_routes() lives in its own file; they share an ApiContext.
 
 #include <atomic>
+#include <cstdint>
+#include <exception>
+#include <optional>
 #include <string>
 
 #include "server/estimation.hpp"
@@ -31,6 +34,11 @@ struct ApiContext {
   std::atomic<int> calibrations_running{0};
   // The served certificate's validity and reloads, for /metrics.
   TlsStatus tls{};
+  // Requests refused because the database could not grow (a full disk, or --max-db-mb), and when
+  // the log last said so.
+  std::atomic<std::uint64_t> storage_full{0};
+  std::atomic<std::int64_t> storage_full_logged_ms{0};
+  std::int64_t max_db_bytes = 0;  // the cap in force (0: none)
 };
 
 void add_car_routes(Router& r, ApiContext& ctx);
@@ -43,8 +51,12 @@ void add_feed_routes(Router& r, ApiContext& ctx);
 void add_gtfs_routes(Router& r, ApiContext& ctx);
 void add_fit_routes(Router& r, ApiContext& ctx);
 
-// All of the above.
+// All of the above, and the error mapper below.
 void add_all_routes(Router& r, ApiContext& ctx);
+// A handler's database error as the client's answer: SQLITE_FULL → 503 storage_full with
+// Retry-After 60 (counted, logged once a minute), SQLITE_BUSY/LOCKED → 503 busy with
+// Retry-After 1; anything else nullopt (the router's 500).
+std::optional<Response> storage_error_response(ApiContext& ctx, const Request& req, const std::exception& e);
 
 // Shared helpers for handlers.
 // nullopt when the caller may read; otherwise the refusal to return.

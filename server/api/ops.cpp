@@ -48,11 +48,15 @@ void add_ops_routes(Router& r, ApiContext& ctx) {
       if (d.clock_offset_ms && (*d.clock_offset_ms >= 60000 || *d.clock_offset_ms <= -60000)) ++clock_off;
       if (d.clock_synced == false) ++clock_unsynced;
     }
+    gauges["paxsense_database_bytes"] = static_cast<double>(ctx.store.database_bytes());
+    if (ctx.max_db_bytes > 0) gauges["paxsense_database_max_bytes"] = static_cast<double>(ctx.max_db_bytes);
     gauges["paxsense_devices_clock_off"] = clock_off;
     gauges["paxsense_devices_clock_unsynchronized"] = clock_unsynced;
     res.body = ctx.metrics.render(gauges);
     res.body += std::string("# HELP paxsense_build_info The server's version.\n# TYPE paxsense_build_info gauge\npaxsense_build_info{version=\"") + kVersion + "\"} 1\n";
     res.body += process_metrics();
+    res.body += counter("paxsense_storage_full_total", "Requests refused with 503 because the database could not grow (disk full or --max-db-mb).",
+                        ctx.storage_full.load());
     if (ctx.feed) {
       res.body += counter("paxsense_feed_messages_total", "Feed messages handed to websocket connections.", s.messages);
       res.body += counter("paxsense_feed_coalesced_total", "Feed updates replaced by a newer one before a slow client took them.", s.coalesced);

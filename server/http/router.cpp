@@ -87,6 +87,8 @@ Response Router::dispatch(Request& req) const {
     req.route = "(not-found)";
     return error_response(404, "not_found", "no such resource: " + req.path);
   } catch (const std::exception& e) {
+    if (error_mapper_)
+      if (auto mapped = error_mapper_(req, e)) return *mapped;
     LogLine() << "error: handler for " << req.method << " " << req.path << " failed: " << e.what();
     return error_response(500, "internal", "internal server error");
   }

@@ -42,6 +42,20 @@ void Store::backup(const std::string& db_path, const std::string& out_path) {
   if (rc != SQLITE_DONE) throw std::runtime_error(std::string("backup: ") + sqlite3_errstr(rc));
 }
 
+std::int64_t Store::database_bytes() {
+  auto lease = read();
+  return db::pragma_int(*lease, "page_count") * db::pragma_int(*lease, "page_size");
+}
+
+std::int64_t Store::set_max_bytes(std::int64_t max_bytes) {
+  std::lock_guard l(write_mu_);
+  const std::int64_t page = db::pragma_int(*writer_, "page_size");
+  // (SQLite's own ceiling, 2^32 − 2 pages, stands for no cap.)
+  const std::int64_t pages = max_bytes > 0 ? std::max<std::int64_t>(1, max_bytes / page) : 4294967294LL;
+  writer_->exec("PRAGMA max_page_count = " + std::to_string(pages));
+  return max_bytes > 0 ? db::pragma_int(*writer_, "max_page_count") * page : 0;
+}
+
 int Store::schema_version() {
   std::lock_guard l(write_mu_);
   return static_cast<int>(db::pragma_int(*writer_, "user_version"));

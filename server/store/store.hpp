@@ -198,6 +198,12 @@ class Store {
   // Newest first, ride_end in [since_ms, until_ms], at most limit.
   std::vector<EstimateRow> estimates(const std::string& car_id, std::int64_t since_ms, std::int64_t until_ms, int limit);
   int schema_version();
+  // The database's size (pages in use × page size; the WAL not counted), and a cap on it: writes
+  // that would grow it past max_bytes fail with db::SqliteError::is_full(), as on a full disk,
+  // until retention frees pages (freed pages are used again). Returns the cap in force, which
+  // SQLite never sets below the current size; 0 removes it.
+  std::int64_t database_bytes();
+  std::int64_t set_max_bytes(std::int64_t max_bytes);
   // Retention: deletes summaries received before cutoff; returns how many. Reads only the rows it
   // deletes, in transactions of at most kRetentionChunk rows.
   std::int64_t delete_summaries_received_before(std::int64_t cutoff_ms);

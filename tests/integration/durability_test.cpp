@@ -1,5 +1,7 @@
-// Durability: kill -9 during ingest loses no acknowledged summary; a restart keeps everything.
+// Durability: kill -9 during ingest loses no acknowledged summary; a restart keeps everything; a
+// database that cannot grow refuses uploads (503) and keeps nothing of them.
 #include <atomic>
+#include <csignal>
 #include <mutex>
 #include <catch2/catch.hpp>
 #include <nlohmann/json.hpp>
@@ -69,4 +71,54 @@ TEST_CASE("kill -9 during ingest loses no acknowledged summary", "[integration][
   CHECK(found == acked.size());
   // The car, its device and the admin key survived too.
   CHECK(c->get("/api/v1/cars/car-k", admin).status == 200);
+}
+
+TEST_CASE("a database that cannot grow refuses uploads with 503, and takes them once it can", "[integration][durability]") {
+  // --max-db-mb 1 stands for a full disk (SQLite answers both with SQLITE_FULL).
+  ServerFixture srv("full", {"--max-db-mb", "1", "--rate-limit-per-token", "0"});
+  auto [dev, token] = srv.provision("car-f");
+  const std::map<std::string, std::string> device{{"Authorization", "Bearer " + token}};
+  const std::map<std::string, std::string> admin{{"Authorization", "Bearer " + srv.admin_key()}};
+  auto c = srv.client();
+  std::uint64_t seq = 1;
+  net::HttpResponse r;
+  for (int b = 0; b < 400; ++b, seq += 10) {  // ~750 B a summary: about 130 batches fit
+    r = c->request("POST", "/api/v1/summaries", batch(dev, "car-f", seq, 10), kSummaryContentType, device);
+    if (r.status != 200) break;
+  }
+  INFO(r.body);
+  REQUIRE(r.status == 503);
+  CHECK(json::parse(r.body)["error"]["code"] == "storage_full");
+  CHECK(r.header("retry-after") == "60");
+  const std::uint64_t refused = seq;
+  CHECK(refused > 100);
+  r = c->request("POST", "/api/v1/summaries", batch(dev, "car-f", refused, 10), kSummaryContentType, device);
+  CHECK(r.status == 503);
+  // Reads go on; /metrics says why writes do not.
+  CHECK(c->get("/api/v1/cars/car-f", admin).status == 200);
+  CHECK(c->get("/readyz").status == 200);
+  const std::string m = c->get("/metrics").body;
+  CHECK(metric_value(m, "paxsense_storage_full_total") >= 2);
+  CHECK(metric_value(m, "paxsense_database_max_bytes") == 1048576);
+  CHECK(metric_value(m, "paxsense_database_bytes") <= 1048576);
+  CHECK(metric_value(m, "paxsense_summaries_stored") == static_cast<double>(refused - 1));
+  // One log line for the condition, not one per request; the cap at start.
+  const std::string log = srv.process().log();
+  CHECK(log.find("database capped at 1 MiB") != std::string::npos);
+  const auto first = log.find("storage full: writes are refused with 503");
+  REQUIRE(first != std::string::npos);
+  CHECK(log.find("storage full", first + 1) == std::string::npos);
+  CHECK(log.find("failed: database or disk is full") == std::string::npos);  // not logged as a 500
+
+  // With room again (here: restarted without the cap), the agent's retry of the refused batch
+  // is stored whole: nothing of it had been kept.
+  srv.process().signal(SIGTERM);
+  REQUIRE(srv.process().wait(20));
+  ServerFixture again("full-restart", {}, srv.dir());
+  auto c2 = again.client();
+  r = c2->request("POST", "/api/v1/summaries", batch(dev, "car-f", refused, 10), kSummaryContentType, device);
+  INFO(r.body);
+  REQUIRE(r.status == 200);
+  CHECK(json::parse(r.body)["stored"] == 10);
+  CHECK(json::parse(r.body)["duplicates"] == 0);
 }

@@ -1,7 +1,9 @@
+#include "common/db/sqlite.hpp"
 #include "server/api/api.hpp"
 #include "server/http/router.hpp"
 
 #include <catch2/catch.hpp>
+#include <stdexcept>
 #include <nlohmann/json.hpp>
 
 using namespace paxsense::server;
@@ -30,6 +32,42 @@ TEST_CASE("router matches patterns, methods and parameters", "[router]") {
   CHECK(res.body.find("secret") == std::string::npos);
   CHECK(r.body_limit("POST", "/api/v1/cars") == 1234);
   CHECK(r.body_limit("DELETE", "/api/v1/cars") == 0);
+}
+
+TEST_CASE("a database that cannot grow or is busy is the client's 503, other errors a 500", "[router]") {
+  Store store(":memory:");
+  Metrics metrics;
+  EstimationService est(store, metrics);
+  ApiContext ctx{store, metrics, ApiOptions{}, est};
+  Router r;
+  r.set_error_mapper([&ctx](const Request& q, const std::exception& e) { return storage_error_response(ctx, q, e); });
+  r.add("POST", "/full", [](Request&) -> Response { throw paxsense::db::SqliteError(13, "database or disk is full"); });
+  r.add("POST", "/busy", [](Request&) -> Response { throw paxsense::db::SqliteError(5 | (1 << 8), "database is locked"); });
+  r.add("POST", "/io", [](Request&) -> Response { throw paxsense::db::SqliteError(10, "disk I/O error"); });
+  r.add("POST", "/other", [](Request&) -> Response { throw std::logic_error("bug"); });
+  Request q;
+  q.method = "POST";
+  q.path = "/full";
+  for (int i = 0; i < 3; ++i) {
+    const Response res = r.dispatch(q);
+    CHECK(res.status == 503);
+    CHECK(nlohmann::json::parse(res.body)["error"]["code"] == "storage_full");
+    CHECK(res.headers.at("Retry-After") == "60");
+  }
+  CHECK(ctx.storage_full == 3);
+  CHECK(ctx.storage_full_logged_ms > 0);  // logged once; the next line is due a minute later
+  q.path = "/busy";
+  Response res = r.dispatch(q);
+  CHECK(res.status == 503);
+  CHECK(nlohmann::json::parse(res.body)["error"]["code"] == "busy");
+  CHECK(res.headers.at("Retry-After") == "1");
+  for (const char* path : {"/io", "/other"}) {
+    q.path = path;
+    res = r.dispatch(q);
+    CHECK(res.status == 500);
+    CHECK(nlohmann::json::parse(res.body)["error"]["code"] == "internal");
+  }
+  CHECK(ctx.storage_full == 3);
 }
 
 TEST_CASE("responses stay valid JSON when they echo invalid UTF-8", "[router]") {

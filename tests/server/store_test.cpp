@@ -321,3 +321,52 @@ TEST_CASE("store: the writer checkpoints its WAL every interval, and the WAL sta
     CHECK(st.summary_count() == static_cast<std::int64_t>(seq - 1));
   }
 }
+
+TEST_CASE("store: a size cap refuses writes as a full disk would, until retention frees room", "[store]") {
+  testing::TempDb file("cap");
+  Store st(file.path.string());
+  st.create_car("c1", "Car 1", "metro-zhou2009");
+  auto [dev, tok] = st.create_device("c1");
+  const std::int64_t before = st.database_bytes();
+  CHECK(before > 0);
+  // The cap cannot go below the size in use; 0 removes it.
+  CHECK(st.set_max_bytes(1) == before);
+  const std::int64_t cap = st.set_max_bytes(before + 256 * 1024);
+  CHECK(cap == before + 256 * 1024);
+  std::uint64_t seq = 1;
+  auto put = [&](std::int64_t received) {
+    std::vector<PsdSummary> b;
+    std::vector<std::vector<std::uint8_t>> w;
+    for (int k = 0; k < 10; ++k) {
+      b.push_back(summary(dev.device_id, "c1", seq + k));
+      w.push_back(encode_summary(b.back()));
+    }
+    st.insert_summaries(dev.device_id, b, w, received);
+    seq += 10;
+  };
+  bool full = false;
+  int batches = 0;
+  for (; batches < 2000 && !full; ++batches) {
+    try {
+      put(1000 + batches);
+    } catch (const db::SqliteError& e) {
+      full = e.is_full();
+      INFO(e.what());
+      REQUIRE(full);
+    }
+  }
+  REQUIRE(full);
+  CHECK(batches > 10);
+  CHECK(st.database_bytes() <= cap);
+  const std::int64_t stored = st.summary_count();
+  CHECK(stored == 10 * (batches - 1));  // the refused batch left nothing behind (put() moves seq on only once stored)
+  // Retention frees pages, which later writes use again within the cap.
+  CHECK(st.delete_summaries_received_before(1000 + batches / 2) > 0);
+  put(5000);
+  CHECK(st.summary_count() < stored);
+  CHECK(st.database_bytes() <= cap);
+  // The cap removed: writes go on past it.
+  CHECK(st.set_max_bytes(0) == 0);
+  for (int k = 0; k < batches; ++k) put(6000 + k);
+  CHECK(st.database_bytes() > cap);
+}
