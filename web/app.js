@@ -191,5 +191,34 @@ form("f-cal", async (f, el) => {
   }
 });
 
+document.getElementById("cal-remove").addEventListener("click", async () => {
+  const car = document.querySelector('#f-cal input[name="car_id"]').value.trim();
+  const out = document.getElementById("admin-out");
+  if (!car) { out.className = "err"; out.textContent = "Give the car id."; return; }
+  const j = await admin("DELETE", `/api/v1/cars/${encodeURIComponent(car)}/calibration`);
+  if (j) out.textContent = j.removed ? `Removed ${j.car_id}'s calibration: its next estimates use its class's model.` : `${j.car_id} had no calibration.`;
+});
+async function listKeys() {
+  const j = await admin("GET", "/api/v1/keys");
+  if (!j) return;
+  const rows = j.keys.map((k) => {
+    const state = k.revoked ? `revoked ${k.revoked}` : k.active ? (k.expires ? `active until ${k.expires}` : "active") : `expired ${k.expires}`;
+    return `${k.key_id}  ${k.role.padEnd(6)}  ${(k.label || "(no label)").padEnd(24)}  created ${k.created}  ${state}`;
+  });
+  document.getElementById("admin-out").textContent = `${j.keys.length} key${j.keys.length === 1 ? "" : "s"} (the keys themselves are never shown again):\n${rows.join("\n")}`;
+}
+document.getElementById("keys-list").addEventListener("click", listKeys);
+form("f-keys", async (f) => {
+  const j = await admin("POST", "/api/v1/keys", { role: "viewer", label: f.label.trim() });
+  if (j) document.getElementById("admin-out").textContent = `Viewer key ${j.key_id} (shown once; give it to the display or app that reads):\n${j.key}`;
+});
+document.getElementById("keys-revoke").addEventListener("click", async () => {
+  const id = document.querySelector('#f-keys input[name="key_id"]').value.trim();
+  const out = document.getElementById("admin-out");
+  if (!id) { out.className = "err"; out.textContent = "Give the key id (List keys shows them)."; return; }
+  const j = await admin("DELETE", `/api/v1/keys/${encodeURIComponent(id)}`);
+  if (j) out.textContent = `Revoked ${j.key_id}: requests with it are refused from now on.`;
+});
+
 load();
 setInterval(() => { if (cars.size) render(); }, 5000);  // keeps "N s ago" current

@@ -186,6 +186,27 @@ try {
     // Chromium logs the deliberate 400 as a console error; that one (and only that) is expected.
     const logged = problems.splice(mark).filter((p) => !/dashboard: console error: .*status of 400/.test(p));
     problems.push(...logged);
+    // Removing a calibration the car does not have says so.
+    await dash.click("#cal-remove");
+    await until("the removal answer", async () => /^car-101 had no calibration\.$/.test(await dash.textContent("#admin-out")), 10000);
+    // Keys: a viewer key made (shown once), listed with the server's own admin key, revoked.
+    await dash.fill('#f-keys input[name="label"]', "platform display");
+    await dash.click("#f-keys button");
+    await until("the new key", async () => /^Viewer key key-\S+ \(shown once/.test(await dash.textContent("#admin-out")), 10000);
+    const made = (await dash.textContent("#admin-out")).split("\n")[1];
+    await dash.click("#keys-list");
+    await until("the key list", async () => /platform display/.test(await dash.textContent("#admin-out")), 10000);
+    const listed = await dash.textContent("#admin-out");
+    assert.match(listed, /admin\s+initial admin key/);
+    assert.ok(!listed.includes(made) && !listed.includes(fleet.adminKey), "the list never shows a key");
+    const key = (await fleet.admin("GET", "/api/v1/keys")).keys.find((k) => k.label === "platform display");
+    assert.equal(key.active, true);
+    await dash.fill('#f-keys input[name="key_id"]', key.key_id);
+    await dash.click("#keys-revoke");
+    await until("the revocation", async () => (await dash.textContent("#admin-out")).startsWith(`Revoked ${key.key_id}`), 10000);
+    assert.ok((await fleet.admin("GET", "/api/v1/keys")).keys.find((k) => k.key_id === key.key_id).revoked);
+    await dash.click("#keys-list");
+    await until("the list after", async () => new RegExp(`${key.key_id}.*revoked`).test(await dash.textContent("#admin-out")), 10000);
     await dash.screenshot({ path: path.join(shots, "dashboard.png"), fullPage: true });
   });
 
