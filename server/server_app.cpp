@@ -296,7 +296,8 @@ ServerApp::ServerApp(const ServerConfig& cfg) : impl_(std::make_unique<Impl>()) 
       [m](const std::string& method, const std::string& path) { return m->router.body_limit(method, path); },
       [m](const Request& req, const Response& res, double secs) {
         m->metrics.record_request(req.route, req.method, res.status, secs);
-        // One key=value line per request; never the Authorization header, a query or a body.
+        // One key=value line per request; never the Authorization header, a query or a body. who=
+        // is the key or device id the request authenticated as (an audit trail of admin changes).
         // Built as one string and written in one call (log_line): concurrent requests' lines stay
         // whole. The client's values are percent-encoded where they would break the line or a field.
         std::string line;
@@ -306,6 +307,7 @@ ServerApp::ServerApp(const ServerConfig& cfg) : impl_(std::make_unique<Impl>()) 
         line.append(" route=").append(log_value(req.route));
         line.append(" status=").append(std::to_string(res.status)).append(" bytes=").append(std::to_string(res.body.size()));
         line.append(" us=").append(std::to_string(static_cast<long>(secs * 1e6)));
+        line.append(" who=").append(req.principal.empty() ? std::string("-") : log_value(req.principal));
         log_line(line);
       },
       [m, limited](Request& req) {

@@ -17,6 +17,7 @@ Principal authenticate(Store& store, const Request& req) {
       if (k->expires_ms && *k->expires_ms <= utc_now_ms()) return p.expired = true, p;
       p.kind = k->role == Role::kAdmin ? Principal::Kind::kAdmin : Principal::Kind::kViewer;
       p.id = k->key_id;
+      req.principal = p.id;
     }
     return p;
   }
@@ -24,6 +25,7 @@ Principal authenticate(Store& store, const Request& req) {
     if (d->expires_ms && *d->expires_ms <= utc_now_ms()) return p.expired = true, p;
     p.kind = Principal::Kind::kDevice;
     p.id = d->device_id;
+    req.principal = p.id;
     p.car_id = d->car_id;
   }
   return p;

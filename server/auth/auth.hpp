@@ -18,6 +18,7 @@ struct Principal {
   bool expired = false;    // it was a known key or token past its expiry (kind is kNone)
 };
 
+// Also notes the principal's id in req.principal (for the access log).
 Principal authenticate(Store& store, const Request& req);
 
 // Standard refusals: 401 when no/unknown credential (code "credential_expired" for an expired

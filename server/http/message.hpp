@@ -20,6 +20,9 @@ struct Request {
   std::string remote_address;
   std::map<std::string, std::string> params;   // path parameters, filled by the router
   std::string route;          // route pattern that matched, for metrics and logs
+  // Who made the request: the API key id or device id its credential authenticated as (set by
+  // authentication, which sees the request as const), for the access log; empty when none did.
+  mutable std::string principal;
 
   std::string header(const std::string& lower_name) const {
     auto it = headers.find(lower_name);

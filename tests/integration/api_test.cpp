@@ -242,6 +242,26 @@ TEST_CASE("fleet administration: viewer keys, revocation, retirement, lines", "[
   CHECK(json::parse(c->get("/api/v1/trains/t1", admin).body)["cars"].size() == 1);
   CHECK(c->request("DELETE", "/api/v1/trains/t2", "", "", admin).status == 200);
   CHECK(c->get("/api/v1/trains/t2", admin).status == 404);
+
+  // The access log says who made each change: the admin key's id, the device's id, "-" for a
+  // request without a credential it knows (a revoked token's upload above).
+  std::string admin_id;
+  const json keys = json::parse(c->get("/api/v1/keys", admin).body)["keys"];
+  for (const auto& k : keys)
+    if (k["label"] == "initial admin key") admin_id = k["key_id"];
+  REQUIRE(!admin_id.empty());
+  std::this_thread::sleep_for(std::chrono::milliseconds(200));  // lines are written after the responses
+  const std::string log = srv.process().log();
+  auto has_line = [&](const std::string& method, const std::string& path, int status, const std::string& who) {
+    const std::regex re("ts=\\S+ remote=\\S+ method=" + method + " path=" + path + " route=\\S+ status=" + std::to_string(status) +
+                        " bytes=\\d+ us=\\d+ who=" + who + "\n");
+    return std::regex_search(log, re);
+  };
+  CHECK(has_line("DELETE", "/api/v1/trains/t2", 200, admin_id));
+  CHECK(has_line("POST", "/api/v1/summaries", 200, dev_a));
+  CHECK(has_line("POST", "/api/v1/summaries", 401, "-"));
+  CHECK(log.find(srv.admin_key()) == std::string::npos);
+  CHECK(log.find(tok_a) == std::string::npos);
 }
 
 TEST_CASE("public read mode serves reads without a key but never writes", "[integration][api]") {
@@ -388,7 +408,7 @@ TEST_CASE("the access log keeps every request's line whole under concurrent requ
   for (auto& th : ts) th.join();
   REQUIRE(ok == kClients * kRequests);
   std::this_thread::sleep_for(std::chrono::milliseconds(200));  // the last lines are written after the responses
-  const std::regex line(R"(ts=\d{4}-\d\d-\d\dT\d\d:\d\d:\d\d\.\d{3}Z remote=127\.0\.0\.1 method=GET path=/healthz route=\S+ status=200 bytes=\d+ us=\d+)");
+  const std::regex line(R"(ts=\d{4}-\d\d-\d\dT\d\d:\d\d:\d\d\.\d{3}Z remote=127\.0\.0\.1 method=GET path=/healthz route=\S+ status=200 bytes=\d+ us=\d+ who=-)");
   const std::regex server_line(R"(\d{4}-\d\d-\d\dT\d\d:\d\d:\d\d\.\d{3}Z paxsense-server: .+)");
   std::istringstream log(srv.process().log());
   int health = 0, malformed = 0;
