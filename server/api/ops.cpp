@@ -4,6 +4,7 @@
 #include <nlohmann/json.hpp>
 
 #include "common/estimate/speed_table.hpp"
+#include "common/util/time.hpp"
 #include "common/util/version.hpp"
 #include "server/api/api.hpp"
 #include "server/feed/feed_hub.hpp"
@@ -16,6 +17,8 @@ template <class N>
 std::string counter(const char* name, const char* help, N value) {
   return exposition(name, "counter", help, static_cast<double>(value));
 }
+// "Expiring" in /metrics: within two weeks.
+constexpr std::int64_t kExpiringWithinMs = 14LL * 86400000;
 }  // namespace
 
 void add_ops_routes(Router& r, ApiContext& ctx) {
@@ -42,9 +45,16 @@ void add_ops_routes(Router& r, ApiContext& ctx) {
     if (cert_end_s) gauges["paxsense_tls_certificate_expiry_timestamp_seconds"] = static_cast<double>(cert_end_s);
     // Devices (not revoked) whose clock their last upload said was off by a minute or more, or
     // not synchronised: their rides carry wrong times (the dashboard names them).
-    double clock_off = 0, clock_unsynced = 0;
+    // Credentials that run out within two weeks, or have (a car whose token has expired uploads
+    // nothing): renewing them is an admin's task, and a fleet issued at once expires at once.
+    const std::int64_t now = utc_now_ms(), soon = now + kExpiringWithinMs;
+    double clock_off = 0, clock_unsynced = 0, tokens_expiring = 0, tokens_expired = 0, keys_expiring = 0;
+    for (const auto& k : ctx.store.api_keys())
+      if (!k.revoked_ms && k.expires_ms && *k.expires_ms > now && *k.expires_ms <= soon) ++keys_expiring;
     for (const auto& d : ctx.store.devices()) {
       if (d.revoked_ms) continue;
+      if (d.expires_ms && *d.expires_ms <= now) ++tokens_expired;
+      else if (d.expires_ms && *d.expires_ms <= soon) ++tokens_expiring;
       if (d.clock_offset_ms && (*d.clock_offset_ms >= 60000 || *d.clock_offset_ms <= -60000)) ++clock_off;
       if (d.clock_synced == false) ++clock_unsynced;
     }
@@ -52,6 +62,9 @@ void add_ops_routes(Router& r, ApiContext& ctx) {
     if (ctx.max_db_bytes > 0) gauges["paxsense_database_max_bytes"] = static_cast<double>(ctx.max_db_bytes);
     gauges["paxsense_devices_clock_off"] = clock_off;
     gauges["paxsense_devices_clock_unsynchronized"] = clock_unsynced;
+    gauges["paxsense_device_tokens_expiring"] = tokens_expiring;
+    gauges["paxsense_device_tokens_expired"] = tokens_expired;
+    gauges["paxsense_api_keys_expiring"] = keys_expiring;
     res.body = ctx.metrics.render(gauges);
     res.body += std::string("# HELP paxsense_build_info The server's version.\n# TYPE paxsense_build_info gauge\npaxsense_build_info{version=\"") + kVersion + "\"} 1\n";
     res.body += process_metrics();

@@ -358,9 +358,19 @@ TEST_CASE("credentials with an expiry are refused once it has passed", "[integra
   REQUIRE(d.status == 201);
   const std::string dev = json::parse(d.body)["device_id"], tok = json::parse(d.body)["token"];
   const std::map<std::string, std::string> device{{"Authorization", "Bearer " + tok}};
+  // Both expire within two weeks: /metrics counts them for an alert. (The admin key never expires.)
+  std::string m = c->get("/metrics").body;  // (well within the 1.5 s)
+  CHECK(metric_value(m, "paxsense_api_keys_expiring") == 1);
+  CHECK(metric_value(m, "paxsense_device_tokens_expiring") == 1);
+  CHECK(metric_value(m, "paxsense_device_tokens_expired") == 0);
   CHECK(c->get("/api/v1/cars", viewer).status == 200);
   CHECK(c->request("POST", "/api/v1/summaries", wire_of(dev, "car-x", 1), kSummaryContentType, device).status == 200);
   std::this_thread::sleep_for(std::chrono::milliseconds(1700));
+  // Past it: the car's token has expired (it can upload nothing); the key is no longer counted.
+  m = c->get("/metrics").body;
+  CHECK(metric_value(m, "paxsense_api_keys_expiring") == 0);
+  CHECK(metric_value(m, "paxsense_device_tokens_expiring") == 0);
+  CHECK(metric_value(m, "paxsense_device_tokens_expired") == 1);
   auto r = c->get("/api/v1/cars", viewer);
   CHECK(r.status == 401);
   CHECK(code(r) == "credential_expired");

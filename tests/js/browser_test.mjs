@@ -154,6 +154,13 @@ try {
       deviceClockNote({ clock_offset_s: 300 }), deviceClockNote({ clock_offset_s: 0.2, clock_synchronized: false }),
       deviceClockNote({ clock_offset_s: -0.4, clock_synchronized: true }), deviceClockNote(null)]);
     assert.deepEqual(notes, ["clock 3.3 h behind", "clock 5 min ahead", "clock not synchronised", null, null]);
+    // A token's expiry is named from two weeks before it (web/device.js).
+    const tokens = await dash.evaluate(() => {
+      const now = Date.parse("2027-03-01T12:00:00Z"), at = (days) => new Date(now + days * 86400000).toISOString();
+      return [deviceTokenNote({ expires: at(-1) }, now), deviceTokenNote({ expires: at(0.1) }, now), deviceTokenNote({ expires: at(9.4) }, now),
+        deviceTokenNote({ expires: at(15) }, now), deviceTokenNote({ expires: null }, now), deviceTokenNote(null, now)];
+    });
+    assert.deepEqual(tokens, ["token expired", "token expires in 2 h", "token expires in 9 d", null, null, null]);
     const cars = await fleet.admin("GET", "/api/v1/cars");
     for (const c of cars.cars.filter((x) => x.device && x.device.clock_synchronized != null)) {
       const text = await dash.textContent(`#cars tbody tr[data-car="${c.car_id}"] td:last-child`);
