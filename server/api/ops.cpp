@@ -44,9 +44,9 @@ void add_ops_routes(Router& r, ApiContext& ctx) {
     const std::int64_t cert_end_s = ctx.tls.served().not_after_s;  // 0: plain HTTP
     if (cert_end_s) gauges["paxsense_tls_certificate_expiry_timestamp_seconds"] = static_cast<double>(cert_end_s);
     // Devices (not revoked) whose clock their last upload said was off by a minute or more, or
-    // not synchronised: their rides carry wrong times (the dashboard names them).
-    // Credentials that run out within two weeks, or have (a car whose token has expired uploads
-    // nothing): renewing them is an admin's task, and a fleet issued at once expires at once.
+    // not synchronised: their rides carry wrong times (the dashboard names them). Credentials
+    // that run out within two weeks, or have (a car whose token has expired uploads nothing):
+    // renewing them is an admin's task, and a fleet issued at once expires at once.
     const std::int64_t now = utc_now_ms(), soon = now + kExpiringWithinMs;
     double clock_off = 0, clock_unsynced = 0, tokens_expiring = 0, tokens_expired = 0, keys_expiring = 0;
     for (const auto& k : ctx.store.api_keys())
