@@ -32,7 +32,7 @@ void add_fleet_routes(Router& r, ApiContext& ctx) {
     std::optional<std::int64_t> expires;
     if (!parse_expiry(j, &expires, &err)) return err;
     std::string id;
-    const std::string key = ctx.store.create_api_key_with_id(j["role"] == "admin" ? Role::kAdmin : Role::kViewer, label, &id, expires);
+    const std::string key = ctx.store.create_api_key_with_id(role_from_name(j["role"].get<std::string>()), label, &id, expires);
     return json_response(201, {{"key_id", id}, {"role", j["role"]}, {"key", key}, {"expires", opt_time(expires)},
                                {"note", "the key is shown only once; it is stored hashed"}});
   });
@@ -44,7 +44,7 @@ void add_fleet_routes(Router& r, ApiContext& ctx) {
     const std::int64_t now = utc_now_ms();
     json arr = json::array();
     for (const auto& k : ctx.store.api_keys())
-      arr.push_back({{"key_id", k.key_id}, {"role", k.role == Role::kAdmin ? "admin" : "viewer"}, {"label", k.label},
+      arr.push_back({{"key_id", k.key_id}, {"role", role_name(k.role)}, {"label", k.label},
                      {"created", format_iso8601_ms(k.created_ms)}, {"expires", opt_time(k.expires_ms)}, {"revoked", opt_time(k.revoked_ms)},
                      {"active", !k.revoked_ms && (!k.expires_ms || *k.expires_ms > now)}});
     return json_response(200, {{"keys", arr}});

@@ -62,6 +62,9 @@ struct DeviceRow {
 };
 
 enum class Role { kViewer, kAdmin };
+// As the api_keys table and the API write it: "viewer", "admin" (anything else reads as viewer).
+inline const char* role_name(Role r) { return r == Role::kAdmin ? "admin" : "viewer"; }
+inline Role role_from_name(const std::string& name) { return name == "admin" ? Role::kAdmin : Role::kViewer; }
 
 struct ApiKeyRow {
   std::string key_id, label;

@@ -217,7 +217,7 @@ std::optional<ApiKeyRow> Store::api_key(const std::string& key) {
   if (!s.step() || !crypto::constant_time_equal(s.text(3), h)) return std::nullopt;
   ApiKeyRow k;
   k.key_id = s.text(0);
-  k.role = s.text(1) == "admin" ? Role::kAdmin : Role::kViewer;
+  k.role = role_from_name(s.text(1));
   k.label = s.text(2);
   if (!s.is_null(4)) k.expires_ms = s.int64(4);
   return k;
@@ -226,7 +226,7 @@ std::optional<ApiKeyRow> Store::api_key(const std::string& key) {
 int Store::api_key_count(Role role) {
   auto lease = read();
   db::Statement s(*lease, "SELECT COUNT(*) FROM api_keys WHERE role = ? AND revoked_ms IS NULL");
-  s.bind(1, role == Role::kAdmin ? "admin" : "viewer");
+  s.bind(1, role_name(role));
   s.step();
   return static_cast<int>(s.int64(0));
 }
@@ -326,7 +326,7 @@ std::string Store::create_api_key_with_id(Role role, const std::string& label, s
   *key_id = "key-" + crypto::random_token(9);
   std::lock_guard l(write_mu_);
   db::Statement s(*writer_, "INSERT INTO api_keys(key_id, key_sha256, role, label, created_ms, expires_ms) VALUES (?,?,?,?,?,?)");
-  s.bind(1, *key_id).bind(2, crypto::sha256_hex(key)).bind(3, role == Role::kAdmin ? "admin" : "viewer").bind(4, label).bind(5, now_ms());
+  s.bind(1, *key_id).bind(2, crypto::sha256_hex(key)).bind(3, role_name(role)).bind(4, label).bind(5, now_ms());
   if (expires_ms)
     s.bind(6, *expires_ms);
   else
@@ -349,7 +349,7 @@ std::vector<ApiKeyRow> Store::api_keys() {
   while (s.step()) {
     ApiKeyRow k;
     k.key_id = s.text(0);
-    k.role = s.text(1) == "admin" ? Role::kAdmin : Role::kViewer;
+    k.role = role_from_name(s.text(1));
     k.label = s.text(2);
     k.created_ms = s.int64(3);
     if (!s.is_null(4)) k.expires_ms = s.int64(4);
