@@ -59,7 +59,7 @@ class Session : public SessionBase, public std::enable_shared_from_this<Session<
  public:
   template <class... Args>
   Session(std::shared_ptr<HttpServer::Impl> srv, tcp::socket&& sock, Args&&... args)
-      : srv_(std::move(srv)), stream_(std::move(sock), std::forward<Args>(args)...) {
+      : srv_(std::move(srv)), stream_(std::move(sock), std::forward<Args>(args)...), strand_(stream_.get_executor()) {
     beast::error_code ec;
     auto ep = beast::get_lowest_layer(stream_).socket().remote_endpoint(ec);
     remote_ = ec ? "" : ep.address().to_string();
@@ -71,11 +71,14 @@ class Session : public SessionBase, public std::enable_shared_from_this<Session<
     asio::dispatch(stream_.get_executor(), [self = this->shared_from_this()] { self->handshake(); });
   }
 
+  // Called from the stop's thread: it touches only strand_ (fixed at construction) there, never
+  // stream_, which the connection's own handlers use, and an upgrade moves into its websocket
+  // session (a moved-from stream has no executor: reading it here crashed the stop).
   void close_if_idle() override {
     auto self = this->weak_from_this().lock();
     if (!self) return;  // being destroyed (SessionBase)
-    asio::post(stream_.get_executor(), [self = std::move(self)] {
-      if (self->idle_) self->close_now();
+    asio::post(strand_, [self = std::move(self)] {
+      if (self->idle_) self->close_now();  // (nothing once the stream is gone: closed_)
     });
   }
 
@@ -249,6 +252,7 @@ class Session : public SessionBase, public std::enable_shared_from_this<Session<
 
   std::shared_ptr<HttpServer::Impl> srv_;
   Stream stream_;
+  const asio::any_io_executor strand_;  // the connection's strand, stream_'s executor at the start
   beast::flat_buffer buffer_;
   std::optional<http::request_parser<http::string_body>> parser_;
   std::string remote_;

@@ -26,7 +26,7 @@ class WebSocketSession : public SessionBase,
                          public std::enable_shared_from_this<WebSocketSession<Stream>> {
  public:
   WebSocketSession(std::shared_ptr<HttpServer::Impl> srv, Stream&& stream, std::string remote)
-      : srv_(std::move(srv)), ws_(std::move(stream)), remote_(std::move(remote)) {}
+      : srv_(std::move(srv)), ws_(std::move(stream)), strand_(ws_.get_executor()), remote_(std::move(remote)) {}
   ~WebSocketSession() override { srv_->remove(this); }
 
   void start(boost::beast::http::request<boost::beast::http::string_body> req,
@@ -60,7 +60,7 @@ class WebSocketSession : public SessionBase,
   }
 
   void send(std::shared_ptr<const std::string> text) override {
-    boost::asio::post(ws_.get_executor(), [self = this->shared_from_this(), text = std::move(text)] {
+    boost::asio::post(strand_, [self = this->shared_from_this(), text = std::move(text)] {
       if (self->finished_ || self->closing_) return;
       self->queue_.push_back(text);
       if (self->open_ && !self->writing_) self->write_next();
@@ -68,7 +68,7 @@ class WebSocketSession : public SessionBase,
   }
 
   void close(std::uint16_t code, const std::string& reason) override {
-    boost::asio::post(ws_.get_executor(), [self = this->shared_from_this(), code, reason] { self->do_close(code, reason); });
+    boost::asio::post(strand_, [self = this->shared_from_this(), code, reason] { self->do_close(code, reason); });
   }
 
   const std::string& remote_address() const override { return remote_; }
@@ -79,7 +79,7 @@ class WebSocketSession : public SessionBase,
   void close_if_idle() override {
     auto self = this->weak_from_this().lock();
     if (!self) return;  // being destroyed (SessionBase)
-    boost::asio::post(ws_.get_executor(), [self = std::move(self)] {
+    boost::asio::post(strand_, [self = std::move(self)] {
       if (self->finished_) return;  // ended already: no close to send, nothing to wait for
       self->do_close(1001, "server shutting down");
       self->stop_timer_.expires_after(kStopCloseWait);
@@ -148,6 +148,9 @@ class WebSocketSession : public SessionBase,
 
   std::shared_ptr<HttpServer::Impl> srv_;
   boost::beast::websocket::stream<Stream> ws_;
+  // The connection's strand, for send(), close() and close_if_idle() from other threads (which
+  // must not touch ws_ itself).
+  const boost::asio::any_io_executor strand_;
   boost::asio::steady_timer stop_timer_{ws_.get_executor()};
   std::string remote_;
   boost::beast::http::request<boost::beast::http::string_body> req_;
