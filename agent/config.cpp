@@ -98,6 +98,7 @@ AgentConfig agent_config_from_json(const json& j) {
   c.spool_max_mb = num(j, "spool_max_mb", 0, 0, 1e6);
   c.backoff_initial_s = num(j, "backoff_initial_s", c.backoff_initial_s, 0.01, 3600);
   c.backoff_max_s = num(j, "backoff_max_s", c.backoff_max_s, c.backoff_initial_s, 86400);
+  c.heartbeat_s = num(j, "heartbeat_s", c.heartbeat_s, 0, 86400);
 
   if (j.contains("record")) {
     if (!j["record"].is_object()) throw ConfigError("'record' must be an object");

@@ -14,6 +14,8 @@
 //   "fs_hz": 100, "nperseg": 1024, "interim_s": 20, "position_m": 0,
 //   "batch_size": 50, "spool_max_records": 100000, "spool_max_mb": 0 (no cap),
 //   "backoff_initial_s": 1, "backoff_max_s": 300,
+//   "heartbeat_s": 300 (0: none),                   with nothing to upload for this long, the
+//                                                   agent's health alone (POST /api/v1/heartbeat)
 //   "record": {"dir": "/var/lib/paxsense/raw", "max_file_mb": 50, "max_total_mb": 500}   optional
 // }
 // Source keys: simulator {"seed", "rides", "realtime" (default true), "time_scale" (1),
@@ -80,6 +82,10 @@ struct AgentConfig {
   double spool_max_mb = 0;  // hard cap on the spool file (0: none); beyond it new summaries are dropped, counted
   double backoff_initial_s = 1.0;
   double backoff_max_s = 300.0;
+  // With nothing to upload for this long, the agent sends its health alone, so that the server
+  // can tell a car with nothing to say (parked, or its sensor failed) from one it cannot hear;
+  // 0: never (the server then calls a quiet car silent after its --device-silent-after).
+  double heartbeat_s = 300.0;
   // "record": {"dir", "max_file_mb" (50), "max_total_mb" (500)}: raw samples to CSV; off without it.
   std::string record_dir;
   double record_max_file_mb = 50, record_max_total_mb = 500;

@@ -1,5 +1,7 @@
 #include "agent/uploader.hpp"
 
+#include <algorithm>
+
 #include <nlohmann/json.hpp>
 
 #include "agent/health.hpp"
@@ -11,6 +13,9 @@ namespace paxsense::agent {
 
 Uploader::Uploader(const AgentConfig& cfg, Spool& spool, std::string agent_version)
     : cfg_(cfg), spool_(spool), version_(std::move(agent_version)), started_s_(monotonic_s()) {
+  // The first heartbeat soon after the start (when there is nothing to upload by then), so that
+  // the server learns of a restart and of the sensor's state without waiting a whole period.
+  next_heartbeat_s_ = started_s_ + std::min(cfg.heartbeat_s, 15.0);
   net::HttpClientOptions o;
   o.base_url = cfg.server_url;
   o.ca_file = cfg.ca_file;
@@ -24,15 +29,7 @@ Uploader::Uploader(const AgentConfig& cfg, Spool& spool, std::string agent_versi
 
 Uploader::~Uploader() = default;
 
-UploadResult Uploader::upload_once() {
-  UploadResult r;
-  const auto recs = spool_.peek(isolate_left_ > 0 ? 1 : static_cast<std::size_t>(cfg_.batch_size));
-  if (recs.empty()) {
-    isolate_left_ = 0;
-    return r;
-  }
-  std::string body;
-  for (const auto& rec : recs) body.append(reinterpret_cast<const char*>(rec.wire.data()), rec.wire.size());
+std::map<std::string, std::string> Uploader::health_headers() const {
   std::map<std::string, std::string> headers{
       {"Authorization", "Bearer " + cfg_.token},
       {"X-Paxsense-Agent-Version", version_},
@@ -54,6 +51,51 @@ UploadResult Uploader::upload_once() {
       headers["X-Paxsense-Cpu-Temp-C"] = t;
     }
   }
+  return headers;
+}
+
+UploadResult Uploader::heartbeat() {
+  UploadResult r;
+  net::HttpResponse res;
+  try {
+    res = client_->request("POST", "/api/v1/heartbeat", "", "application/octet-stream", health_headers());
+  } catch (const net::HttpError& e) {
+    r.kind = UploadResult::Kind::kRetry;
+    r.message = std::string("heartbeat: ") + e.what();
+    return r;
+  }
+  if (res.status == 200) {
+    next_heartbeat_s_ = monotonic_s() + cfg_.heartbeat_s;
+    r.kind = UploadResult::Kind::kSent;
+    r.heartbeat = true;
+    return r;
+  }
+  if (res.status == 404 || res.status == 405) {
+    // A server from before heartbeats: uploads go on as before, and the car counts as silent
+    // there while it has nothing to upload.
+    heartbeat_unsupported_ = true;
+    r.kind = UploadResult::Kind::kSent;
+    r.message = "the server has no heartbeat endpoint (HTTP " + std::to_string(res.status) + "); heartbeats off until the agent restarts";
+    return r;
+  }
+  r.kind = UploadResult::Kind::kRetry;
+  r.message = "heartbeat: HTTP " + std::to_string(res.status) + ": " + res.body.substr(0, 300);
+  const std::string ra = res.header("retry-after");
+  if (!ra.empty() && ra.size() < 8 && ra.find_first_not_of("0123456789") == std::string::npos) r.retry_after_s = std::stod(ra);
+  return r;
+}
+
+UploadResult Uploader::upload_once() {
+  UploadResult r;
+  const auto recs = spool_.peek(isolate_left_ > 0 ? 1 : static_cast<std::size_t>(cfg_.batch_size));
+  if (recs.empty()) {
+    isolate_left_ = 0;
+    if (cfg_.heartbeat_s > 0 && !heartbeat_unsupported_ && monotonic_s() >= next_heartbeat_s_) return heartbeat();
+    return r;
+  }
+  std::string body;
+  for (const auto& rec : recs) body.append(reinterpret_cast<const char*>(rec.wire.data()), rec.wire.size());
+  const auto headers = health_headers();
   net::HttpResponse res;
   try {
     res = client_->request("POST", "/api/v1/summaries", body, kSummaryContentType, headers);
@@ -71,6 +113,7 @@ UploadResult Uploader::upload_once() {
       for (const auto& rec : recs) acked.push_back(rec.seq);  // 200 means the batch committed
     }
     spool_.remove(acked);
+    next_heartbeat_s_ = monotonic_s() + cfg_.heartbeat_s;
     r.kind = UploadResult::Kind::kSent;
     r.acknowledged = acked.size();
     // While isolating, send the rest of the refused batch one at a time.

@@ -9,9 +9,15 @@
 //   401/403       credentials refused: retried with backoff (fix the token), nothing dropped;
 //   408/429/5xx, transport errors: retried after backoff, honouring Retry-After.
 // The server deduplicates by (device, seq), so a retry after a lost response never
-// double-counts. Not thread-safe; used by the agent's upload loop only.
+// double-counts.
+// Heartbeats: with nothing to upload for cfg.heartbeat_s (the first 15 s after the start),
+// upload_once sends POST /api/v1/heartbeat with the same health headers and no body. 200 and a
+// successful upload restart the period; 404/405 (a server without the endpoint) turn heartbeats
+// off for this run; other failures are retried like uploads.
+// Not thread-safe; used by the agent's upload loop only.
 
 #include <cstdint>
+#include <map>
 #include <memory>
 #include <string>
 
@@ -32,6 +38,7 @@ struct UploadResult {
   std::size_t acknowledged = 0;
   std::size_t quarantined = 0;
   double retry_after_s = 0;  // > 0 when the server asked for a delay
+  bool heartbeat = false;    // kSent by a heartbeat (nothing was pending)
   std::string message;
 };
 
@@ -48,6 +55,10 @@ class Uploader {
   Spool& spool_;
   std::string version_;
   std::unique_ptr<net::HttpClient> client_;
+  std::map<std::string, std::string> health_headers() const;  // the credential, the agent's health and clock
+  UploadResult heartbeat();
+  double next_heartbeat_s_ = 0;  // monotonic time of the next heartbeat, while nothing is pending
+  bool heartbeat_unsupported_ = false;
   std::size_t isolate_left_ = 0;  // records of a refused batch still to send one at a time
   double started_s_;
   std::function<Health()> health_;

@@ -2,7 +2,8 @@
 #   cmake --install build --prefix /usr [--component server|agent|tools]
 #   scripts/package.sh   (cpack: paxsense-server, paxsense-agent and paxsense-tools .debs)
 # Layout under the prefix: bin/ the three programs, share/paxsense/web the pages (the server's
-# default web root when installed), lib/systemd/system the units (packaging/systemd).
+# default web root when installed), share/paxsense/prometheus the alerting rules
+# (packaging/prometheus), lib/systemd/system the units (packaging/systemd).
 include(GNUInstallDirs)
 
 install(TARGETS paxsense-agent RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR} COMPONENT agent)
@@ -13,6 +14,7 @@ if(NOT PAXSENSE_AGENT_ONLY)
           PATTERN ".bundled" EXCLUDE)
   install(FILES ${PAXSENSE_ROOT}/packaging/systemd/paxsense-server.service ${PAXSENSE_ROOT}/packaging/systemd/paxsense-server-backup.service
                 ${PAXSENSE_ROOT}/packaging/systemd/paxsense-server-backup.timer DESTINATION lib/systemd/system COMPONENT server)
+  install(FILES ${PAXSENSE_ROOT}/packaging/prometheus/paxsense-alerts.yml DESTINATION ${CMAKE_INSTALL_DATADIR}/paxsense/prometheus COMPONENT server)
   install(TARGETS paxsense RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR} COMPONENT tools)
 endif()
 

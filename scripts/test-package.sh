@@ -47,7 +47,8 @@ for name in paxsense-server paxsense-agent paxsense-tools; do
   files=$(dpkg-deb -c "$deb")
   case $name in
     paxsense-server) want="./usr/bin/paxsense-server ./usr/share/paxsense/web/index.html ./usr/lib/systemd/system/paxsense-server.service
-                           ./usr/lib/systemd/system/paxsense-server-backup.service ./usr/lib/systemd/system/paxsense-server-backup.timer"
+                           ./usr/lib/systemd/system/paxsense-server-backup.service ./usr/lib/systemd/system/paxsense-server-backup.timer
+                           ./usr/share/paxsense/prometheus/paxsense-alerts.yml"
                      grep -q "libsqlite3" <<<"$depends" || fail "$name: Depends lacks libsqlite3: '$depends'" ;;
     paxsense-agent)  want="./usr/bin/paxsense-agent ./usr/lib/systemd/system/paxsense-agent.service" ;;
     paxsense-tools)  want="./usr/bin/paxsense" ;;

@@ -58,6 +58,10 @@ std::unique_ptr<ServerConfig> parse_server_flags(int argc, char** argv) {
              "largest size the database may grow to; beyond it uploads get 503 storage_full (agents keep them in their spools) "
              "until retention frees room, as on a full disk; 0 = no cap",
              "0")
+      .value("device-silent-after", "S",
+             "a device not heard from (upload or heartbeat) for S seconds counts as silent in /metrics and on the pages; "
+             "agents send a heartbeat every 300 s with nothing to upload",
+             "900")
       .value("estimator-cache-mb", "MB",
              "memory for the estimator's precomputed tables, about 129 MB per car class and sensor position (shared by the "
              "class's calibrated cars); tables beyond it are rebuilt when needed (about 1-3 s each)",
@@ -97,6 +101,8 @@ std::unique_ptr<ServerConfig> parse_server_flags(int argc, char** argv) {
   if (c->retention_days < 1 || c->retention_days > 36500) throw FlagError("--retention-days must be 1-36500");
   c->max_db_mb = f.integer("max-db-mb", 0);
   if (c->max_db_mb < 0 || c->max_db_mb > (std::int64_t{1} << 30)) throw FlagError("--max-db-mb must be 0-1073741824");
+  c->device_silent_after_s = f.number("device-silent-after", 900);
+  if (!(c->device_silent_after_s >= 1 && c->device_silent_after_s <= 30 * 86400)) throw FlagError("--device-silent-after must be 1-2592000 seconds");
   c->estimator_cache_mb = static_cast<int>(f.integer("estimator-cache-mb", 1024));
   if (c->estimator_cache_mb < 100 || c->estimator_cache_mb > 1 << 20) throw FlagError("--estimator-cache-mb must be 100-1048576");
   c->backup_to = f.get("backup-to");
@@ -261,6 +267,7 @@ ServerApp::ServerApp(const ServerConfig& cfg) : impl_(std::make_unique<Impl>()) 
   if (!api.web_root.empty() && !fs::is_directory(api.web_root)) throw std::runtime_error("--web-root '" + api.web_root + "' is not a directory");
   impl_->estimation = std::make_unique<EstimationService>(*impl_->store, impl_->metrics);
   impl_->ctx = std::make_unique<ApiContext>(*impl_->store, impl_->metrics, api, *impl_->estimation);
+  impl_->ctx->device_silent_after_ms = static_cast<std::int64_t>(cfg.device_silent_after_s * 1000.0);
   if (cfg.max_db_mb > 0) {
     impl_->ctx->max_db_bytes = impl_->store->set_max_bytes(cfg.max_db_mb << 20);
     LogLine() << "paxsense-server: database capped at " << (impl_->ctx->max_db_bytes >> 20) << " MiB (--max-db-mb; "

@@ -25,6 +25,7 @@ struct ServerConfig {
   int retention_days = 90;         // raw summaries older than this are deleted; estimates kept
   int estimator_cache_mb = 1024;   // estimator speed tables kept (~129 MB per car class and sensor position)
   std::int64_t max_db_mb = 0;      // cap on the database's size (0: none); beyond it writes fail as on a full disk
+  double device_silent_after_s = 900;  // a device not heard from for this long is "silent" (/metrics, the pages)
   std::string backup_to;           // when set: copy the database there online and exit
 };
 

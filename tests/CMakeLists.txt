@@ -49,7 +49,7 @@ endif()
 
 # Tests that run the real executables.
 paxsense_test(integration_tests
-  SOURCES integration/process.cpp integration/server_fixture.cpp integration/walking_skeleton_test.cpp integration/api_test.cpp
+  SOURCES integration/process.cpp integration/server_fixture.cpp integration/walking_skeleton_test.cpp integration/api_test.cpp integration/device_health_test.cpp
           integration/calibration_api_test.cpp integration/durability_test.cpp integration/feed_test.cpp integration/gtfs_rt_test.cpp integration/agent_daemon_test.cpp integration/agent_faults_test.cpp integration/shutdown_test.cpp integration/tls_reload_test.cpp integration/server_daemon_test.cpp integration/notify_socket.cpp tools/cli_test.cpp support/flat_summary.cpp
   LIBS paxsense_server)
 add_dependencies(integration_tests paxsense-server paxsense-agent paxsense paxsense_web)
@@ -81,6 +81,11 @@ endif()
 # The installed layout and the Debian packages (cmake/packaging.cmake).
 add_test(NAME packaging COMMAND bash ${PAXSENSE_ROOT}/scripts/test-package.sh ${CMAKE_BINARY_DIR})
 set_tests_properties(packaging PROPERTIES TIMEOUT 600)
+
+# The Prometheus alerting rules (packaging/prometheus): promtool's checks and unit tests, and every
+# metric they name served by this build's server.
+add_test(NAME alert_rules COMMAND bash ${PAXSENSE_ROOT}/scripts/test-alert-rules.sh ${CMAKE_BINARY_DIR})
+set_tests_properties(alert_rules PROPERTIES TIMEOUT 300)
 
 # The agent's and the server's systemd units pass systemd-analyze verify.
 find_program(PAXSENSE_SYSTEMD_ANALYZE systemd-analyze)

@@ -71,8 +71,8 @@ function render() {
       cell(ago(c.last_upload), c.last_upload ? "" : "none"),
       cell(d && d.spool_depth != null ? String(d.spool_depth) : "—", "num"),
       cell(d && d.drops != null ? String(d.drops) : "—", d && d.drops > 0 ? "num warn" : "num"),
-      cell(d ? [d.agent_version || "?", d.sensor_status, d.cpu_temp_c != null ? `${d.cpu_temp_c.toFixed(0)} °C` : null, deviceClockNote(d), deviceTokenNote(d)].filter(Boolean).join(" · ") : "no device",
-        !d ? "none" : (d.sensor_status && d.sensor_status !== "ok" && d.sensor_status !== "ended") || deviceClockNote(d) || deviceTokenNote(d) ? "warn" : ""));
+      cell(d ? [deviceSilentNote(d), d.agent_version || "?", d.sensor_status, d.cpu_temp_c != null ? `${d.cpu_temp_c.toFixed(0)} °C` : null, deviceClockNote(d), deviceTokenNote(d)].filter(Boolean).join(" · ") : "no device",
+        !d ? "none" : d.silent || d.sensor_fault || deviceClockNote(d) || deviceTokenNote(d) ? "warn" : ""));
     tbody.append(tr);
   }
   for (const th of document.querySelectorAll("#cars th")) {
@@ -222,3 +222,5 @@ document.getElementById("keys-revoke").addEventListener("click", async () => {
 
 load();
 setInterval(() => { if (cars.size) render(); }, 5000);  // keeps "N s ago" current
+// The devices' health (silent, sensor, spool) changes without a feed event: the list again each minute.
+setInterval(() => { if (cars.size && document.visibilityState !== "hidden") load(); }, 60000);

@@ -96,7 +96,7 @@ async function loadCar() {
   const d = c.device;
   document.getElementById("car-sub").textContent =
     `${c.label} · ${c.car_class} · train ${c.train_id || "—"}, position ${c.position ?? "—"} · ` +
-    (d ? `agent ${d.agent_version || "?"}, sensor ${d.sensor_status || "?"}, spool ${d.spool_depth ?? "?"}, drops ${d.drops ?? "?"}` +
+    (d ? (deviceSilentNote(d) ? `${deviceSilentNote(d)}, ` : "") + `agent ${d.agent_version || "?"}, sensor ${d.sensor_status || "?"}, spool ${d.spool_depth ?? "?"}, drops ${d.drops ?? "?"}` +
       `, samples lost ${d.dropped_samples ?? "?"}` + (d.cpu_temp_c != null ? `, CPU ${d.cpu_temp_c.toFixed(0)} °C` : "") +
       (deviceClockNote(d) ? `, ${deviceClockNote(d)}` : "") + (deviceTokenNote(d) ? `, ${deviceTokenNote(d)}` : "") : "no device");
 }

@@ -39,6 +39,9 @@ struct ApiContext {
   std::atomic<std::uint64_t> storage_full{0};
   std::atomic<std::int64_t> storage_full_logged_ms{0};
   std::int64_t max_db_bytes = 0;  // the cap in force (0: none)
+  // A device not heard from (an upload or a heartbeat) for this long is silent: its agent, its
+  // power or its network is down (the agent's heartbeat keeps a quiet car from counting).
+  std::int64_t device_silent_after_ms = 15 * 60000;
 };
 
 void add_car_routes(Router& r, ApiContext& ctx);

@@ -63,9 +63,12 @@ void add_fleet_routes(Router& r, ApiContext& ctx) {
   r.add("GET", "/api/v1/devices", [&ctx](Request& req) {
     if (auto deny = require_reader(ctx, req)) return *deny;
     json arr = json::array();
+    const std::int64_t now = utc_now_ms();
     for (const auto& d : ctx.store.devices())
       arr.push_back({{"device_id", d.device_id}, {"car_id", d.car_id}, {"created", format_iso8601_ms(d.created_ms)},
                      {"revoked", opt_time(d.revoked_ms)}, {"last_seen", opt_time(d.last_seen_ms)},
+                     {"silent", !d.revoked_ms && device_silent(ctx, d, now)},
+                     {"sensor_status", d.sensor_status ? json(*d.sensor_status) : json(nullptr)}, {"sensor_fault", sensor_fault(d)},
                      {"agent_version", d.agent_version ? json(*d.agent_version) : json(nullptr)}, {"spool_depth", opt_int(d.spool_depth)},
                      {"drops", opt_int(d.drops)}, {"expires", opt_time(d.expires_ms)},
                      {"clock_offset_s", d.clock_offset_ms ? json(static_cast<double>(*d.clock_offset_ms) / 1000.0) : json(nullptr)},

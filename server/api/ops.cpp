@@ -7,6 +7,7 @@
 #include "common/util/time.hpp"
 #include "common/util/version.hpp"
 #include "server/api/api.hpp"
+#include "server/api/views.hpp"
 #include "server/feed/feed_hub.hpp"
 #include "server/process_stats.hpp"
 
@@ -47,8 +48,14 @@ void add_ops_routes(Router& r, ApiContext& ctx) {
     // not synchronised: their rides carry wrong times (the dashboard names them). Credentials
     // that run out within two weeks, or have (a car whose token has expired uploads nothing):
     // renewing them is an admin's task, and a fleet issued at once expires at once.
+    // Devices' health, for alerts (packaging/prometheus/paxsense-alerts.yml): silent ones (not
+    // heard from for --device-silent-after: the agent, its power or its network is down; an
+    // agent sends a heartbeat when it has nothing to upload, so a parked car is not silent while
+    // it is powered), and of those heard from, the ones whose sensor is not working, the
+    // summaries waiting in their spools and those their spools have had to drop.
     const std::int64_t now = utc_now_ms(), soon = now + kExpiringWithinMs;
     double clock_off = 0, clock_unsynced = 0, tokens_expiring = 0, tokens_expired = 0, keys_expiring = 0;
+    double silent = 0, never_seen = 0, sensor_faults = 0, spooled = 0, dropped = 0;
     for (const auto& k : ctx.store.api_keys())
       if (!k.revoked_ms && k.expires_ms && *k.expires_ms > now && *k.expires_ms <= soon) ++keys_expiring;
     for (const auto& d : ctx.store.devices()) {
@@ -57,6 +64,18 @@ void add_ops_routes(Router& r, ApiContext& ctx) {
       else if (d.expires_ms && *d.expires_ms <= soon) ++tokens_expiring;
       if (d.clock_offset_ms && (*d.clock_offset_ms >= 60000 || *d.clock_offset_ms <= -60000)) ++clock_off;
       if (d.clock_synced == false) ++clock_unsynced;
+      if (d.expires_ms && *d.expires_ms <= now) continue;  // (counted as expired above)
+      if (!d.last_seen_ms) {
+        ++never_seen;
+        continue;
+      }
+      if (device_silent(ctx, d, now)) {
+        ++silent;
+        continue;
+      }
+      if (sensor_fault(d)) ++sensor_faults;
+      spooled += static_cast<double>(d.spool_depth.value_or(0));
+      dropped += static_cast<double>(d.drops.value_or(0));
     }
     gauges["paxsense_database_bytes"] = static_cast<double>(ctx.store.database_bytes());
     if (ctx.max_db_bytes > 0) gauges["paxsense_database_max_bytes"] = static_cast<double>(ctx.max_db_bytes);
@@ -65,6 +84,11 @@ void add_ops_routes(Router& r, ApiContext& ctx) {
     gauges["paxsense_device_tokens_expiring"] = tokens_expiring;
     gauges["paxsense_device_tokens_expired"] = tokens_expired;
     gauges["paxsense_api_keys_expiring"] = keys_expiring;
+    gauges["paxsense_devices_silent"] = silent;
+    gauges["paxsense_devices_never_seen"] = never_seen;
+    gauges["paxsense_devices_sensor_fault"] = sensor_faults;
+    gauges["paxsense_devices_spooled_summaries"] = spooled;
+    gauges["paxsense_devices_dropped_summaries"] = dropped;
     res.body = ctx.metrics.render(gauges);
     res.body += std::string("# HELP paxsense_build_info The server's version.\n# TYPE paxsense_build_info gauge\npaxsense_build_info{version=\"") + kVersion + "\"} 1\n";
     res.body += process_metrics();

@@ -1,4 +1,6 @@
-// Ingest: POST /api/v1/summaries, a batch of wire-format summaries from one device.
+// What devices send: POST /api/v1/summaries, a batch of wire-format summaries from one device,
+// and POST /api/v1/heartbeat, the device's health alone while it has nothing to upload (a parked
+// train, a failed sensor), so that the server can tell a quiet car from a silent one.
 #include <algorithm>
 #include <chrono>
 #include <cstdlib>
@@ -22,6 +24,27 @@ std::int64_t header_int(const Request& req, const char* name) {
   const std::string v = req.header(name);
   if (v.empty() || v.size() > 18 || v.find_first_not_of("0123456789") != std::string::npos) return -1;
   return std::stoll(v);
+}
+
+// The agent's health headers (agent/uploader.cpp), on uploads and heartbeats alike.
+DeviceHealth health_from_headers(const Request& req) {
+  DeviceHealth h;
+  h.agent_version = req.header("x-paxsense-agent-version").substr(0, 64);
+  h.spool_depth = header_int(req, "x-paxsense-spool-depth");
+  h.drops = header_int(req, "x-paxsense-drops");
+  h.uptime_s = header_int(req, "x-paxsense-uptime-s");
+  h.dropped_samples = header_int(req, "x-paxsense-dropped-samples");
+  h.sensor_status = req.header("x-paxsense-sensor").substr(0, 120);
+  // The device's clock against ours as the request arrived (the request's own travel, a few
+  // ms, included): the rides it uploads are timed by that clock.
+  if (const std::int64_t clock = header_int(req, "x-paxsense-clock-ms"); clock > 0) h.clock_offset_ms = clock - utc_now_ms();
+  if (const std::string v = req.header("x-paxsense-clock-synced"); v == "1" || v == "0") h.clock_synced = v == "1";
+  if (const std::string t = req.header("x-paxsense-cpu-temp-c"); !t.empty() && t.size() < 12) {
+    char* end = nullptr;
+    const double v = std::strtod(t.c_str(), &end);
+    if (end == t.c_str() + t.size() && v > -60 && v < 200) h.cpu_temp_c = v;
+  }
+  return h;
 }
 }  // namespace
 
@@ -53,22 +76,7 @@ void add_summary_routes(Router& r, ApiContext& ctx) {
       wire.emplace_back(b, b + len);
       off += len;
     }
-    DeviceHealth h;
-    h.agent_version = req.header("x-paxsense-agent-version").substr(0, 64);
-    h.spool_depth = header_int(req, "x-paxsense-spool-depth");
-    h.drops = header_int(req, "x-paxsense-drops");
-    h.uptime_s = header_int(req, "x-paxsense-uptime-s");
-    h.dropped_samples = header_int(req, "x-paxsense-dropped-samples");
-    h.sensor_status = req.header("x-paxsense-sensor").substr(0, 120);
-    // The device's clock against ours as the request arrived (the request's own travel, a few
-    // ms, included): the rides it uploads are timed by that clock.
-    if (const std::int64_t clock = header_int(req, "x-paxsense-clock-ms"); clock > 0) h.clock_offset_ms = clock - utc_now_ms();
-    if (const std::string v = req.header("x-paxsense-clock-synced"); v == "1" || v == "0") h.clock_synced = v == "1";
-    if (const std::string t = req.header("x-paxsense-cpu-temp-c"); !t.empty() && t.size() < 12) {
-      char* end = nullptr;
-      const double v = std::strtod(t.c_str(), &end);
-      if (end == t.c_str() + t.size() && v > -60 && v < 200) h.cpu_temp_c = v;
-    }
+    const DeviceHealth h = health_from_headers(req);
     // Estimation on ingest, before the commit, so that a batch's summaries, the device's health and
     // the estimates of the summaries stored go in one transaction (shared with the uploads that
     // commit at the same time; a crash leaves both or neither). An estimate that fails leaves its
@@ -100,6 +108,17 @@ void add_summary_routes(Router& r, ApiContext& ctx) {
     if (estimated && ctx.feed) ctx.feed->publish_car(p.car_id);
     return json_response(200, {{"stored", stored}, {"duplicates", dup}, {"results", res}});
   }, kMaxBatch * kMaxSummaryBytes);
+
+  // A device's health without summaries (the agent sends one after --heartbeat-s with nothing to
+  // upload): its last-seen time and health as an upload would set them. The body is ignored.
+  r.add("POST", "/api/v1/heartbeat", [&ctx](Request& req) {
+    const Principal p = authenticate(ctx.store, req);
+    if (p.kind == Principal::Kind::kNone) return unauthorized(p);
+    if (p.kind != Principal::Kind::kDevice) return forbidden("only device tokens send heartbeats");
+    const std::int64_t now = utc_now_ms();
+    ctx.store.touch_device(p.id, now, health_from_headers(req));
+    return json_response(200, {{"device_id", p.id}, {"received", format_iso8601_ms(now)}});
+  }, 4096);
 }
 
 }  // namespace paxsense::server

@@ -10,6 +10,15 @@ using nlohmann::json;
 
 json opt_time(const std::optional<std::int64_t>& ms) { return ms ? json(format_iso8601_ms(*ms)) : json(nullptr); }
 
+bool device_silent(const ApiContext& ctx, const DeviceRow& d, std::int64_t now_ms) {
+  return d.last_seen_ms && now_ms - *d.last_seen_ms > ctx.device_silent_after_ms;
+}
+
+bool sensor_fault(const DeviceRow& d) {
+  return d.sensor_status && !d.sensor_status->empty() && *d.sensor_status != "ok" && *d.sensor_status != "starting" &&
+         *d.sensor_status != "ended";
+}
+
 json car_view(ApiContext& ctx, const CarRow& c, bool full) {
   json j{{"car_id", c.car_id},
          {"label", c.label},
@@ -23,6 +32,8 @@ json car_view(ApiContext& ctx, const CarRow& c, bool full) {
     if (d.revoked_ms) continue;
     device = {{"device_id", d.device_id},
               {"last_seen", opt_time(d.last_seen_ms)},
+              {"silent", device_silent(ctx, d, utc_now_ms())},
+              {"sensor_fault", sensor_fault(d)},
               {"agent_version", d.agent_version ? json(*d.agent_version) : json(nullptr)},
               {"spool_depth", d.spool_depth ? json(*d.spool_depth) : json(nullptr)},
               {"drops", d.drops ? json(*d.drops) : json(nullptr)},

@@ -8,10 +8,17 @@
 namespace paxsense::server {
 
 // A car with its device health and latest summary. `full` includes the summary's spectrum.
-// Until the estimator runs on ingest, "estimate" is null with "estimate_status" saying so.
+// Until the car has an estimate (no upload yet, or none the model could use), "estimate" is null
+// with "estimate_status" saying so.
 nlohmann::json car_view(ApiContext& ctx, const CarRow& car, bool full);
 nlohmann::json estimate_view(const EstimateRow& e);
 // An optional UTC ms time as ISO 8601, or null.
 nlohmann::json opt_time(const std::optional<std::int64_t>& ms);
+// A device heard from before (an upload or a heartbeat) but not within ctx.device_silent_after_ms
+// of now_ms.
+bool device_silent(const ApiContext& ctx, const DeviceRow& d, std::int64_t now_ms);
+// Whether the device's last word on its sensor says it is not working: anything but "ok",
+// "starting" (the agent's first seconds) and "ended" (a replayed log has run out).
+bool sensor_fault(const DeviceRow& d);
 
 }  // namespace paxsense::server

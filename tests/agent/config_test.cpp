@@ -48,6 +48,14 @@ TEST_CASE("agent config: defaults and validation naming the key", "[config]") {
   j = good();
   j["interim_s"] = -1;
   CHECK(error_of(j).find("interim_s") != std::string::npos);
+  CHECK(c.heartbeat_s == 300);
+  j = good();
+  j["heartbeat_s"] = 0;  // none
+  CHECK(agent_config_from_json(j).heartbeat_s == 0);
+  j["heartbeat_s"] = -5;
+  CHECK(error_of(j) == "'heartbeat_s' must be in 0-86400, got -5");
+  j["heartbeat_s"] = "often";
+  CHECK(error_of(j) == "'heartbeat_s' must be a number");
   j = good();
   j["source"] = {{"type", "replay"}};
   CHECK(error_of(j).find("missing key 'file'") != std::string::npos);

@@ -43,6 +43,10 @@ struct FaultServer {
   std::atomic<bool> cut_next{false}; // the proxy drops the next response bytes and closes
   int cut_on = -1;                   // request index whose (stored) answer is cut
   int delay_ms = 0;
+  // Heartbeats (POST /api/v1/heartbeat) are answered apart from the plan: their status (0: 200)
+  // and what they carried.
+  int heartbeat_status = 0;
+  std::vector<server::Request> heartbeats;
   std::unique_ptr<server::HttpServer> http;
   std::thread thread;
 
@@ -63,6 +67,11 @@ struct FaultServer {
   server::Response handle(server::Request& r) {
     if (delay_ms) std::this_thread::sleep_for(std::chrono::milliseconds(delay_ms));
     std::lock_guard l(mu);
+    if (r.path == "/api/v1/heartbeat") {
+      heartbeats.push_back(r);
+      if (heartbeat_status) return server::error_response(heartbeat_status, "scripted", "scripted heartbeat answer");
+      return server::json_response(200, {{"device_id", "dev-f"}});
+    }
     const int i = static_cast<int>(requests++);
     const int status = i < static_cast<int>(plan.size()) ? plan[static_cast<std::size_t>(i)] : 0;
     if (status != 0) {
@@ -354,4 +363,51 @@ TEST_CASE("agent faults: a corrupt spool record is quarantined, the rest goes th
   expect.erase(2);
   std::lock_guard l(srv.mu);
   CHECK(srv.stored == expect);
+}
+
+TEST_CASE("agent heartbeats: health with nothing to upload; a server without the endpoint turns them off", "[integration][agent][health]") {
+  World w;
+  FaultServer srv(w.cert);
+  // A log with no ride: nothing to upload, ever. The first heartbeat comes within a second of
+  // the start (heartbeat_s 1), then one a second.
+  const std::string cfg = w.config(srv.http->port(), "hb", write_standstill(w.dir), {{"heartbeat_s", 1}});
+  {
+    Process agent({PAXSENSE_AGENT_BIN, "--config", cfg}, (w.dir / "hb.log").string());
+    const auto end = std::chrono::steady_clock::now() + std::chrono::seconds(30);
+    while (std::chrono::steady_clock::now() < end) {
+      {
+        std::lock_guard l(srv.mu);
+        if (srv.heartbeats.size() >= 3) break;
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    }
+    agent.signal(SIGTERM);
+    REQUIRE(agent.wait(15));
+    INFO(agent.log());
+    std::lock_guard l(srv.mu);
+    REQUIRE(srv.heartbeats.size() >= 3);
+    CHECK(srv.requests == 0);  // no upload: there was nothing to send
+    const server::Request& h = srv.heartbeats.back();
+    CHECK(h.method == "POST");
+    CHECK(h.body.empty());
+    CHECK(h.header("authorization") == "Bearer t");
+    CHECK(h.header("x-paxsense-sensor") == "ended");  // the replayed log has run out
+    CHECK(h.header("x-paxsense-spool-depth") == "0");
+    CHECK(!h.header("x-paxsense-agent-version").empty());
+    CHECK(!h.header("x-paxsense-clock-ms").empty());
+  }
+  // A server from before heartbeats answers 404: one try, a log line, and no more.
+  srv.heartbeat_status = 404;
+  {
+    std::lock_guard l(srv.mu);
+    srv.heartbeats.clear();
+  }
+  Process agent({PAXSENSE_AGENT_BIN, "--config", cfg}, (w.dir / "hb404.log").string());
+  std::this_thread::sleep_for(std::chrono::milliseconds(3500));
+  agent.signal(SIGTERM);
+  REQUIRE(agent.wait(15));
+  INFO(agent.log());
+  std::lock_guard l(srv.mu);
+  CHECK(srv.heartbeats.size() == 1);
+  CHECK(agent.log().find("the server has no heartbeat endpoint (HTTP 404); heartbeats off") != std::string::npos);
 }

@@ -177,6 +177,7 @@ try {
     await dash.fill('#f-device input[name="car_id"]', "car-201");
     await dash.click("#f-device button");
     await until("the token", async () => /Token \(shown once/.test(await dash.textContent("#admin-out")), 10000);
+    const token201 = (await dash.textContent("#admin-out")).split("\n")[1].trim();
     await dash.fill('#f-train input[name="train_id"]', "T2");
     await dash.fill('#f-train input[name="cars"]', "car-201");
     await dash.click("#f-train button");
@@ -214,6 +215,22 @@ try {
     assert.ok((await fleet.admin("GET", "/api/v1/keys")).keys.find((k) => k.key_id === key.key_id).revoked);
     await dash.click("#keys-list");
     await until("the list after", async () => new RegExp(`${key.key_id}.*revoked`).test(await dash.textContent("#admin-out")), 10000);
+    // The new car's agent has nothing to upload and a failed sensor: its heartbeat says so, and
+    // the car's row on the dashboard warns of it.
+    const hb = await fleet.request("POST", "/api/v1/heartbeat", undefined, token201, { "X-Paxsense-Sensor": "failed: i2c read: Remote I/O error" });
+    assert.equal(hb.status, 200, hb.body);
+    await dash.goto(`${fleet.url}/?key=${fleet.adminKey}`);
+    const row201 = '#cars tbody tr[data-car="car-201"] td:last-child';
+    await dash.waitForSelector(row201, { timeout: 15000 });
+    assert.match(await dash.textContent(row201), /failed: i2c read: Remote I\/O error/);
+    assert.ok((await dash.getAttribute(row201, "class")).split(" ").includes("warn"));
+    // A silent device is named with how long (web/device.js).
+    const silent = await dash.evaluate(() => {
+      const now = Date.parse("2027-03-01T12:00:00Z"), at = (s) => new Date(now - s * 1000).toISOString();
+      return [deviceSilentNote({ silent: true, last_seen: at(1200) }, now), deviceSilentNote({ silent: true, last_seen: at(3 * 86400) }, now),
+        deviceSilentNote({ silent: false, last_seen: at(1200) }, now), deviceSilentNote({ silent: true, last_seen: null }, now), deviceSilentNote(null, now)];
+    });
+    assert.deepEqual(silent, ["silent for 20 min", "silent for 3 days", null, null, null]);
     await dash.screenshot({ path: path.join(shots, "dashboard.png"), fullPage: true });
   });
 

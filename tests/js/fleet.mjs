@@ -50,10 +50,10 @@ export class Fleet {
     this.adminKey = fs.readFileSync(path.join(this.dir, "admin.key"), "utf8").trim();
   }
 
-  request(method, p, body, key) {
+  request(method, p, body, key, extraHeaders = {}) {
     return new Promise((resolve, reject) => {
       const data = body === undefined ? undefined : JSON.stringify(body);
-      const headers = {};
+      const headers = { ...extraHeaders };
       if (data) headers["Content-Type"] = "application/json";
       if (key) headers["Authorization"] = "Bearer " + key;
       const req = https.request(this.url + p, { method, ca: this.ca, headers, timeout: 10000 }, (res) => {
