@@ -67,7 +67,6 @@ UploadResult Uploader::heartbeat() {
   if (res.status == 200) {
     next_heartbeat_s_ = monotonic_s() + cfg_.heartbeat_s;
     r.kind = UploadResult::Kind::kSent;
-    r.heartbeat = true;
     return r;
   }
   if (res.status == 404 || res.status == 405) {

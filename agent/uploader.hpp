@@ -38,7 +38,6 @@ struct UploadResult {
   std::size_t acknowledged = 0;
   std::size_t quarantined = 0;
   double retry_after_s = 0;  // > 0 when the server asked for a delay
-  bool heartbeat = false;    // kSent by a heartbeat (nothing was pending)
   std::string message;
 };
 

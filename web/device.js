@@ -14,9 +14,6 @@ function deviceSilentNote(d, now = Date.now()) {
   return `silent for ${durationWords(Math.max(60, (now - Date.parse(d.last_seen)) / 1000))}`;
 }
 
-// What is wrong with a device's clock, or null: an agent's rides are timed by its clock, and a
-// Raspberry Pi (no real-time clock) runs on the time it saved at shutdown until NTP sets it.
-// d: the car view's device ({clock_offset_s, clock_synchronized}).
 // Its token's expiry when it is past or within two weeks of `now` (ms), or null: a car whose
 // token has expired uploads nothing until an admin issues a new one.
 function deviceTokenNote(d, now = Date.now()) {
@@ -27,6 +24,9 @@ function deviceTokenNote(d, now = Date.now()) {
   return left < 86400000 ? `token expires in ${Math.max(1, Math.round(left / 3600000))} h` : `token expires in ${Math.round(left / 86400000)} d`;
 }
 
+// What is wrong with a device's clock, or null: an agent's rides are timed by its clock, and a
+// Raspberry Pi (no real-time clock) runs on the time it saved at shutdown until NTP sets it.
+// d: the car view's device ({clock_offset_s, clock_synchronized}).
 function deviceClockNote(d) {
   if (!d) return null;
   const off = d.clock_offset_s;

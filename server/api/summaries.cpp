@@ -109,8 +109,8 @@ void add_summary_routes(Router& r, ApiContext& ctx) {
     return json_response(200, {{"stored", stored}, {"duplicates", dup}, {"results", res}});
   }, kMaxBatch * kMaxSummaryBytes);
 
-  // A device's health without summaries (the agent sends one after --heartbeat-s with nothing to
-  // upload): its last-seen time and health as an upload would set them. The body is ignored.
+  // A device's health without summaries (the agent sends one after its heartbeat_s with nothing
+  // to upload): its last-seen time and health as an upload would set them. The body is ignored.
   r.add("POST", "/api/v1/heartbeat", [&ctx](Request& req) {
     const Principal p = authenticate(ctx.store, req);
     if (p.kind == Principal::Kind::kNone) return unauthorized(p);
