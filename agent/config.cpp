@@ -75,6 +75,7 @@ AgentConfig agent_config_from_json(const json& j) {
   if (c.token.empty() && token_file.empty()) throw ConfigError("one of 'token' or 'token_file' is required");
   if (!c.token.empty() && !token_file.empty()) throw ConfigError("give 'token' or 'token_file', not both");
   if (!token_file.empty()) {
+    c.token_file = token_file;
     std::ifstream f(token_file);
     if (!f) throw ConfigError("'token_file': cannot read '" + token_file + "'");
     std::getline(f, c.token);

@@ -3,7 +3,8 @@
 //
 // {
 //   "server_url": "https://fleet.example:8443",   required
-//   "token": "…" | "token_file": "/etc/paxsense/token",  one required
+//   "token": "…" | "token_file": "/etc/paxsense/token",  one required; the file is read again
+//                                                   when it changes (a new token, same device id)
 //   "ca_file": "/etc/paxsense/ca.pem",              optional (system store otherwise)
 //   "server_key_sha256": "hex" | ["hex", …],        optional public-key pins (64 hex digits each,
 //                                                   the SPKI SHA-256 the server logs at start);
@@ -66,6 +67,7 @@ struct SourceConfig {
 struct AgentConfig {
   std::string server_url;
   std::string token;
+  std::string token_file;  // where token came from, when it did: read again when it changes (Uploader)
   std::string ca_file;
   std::vector<std::string> server_key_sha256;  // lowercase; empty: no pin
   bool tls_verify = true;

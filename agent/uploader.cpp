@@ -1,12 +1,15 @@
 #include "agent/uploader.hpp"
 
 #include <algorithm>
+#include <filesystem>
+#include <fstream>
 
 #include <nlohmann/json.hpp>
 
 #include "agent/health.hpp"
 #include "common/net/http_client.hpp"
 #include "common/summary/codec.hpp"
+#include "common/util/log_line.hpp"
 #include "common/util/time.hpp"
 
 namespace paxsense::agent {
@@ -28,6 +31,30 @@ Uploader::Uploader(const AgentConfig& cfg, Spool& spool, std::string agent_versi
 }
 
 Uploader::~Uploader() = default;
+
+void Uploader::reread_token_file() {
+  if (cfg_.token_file.empty()) return;
+  std::error_code ec;
+  const auto mtime = std::filesystem::last_write_time(cfg_.token_file, ec);
+  const auto size = ec ? 0 : std::filesystem::file_size(cfg_.token_file, ec);
+  if (!ec && mtime == token_mtime_ && size == token_size_) return;
+  std::string token;
+  if (!ec) {
+    std::ifstream f(cfg_.token_file);
+    std::getline(f, token);
+    while (!token.empty() && (token.back() == '\r' || token.back() == ' ')) token.pop_back();
+  }
+  if (token.empty()) {  // gone, unreadable or empty: most likely being rewritten; keep the one in use
+    if (!token_file_unusable_) LogLine() << "paxsense-agent: token file " << cfg_.token_file << " cannot be read or is empty; keeping the token in use";
+    token_file_unusable_ = true;
+    return;
+  }
+  token_file_unusable_ = false;
+  token_mtime_ = mtime, token_size_ = size;
+  if (token == cfg_.token) return;
+  cfg_.token = token;
+  LogLine() << "paxsense-agent: token file " << cfg_.token_file << " has a new token; using it from now on";
+}
 
 std::map<std::string, std::string> Uploader::health_headers() const {
   std::map<std::string, std::string> headers{
@@ -85,6 +112,7 @@ UploadResult Uploader::heartbeat() {
 }
 
 UploadResult Uploader::upload_once() {
+  reread_token_file();
   UploadResult r;
   const auto recs = spool_.peek(isolate_left_ > 0 ? 1 : static_cast<std::size_t>(cfg_.batch_size));
   if (recs.empty()) {

@@ -10,6 +10,9 @@
 //   408/429/5xx, transport errors: retried after backoff, honouring Retry-After.
 // The server deduplicates by (device, seq), so a retry after a lost response never
 // double-counts.
+// A token from a token file is read again before a request when the file has changed (a new
+// token for the same device: POST /api/v1/devices/{id}/token); an unreadable or empty file
+// keeps the token in use.
 // Heartbeats: with nothing to upload for cfg.heartbeat_s (the first 15 s after the start),
 // upload_once sends POST /api/v1/heartbeat with the same health headers and no body. 200 and a
 // successful upload restart the period; 404/405 (a server without the endpoint) turn heartbeats
@@ -17,6 +20,7 @@
 // Not thread-safe; used by the agent's upload loop only.
 
 #include <cstdint>
+#include <filesystem>
 #include <map>
 #include <memory>
 #include <string>
@@ -56,6 +60,12 @@ class Uploader {
   std::unique_ptr<net::HttpClient> client_;
   std::map<std::string, std::string> health_headers() const;  // the credential, the agent's health and clock
   UploadResult heartbeat();
+  // cfg_.token from cfg_.token_file again when the file has changed (its time or size): an admin
+  // gave the device a new token (POST /api/v1/devices/{id}/token), the device id stays.
+  void reread_token_file();
+  std::filesystem::file_time_type token_mtime_{};
+  std::uintmax_t token_size_ = 0;
+  bool token_file_unusable_ = false;
   double next_heartbeat_s_ = 0;  // monotonic time of the next heartbeat, while nothing is pending
   bool heartbeat_unsupported_ = false;
   std::size_t isolate_left_ = 0;  // records of a refused batch still to send one at a time

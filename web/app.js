@@ -168,6 +168,12 @@ form("f-device", async (f) => {
   const j = await admin("POST", `/api/v1/cars/${encodeURIComponent(f.car_id.trim())}/devices`);
   if (j) document.getElementById("admin-out").textContent = `Device ${j.device_id} for car ${f.car_id}. Token (shown once, put it in the agent's token file):\n${j.token}`;
 });
+form("f-token", async (f) => {
+  const j = await admin("POST", `/api/v1/devices/${encodeURIComponent(f.device_id.trim())}/token`);
+  if (j) document.getElementById("admin-out").textContent =
+    `New token for device ${j.device_id} of car ${j.car_id} (shown once, put it in the agent's token file; ` +
+    `the old token works until ${j.previous_token_valid_until ? new Date(j.previous_token_valid_until).toLocaleString() : "now"}):\n${j.token}`;
+});
 form("f-train", async (f) => {
   const list = f.cars.split(/[\s,]+/).filter(Boolean);
   const j = await admin("PUT", `/api/v1/trains/${encodeURIComponent(f.train_id.trim())}`, { cars: list });

@@ -92,7 +92,7 @@ groups:
         labels: {severity: warning}
         annotations:
           summary: "device tokens that expire within two weeks: {{ $value }}"
-          description: "A car whose token has expired uploads nothing. Issue new tokens (POST /api/v1/cars/{id}/devices); the dashboard names the cars."
+          description: "A car whose token has expired uploads nothing. Replace them (POST /api/v1/devices/{id}/token: the device keeps its id and its spooled summaries); the dashboard names the cars."
 
       - alert: PaxsenseDeviceTokensExpired
         expr: paxsense_device_tokens_expired > 0

@@ -71,9 +71,40 @@ void add_fleet_routes(Router& r, ApiContext& ctx) {
                      {"sensor_status", d.sensor_status ? json(*d.sensor_status) : json(nullptr)}, {"sensor_fault", sensor_fault(d)},
                      {"agent_version", d.agent_version ? json(*d.agent_version) : json(nullptr)}, {"spool_depth", opt_int(d.spool_depth)},
                      {"drops", opt_int(d.drops)}, {"expires", opt_time(d.expires_ms)},
+                     {"previous_token_valid_until", d.previous_token_until_ms && *d.previous_token_until_ms > now ? opt_time(d.previous_token_until_ms) : json(nullptr)},
                      {"clock_offset_s", d.clock_offset_ms ? json(static_cast<double>(*d.clock_offset_ms) / 1000.0) : json(nullptr)},
                      {"clock_synchronized", d.clock_synced ? json(*d.clock_synced) : json(nullptr)}});
     return json_response(200, {{"devices", arr}});
+  });
+
+  // A new token for a device that keeps its id: for a token about to expire, or one that may have
+  // leaked. The old token goes on working for previous_valid_s (default a day, so that the car's
+  // agent can take the new one from its token file; 0: stops at once). The car's spooled
+  // summaries carry its device id and stay valid.
+  r.add("POST", "/api/v1/devices/{device_id}/token", [&ctx](Request& req) {
+    if (auto deny = require_admin(ctx, req)) return *deny;
+    std::optional<std::int64_t> expires;
+    double previous_valid_s = 86400;
+    if (!req.body.empty()) {  // optional {"expires" | "expires_in_days", "previous_valid_s"}
+      json j;
+      Response err;
+      if (!parse_json_body(req, &j, &err) || !parse_expiry(j, &expires, &err)) return err;
+      if (j.contains("previous_valid_s")) {
+        const auto& v = j["previous_valid_s"];
+        if (!v.is_number() || v.get<double>() < 0 || v.get<double>() > 30 * 86400)
+          return error_response(400, "bad_field", "'previous_valid_s' must be a number of seconds in [0, 2592000]");
+        previous_valid_s = v.get<double>();
+      }
+    }
+    try {
+      const std::int64_t until = utc_now_ms() + static_cast<std::int64_t>(previous_valid_s * 1000.0);
+      auto [dev, token] = ctx.store.rotate_device_token(req.params["device_id"], expires, until);
+      return json_response(201, {{"device_id", dev.device_id}, {"car_id", dev.car_id}, {"token", token},
+                                 {"expires", opt_time(dev.expires_ms)}, {"previous_token_valid_until", opt_time(dev.previous_token_until_ms)},
+                                 {"note", "the token is shown only once; it is stored hashed"}});
+    } catch (const NotFound& e) {
+      return error_response(404, "not_found", e.what());
+    }
   });
 
   r.add("DELETE", "/api/v1/devices/{device_id}", [&ctx](Request& req) {

@@ -59,6 +59,7 @@ struct DeviceRow {
   std::optional<double> cpu_temp_c;
   std::optional<std::int64_t> clock_offset_ms;  // the device's clock minus the server's at its last upload
   std::optional<bool> clock_synced;
+  std::optional<std::int64_t> previous_token_until_ms;  // the token it replaced works until then (rotate_device_token)
 };
 
 enum class Role { kViewer, kAdmin };
@@ -137,7 +138,14 @@ class Store {
   // Devices: a new device for a car revokes the car's previous one. Returns {device, token}.
   // Lookups by token return expired devices too (expires_ms says so); revoked ones never.
   std::pair<DeviceRow, std::string> create_device(const std::string& car_id, std::optional<std::int64_t> expires_ms = std::nullopt);
+  // By its token, or by the token it replaced while that one's grace lasts.
   std::optional<DeviceRow> device_by_token(const std::string& token);
+  // A new token for an active device, which keeps its id (its spooled and stored summaries stay
+  // its own). The token it replaces goes on working until previous_until_ms (for the car's agent
+  // to take the new one), never past that token's own expiry; a time not in the future ends it
+  // at once. expires_ms: the new token's expiry (none: never). NotFound. Returns {device, token}.
+  std::pair<DeviceRow, std::string> rotate_device_token(const std::string& device_id, std::optional<std::int64_t> expires_ms,
+                                                        std::int64_t previous_until_ms);
   std::vector<DeviceRow> devices_of_car(const std::string& car_id);
   void touch_device(const std::string& device_id, std::int64_t now_ms, const DeviceHealth& h);
 

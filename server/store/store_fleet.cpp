@@ -44,12 +44,13 @@ DeviceRow device_from(db::Statement& s) {
   if (!s.is_null(12)) d.cpu_temp_c = s.real(12);
   if (!s.is_null(13)) d.clock_offset_ms = s.int64(13);
   if (!s.is_null(14)) d.clock_synced = s.int64(14) != 0;
+  if (!s.is_null(15)) d.previous_token_until_ms = s.int64(15);
   return d;
 }
 
 const char* kDeviceSelect =
     "SELECT device_id, car_id, created_ms, revoked_ms, last_seen_ms, agent_version, spool_depth, drops, expires_ms, uptime_s, sensor_status,"
-    " dropped_samples, cpu_temp_c, clock_offset_ms, clock_synced FROM devices";
+    " dropped_samples, cpu_temp_c, clock_offset_ms, clock_synced, previous_token_until_ms FROM devices";
 
 // Every row whose id ids_sql lists, in its order, each read by load(d, id) (a train or a line
 // with its members); an id whose row load no longer finds is left out.
@@ -155,10 +156,47 @@ std::pair<DeviceRow, std::string> Store::create_device(const std::string& car_id
 std::optional<DeviceRow> Store::device_by_token(const std::string& token) {
   const std::string h = crypto::sha256_hex(token);
   auto lease = read();
-  db::Statement s(*lease, std::string(kDeviceSelect) + " WHERE token_sha256 = ? AND revoked_ms IS NULL");
-  s.bind(1, h);
+  {
+    db::Statement s(*lease, std::string(kDeviceSelect) + " WHERE token_sha256 = ? AND revoked_ms IS NULL");
+    s.bind(1, h);
+    if (s.step()) return device_from(s);
+  }
+  // A token replaced by rotate_device_token, within its grace.
+  db::Statement s(*lease, std::string(kDeviceSelect) + " WHERE previous_token_sha256 = ? AND previous_token_until_ms > ? AND revoked_ms IS NULL");
+  s.bind(1, h).bind(2, now_ms());
   if (!s.step()) return std::nullopt;
   return device_from(s);
+}
+
+std::pair<DeviceRow, std::string> Store::rotate_device_token(const std::string& device_id, std::optional<std::int64_t> expires_ms,
+                                                             std::int64_t previous_until_ms) {
+  const std::string token = crypto::random_token(32);
+  std::lock_guard l(write_mu_);
+  db::Transaction tx(*writer_);
+  std::optional<std::int64_t> old_expires;
+  {
+    db::Statement c(*writer_, "SELECT expires_ms FROM devices WHERE device_id = ? AND revoked_ms IS NULL");
+    c.bind(1, device_id);
+    if (!c.step()) throw NotFound("no active device '" + device_id + "'");
+    if (!c.is_null(0)) old_expires = c.int64(0);
+  }
+  // The old token never outlives its own expiry; a grace that has ended already drops it now.
+  const std::int64_t until = old_expires ? std::min(previous_until_ms, *old_expires) : previous_until_ms;
+  db::Statement s(*writer_,
+                  "UPDATE devices SET previous_token_sha256 = CASE WHEN ? > ? THEN token_sha256 END, "
+                  "previous_token_until_ms = CASE WHEN ? > ? THEN ? END, token_sha256 = ?, expires_ms = ? WHERE device_id = ?");
+  const std::int64_t now = now_ms();
+  s.bind(1, until).bind(2, now).bind(3, until).bind(4, now).bind(5, until).bind(6, crypto::sha256_hex(token));
+  if (expires_ms)
+    s.bind(7, *expires_ms);
+  else
+    s.bind_null(7);
+  s.bind(8, device_id).run();
+  tx.commit();
+  db::Statement r(*writer_, std::string(kDeviceSelect) + " WHERE device_id = ?");
+  r.bind(1, device_id);
+  r.step();
+  return {device_from(r), token};
 }
 
 std::vector<DeviceRow> Store::devices_of_car(const std::string& car_id) {

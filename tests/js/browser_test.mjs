@@ -177,7 +177,18 @@ try {
     await dash.fill('#f-device input[name="car_id"]', "car-201");
     await dash.click("#f-device button");
     await until("the token", async () => /Token \(shown once/.test(await dash.textContent("#admin-out")), 10000);
-    const token201 = (await dash.textContent("#admin-out")).split("\n")[1].trim();
+    let token201 = (await dash.textContent("#admin-out")).split("\n")[1].trim();
+    // The token replaced from the page: the same device, a new token, the old one still working.
+    const dev201 = (await fleet.admin("GET", "/api/v1/cars/car-201")).device.device_id;
+    await dash.fill('#f-token input[name="device_id"]', dev201);
+    await dash.click("#f-token button");
+    await until("the new token", async () => /^New token for device \S+ of car car-201 \(shown once/.test(await dash.textContent("#admin-out")), 10000);
+    const replaced = (await dash.textContent("#admin-out")).split("\n")[1].trim();
+    assert.notEqual(replaced, token201);
+    assert.equal((await fleet.request("POST", "/api/v1/heartbeat", undefined, token201)).status, 200, "the old token within its grace");
+    assert.equal((await fleet.request("POST", "/api/v1/heartbeat", undefined, replaced)).status, 200, "the new token");
+    assert.equal((await fleet.admin("GET", "/api/v1/cars/car-201")).device.device_id, dev201);
+    token201 = replaced;
     await dash.fill('#f-train input[name="train_id"]', "T2");
     await dash.fill('#f-train input[name="cars"]', "car-201");
     await dash.click("#f-train button");

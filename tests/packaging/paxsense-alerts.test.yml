@@ -178,7 +178,7 @@ tests:
           - exp_labels: {severity: warning, instance: a}
             exp_annotations:
               summary: "device tokens that expire within two weeks: 3"
-              description: "A car whose token has expired uploads nothing. Issue new tokens (POST /api/v1/cars/{id}/devices); the dashboard names the cars."
+              description: "A car whose token has expired uploads nothing. Replace them (POST /api/v1/devices/{id}/token: the device keeps its id and its spooled summaries); the dashboard names the cars."
       - eval_time: 3m
         alertname: PaxsenseDeviceTokensExpired
         exp_alerts: []
