@@ -209,7 +209,8 @@ async function listKeys() {
   if (!j) return;
   const rows = j.keys.map((k) => {
     const state = k.revoked ? `revoked ${k.revoked}` : k.active ? (k.expires ? `active until ${k.expires}` : "active") : `expired ${k.expires}`;
-    return `${k.key_id}  ${k.role.padEnd(6)}  ${(k.label || "(no label)").padEnd(24)}  created ${k.created}  ${state}`;
+    return `${k.key_id}  ${k.role.padEnd(6)}  ${(k.label || "(no label)").padEnd(24)}  created ${k.created}  ${state}  ` +
+      (k.last_used ? `last used ${k.last_used}` : "never used");
   });
   document.getElementById("admin-out").textContent = `${j.keys.length} key${j.keys.length === 1 ? "" : "s"} (the keys themselves are never shown again):\n${rows.join("\n")}`;
 }

@@ -46,6 +46,7 @@ void add_fleet_routes(Router& r, ApiContext& ctx) {
     for (const auto& k : ctx.store.api_keys())
       arr.push_back({{"key_id", k.key_id}, {"role", role_name(k.role)}, {"label", k.label},
                      {"created", format_iso8601_ms(k.created_ms)}, {"expires", opt_time(k.expires_ms)}, {"revoked", opt_time(k.revoked_ms)},
+                     {"last_used", opt_time(k.last_used_ms)},
                      {"active", !k.revoked_ms && (!k.expires_ms || *k.expires_ms > now)}});
     return json_response(200, {{"keys", arr}});
   });

@@ -18,6 +18,15 @@ Principal authenticate(Store& store, const Request& req) {
       p.kind = k->role == Role::kAdmin ? Principal::Kind::kAdmin : Principal::Kind::kViewer;
       p.id = k->key_id;
       req.principal = p.id;
+      // When the key was last used, written at most once per kKeyLastUsedStepMs (a dashboard's
+      // key is used every few seconds); best effort: a database that cannot take the write
+      // (full, busy) never refuses the request.
+      if (const std::int64_t now = utc_now_ms(); !k->last_used_ms || now - *k->last_used_ms >= kKeyLastUsedStepMs) {
+        try {
+          store.touch_api_key(k->key_id, now);
+        } catch (const std::exception&) {
+        }
+      }
     }
     return p;
   }

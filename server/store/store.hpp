@@ -73,6 +73,7 @@ struct ApiKeyRow {
   std::optional<std::int64_t> expires_ms;  // the key is refused from then on
   std::int64_t created_ms = 0;             // (api_keys() only)
   std::optional<std::int64_t> revoked_ms;  // (api_keys() only)
+  std::optional<std::int64_t> last_used_ms;  // when a request last authenticated with it (touch_api_key)
 };
 
 struct StoredSummary {
@@ -149,6 +150,8 @@ class Store {
   std::vector<DeviceRow> devices_of_car(const std::string& car_id);
   void touch_device(const std::string& device_id, std::int64_t now_ms, const DeviceHealth& h);
 
+  // Records that a request authenticated with the key at now_ms.
+  void touch_api_key(const std::string& key_id, std::int64_t now_ms);
   // API keys. create_api_key returns the key itself (shown once). api_key() returns an expired
   // key too (expires_ms says so); a revoked one never.
   std::string create_api_key(Role role, const std::string& label);

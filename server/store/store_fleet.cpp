@@ -249,7 +249,7 @@ std::string Store::create_api_key(Role role, const std::string& label) {
 
 std::optional<ApiKeyRow> Store::api_key(const std::string& key) {
   auto lease = read();
-  db::Statement s(*lease, "SELECT key_id, role, label, key_sha256, expires_ms FROM api_keys WHERE key_sha256 = ? AND revoked_ms IS NULL");
+  db::Statement s(*lease, "SELECT key_id, role, label, key_sha256, expires_ms, last_used_ms FROM api_keys WHERE key_sha256 = ? AND revoked_ms IS NULL");
   const std::string h = crypto::sha256_hex(key);
   s.bind(1, h);
   if (!s.step() || !crypto::constant_time_equal(s.text(3), h)) return std::nullopt;
@@ -258,7 +258,14 @@ std::optional<ApiKeyRow> Store::api_key(const std::string& key) {
   k.role = role_from_name(s.text(1));
   k.label = s.text(2);
   if (!s.is_null(4)) k.expires_ms = s.int64(4);
+  if (!s.is_null(5)) k.last_used_ms = s.int64(5);
   return k;
+}
+
+void Store::touch_api_key(const std::string& key_id, std::int64_t now_ms) {
+  std::lock_guard l(write_mu_);
+  db::Statement s(*writer_, "UPDATE api_keys SET last_used_ms = ? WHERE key_id = ?");
+  s.bind(1, now_ms).bind(2, key_id).run();
 }
 
 int Store::api_key_count(Role role) {
@@ -382,7 +389,7 @@ void Store::revoke_api_key(const std::string& key_id) {
 
 std::vector<ApiKeyRow> Store::api_keys() {
   auto lease = read();
-  db::Statement s(*lease, "SELECT key_id, role, label, created_ms, expires_ms, revoked_ms FROM api_keys ORDER BY created_ms, key_id");
+  db::Statement s(*lease, "SELECT key_id, role, label, created_ms, expires_ms, revoked_ms, last_used_ms FROM api_keys ORDER BY created_ms, key_id");
   std::vector<ApiKeyRow> out;
   while (s.step()) {
     ApiKeyRow k;
@@ -392,6 +399,7 @@ std::vector<ApiKeyRow> Store::api_keys() {
     k.created_ms = s.int64(3);
     if (!s.is_null(4)) k.expires_ms = s.int64(4);
     if (!s.is_null(5)) k.revoked_ms = s.int64(5);
+    if (!s.is_null(6)) k.last_used_ms = s.int64(6);
     out.push_back(std::move(k));
   }
   return out;

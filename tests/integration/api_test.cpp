@@ -131,6 +131,7 @@ TEST_CASE("fleet administration: viewer keys, revocation, retirement, lines", "[
   const std::string ct = kSummaryContentType;
 
   // A viewer key reads but cannot write; once revoked it is refused.
+  const std::int64_t key_made_from = utc_now_ms() - 1000;  // (the server runs on this machine's clock)
   auto r = c->request("POST", "/api/v1/keys", R"({"role":"viewer","label":"signage"})", "application/json", admin);
   REQUIRE(r.status == 201);
   const auto key = json::parse(r.body);
@@ -166,6 +167,18 @@ TEST_CASE("fleet administration: viewer keys, revocation, retirement, lines", "[
   CHECK(listed["active"] == true);
   CHECK(listed["revoked"].is_null());
   CHECK(listed["created"].is_string());
+  // When each key was last used, for finding keys nobody uses: the viewer key's requests above,
+  // none for a key made and never presented.
+  REQUIRE(listed["last_used"].is_string());
+  const auto used = parse_iso8601_ms(listed["last_used"].get<std::string>());
+  REQUIRE(used);
+  CHECK(*used >= key_made_from);
+  CHECK(*used <= utc_now_ms() + 1000);
+  r = c->request("POST", "/api/v1/keys", R"({"role":"viewer","label":"spare"})", "application/json", admin);
+  REQUIRE(r.status == 201);
+  const json spare = key_entry(json::parse(r.body)["key_id"]);
+  CHECK(spare["last_used"].is_null());
+  CHECK(spare["active"] == true);
   CHECK(c->request("DELETE", "/api/v1/keys/" + key["key_id"].get<std::string>(), "", "", admin).status == 200);
   CHECK(c->get("/api/v1/cars", viewer).status == 401);
   listed = key_entry(key["key_id"]);

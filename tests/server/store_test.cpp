@@ -171,7 +171,7 @@ TEST_CASE("store: a car's latest summary and estimate, with cars interleaved", "
   CHECK(st.latest_estimate("c2")->passengers == 11);
 }
 
-TEST_CASE("store: migrations 8 to 11 from a version 7 database; car_latest filled", "[store]") {
+TEST_CASE("store: migrations 8 to 12 from a version 7 database; car_latest filled", "[store]") {
   const auto dir = std::filesystem::temp_directory_path() / ("paxsense-store-v7-" + std::to_string(::getpid()));
   std::filesystem::create_directories(dir);
   const std::string path = (dir / "fleet.db").string();
@@ -199,12 +199,13 @@ TEST_CASE("store: migrations 8 to 11 from a version 7 database; car_latest fille
   }
   {
     // Back to version 7 as that schema left it: no car_latest or devices_car, the (car_id, id)
-    // indexes, no device clock or previous-token columns.
+    // indexes, no device clock or previous-token columns, no keys' last use.
     db::Database d(path);
     d.exec("DROP TABLE car_latest; DROP INDEX devices_car; CREATE INDEX summaries_car_latest ON summaries(car_id, id);"
            "CREATE INDEX estimates_car_latest ON estimates(car_id, id); ALTER TABLE devices DROP COLUMN clock_offset_ms;"
            "ALTER TABLE devices DROP COLUMN clock_synced; DROP INDEX devices_previous_token;"
            "ALTER TABLE devices DROP COLUMN previous_token_sha256; ALTER TABLE devices DROP COLUMN previous_token_until_ms;"
+           "ALTER TABLE api_keys DROP COLUMN last_used_ms;"
            "PRAGMA user_version=7");
   }
   Store st(path);
