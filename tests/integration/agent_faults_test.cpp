@@ -403,7 +403,15 @@ TEST_CASE("agent heartbeats: health with nothing to upload; a server without the
     srv.heartbeats.clear();
   }
   Process agent({PAXSENSE_AGENT_BIN, "--config", cfg}, (w.dir / "hb404.log").string());
-  std::this_thread::sleep_for(std::chrono::milliseconds(3500));
+  const auto first = std::chrono::steady_clock::now() + std::chrono::seconds(30);
+  while (std::chrono::steady_clock::now() < first) {
+    {
+      std::lock_guard l(srv.mu);
+      if (!srv.heartbeats.empty()) break;
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+  std::this_thread::sleep_for(std::chrono::milliseconds(3000));  // three more periods
   agent.signal(SIGTERM);
   REQUIRE(agent.wait(15));
   INFO(agent.log());

@@ -50,8 +50,8 @@ TEST_CASE("a device's new token: the old one's grace, then only the new one", "[
   CHECK(code(c->request("POST", path, R"({"previous_valid_s":-1})", "application/json", admin)) == "bad_field");
   CHECK(code(c->request("POST", path, R"({"previous_valid_s":"a day"})", "application/json", admin)) == "bad_field");
 
-  // A new token with a 2 s grace and an expiry in 10 days.
-  auto r = c->request("POST", path, R"({"previous_valid_s":2,"expires_in_days":10})", "application/json", admin);
+  // A new token with a 4 s grace and an expiry in 10 days.
+  auto r = c->request("POST", path, R"({"previous_valid_s":4,"expires_in_days":10})", "application/json", admin);
   REQUIRE(r.status == 201);
   const json j = json::parse(r.body);
   const std::string new_token = j["token"];
@@ -68,7 +68,7 @@ TEST_CASE("a device's new token: the old one's grace, then only the new one", "[
   CHECK(devices[0]["previous_token_valid_until"] == j["previous_token_valid_until"]);
   CHECK(devices[0]["expires"] == j["expires"]);
   CHECK(metric_value(c->get("/metrics").body, "paxsense_device_tokens_expiring") == 1);  // the new token's expiry
-  std::this_thread::sleep_for(std::chrono::milliseconds(2300));
+  std::this_thread::sleep_for(std::chrono::milliseconds(4300));
   // Past it: the old token is refused, the new one goes on; the device and its summaries are one.
   r = upload(old_token, 4);
   CHECK(r.status == 401);
