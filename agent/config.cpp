@@ -64,6 +64,15 @@ bool boolean(const json& j, const char* key, bool def) {
 
 }  // namespace
 
+std::optional<std::string> read_token_file(const std::string& path) {
+  std::ifstream f(path);
+  if (!f) return std::nullopt;
+  std::string token;
+  std::getline(f, token);
+  while (!token.empty() && (token.back() == '\r' || token.back() == ' ')) token.pop_back();
+  return token;
+}
+
 AgentConfig agent_config_from_json(const json& j) {
   if (!j.is_object()) throw ConfigError("config must be a JSON object");
   AgentConfig c;
@@ -76,11 +85,10 @@ AgentConfig agent_config_from_json(const json& j) {
   if (!c.token.empty() && !token_file.empty()) throw ConfigError("give 'token' or 'token_file', not both");
   if (!token_file.empty()) {
     c.token_file = token_file;
-    std::ifstream f(token_file);
-    if (!f) throw ConfigError("'token_file': cannot read '" + token_file + "'");
-    std::getline(f, c.token);
-    while (!c.token.empty() && (c.token.back() == '\r' || c.token.back() == ' ')) c.token.pop_back();
-    if (c.token.empty()) throw ConfigError("'token_file': '" + token_file + "' is empty");
+    const auto token = read_token_file(token_file);
+    if (!token) throw ConfigError("'token_file': cannot read '" + token_file + "'");
+    if (token->empty()) throw ConfigError("'token_file': '" + token_file + "' is empty");
+    c.token = *token;
   }
   c.ca_file = str(j, "ca_file", false);
   c.server_key_sha256 = key_pins(j);

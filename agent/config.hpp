@@ -27,6 +27,7 @@
 // Errors: ConfigError naming the key.
 
 #include <cstdint>
+#include <optional>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -94,6 +95,9 @@ struct AgentConfig {
 };
 
 AgentConfig agent_config_from_json(const nlohmann::json& j);
+// A token file's token: its first line without trailing spaces or CR; empty when that is empty;
+// nullopt when the file cannot be read. (The config load and the uploader's reread.)
+std::optional<std::string> read_token_file(const std::string& path);
 AgentConfig load_agent_config(const std::string& path);
 
 }  // namespace paxsense::agent

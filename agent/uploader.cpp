@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <filesystem>
-#include <fstream>
 
 #include <nlohmann/json.hpp>
 
@@ -38,12 +37,7 @@ void Uploader::reread_token_file() {
   const auto mtime = std::filesystem::last_write_time(cfg_.token_file, ec);
   const auto size = ec ? 0 : std::filesystem::file_size(cfg_.token_file, ec);
   if (!ec && mtime == token_mtime_ && size == token_size_) return;
-  std::string token;
-  if (!ec) {
-    std::ifstream f(cfg_.token_file);
-    std::getline(f, token);
-    while (!token.empty() && (token.back() == '\r' || token.back() == ' ')) token.pop_back();
-  }
+  const std::string token = ec ? std::string() : read_token_file(cfg_.token_file).value_or("");
   if (token.empty()) {  // gone, unreadable or empty: most likely being rewritten; keep the one in use
     if (!token_file_unusable_) LogLine() << "paxsense-agent: token file " << cfg_.token_file << " cannot be read or is empty; keeping the token in use";
     token_file_unusable_ = true;
