@@ -180,18 +180,22 @@ std::pair<DeviceRow, std::string> Store::rotate_device_token(const std::string& 
     if (!c.step()) throw NotFound("no active device '" + device_id + "'");
     if (!c.is_null(0)) old_expires = c.int64(0);
   }
-  // The old token never outlives its own expiry; a grace that has ended already drops it now.
+  // The old token never outlives its own expiry; a grace that has ended already drops it now
+  // (NULL: no previous token). SET's right-hand token_sha256 is the row's old token.
   const std::int64_t until = old_expires ? std::min(previous_until_ms, *old_expires) : previous_until_ms;
   db::Statement s(*writer_,
-                  "UPDATE devices SET previous_token_sha256 = CASE WHEN ? > ? THEN token_sha256 END, "
-                  "previous_token_until_ms = CASE WHEN ? > ? THEN ? END, token_sha256 = ?, expires_ms = ? WHERE device_id = ?");
-  const std::int64_t now = now_ms();
-  s.bind(1, until).bind(2, now).bind(3, until).bind(4, now).bind(5, until).bind(6, crypto::sha256_hex(token));
-  if (expires_ms)
-    s.bind(7, *expires_ms);
+                  "UPDATE devices SET previous_token_sha256 = CASE WHEN ?1 IS NULL THEN NULL ELSE token_sha256 END, "
+                  "previous_token_until_ms = ?1, token_sha256 = ?2, expires_ms = ?3 WHERE device_id = ?4");
+  if (until > now_ms())
+    s.bind(1, until);
   else
-    s.bind_null(7);
-  s.bind(8, device_id).run();
+    s.bind_null(1);
+  s.bind(2, crypto::sha256_hex(token));
+  if (expires_ms)
+    s.bind(3, *expires_ms);
+  else
+    s.bind_null(3);
+  s.bind(4, device_id).run();
   tx.commit();
   db::Statement r(*writer_, std::string(kDeviceSelect) + " WHERE device_id = ?");
   r.bind(1, device_id);
