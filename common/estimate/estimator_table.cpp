@@ -368,16 +368,20 @@ Estimate Estimator::estimate_table(const PsdSummary& s, const std::optional<Prio
     Cand best_fine{kInf, c * C, j};
     const bool wide = !s.cruise_only && !own_cell;
     const long reach = static_cast<long>(C) * (wide ? kCellReachWholeRide : 1);
-    fit.restart(clamp_i(static_cast<long>(c * C) - reach), j);
     long fs = std::max<long>(1, static_cast<long>(C) / (wide ? 2 : 4));
+    // (Each next point's rows asked for before the kernel reads this one's: fit.prefetch.)
+    fit.prefetch(clamp_i(static_cast<long>(c * C) - reach), j);
+    fit.restart(clamp_i(static_cast<long>(c * C) - reach), j);
     for (long d = -reach; d <= reach; d += fs) {
       const std::size_t i = clamp_i(static_cast<long>(c * C) + d);
+      if (d + fs <= reach) fit.prefetch(clamp_i(static_cast<long>(c * C) + d + fs), j);
       const double e = fit.approx(i, j);
       if (e < best_fine.val) best_fine = {e, i, j};
     }
     while (fs > 1) {
       fs /= 2;
       const std::size_t i0 = best_fine.i;
+      fit.prefetch(clamp_i(static_cast<long>(i0) - fs), j), fit.prefetch(clamp_i(static_cast<long>(i0) + fs), j);
       for (long d : {-fs, fs}) {
         const std::size_t i = clamp_i(static_cast<long>(i0) + d);
         const double e = fit.approx(i, j);
@@ -420,6 +424,7 @@ Estimate Estimator::estimate_table(const PsdSummary& s, const std::optional<Prio
   auto refine_candidate = [&](const Cand& cand) {
     std::size_t i = cand.i, j = jlo;
     double val = kInf;
+    fit.prefetch(i, jlo);
     fit.restart(i, jlo);
     for (std::size_t jj = jlo; jj <= jhi; jj += jstep) {
       if (jj + jstep <= jhi) fit.prefetch(i, jj + jstep);
