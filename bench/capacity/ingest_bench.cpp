@@ -6,7 +6,10 @@
 // --calibrated 1: each client's car gets a calibration of its own first (PUT, mass offsets
 // spread over ±1.2 t and stiffness scales over 0.97–1.03), as a calibrated fleet's cars have.
 // After the run: the server's estimator table cache (builds, evictions) from /metrics.
-//   ingest_bench [--server build/server/paxsense-server] [--clients 8] [--batch 10] [--seconds 10] [--calibrated 0|1]
+// --rounds R > 1: both endpoints stay up and the clients alternate between them, R rounds of
+// seconds/R on each (shipped first in even rounds, bare first in odd ones), so that a spell of
+// this virtual machine's speed falls on both alike; the ratio is then also printed per round.
+//   ingest_bench [--server build/server/paxsense-server] [--clients 8] [--batch 10] [--seconds 10] [--calibrated 0|1] [--rounds 1]
 #include <atomic>
 #include <chrono>
 #include <cmath>
@@ -29,12 +32,19 @@ struct Result {
   double seconds = 0;
   std::int64_t uploads = 0, summaries = 0, errors = 0;
   std::vector<double> latency_ms;
+  double per_second() const { return static_cast<double>(summaries) / seconds; }
+  void add(const Result& r) {
+    seconds += r.seconds, uploads += r.uploads, summaries += r.summaries, errors += r.errors;
+    latency_ms.insert(latency_ms.end(), r.latency_ms.begin(), r.latency_ms.end());
+  }
 };
 
-// Each client posts batches of `batch` summaries (its own device, increasing seq) until the
-// deadline; bounded by time and by max_uploads per client.
+// Each client posts batches of `batch` summaries (its own device, increasing seq from
+// (*next_seq)[c], which it leaves at the next unused one) until the deadline; bounded by time
+// and by max_uploads per client.
 Result run_clients(const net::HttpClientOptions& o, const std::vector<std::pair<std::string, std::string>>& devices,
-                   const std::vector<std::string>& car_ids, const std::vector<PsdSummary>& pool, int batch, double seconds, int max_uploads = 1000000) {
+                   const std::vector<std::string>& car_ids, const std::vector<PsdSummary>& pool, int batch, double seconds,
+                   std::vector<std::uint64_t>* next_seq, int max_uploads = 1000000) {
   Result res;
   std::mutex mu;
   const auto t0 = Clock::now();
@@ -43,7 +53,7 @@ Result run_clients(const net::HttpClientOptions& o, const std::vector<std::pair<
   for (std::size_t c = 0; c < devices.size(); ++c) {
     threads.emplace_back([&, c] {
       net::HttpClient client(o);
-      std::uint64_t seq = 1;
+      std::uint64_t seq = (*next_seq)[c];
       std::vector<double> lat;
       std::int64_t up = 0, sums = 0, err = 0;
       for (int n = 0; n < max_uploads && Clock::now() < deadline; ++n) {
@@ -73,6 +83,7 @@ Result run_clients(const net::HttpClientOptions& o, const std::vector<std::pair<
         lat.push_back(std::chrono::duration<double, std::milli>(Clock::now() - a).count());
       }
       std::lock_guard l(mu);
+      (*next_seq)[c] = seq;
       res.uploads += up;
       res.summaries += sums;
       res.errors += err;
@@ -86,16 +97,16 @@ Result run_clients(const net::HttpClientOptions& o, const std::vector<std::pair<
 
 void print(const char* what, const Result& r, double cpu_s) {
   std::printf("%-34s %7.1f uploads/s  %9.1f summaries/s  p50 %7.2f ms  p99 %7.2f ms  errors %lld  server CPU %.2f cores\n", what,
-              static_cast<double>(r.uploads) / r.seconds, static_cast<double>(r.summaries) / r.seconds, bench::percentile(r.latency_ms, 50),
+              static_cast<double>(r.uploads) / r.seconds, r.per_second(), bench::percentile(r.latency_ms, 50),
               bench::percentile(r.latency_ms, 99), static_cast<long long>(r.errors), cpu_s / r.seconds);
 }
 }  // namespace
 
 int main(int argc, char** argv) {
-  const char* kUsage = "usage: ingest_bench [--server BIN] [--clients N] [--batch B] [--seconds S] [--calibrated 0|1]";
+  const char* kUsage = "usage: ingest_bench [--server BIN] [--clients N] [--batch B] [--seconds S] [--calibrated 0|1] [--rounds R]";
   bool calibrated = false;
   std::string bin = "build/server/paxsense-server";
-  int clients = 8, batch = 10;
+  int clients = 8, batch = 10, rounds = 1;
   double seconds = 10;
   if (const int rc = bench::parse_flags(argc, argv, kUsage, [&](const std::string& n, const char* v) {
     if (n == "--server") bin = v;
@@ -103,17 +114,43 @@ int main(int argc, char** argv) {
     else if (n == "--batch") batch = std::atoi(v);
     else if (n == "--seconds") seconds = std::atof(v);
     else if (n == "--calibrated") calibrated = std::atoi(v) != 0;
+    else if (n == "--rounds") rounds = std::atoi(v);
     else return false;
     return true;
   }); rc >= 0)
     return rc;
+  if (clients < 1 || batch < 1 || !(seconds > 0) || rounds < 1) {
+    std::fprintf(stderr, "%s\n--clients, --batch and --rounds must be at least 1, --seconds above 0\n", kUsage);
+    return 2;
+  }
   const auto pool = bench::simulated_summaries(40, 7);
-  std::printf("ingest: %d clients%s, batches of %d real summaries (%zu distinct, %zu B each on the wire), %.0f s per run, %u cores\n", clients,
+  std::printf("ingest: %d clients%s, batches of %d real summaries (%zu distinct, %zu B each on the wire), %.0f s per endpoint%s, %u cores\n", clients,
               calibrated ? " (cars calibrated, one calibration each)" : "", batch, pool.size(), encode_summary(pool[0]).size(), seconds,
-              std::thread::hardware_concurrency());
+              rounds > 1 ? (" in " + std::to_string(rounds) + " alternating rounds").c_str() : "", std::thread::hardware_concurrency());
+
+  // The bare endpoint: same TLS front end, a handler that does nothing.
+  const auto dir = std::filesystem::temp_directory_path() / ("paxsense-bare-" + std::to_string(::getpid()));
+  const auto pair = tls::ensure_self_signed(dir.string());
+  server::HttpServerOptions ho;
+  ho.port = 0;
+  ho.cert_file = pair.cert_file;
+  ho.key_file = pair.key_file;
+  server::HttpServer bare(ho, [](server::Request&) { return server::Response{200, "application/json", "{}", {}}; },
+                          [](const std::string&, const std::string&) { return std::size_t{8 * 1024 * 1024}; });
+  std::thread bare_thread;
+  net::HttpClientOptions bare_client;
+  bare_client.base_url = "https://127.0.0.1:" + std::to_string(bare.port());
+  bare_client.ca_file = pair.cert_file;
+  std::vector<std::pair<std::string, std::string>> bare_devs;
+  std::vector<std::string> bare_cars;
+  for (int c = 0; c < clients; ++c) bare_devs.emplace_back("dev-" + std::to_string(c), "token"), bare_cars.push_back("car-" + std::to_string(c));
+  std::vector<std::uint64_t> bare_seq(static_cast<std::size_t>(clients), 1);
+  Result b;
+  auto bare_round = [&](double s) { return run_clients(bare_client, bare_devs, bare_cars, pool, batch, s, &bare_seq); };
 
   Result shipped;
   double shipped_cpu = 0;
+  std::vector<double> round_ratios;
   {
     bench::BenchServer srv(bin, {});
     std::vector<std::pair<std::string, std::string>> devs;
@@ -135,11 +172,30 @@ int main(int argc, char** argv) {
     // Warm-up, not timed: one batch from a car of its own, so that the estimator's tables for the
     // car class (about 1.2 s to build, once per server) are built before the clock starts.
     const auto warm = srv.provision("car-warmup");
-    const Result w = run_clients(srv.client_options(), {warm}, {"car-warmup"}, pool, 40, 60, 1);
+    std::vector<std::uint64_t> warm_seq(1, 1), seq(static_cast<std::size_t>(clients), 1);
+    const Result w = run_clients(srv.client_options(), {warm}, {"car-warmup"}, pool, 40, 60, &warm_seq, 1);
     if (w.uploads != 1) throw std::runtime_error("the warm-up upload failed");
-    const double cpu0 = srv.cpu_seconds();
-    shipped = run_clients(srv.client_options(), devs, cars, pool, batch, seconds);
-    shipped_cpu = srv.cpu_seconds() - cpu0;
+    auto shipped_round = [&](double s) {
+      const double cpu0 = srv.cpu_seconds();
+      const Result r = run_clients(srv.client_options(), devs, cars, pool, batch, s, &seq);
+      shipped_cpu += srv.cpu_seconds() - cpu0;
+      return r;
+    };
+    if (rounds == 1) {
+      shipped = shipped_round(seconds);
+    } else {
+      bare_thread = std::thread([&] { bare.run(); });
+      for (int k = 0; k < rounds; ++k) {
+        Result rs, rb;
+        if (k % 2 == 0) {
+          rs = shipped_round(seconds / rounds), rb = bare_round(seconds / rounds);
+        } else {
+          rb = bare_round(seconds / rounds), rs = shipped_round(seconds / rounds);
+        }
+        round_ratios.push_back(rs.per_second() / rb.per_second());
+        shipped.add(rs), b.add(rb);
+      }
+    }
     print("paxsense-server (as shipped)", shipped, shipped_cpu);
     // The estimator's table cache over the whole run, warm-up included (/metrics).
     const std::string metrics = srv.admin("GET", "/metrics");
@@ -155,28 +211,19 @@ int main(int argc, char** argv) {
                 static_cast<double>(std::filesystem::file_size(srv.dir() / "fleet.db")) / 1048576.0, "fleet.db (WAL not counted)");
   }
 
-  // The bare endpoint: same TLS front end, a handler that does nothing.
-  const auto dir = std::filesystem::temp_directory_path() / ("paxsense-bare-" + std::to_string(::getpid()));
-  const auto pair = tls::ensure_self_signed(dir.string());
-  server::HttpServerOptions ho;
-  ho.port = 0;
-  ho.cert_file = pair.cert_file;
-  ho.key_file = pair.key_file;
-  server::HttpServer bare(ho, [](server::Request&) { return server::Response{200, "application/json", "{}", {}}; },
-                          [](const std::string&, const std::string&) { return std::size_t{8 * 1024 * 1024}; });
-  std::thread srv_thread([&] { bare.run(); });
-  net::HttpClientOptions o;
-  o.base_url = "https://127.0.0.1:" + std::to_string(bare.port());
-  o.ca_file = pair.cert_file;
-  std::vector<std::pair<std::string, std::string>> devs;
-  std::vector<std::string> cars;
-  for (int c = 0; c < clients; ++c) devs.emplace_back("dev-" + std::to_string(c), "token"), cars.push_back("car-" + std::to_string(c));
-  const Result b = run_clients(o, devs, cars, pool, batch, seconds);
+  if (rounds == 1) {
+    bare_thread = std::thread([&] { bare.run(); });
+    b = bare_round(seconds);
+  }
   print("bare Beast HTTPS endpoint", b, 0);
   bare.stop();
-  srv_thread.join();
+  bare_thread.join();
   std::filesystem::remove_all(dir);
-  std::printf("ratio (shipped / bare, summaries per second): %.4f\n",
-              (static_cast<double>(shipped.summaries) / shipped.seconds) / (static_cast<double>(b.summaries) / b.seconds));
+  std::printf("ratio (shipped / bare, summaries per second): %.4f\n", shipped.per_second() / b.per_second());
+  if (!round_ratios.empty()) {
+    std::printf("  per round:");
+    for (double r : round_ratios) std::printf(" %.4f", r);
+    std::printf("\n");
+  }
   return 0;
 }
