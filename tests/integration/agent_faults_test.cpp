@@ -64,6 +64,18 @@ struct FaultServer {
     http->stop();
     thread.join();
   }
+  // Waits, at most `limit`, until n heartbeats have come; whether they did.
+  bool wait_heartbeats(std::size_t n, std::chrono::seconds limit) {
+    const auto end = std::chrono::steady_clock::now() + limit;
+    while (std::chrono::steady_clock::now() < end) {
+      {
+        std::lock_guard l(mu);
+        if (heartbeats.size() >= n) return true;
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    }
+    return false;
+  }
   server::Response handle(server::Request& r) {
     if (delay_ms) std::this_thread::sleep_for(std::chrono::milliseconds(delay_ms));
     std::lock_guard l(mu);
@@ -373,14 +385,7 @@ TEST_CASE("agent heartbeats: health with nothing to upload; a server without the
   const std::string cfg = w.config(srv.http->port(), "hb", write_standstill(w.dir), {{"heartbeat_s", 1}});
   {
     Process agent({PAXSENSE_AGENT_BIN, "--config", cfg}, (w.dir / "hb.log").string());
-    const auto end = std::chrono::steady_clock::now() + std::chrono::seconds(30);
-    while (std::chrono::steady_clock::now() < end) {
-      {
-        std::lock_guard l(srv.mu);
-        if (srv.heartbeats.size() >= 3) break;
-      }
-      std::this_thread::sleep_for(std::chrono::milliseconds(50));
-    }
+    srv.wait_heartbeats(3, std::chrono::seconds(30));
     agent.signal(SIGTERM);
     REQUIRE(agent.wait(15));
     INFO(agent.log());
@@ -403,14 +408,7 @@ TEST_CASE("agent heartbeats: health with nothing to upload; a server without the
     srv.heartbeats.clear();
   }
   Process agent({PAXSENSE_AGENT_BIN, "--config", cfg}, (w.dir / "hb404.log").string());
-  const auto first = std::chrono::steady_clock::now() + std::chrono::seconds(30);
-  while (std::chrono::steady_clock::now() < first) {
-    {
-      std::lock_guard l(srv.mu);
-      if (!srv.heartbeats.empty()) break;
-    }
-    std::this_thread::sleep_for(std::chrono::milliseconds(50));
-  }
+  srv.wait_heartbeats(1, std::chrono::seconds(30));
   std::this_thread::sleep_for(std::chrono::milliseconds(3000));  // three more periods
   agent.signal(SIGTERM);
   REQUIRE(agent.wait(15));
