@@ -137,7 +137,7 @@ int main(int argc, char** argv) {
   ho.key_file = pair.key_file;
   server::HttpServer bare(ho, [](server::Request&) { return server::Response{200, "application/json", "{}", {}}; },
                           [](const std::string&, const std::string&) { return std::size_t{8 * 1024 * 1024}; });
-  std::thread bare_thread;
+  std::thread bare_thread([&] { bare.run(); });  // idle while the clients load the shipped server
   net::HttpClientOptions bare_client;
   bare_client.base_url = "https://127.0.0.1:" + std::to_string(bare.port());
   bare_client.ca_file = pair.cert_file;
@@ -184,7 +184,6 @@ int main(int argc, char** argv) {
     if (rounds == 1) {
       shipped = shipped_round(seconds);
     } else {
-      bare_thread = std::thread([&] { bare.run(); });
       for (int k = 0; k < rounds; ++k) {
         Result rs, rb;
         if (k % 2 == 0) {
@@ -211,10 +210,7 @@ int main(int argc, char** argv) {
                 static_cast<double>(std::filesystem::file_size(srv.dir() / "fleet.db")) / 1048576.0, "fleet.db (WAL not counted)");
   }
 
-  if (rounds == 1) {
-    bare_thread = std::thread([&] { bare.run(); });
-    b = bare_round(seconds);
-  }
+  if (rounds == 1) b = bare_round(seconds);
   print("bare Beast HTTPS endpoint", b, 0);
   bare.stop();
   bare_thread.join();
