@@ -25,7 +25,7 @@ std::shared_ptr<const estimate::Estimator> EstimationService::estimator_for(cons
     e = std::make_shared<const estimate::Estimator>(cls, cal, estimate::calibrated_options(cal));
     if (!e->on_class_table())
       LogLine() << "paxsense-server: car " << car.car_id << "'s calibration (" << cal.carbody_mass_offset_kg << " kg, stiffness x"
-                << cal.bending_stiffness_scale << ") lies beyond its class's table; it gets an estimator table of its own (about 129 MB)";
+                << cal.bending_stiffness_scale << ") lies beyond its class's table; it gets an estimator table of its own (about 69 MB)";
   } else {
     e = std::make_shared<const estimate::Estimator>(cls);
   }

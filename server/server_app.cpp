@@ -63,7 +63,7 @@ std::unique_ptr<ServerConfig> parse_server_flags(int argc, char** argv) {
              "agents send a heartbeat every 300 s with nothing to upload",
              "900")
       .value("estimator-cache-mb", "MB",
-             "memory for the estimator's precomputed tables, about 129 MB per car class and sensor position (shared by the "
+             "memory for the estimator's precomputed tables, about 69 MB per car class and sensor position (shared by the "
              "class's calibrated cars); tables beyond it are rebuilt when needed (about 1-3 s each)",
              "1024")
       .value("backup-to", "FILE", "copy the database (--db) to FILE with SQLite's online backup and exit")

@@ -76,7 +76,7 @@ double objective(const CarClass& car, const std::vector<LabelledRide>& rides, co
 // the class), its load held near the label by a prior of sd `load_sd` passengers (ride i's speed
 // in v[i]). The table search runs on the class's table (Estimator's calibrated constructor); a
 // calibration beyond that table's loads is searched exactly (18-90 ms a ride) instead, which
-// builds no speed table: an intermediate fit would otherwise put a table of its own (129 MB,
+// builds no speed table: an intermediate fit would otherwise put a table of its own (69 MB,
 // about 1 s) into the shared table cache, where the server keeps the tables of the cars it
 // estimates.
 void search_speeds(const CarClass& cls, const std::optional<Calibration>& cal, const std::vector<LabelledRide>& rides, double noise, double load_sd,

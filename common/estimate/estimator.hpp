@@ -146,7 +146,7 @@ class Estimator {
   // A calibrated car: cls with cal applied (apply_calibration), opt as calibrated_options(cal, …)
   // makes them. Its table search runs on the class's table through the ClassLoadMap, so that all
   // calibrated cars of a class share one table per sensor position instead of a table each
-  // (129 MB and about 3 s of build each, the ramp part included), when the car's
+  // (69 MB and about 3 s of build each, the ramp part included), when the car's
   // 0 … kMaxPassengers map inside the table's loads (kTableLoads: about ±1.5 t of mass and ±5 %
   // of stiffness); otherwise on a table of its own. The exact search uses the calibrated car's
   // own model. Throws CalibrationError as apply_calibration does.

@@ -63,11 +63,13 @@ class TableFit {
 
   // Starts a scan: the level from the noise-corrected spectrum in closed form at (i, j).
   void restart(std::size_t i, std::size_t j, bool coarse = false) {
-    const float* x = row(i, j, coarse);
     const std::size_t nb = coarse ? cnb_ : nb_;
     const double* pc = coarse ? pc2_.data() : pc_.data();
-    double q = 0;
-    for (std::size_t b = 0; b < nb; ++b) q += pc[b] * x[b];
+    const double q = with_row(i, j, coarse, [&](const auto& x) {
+      double sum = 0;
+      for (std::size_t b = 0; b < nb; ++b) sum += pc[b] * x[b];
+      return sum;
+    });
     la_ = std::log(std::max(q / static_cast<double>(nb), 1e-300));
   }
 
@@ -77,26 +79,25 @@ class TableFit {
   // and one step is the rule (measured: the same estimates as with a 0.05 stop).
   // A whole ride's rows are not made: the kernel mixes them bin by bin (level_terms_ride_f).
   double approx(std::size_t i, std::size_t j, bool coarse = false) {
-    if (ride_s_ > 0) {
-      const RideRows rr = ride_rows(ride_at(i, coarse), j, coarse);
-      return newton(coarse, nullptr, &la_, [&](double la) { return ride_terms(rr, coarse, la); }) + prior_at_[j];
-    }
-    const float* x = row(i, j, coarse);
-    return newton_f(x, sum_ln_m_, coarse, nullptr, &la_) + prior_at_[j];
+    if (ride_s_ > 0)
+      return with_ride_rows(ride_at(i, coarse), j, coarse,
+                            [&](const auto& rr) { return newton(coarse, nullptr, &la_, [&](double la) { return ride_terms(rr, coarse, la); }); }) +
+             prior_at_[j];
+    return with_row(i, j, coarse, [&](const auto& x) { return newton_f(x, sum_ln_m_, coarse, nullptr, &la_); }) + prior_at_[j];
   }
 
   // Asks the memory system for fine grid point (i, j)'s rows ahead of their use: a load step
   // is a row of the table's length in speeds away (about 0.5 MB), beyond the hardware's
   // prefetchers, so each such row would otherwise wait for memory when its kernel reads it.
   void prefetch(std::size_t i, std::size_t j) const {
-    const float* ramp = nullptr;
+    const std::uint16_t* ramp = nullptr;
     if (ride_s_ > 0) {
       const RideAt at = ride_at(i, false);
-      i = at.ic, ramp = t_.ramp(i, j);
+      i = at.ic, ramp = t_.ramp(i, j).v;
     }
-    const float* x = t_.inv(i, j);
+    const std::uint16_t* x = t_.inv(i, j).v;
     __builtin_prefetch(t_.sum_log_at(i, j));
-    for (std::size_t b = 0; b < ns_ + 15; b += 16) {  // 64-byte lines; a row need not start on one
+    for (std::size_t b = 0; b < ns_ + 31; b += 32) {  // 64-byte lines of 2-byte entries; a row need not start on one
       const std::size_t k = std::min(b, ns_ - 1);
       __builtin_prefetch(x + k);
       if (ramp) __builtin_prefetch(ramp + k);
@@ -118,10 +119,10 @@ class TableFit {
   void approx_coarse3(std::size_t c, const std::size_t (&j)[3], double (&out)[3]) {
     if (ride_s_ > 0) {  // the three rows share coarse speed c, so one ride profile
       const RideAt at = ride_at(c, true);
-      RideRows rr[3];
+      CoarseRideRows rr[3];
       const float *x[3], *ramp[3];
       double sl[3];
-      for (int r = 0; r < 3; ++r) rr[r] = ride_rows(at, j[r], true), x[r] = rr[r].x, ramp[r] = rr[r].ramp, sl[r] = rr[r].sum_ln_m;
+      for (int r = 0; r < 3; ++r) rr[r] = coarse_ride_rows(at, j[r]), x[r] = rr[r].x, ramp[r] = rr[r].ramp, sl[r] = rr[r].sum_ln_m;
       LevelTerms t[3];
       work_.coarse_rows += 3;
       level_terms_ride_f3(x, ramp, at.cruise_share, at.ramp_share, pf2_.data(), cnb_, cns_, la3_, n0_, sl, t);
@@ -131,15 +132,16 @@ class TableFit {
     }
     const float* x[3];
     double sl[3];
-    for (int r = 0; r < 3; ++r) x[r] = row(c, j[r], true), sl[r] = sum_ln_m_;
+    for (int r = 0; r < 3; ++r) x[r] = float_row(c, j[r], true), sl[r] = sum_ln_m_;
     LevelTerms t[3];
     work_.coarse_rows += 3;
     level_terms_f3(x, pf2_.data(), cnb_, cns_, la3_, n0_, sl, t);
     for (int r = 0; r < 3; ++r) out[r] = newton_f(x[r], sl[r], true, &t[r], &la3_[r]) + prior_at_[j[r]];
   }
 
-  // Newton in ln a on a float row from *la (updated), the first step's terms given or not.
-  double newton_f(const float* x, double sum_ln_m, bool coarse, const LevelTerms* first, double* la) const {
+  // Newton in ln a on a float or packed row from *la (updated), the first step's terms given or not.
+  template <class Row>
+  double newton_f(const Row& x, double sum_ln_m, bool coarse, const LevelTerms* first, double* la) const {
     return newton(coarse, first, la, [&](double l) {
       ++(coarse ? work_.coarse_rows : work_.fine_rows);
       return coarse ? level_terms_f(x, pf2_.data(), cnb_, cns_, l, n0_, sum_ln_m) : level_terms_f(x, pf_.data(), nb_, ns_, l, n0_, sum_ln_m);
@@ -173,8 +175,10 @@ class TableFit {
     buf.resize(7 * nb_);
     double *e = buf.data(), *g = e + nb_, *gv = g + nb_, *work = gv + nb_;
     auto model_into = [&](std::size_t ii, std::size_t jj, double* out, double sign) {
-      const float* x = row(ii, jj);
-      for (std::size_t b = 0; b < nb_; ++b) out[b] += sign * (level / static_cast<double>(x[b]) + n0_);
+      with_row(ii, jj, false, [&](const auto& x) {
+        for (std::size_t b = 0; b < nb_; ++b) out[b] += sign * (level / static_cast<double>(x[b]) + n0_);
+        return 0.0;
+      });
     };
     std::fill(buf.begin(), buf.begin() + 3 * nb_, 0.0);
     model_into(i, j, e, 1.0);
@@ -191,7 +195,7 @@ class TableFit {
   // estimator_accuracy 240 12 the same to its last printed digit: docs/accuracy.md.)
   double exact(std::size_t i, std::size_t j, double* level = nullptr) {
     const bool ride = ride_s_ > 0;
-    const RideRows rr = ride ? ride_rows(ride_at(i, false), j, false) : RideRows{t_.inv(i, j), nullptr, 0, 0, t_.sum_log(i, j)};
+    const FineRideRows rr = ride ? fine_ride_rows(ride_at(i, false), j) : FineRideRows{t_.inv(i, j), {nullptr, 1.0f}, 0, 0, t_.sum_log(i, j)};
     double la = la_, total = 0;
     for (int it = 0; it < 16; ++it) {
       if (!ride) ++work_.fine_rows;  // (ride_terms counts its own)
@@ -218,15 +222,27 @@ class TableFit {
   }
 
  private:
-  // 1/m_k at grid point (i, j), with sum_ln_m_ = Σ ln m_k (a whole ride's row made in x_ or xc_).
-  const float* row(std::size_t i, std::size_t j, bool coarse = false) {
+  // f(x), a double, of the row x of 1/m_k at grid point (i, j), with sum_ln_m_ = Σ ln m_k: the
+  // table's packed fine row (a PackedRow), or a float row (float_row: the coarse copy's, or a
+  // whole ride's made).
+  template <class F>
+  double with_row(std::size_t i, std::size_t j, bool coarse, F&& f) {
+    if (coarse || ride_s_ > 0) return f(float_row(i, j, coarse));
+    sum_ln_m_ = t_.sum_log(i, j);
+    return f(t_.inv(i, j));
+  }
+  // The row of 1/m_k at grid point (i, j) in float, with sum_ln_m_: the coarse copy's row, or a
+  // whole ride's (fine or coarse) made in x_ or xc_. (Not for a cruise spectrum's fine rows,
+  // which the table holds packed: with_row.)
+  const float* float_row(std::size_t i, std::size_t j, bool coarse) {
     if (ride_s_ <= 0) {
-      sum_ln_m_ = coarse ? t_.coarse_sum_log(i, j) : t_.sum_log(i, j);
-      return coarse ? t_.coarse_inv(i, j) : t_.inv(i, j);
+      sum_ln_m_ = t_.coarse_sum_log(i, j);
+      return t_.coarse_inv(i, j);
     }
-    const RideRows rr = ride_rows(ride_at(i, coarse), j, coarse);
     float* out = coarse ? xc_.data() : x_.data();
-    sum_ln_m_ = ride_row_f(rr.x, rr.ramp, coarse ? cns_ : ns_, rr.cruise_share, rr.ramp_share, out);
+    sum_ln_m_ = with_ride_rows(ride_at(i, coarse), j, coarse, [&](const auto& rr) {
+      return ride_row_f(rr.x, rr.ramp, coarse ? cns_ : ns_, rr.cruise_share, rr.ramp_share, out);
+    });
     return out;
   }
 
@@ -257,17 +273,28 @@ class TableFit {
   };
   static constexpr std::size_t kRideSlots = 16;
   mutable RideSlot ride_slots_[kRideSlots];
-  // Its rows at load j, with the cruise row's Σ ln m.
-  struct RideRows {
-    const float *x, *ramp;
+  // Its rows at load j, with the cruise row's Σ ln m: the coarse copy's in float, the fine ones
+  // packed; with_ride_rows gives f(the one or the other).
+  template <class Row>
+  struct RideRowsOf {
+    Row x, ramp;
     double cruise_share, ramp_share, sum_ln_m;
   };
-  RideRows ride_rows(const RideAt& at, std::size_t j, bool coarse) const {
-    if (coarse) return {t_.coarse_inv(at.cc, j), t_.coarse_ramp(at.ic, j), at.cruise_share, at.ramp_share, t_.coarse_sum_log(at.cc, j)};
+  using CoarseRideRows = RideRowsOf<const float*>;
+  using FineRideRows = RideRowsOf<PackedRow>;
+  CoarseRideRows coarse_ride_rows(const RideAt& at, std::size_t j) const {
+    return {t_.coarse_inv(at.cc, j), t_.coarse_ramp(at.ic, j), at.cruise_share, at.ramp_share, t_.coarse_sum_log(at.cc, j)};
+  }
+  FineRideRows fine_ride_rows(const RideAt& at, std::size_t j) const {
     return {t_.inv(at.ic, j), t_.ramp(at.ic, j), at.cruise_share, at.ramp_share, t_.sum_log(at.ic, j)};
   }
+  template <class F>
+  double with_ride_rows(const RideAt& at, std::size_t j, bool coarse, F&& f) const {
+    return coarse ? f(coarse_ride_rows(at, j)) : f(fine_ride_rows(at, j));
+  }
   // The float terms of such rows at ln a, the kernel mixing them bin by bin.
-  LevelTerms ride_terms(const RideRows& rr, bool coarse, double la) const {
+  template <class Row>
+  LevelTerms ride_terms(const RideRowsOf<Row>& rr, bool coarse, double la) const {
     ++(coarse ? work_.coarse_rows : work_.fine_rows);
     return coarse ? level_terms_ride_f(rr.x, rr.ramp, rr.cruise_share, rr.ramp_share, pf2_.data(), cnb_, cns_, la, n0_, rr.sum_ln_m)
                   : level_terms_ride_f(rr.x, rr.ramp, rr.cruise_share, rr.ramp_share, pf_.data(), nb_, ns_, la, n0_, rr.sum_ln_m);

@@ -5,10 +5,13 @@
 // anonymous namespace on purpose: a translation unit that includes it is built with its own
 // floating-point flags and keeps its own copy.
 
+#include <bit>
 #include <cstddef>
 #include <cstdint>
 #include <cstring>
 #include <type_traits>
+
+#include "common/estimate/packed_row.hpp"
 
 namespace paxsense::estimate {
 namespace {
@@ -34,9 +37,20 @@ struct Lanes {
   V sw{}, su{}, suw{}, sh{}, pr = V{} + T(1);
   U ex{};
 
-  // kWidth entries of x. (Vectors go by pointer and reference, not by value: a 32-byte vector
-  // passed by value has a different ABI with and without AVX.)
-  [[gnu::always_inline]] static void load(const float* x, V* v) { std::memcpy(v, x, sizeof *v); }
+  // kWidth entries of a row from entry c0: a float row's, or a packed row's decoded
+  // (packed_row.hpp: the 16 bits widened with zeros — one vpmovzxwd on AVX2 —, shifted into a
+  // float's exponent and mantissa, times the scale). (Vectors go by pointer and reference, not
+  // by value: a 32-byte vector passed by value has a different ABI with and without AVX.)
+  [[gnu::always_inline]] static void load(const float* x, std::size_t c0, V* v) { std::memcpy(v, x + c0, sizeof *v); }
+  [[gnu::always_inline]] static void load(const PackedRow& x, std::size_t c0, V* v) {
+    static_assert(sizeof(U) == 32 && std::endian::native == std::endian::little);
+    typedef std::uint16_t H __attribute__((vector_size(16)));
+    typedef std::uint16_t H2 __attribute__((vector_size(32)));
+    H h, zero{};
+    std::memcpy(&h, x.v + c0, sizeof h);
+    const H2 wide = __builtin_shufflevector(h, zero, 0, 8, 1, 8, 2, 8, 3, 8, 4, 8, 5, 8, 6, 8, 7, 8);
+    *v = reinterpret_cast<V>(reinterpret_cast<U>(wide) << 13) * x.scale;
+  }
 
   // pr ← pr·f, brought back to [1, 2) by its binary exponent, which goes to ex (raw: the bias,
   // kBias per call and lane, is taken off by the caller). f ≥ kTiny, pr·f below T's maximum.
@@ -47,12 +61,14 @@ struct Lanes {
     pr = reinterpret_cast<V>((bits & mant) | one);
   }
 
-  // The bins x[0, kWidth), p[0, kWidth) at level a above the noise floor n0.
-  [[gnu::always_inline]] void add_bins(const float* x, const T* p, T a_s, T n0_s) {
+  // The bins [c0, c0 + kWidth) of row x (float or packed) and p at level a above the noise
+  // floor n0.
+  template <class Row>
+  [[gnu::always_inline]] void add_bins(const Row& x, const T* p, std::size_t c0, T a_s, T n0_s) {
     const V a = V{} + a_s, n0 = V{} + n0_s;
     V pb, xb;
-    std::memcpy(&pb, p, sizeof pb);
-    load(x, &xb);
+    std::memcpy(&pb, p + c0, sizeof pb);
+    load(x, c0, &xb);
     const V q = T(1) / (a + n0 * xb);
     const V u = a * q, w = pb * xb * q;
     add(u, w, u > Vec<T>::kTiny ? u : V{} + Vec<T>::kTiny);
@@ -65,13 +81,13 @@ struct Lanes {
   // E/a (Σ ln E = Σ ln D + Σ ln m_c, the cruise row's Σ ln m_c known). Padding lanes add u = 1,
   // w = 0 and a factor 1, as in add_bins; Padded false: a block of bins only, which then needs
   // no selects.
-  template <bool Padded>
-  [[gnu::always_inline]] void add_ride_bins(const float* x, const float* ramp, const T* p, T c_s, T r_s, T a_s, T n0_s) {
+  template <bool Padded, class Row>
+  [[gnu::always_inline]] void add_ride_bins(const Row& x, const Row& ramp, const T* p, std::size_t c0, T c_s, T r_s, T a_s, T n0_s) {
     const V n0 = V{} + n0_s, ac = V{} + a_s * c_s, ar = V{} + a_s * r_s;
     V pb, xb, rb;
-    std::memcpy(&pb, p, sizeof pb);
-    load(x, &xb);
-    load(ramp, &rb);
+    std::memcpy(&pb, p + c0, sizeof pb);
+    load(x, c0, &xb);
+    load(ramp, c0, &rb);
     V d = ac + (ar * rb + n0) * xb;
     d = d > Vec<T>::kTiny ? d : V{} + Vec<T>::kTiny;
     const V id = T(1) / d;
@@ -84,11 +100,12 @@ struct Lanes {
     }
   }
   // The block at c0 of a row of nb bins through add_ride_bins, with selects if it holds padding.
-  [[gnu::always_inline]] void add_ride_block(const float* x, const float* ramp, const T* p, std::size_t c0, std::size_t nb, T c_s, T r_s, T a_s, T n0_s) {
+  template <class Row>
+  [[gnu::always_inline]] void add_ride_block(const Row& x, const Row& ramp, const T* p, std::size_t c0, std::size_t nb, T c_s, T r_s, T a_s, T n0_s) {
     if (c0 + kWidth <= nb)
-      add_ride_bins<false>(x + c0, ramp + c0, p + c0, c_s, r_s, a_s, n0_s);
+      add_ride_bins<false>(x, ramp, p, c0, c_s, r_s, a_s, n0_s);
     else
-      add_ride_bins<true>(x + c0, ramp + c0, p + c0, c_s, r_s, a_s, n0_s);
+      add_ride_bins<true>(x, ramp, p, c0, c_s, r_s, a_s, n0_s);
   }
 
   // One block's u and w into the sums, and its factor into the running product.
@@ -149,15 +166,15 @@ template <class T, int R, class Block>
   for (int r = 0; r < R; ++r) out[r] = combine<T>(L[r].sw, L[r].su - L[r].suw, L[r].sh, L[r].pr, L[r].ex, ns);
 }
 
-// The model row x against p at level a.
-template <class T>
-[[gnu::always_inline]] inline LevelSums<T> level_sums(const float* x, const T* p, std::size_t ns, T a, T n0) {
-  return two_groups<T>(ns, [&](Lanes<T>& l, std::size_t c0) __attribute__((always_inline)) { l.add_bins(x + c0, p + c0, a, n0); });
+// The model row x (float or packed) against p at level a.
+template <class T, class Row>
+[[gnu::always_inline]] inline LevelSums<T> level_sums(const Row& x, const T* p, std::size_t ns, T a, T n0) {
+  return two_groups<T>(ns, [&](Lanes<T>& l, std::size_t c0) __attribute__((always_inline)) { l.add_bins(x, p, c0, a, n0); });
 }
 
 // The same over a whole ride's rows (Lanes::add_ride_bins); prod · 2^exp2 is then Π D.
-template <class T>
-[[gnu::always_inline]] inline LevelSums<T> level_sums_ride(const float* x, const float* ramp, const T* p, std::size_t nb, std::size_t ns, T c, T r, T a,
+template <class T, class Row>
+[[gnu::always_inline]] inline LevelSums<T> level_sums_ride(const Row& x, const Row& ramp, const T* p, std::size_t nb, std::size_t ns, T c, T r, T a,
                                                            T n0) {
   return two_groups<T>(ns, [&](Lanes<T>& l, std::size_t c0)
                                __attribute__((always_inline)) { l.add_ride_block(x, ramp, p, c0, nb, c, r, a, n0); });
@@ -166,7 +183,7 @@ template <class T>
 // R rows x[r] against the same p (read once for all), row r at its own level a[r].
 template <class T, int R>
 [[gnu::always_inline]] inline void level_sums_rows(const float* const* x, const T* p, std::size_t ns, const T* a, T n0, LevelSums<T>* out) {
-  rows_together<T, R>(ns, out, [&](Lanes<T>& l, int r, std::size_t c0) __attribute__((always_inline)) { l.add_bins(x[r] + c0, p + c0, a[r], n0); });
+  rows_together<T, R>(ns, out, [&](Lanes<T>& l, int r, std::size_t c0) __attribute__((always_inline)) { l.add_bins(x[r], p, c0, a[r], n0); });
 }
 
 // The same for R whole-ride rows (x[r], ramp[r]) of one ride profile (shares c, rr).

@@ -12,9 +12,13 @@
 // in the coarse scans, about 160 calls in the fine scans and 35 in the exact phase — the
 // candidates' comparison and the profile for the interval — per estimate), built with fast-math
 // flags in its own translation unit and, on x86-64 with GCC, as an AVX2 clone beside the default
-// one.
+// one. The speed table's fine rows come packed in 16 bits (packed_row.hpp) and are decoded as
+// the kernel reads them (three vector operations a block of eight bins); the coarse rows and the
+// rows a search makes itself are float.
 
 #include <cstddef>
+
+#include "common/estimate/packed_row.hpp"
 
 namespace paxsense::estimate {
 
@@ -27,6 +31,9 @@ struct LevelTerms {
 // sum_ln_m = Σ ln m_k of the row. Float accuracy: about 1e-6 of the terms' magnitudes summed
 // over the bins (tests/common/estimate/level_terms_test.cpp), K times that in the caller's −ℓ.
 LevelTerms level_terms_f(const float* x, const float* p, std::size_t nb, std::size_t ns, double log_a, double n0, double sum_ln_m);
+// The same on a packed row (the speed table's fine rows, packed_row.hpp), decoded in the kernel:
+// level_terms_f of the decoded row.
+LevelTerms level_terms_f(PackedRow x, const float* p, std::size_t nb, std::size_t ns, double log_a, double n0, double sum_ln_m);
 
 // Three rows x[0..2] against the same spectrum, row r at level log_a[r] with sum_ln_m[r], into
 // out[0..2]: level_terms_f of each (to float rounding: the bins are summed in another order),
@@ -40,6 +47,9 @@ void level_terms_f3(const float* const* x, const float* p, std::size_t nb, std::
 // table gives it), one division per bin as in level_terms_f. Float, like level_terms_f.
 LevelTerms level_terms_ride_f(const float* x, const float* ramp, double cruise_share, double ramp_share, const float* p, std::size_t nb, std::size_t ns,
                               double log_a, double n0, double sum_ln_m);
+// The same on packed rows (the table's fine cruise and ramp rows).
+LevelTerms level_terms_ride_f(PackedRow x, PackedRow ramp, double cruise_share, double ramp_share, const float* p, std::size_t nb, std::size_t ns,
+                              double log_a, double n0, double sum_ln_m);
 // Three such rows of one ride profile at once (as level_terms_f3 is to level_terms_f).
 void level_terms_ride_f3(const float* const* x, const float* const* ramp, double cruise_share, double ramp_share, const float* p, std::size_t nb,
                          std::size_t ns, const double* log_a, double n0, const double* sum_ln_m, LevelTerms* out);
@@ -49,5 +59,6 @@ void level_terms_ride_f3(const float* const* x, const float* const* ramp, double
 // x_k = 0, the padding); returns Σ ln m_k over the bins with x_k > 0. m_k is kept ≥ 1e-30.
 // Float, with Σ ln m to about 1e-5 absolute.
 double ride_row_f(const float* x, const float* ramp, std::size_t ns, double cruise_share, double ramp_share, float* out);
+double ride_row_f(PackedRow x, PackedRow ramp, std::size_t ns, double cruise_share, double ramp_share, float* out);
 
 }  // namespace paxsense::estimate

@@ -74,6 +74,13 @@ LevelTerms level_terms_f(const float* x, const float* p, std::size_t nb, std::si
 #if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
 __attribute__((target_clones("arch=x86-64-v3", "default")))
 #endif
+LevelTerms level_terms_f(PackedRow x, const float* p, std::size_t nb, std::size_t ns, double log_a, double n0, double sum_ln_m) {
+  return terms(level_sums<float>(x, p, ns, static_cast<float>(exp_level(log_a)), static_cast<float>(n0)), nb, ns, log_a, sum_ln_m);
+}
+
+#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
+__attribute__((target_clones("arch=x86-64-v3", "default")))
+#endif
 void level_terms_f3(const float* const* x, const float* p, std::size_t nb, std::size_t ns, const double* log_a, double n0, const double* sum_ln_m,
                     LevelTerms* out) {
   float a[3];
@@ -96,6 +103,16 @@ LevelTerms level_terms_ride_f(const float* x, const float* ramp, double cruise_s
 #if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
 __attribute__((target_clones("arch=x86-64-v3", "default")))
 #endif
+LevelTerms level_terms_ride_f(PackedRow x, PackedRow ramp, double cruise_share, double ramp_share, const float* p, std::size_t nb, std::size_t ns,
+                              double log_a, double n0, double sum_ln_m) {
+  const auto s = level_sums_ride<float>(x, ramp, p, nb, ns, static_cast<float>(cruise_share), static_cast<float>(ramp_share),
+                                        static_cast<float>(exp_level(log_a)), static_cast<float>(n0));
+  return ride_terms(s, nb, ns, sum_ln_m);
+}
+
+#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
+__attribute__((target_clones("arch=x86-64-v3", "default")))
+#endif
 void level_terms_ride_f3(const float* const* x, const float* const* ramp, double cruise_share, double ramp_share, const float* p, std::size_t nb,
                          std::size_t ns, const double* log_a, double n0, const double* sum_ln_m, LevelTerms* out) {
   float a[3];
@@ -105,17 +122,17 @@ void level_terms_ride_f3(const float* const* x, const float* const* ramp, double
   for (int r = 0; r < 3; ++r) out[r] = ride_terms(s[r], nb, ns, sum_ln_m[r]);
 }
 
-#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
-__attribute__((target_clones("arch=x86-64-v3", "default")))
-#endif
-double ride_row_f(const float* x, const float* ramp, std::size_t ns, double cruise_share, double ramp_share, float* out) {
+namespace {
+// ride_row_f on float or packed rows.
+template <class Row>
+[[gnu::always_inline]] inline double ride_row(const Row& x, const Row& ramp, std::size_t ns, double cruise_share, double ramp_share, float* out) {
   using V = Lanes<float>::V;
   const V c = V{} + static_cast<float>(cruise_share), r = V{} + static_cast<float>(ramp_share);
   Lanes<float> lm;  // Σ ln m by its running product
   for (std::size_t c0 = 0; c0 < ns; c0 += 8) {
     V xb, rb;
-    Lanes<float>::load(x + c0, &xb);
-    Lanes<float>::load(ramp + c0, &rb);
+    Lanes<float>::load(x, c0, &xb);
+    Lanes<float>::load(ramp, c0, &rb);
     const auto valid = xb > 0.0f;
     const V xs = valid ? xb : V{} + 1.0f;
     V m = c / xs + r * rb;
@@ -128,6 +145,21 @@ double ride_row_f(const float* x, const float* ramp, std::size_t ns, double crui
   std::int64_t e = -127 * static_cast<std::int64_t>(ns);
   for (int l = 0; l < 8; ++l) prod *= lm.pr[l], e += lm.ex[l];
   return static_cast<double>(fast_log(prod)) + static_cast<double>(e) * std::numbers::ln2;
+}
+}  // namespace
+
+#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
+__attribute__((target_clones("arch=x86-64-v3", "default")))
+#endif
+double ride_row_f(const float* x, const float* ramp, std::size_t ns, double cruise_share, double ramp_share, float* out) {
+  return ride_row(x, ramp, ns, cruise_share, ramp_share, out);
+}
+
+#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
+__attribute__((target_clones("arch=x86-64-v3", "default")))
+#endif
+double ride_row_f(PackedRow x, PackedRow ramp, std::size_t ns, double cruise_share, double ramp_share, float* out) {
+  return ride_row(x, ramp, ns, cruise_share, ramp_share, out);
 }
 
 }  // namespace paxsense::estimate

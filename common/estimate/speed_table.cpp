@@ -25,6 +25,20 @@ void on_cores(std::size_t n, Part&& part) {
   for (auto& f : running) f.get();
 }
 
+// The float entries rows[0, n) packed into out[0, n) at the scale their largest sets
+// (packed_row.hpp), but at most 2^60 times their smallest positive one: an entry beyond that (a
+// 1/m_k at a null of a model, where a·m_k is far below the noise floor anyway) is kept at that
+// bound instead of pushing every other entry out of the format's range. Returns the scale.
+float pack_part(const float* rows, std::size_t n, std::uint16_t* out) {
+  double top = 0, low = HUGE_VAL;
+  for (std::size_t k = 0; k < n; ++k)
+    if (rows[k] > 0) top = std::max(top, static_cast<double>(rows[k])), low = std::min(low, static_cast<double>(rows[k]));
+  if (top > 0) top = std::min(top, std::ldexp(low, 60));
+  const float scale = packed_scale(top > 0 ? top : 1.0);
+  for (std::size_t k = 0; k < n; ++k) out[k] = pack_entry(rows[k], scale);
+  return scale;
+}
+
 }  // namespace
 
 SpeedTable::SpeedTable(std::shared_ptr<const ModelBank> bank, double v_lo, double v_hi, double max_phase_rad, std::size_t load_stride)
@@ -43,23 +57,28 @@ SpeedTable::SpeedTable(std::shared_ptr<const ModelBank> bank, double v_lo, doubl
   nb_ = bank_->bin_hi() - bank_->bin_lo() + 1;
   if (nb_ < 2) throw std::invalid_argument("speed table: the estimator band holds fewer than two bins");
   ns_ = (nb_ + kPad - 1) / kPad * kPad;
-  inv_.resize(nn_ * nv_ * ns_);
+  // Each load's rows made in float, then packed at the scale their largest entry sets
+  // (packed_row.hpp); Σ ln m_k from the packed entries, so that each row's likelihood is that of
+  // the row as stored. The loads split among the cores, as in build_ramp().
+  inv_.assign(nn_ * nv_ * ns_, 0);
+  inv_scale_.resize(nn_);
   sum_log_.resize(nn_ * nv_);
-  // The loads split among the cores, as in build_ramp().
   on_cores(nn_, [&](std::size_t j_begin, std::size_t j_end) {
     WelchModel model(*bank_);
-    for (std::size_t j = j_begin; j < j_end; ++j)
+    std::vector<float> rows(nv_ * ns_, 0.0f);
+    for (std::size_t j = j_begin; j < j_end; ++j) {
       for (std::size_t i = 0; i < nv_; ++i) {
         const auto& m = model.at(load(j), speed(i));
-        float* out = &inv_[(j * nv_ + i) * ns_];
+        for (std::size_t b = 0; b < nb_; ++b) rows[i * ns_ + b] = static_cast<float>(1.0 / std::max(m[b], 1e-30));
+      }
+      inv_scale_[j] = pack_part(rows.data(), rows.size(), &inv_[j * nv_ * ns_]);
+      for (std::size_t i = 0; i < nv_; ++i) {
+        const PackedRow x = inv(i, j);
         double sl = 0;
-        for (std::size_t b = 0; b < nb_; ++b) {
-          const double mb = std::max(m[b], 1e-300);
-          out[b] = static_cast<float>(1.0 / mb);
-          sl += std::log(mb);
-        }
+        for (std::size_t b = 0; b < nb_; ++b) sl -= std::log(static_cast<double>(x[b]));
         sum_log_[j * nv_ + i] = sl;
       }
+    }
   });
   nc_ = (nv_ - 1) / kCoarse + 1;
   cnb_ = nb_ / 2;
@@ -76,7 +95,7 @@ SpeedTable::SpeedTable(std::shared_ptr<const ModelBank> bank, double v_lo, doubl
         const long i = static_cast<long>(c) * C + d;
         if (i < 0 || i >= static_cast<long>(nv_)) continue;
         const double w = static_cast<double>(C - std::labs(d));
-        const float* x = &inv_[(j * nv_ + static_cast<std::size_t>(i)) * ns_];
+        const PackedRow x = inv(static_cast<std::size_t>(i), j);
         for (std::size_t b = 0; b < nb_; ++b) acc[b] += w / static_cast<double>(x[b]);
         wsum += w;
       }
@@ -98,31 +117,37 @@ double SpeedTable::speed_index(double v) const {
 void SpeedTable::build_ramp() const {
   std::call_once(ramp_once_, [this] {
     const std::size_t nr = ramp_speeds();
-    std::vector<float> r(nn_ * nr * ns_, 0.0f), rc(nn_ * nc_ * cns_, 0.0f);
+    std::vector<std::uint16_t> r(nn_ * nr * ns_, 0);
+    std::vector<float> scales(nn_), rc(nn_ * nc_ * cns_, 0.0f);
     // The loads split among the cores (each part its own WelchModel, each writing its own rows):
-    // a few seconds on one core, and a whole-ride upload waits for it.
+    // a few seconds on one core, and a whole-ride upload waits for it. Each load's rows packed
+    // at their own scale, as in the constructor.
     auto part = [&](std::size_t j_begin, std::size_t j_end) {
       WelchModel model(*bank_);
-      for (std::size_t jj = j_begin; jj < j_end; ++jj)
+      std::vector<float> rows(nr * ns_, 0.0f);
+      for (std::size_t jj = j_begin; jj < j_end; ++jj) {
         for (std::size_t c = 0; c < nr; ++c) {
           const auto& m = model.ramp_mean(load(jj), speed(c * kRampStep));
-          std::copy(m.begin(), m.end(), &r[(jj * nr + c) * ns_]);
+          std::copy(m.begin(), m.end(), &rows[c * ns_]);
           if ((c * kRampStep) % kCoarse == 0)
             for (std::size_t k = 0; k < cnb_; ++k)
               rc[(jj * nc_ + c * kRampStep / kCoarse) * cns_ + k] = static_cast<float>(0.5 * (m[2 * k] + m[2 * k + 1]));
         }
+        scales[jj] = pack_part(rows.data(), rows.size(), &r[jj * nr * ns_]);
+      }
     };
     on_cores(nn_, part);
     ramp_ = std::move(r);
+    ramp_scale_ = std::move(scales);
     coarse_ramp_ = std::move(rc);
   });
 }
 
-const float* SpeedTable::ramp(std::size_t i, std::size_t j) const {
+PackedRow SpeedTable::ramp(std::size_t i, std::size_t j) const {
   build_ramp();
   const std::size_t nr = ramp_speeds();
   const std::size_t c = std::min(nr - 1, (i + kRampStep / 2) / kRampStep);
-  return &ramp_[(j * nr + c) * ns_];
+  return {&ramp_[(j * nr + c) * ns_], ramp_scale_[j]};
 }
 
 const float* SpeedTable::coarse_ramp(std::size_t i, std::size_t j) const {
@@ -132,7 +157,8 @@ const float* SpeedTable::coarse_ramp(std::size_t i, std::size_t j) const {
 }
 
 std::size_t SpeedTable::bytes() const {
-  return (inv_.size() + coarse_inv_.size() + nn_ * (ramp_speeds() * ns_ + nc_ * cns_)) * sizeof(float) + (sum_log_.size() + coarse_sum_log_.size()) * sizeof(double);
+  return (inv_.size() + nn_ * ramp_speeds() * ns_) * sizeof(std::uint16_t) + (coarse_inv_.size() + nn_ * nc_ * cns_ + 2 * nn_) * sizeof(float) +
+         (sum_log_.size() + coarse_sum_log_.size()) * sizeof(double);
 }
 
 namespace {

@@ -6,8 +6,10 @@
 // Speeds v_lo … v_hi lie on a grid uniform in slowness 1/V: the wheel-delay phases ω·Δx/V are
 // linear in 1/V, so one step moves the phase of the widest wheel pair at the band's top
 // frequency by the same max_phase_rad everywhere. Loads are every load_stride-th point of the
-// bank's grid. Per grid point the table holds 1/m_k in float (m_k: WelchModel::at) and Σ_k ln m_k,
-// which is all the noise-free, level-profiled likelihood needs:
+// bank's grid. Per grid point the table holds 1/m_k (m_k: WelchModel::at) in 16 bits
+// (packed_row.hpp: within 4.9e-4, each load's rows at a scale of their own; half the bytes a
+// search reads, against floats) and Σ_k ln m_k of the entries as packed, which is all the
+// noise-free, level-profiled likelihood needs:
 //   min_a Σ_k [ln(a m_k) + P_k/(a m_k)] = B ln(Σ_k P_k/m_k / B) + Σ_k ln m_k + B   (B bins)
 // A coarse copy for the first scan holds every kCoarse-th speed with m_k averaged over the
 // neighbouring fine speeds (triangular weights over ±kCoarse steps): the model of a speed known
@@ -17,8 +19,9 @@
 // varies little from one bin to the next, and a pair's mean of P is a Welch value with twice
 // the averages, so the scan costs half.
 // For spectra of whole rides, ramp() holds the ramp-averaged m_k (WelchModel::ramp_mean) at every
-// kRampStep-th speed (a ramp sweeps through speeds, so its comb is blurred anyway), and
-// coarse_ramp() the same on the coarse copy's speeds and bin pairs; built on first use
+// kRampStep-th speed (a ramp sweeps through speeds, so its comb is blurred anyway; packed like
+// the rows of 1/m_k), and coarse_ramp() the same on the coarse copy's speeds and bin pairs (the
+// coarse copy is small and stays in float); built on first use
 // (WelchModel::kRampPoints model evaluations per point, the loads shared among the cores;
 // bench/estimator_bench prints the time).
 //
@@ -32,6 +35,7 @@
 #include <vector>
 
 #include "common/estimate/model_bank.hpp"
+#include "common/estimate/packed_row.hpp"
 
 namespace paxsense::estimate {
 
@@ -55,7 +59,7 @@ class SpeedTable {
   // vector loops over them need no scalar tail.
   static constexpr std::size_t kPad = 8;
   std::size_t row_stride() const { return ns_; }
-  const float* inv(std::size_t i, std::size_t j) const { return &inv_[(j * nv_ + i) * ns_]; }
+  PackedRow inv(std::size_t i, std::size_t j) const { return {&inv_[(j * nv_ + i) * ns_], inv_scale_[j]}; }
   double sum_log(std::size_t i, std::size_t j) const { return sum_log_[j * nv_ + i]; }
   const double* sum_log_at(std::size_t i, std::size_t j) const { return &sum_log_[j * nv_ + i]; }  // (for prefetching)
   // The coarse copy: coarse speed c is fine speed c·kCoarse; coarse bin k is fine bins 2k, 2k+1.
@@ -73,7 +77,7 @@ class SpeedTable {
   static constexpr std::size_t kRampStep = 8;
   static_assert(kCoarse % kRampStep == 0);
   std::size_t ramp_speeds() const { return (nv_ - 1) / kRampStep + 1; }
-  const float* ramp(std::size_t i, std::size_t j) const;
+  PackedRow ramp(std::size_t i, std::size_t j) const;
   const float* coarse_ramp(std::size_t i, std::size_t j) const;
   // Bytes held, the ramp part included (as if built).
   std::size_t bytes() const;
@@ -82,13 +86,16 @@ class SpeedTable {
   std::shared_ptr<const ModelBank> bank_;
   std::size_t nv_, nn_, nb_, ns_, stride_, nc_, cnb_ = 0, cns_ = 0;
   double u_max_, du_;
-  std::vector<float> inv_;
+  std::vector<std::uint16_t> inv_;
+  std::vector<float> inv_scale_;  // per load
   std::vector<double> sum_log_;
   std::vector<float> coarse_inv_;
   std::vector<double> coarse_sum_log_;
   void build_ramp() const;
   mutable std::once_flag ramp_once_;
-  mutable std::vector<float> ramp_, coarse_ramp_;
+  mutable std::vector<std::uint16_t> ramp_;
+  mutable std::vector<float> ramp_scale_;  // per load
+  mutable std::vector<float> coarse_ramp_;
 };
 
 // The load grid of the tables get_speed_table builds: −60 … 360 passengers in steps of 2, wider
@@ -99,7 +106,7 @@ inline constexpr LoadGrid kTableLoads{-60, 2, 211};
 
 // Shared, cached tables (thread-safe), one per bank key, speed range and phase step, on the bank
 // with kTableLoads. The cache keeps the most recently used tables within a byte budget (default
-// 1 GiB, seven tables of 129 MB: each car class and sensor position has its own, which its
+// 1 GiB, fifteen tables of 69 MB: each car class and sensor position has its own, which its
 // calibrated cars share, estimator.hpp); a table dropped from it is
 // freed once no estimate uses it, and built again when next needed.
 std::shared_ptr<const SpeedTable> get_speed_table(const CarClass& car, const BankKey& key, double v_lo_mps, double v_hi_mps,

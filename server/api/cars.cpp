@@ -29,7 +29,7 @@ std::optional<Response> admin_car_json(ApiContext& ctx, Request& req, std::optio
 }
 
 // Stores a car's calibration in its canonical form and answers with it, and with whether the
-// car's estimates run on its class's shared table (false: a table of its own, about 129 MB).
+// car's estimates run on its class's shared table (false: a table of its own, about 69 MB).
 Response store_calibration(ApiContext& ctx, const CarRow& car, const estimate::Calibration& cal) {
   const std::string text = estimate::calibration_to_json(cal).dump();
   ctx.store.set_calibration(car.car_id, text);

@@ -26,7 +26,7 @@ struct World {
   std::string admin, device_token, device_id;
   World() {
     // Fuzzed sensor positions (and calibrations beyond the class table's loads) each want their
-    // own estimator table (~129 MB): keep two, well inside the fuzzer's RSS limit.
+    // own estimator table (~69 MB): keep four, well inside the fuzzer's RSS limit.
     paxsense::estimate::set_speed_table_budget(std::size_t{300} << 20);
     add_all_routes(router, ctx);
     admin = store.create_api_key(Role::kAdmin, "fuzz");

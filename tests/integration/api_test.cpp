@@ -422,7 +422,10 @@ TEST_CASE("the access log keeps every request's line whole under concurrent requ
     for (auto at = text.find("path=/healthz"); at != std::string::npos; at = text.find("path=/healthz", at + 1)) ++n;
     return n;
   };
-  const int probes = count_health(srv.process().log());  // the fixture's readiness checks
+  // The fixture's readiness checks, counted once their lines are written (after the responses,
+  // as below: counted at once, the last probe's line could land later and count as a client's).
+  std::this_thread::sleep_for(std::chrono::milliseconds(200));
+  const int probes = count_health(srv.process().log());
   std::vector<std::thread> ts;
   std::atomic<int> ok{0};
   for (int t = 0; t < kClients; ++t)
@@ -481,9 +484,9 @@ TEST_CASE("a restarted server builds its stored fleet's estimator tables before 
 }
 
 TEST_CASE("the table warm-up stops once the fleet's tables do not fit the cache", "[integration][api]") {
-  // Three cars with the sensor at three positions need three tables of about 122 MB; a 200 MB
+  // Three cars with the sensor at three positions need three tables of about 66 MiB; a 100 MB
   // cache holds one. Warming the second drops the first, and the warm-up stops there.
-  const std::vector<std::string> flags{"--estimator-cache-mb", "200"};
+  const std::vector<std::string> flags{"--estimator-cache-mb", "100"};
   const auto builds = [](net::HttpClient& c) { return metric_value(c.get("/metrics").body, "paxsense_estimator_table_builds_total"); };
   ServerFixture srv("warmfull", flags);
   {

@@ -1,7 +1,9 @@
 #include "common/estimate/level_terms.hpp"
 
+#include <algorithm>
 #include <catch2/catch.hpp>
 #include <cmath>
+#include <cstdint>
 #include <random>
 #include <vector>
 
@@ -173,5 +175,45 @@ TEST_CASE("the three-row whole-ride kernel gives each row's level_terms_ride_f",
     CHECK(t[r].nll == Approx(one.nll).epsilon(1e-5));
     CHECK(std::fabs(t[r].g - one.g) < 2e-6 * static_cast<double>(nb) * (1 + std::fabs(one.g)));
     CHECK(std::fabs(t[r].h - one.h) < 2e-6 * static_cast<double>(nb) * (1 + std::fabs(one.h)));
+  }
+}
+
+TEST_CASE("the kernels on packed rows give the float kernels' terms on the rows decoded", "[estimate]") {
+  for (const auto& [nb, ns] : {std::pair<std::size_t, std::size_t>{102, 104}, {16, 16}, {5, 24}}) {
+    const double n0 = 1e-6, c = 0.6, rs = 0.4;
+    const Row r = make_row(nb, ns, 2.0, n0, 41 + nb);
+    std::vector<float> ramp(ns, 0.0f);
+    for (std::size_t b = 0; b < nb; ++b) ramp[b] = static_cast<float>(3e-5 * (1 + 0.02 * static_cast<double>(b)));
+    // Packed as the speed table packs its fine rows, and decoded again.
+    auto pack = [&](const std::vector<float>& v, std::vector<std::uint16_t>* out, std::vector<float>* decoded) {
+      double top = 0;
+      for (const float x : v) top = std::max(top, static_cast<double>(x));
+      const float scale = estimate::packed_scale(top);
+      out->resize(v.size());
+      for (std::size_t b = 0; b < v.size(); ++b) (*out)[b] = estimate::pack_entry(v[b], scale);
+      const estimate::PackedRow row{out->data(), scale};
+      decoded->resize(v.size());
+      for (std::size_t b = 0; b < v.size(); ++b) (*decoded)[b] = row[b];
+      return row;
+    };
+    std::vector<std::uint16_t> xp, rp;
+    std::vector<float> xd, rd;
+    const estimate::PackedRow x = pack(r.x, &xp, &xd), rr = pack(ramp, &rp, &rd);
+    for (std::size_t b = nb; b < ns; ++b) CHECK(xd[b] == 0.0f);  // padding stays padding
+    double sl = 0;
+    for (std::size_t b = 0; b < nb; ++b) sl -= std::log(static_cast<double>(xd[b]));
+    auto same = [](const estimate::LevelTerms& a, const estimate::LevelTerms& b) {
+      CHECK(a.nll == Approx(b.nll).epsilon(1e-12));
+      CHECK(a.g == Approx(b.g).epsilon(1e-9).margin(1e-9));
+      CHECK(a.h == Approx(b.h).epsilon(1e-9).margin(1e-9));
+    };
+    for (const double a : {0.3, 2.0, 40.0}) {
+      same(estimate::level_terms_f(x, r.pf.data(), nb, ns, std::log(a), n0, sl), estimate::level_terms_f(xd.data(), r.pf.data(), nb, ns, std::log(a), n0, sl));
+      same(estimate::level_terms_ride_f(x, rr, c, rs, r.pf.data(), nb, ns, std::log(a), n0, sl),
+           estimate::level_terms_ride_f(xd.data(), rd.data(), c, rs, r.pf.data(), nb, ns, std::log(a), n0, sl));
+    }
+    std::vector<float> made_p(ns, -1.0f), made_f(ns, -1.0f);
+    CHECK(estimate::ride_row_f(x, rr, ns, c, rs, made_p.data()) == Approx(estimate::ride_row_f(xd.data(), rd.data(), ns, c, rs, made_f.data())).epsilon(1e-12));
+    for (std::size_t b = 0; b < ns; ++b) CHECK(made_p[b] == made_f[b]);
   }
 }

@@ -41,17 +41,22 @@ TEST_CASE("speed table holds the model on a grid uniform in slowness", "[estimat
     CHECK(dphi >= phase * 0.9);
   }
   CHECK(t.speed_index(t.speed(17)) == Approx(17));
-  // Entries are the model itself (float precision).
+  // Entries are the model itself, packed (packed_row.hpp: 2^-11 relative, and float rounding);
+  // Σ ln m is that of the entries as packed, within the packing of the model's.
   estimate::WelchModel model(*bank);
+  const double packing = std::ldexp(1.0, -11) + 1e-6;
   for (std::size_t i : {std::size_t{0}, t.speeds() / 3, t.speeds() - 1})
     for (std::size_t j : {std::size_t{0}, std::size_t{2}}) {
       const auto& m = model.at(t.load(j), t.speed(i));
-      double sl = 0;
+      double sl = 0, sl_packed = 0;
       for (std::size_t b = 0; b < t.bins(); ++b) {
-        CHECK(t.inv(i, j)[b] == Approx(1.0 / m[b]).epsilon(1e-6));
+        CHECK(std::fabs(t.inv(i, j)[b] * m[b] - 1.0) <= packing);
         sl += std::log(m[b]);
+        sl_packed -= std::log(static_cast<double>(t.inv(i, j)[b]));
       }
-      CHECK(t.sum_log(i, j) == Approx(sl).epsilon(1e-12));
+      CHECK(t.sum_log(i, j) == Approx(sl_packed).epsilon(1e-12));
+      CHECK(std::fabs(t.sum_log(i, j) - sl) <= static_cast<double>(t.bins()) * packing);
+      for (std::size_t b = t.bins(); b < t.row_stride(); ++b) CHECK(t.inv(i, j).v[b] == 0);  // padding
     }
   // The coarse copy: every kCoarse-th speed, the comb blurred by averaging neighbours, on pairs
   // of bins (m averaged over bins 2k, 2k + 1), padded with zeros.
@@ -76,7 +81,7 @@ TEST_CASE("speed table holds the model on a grid uniform in slowness", "[estimat
   for (std::size_t kk = t.coarse_bins(); kk < t.coarse_row_stride(); ++kk) CHECK(t.coarse_inv(c, 1)[kk] == 0.0f);
   // The ramp part: the mean of the model at the six ramp speeds of the nearest coarse speed.
   const auto& r = model.ramp_mean(t.load(1), t.speed(c * C));
-  CHECK(t.ramp(c * C + 1, 1)[b] == Approx(r[b]).epsilon(1e-6));
+  CHECK(std::fabs(t.ramp(c * C + 1, 1)[b] / r[b] - 1.0) <= packing);
   CHECK(t.coarse_ramp(c * C + 1, 1)[k] == Approx(0.5 * (r[2 * k] + r[2 * k + 1])).epsilon(1e-6));
   CHECK(t.ramp(c * C, 1)[t.row_stride() - 1] == 0.0f);  // padded like the rows of 1/m
   CHECK_THROWS_AS(estimate::SpeedTable(bank, 30 / 3.6, 20 / 3.6), std::invalid_argument);
