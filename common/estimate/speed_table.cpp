@@ -26,9 +26,11 @@ void on_cores(std::size_t n, Part&& part) {
 }
 
 // The float entries rows[0, n) packed into out[0, n) at the scale their largest sets
-// (packed_row.hpp), but at most 2^60 times their smallest positive one: an entry beyond that (a
-// 1/m_k at a null of a model, where a·m_k is far below the noise floor anyway) is kept at that
-// bound instead of pushing every other entry out of the format's range. Returns the scale.
+// (packed_row.hpp), but at most 2^60 times their smallest positive one: an entry beyond that is
+// kept at that bound instead of pushing every other entry out of the format's range. In the rows
+// of 1/m_k the largest entries are a model's nulls, where a·m_k is far below the noise floor
+// anyway; the ramp rows, blurred by the ramps, span about 2.5e8 for the default car, far inside
+// the range. Returns the scale.
 float pack_part(const float* rows, std::size_t n, std::uint16_t* out) {
   double top = 0, low = HUGE_VAL;
   for (std::size_t k = 0; k < n; ++k)
