@@ -45,4 +45,20 @@ inline std::uint16_t pack_entry(double x, float scale) {
   return static_cast<std::uint16_t>(h > 0xffffu ? 0xffffu : h);
 }
 
+// The entries x[0, n) (≥ 0) packed into out[0, n) at the scale their largest sets, but at most
+// 2^60 times their smallest positive one: an entry beyond that is kept at that bound instead of
+// pushing every other entry out of the format's range. (In the speed table's rows of 1/m_k the
+// largest entries are a model's nulls, where a·m_k is far below the noise floor anyway; its ramp
+// rows, blurred by the ramps, span about 2.5e8 for the default car, far inside the range.)
+// Returns the scale.
+inline float pack_entries(const float* x, std::size_t n, std::uint16_t* out) {
+  double top = 0, low = HUGE_VAL;
+  for (std::size_t k = 0; k < n; ++k)
+    if (x[k] > 0) top = std::max(top, static_cast<double>(x[k])), low = std::min(low, static_cast<double>(x[k]));
+  if (top > 0) top = std::min(top, std::ldexp(low, 60));
+  const float scale = packed_scale(top > 0 ? top : 1.0);
+  for (std::size_t k = 0; k < n; ++k) out[k] = pack_entry(x[k], scale);
+  return scale;
+}
+
 }  // namespace paxsense::estimate

@@ -25,22 +25,6 @@ void on_cores(std::size_t n, Part&& part) {
   for (auto& f : running) f.get();
 }
 
-// The float entries rows[0, n) packed into out[0, n) at the scale their largest sets
-// (packed_row.hpp), but at most 2^60 times their smallest positive one: an entry beyond that is
-// kept at that bound instead of pushing every other entry out of the format's range. In the rows
-// of 1/m_k the largest entries are a model's nulls, where a·m_k is far below the noise floor
-// anyway; the ramp rows, blurred by the ramps, span about 2.5e8 for the default car, far inside
-// the range. Returns the scale.
-float pack_part(const float* rows, std::size_t n, std::uint16_t* out) {
-  double top = 0, low = HUGE_VAL;
-  for (std::size_t k = 0; k < n; ++k)
-    if (rows[k] > 0) top = std::max(top, static_cast<double>(rows[k])), low = std::min(low, static_cast<double>(rows[k]));
-  if (top > 0) top = std::min(top, std::ldexp(low, 60));
-  const float scale = packed_scale(top > 0 ? top : 1.0);
-  for (std::size_t k = 0; k < n; ++k) out[k] = pack_entry(rows[k], scale);
-  return scale;
-}
-
 }  // namespace
 
 SpeedTable::SpeedTable(std::shared_ptr<const ModelBank> bank, double v_lo, double v_hi, double max_phase_rad, std::size_t load_stride)
@@ -73,7 +57,7 @@ SpeedTable::SpeedTable(std::shared_ptr<const ModelBank> bank, double v_lo, doubl
         const auto& m = model.at(load(j), speed(i));
         for (std::size_t b = 0; b < nb_; ++b) rows[i * ns_ + b] = static_cast<float>(1.0 / std::max(m[b], 1e-30));
       }
-      inv_scale_[j] = pack_part(rows.data(), rows.size(), &inv_[j * nv_ * ns_]);
+      inv_scale_[j] = pack_entries(rows.data(), rows.size(), &inv_[j * nv_ * ns_]);
       for (std::size_t i = 0; i < nv_; ++i) {
         const PackedRow x = inv(i, j);
         double sl = 0;
@@ -135,7 +119,7 @@ void SpeedTable::build_ramp() const {
             for (std::size_t k = 0; k < cnb_; ++k)
               rc[(jj * nc_ + c * kRampStep / kCoarse) * cns_ + k] = static_cast<float>(0.5 * (m[2 * k] + m[2 * k + 1]));
         }
-        scales[jj] = pack_part(rows.data(), rows.size(), &r[jj * nr * ns_]);
+        scales[jj] = pack_entries(rows.data(), rows.size(), &r[jj * nr * ns_]);
       }
     };
     on_cores(nn_, part);

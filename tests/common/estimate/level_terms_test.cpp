@@ -186,12 +186,8 @@ TEST_CASE("the kernels on packed rows give the float kernels' terms on the rows 
     for (std::size_t b = 0; b < nb; ++b) ramp[b] = static_cast<float>(3e-5 * (1 + 0.02 * static_cast<double>(b)));
     // Packed as the speed table packs its fine rows, and decoded again.
     auto pack = [&](const std::vector<float>& v, std::vector<std::uint16_t>* out, std::vector<float>* decoded) {
-      double top = 0;
-      for (const float x : v) top = std::max(top, static_cast<double>(x));
-      const float scale = estimate::packed_scale(top);
       out->resize(v.size());
-      for (std::size_t b = 0; b < v.size(); ++b) (*out)[b] = estimate::pack_entry(v[b], scale);
-      const estimate::PackedRow row{out->data(), scale};
+      const estimate::PackedRow row{out->data(), estimate::pack_entries(v.data(), v.size(), out->data())};
       decoded->resize(v.size());
       for (std::size_t b = 0; b < v.size(); ++b) (*decoded)[b] = row[b];
       return row;

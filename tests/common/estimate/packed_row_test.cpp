@@ -44,3 +44,23 @@ TEST_CASE("packed rows keep zero, and clamp what lies outside their range", "[es
   CHECK(std::isnormal(estimate::packed_scale(1e-300)));
   CHECK(std::isnormal(estimate::packed_scale(0.0)));
 }
+
+TEST_CASE("a part's scale is set by its largest entry, but at most 2^60 above its smallest", "[estimate]") {
+  std::vector<float> x = {0.0f, 3e-5f, 1.0f, 2.35e6f};
+  std::vector<std::uint16_t> v(x.size());
+  float scale = estimate::pack_entries(x.data(), x.size(), v.data());
+  CHECK(scale == estimate::packed_scale(2.35e6));
+  const estimate::PackedRow row{v.data(), scale};
+  CHECK(row[0] == 0.0f);
+  for (std::size_t k = 1; k < x.size(); ++k) CHECK(std::fabs(row[k] / x[k] - 1.0f) <= std::ldexp(1.0f, -11) * 1.000001f);
+  // An entry 2^70 above the smallest (a model's null) is kept at the bound; the rest keep their
+  // precision instead of falling below the range.
+  x.push_back(std::ldexp(3e-5f, 70));
+  v.resize(x.size());
+  scale = estimate::pack_entries(x.data(), x.size(), v.data());
+  CHECK(scale == estimate::packed_scale(std::ldexp(3e-5, 60)));
+  const estimate::PackedRow capped{v.data(), scale};
+  for (std::size_t k = 1; k + 1 < x.size(); ++k) CHECK(std::fabs(capped[k] / x[k] - 1.0f) <= std::ldexp(1.0f, -11) * 1.000001f);
+  CHECK(capped[x.size() - 1] >= std::ldexp(3e-5f, 60));
+  CHECK(capped[x.size() - 1] <= std::ldexp(3e-5f, 62));
+}
