@@ -254,10 +254,11 @@ class TableFit {
     double cruise_share, ramp_share;
   };
   // The scans come back to the same speeds (a load scan stays at one, a refinement around one),
-  // so the last few are kept, by fine speed index.
+  // so the last few are kept, by fine speed index (i + i/kCoarse: the coarse speeds, every
+  // kCoarse-th fine one, take different slots too, for the whole-ride rescan).
   RideAt ride_at(std::size_t i, bool coarse) const {
     if (coarse) i *= SpeedTable::kCoarse;
-    RideSlot& slot = ride_slots_[i % kRideSlots];
+    RideSlot& slot = ride_slots_[(i + i / SpeedTable::kCoarse) % kRideSlots];
     if (slot.i == i) return slot.at;
     const double v = t_.speed(i);
     const RideProfile prof = ride_profile(v, ride_s_, ramp_accel_);

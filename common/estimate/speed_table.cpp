@@ -126,20 +126,8 @@ void SpeedTable::build_ramp() const {
     ramp_ = std::move(r);
     ramp_scale_ = std::move(scales);
     coarse_ramp_ = std::move(rc);
+    ramp_built_.store(true, std::memory_order_release);
   });
-}
-
-PackedRow SpeedTable::ramp(std::size_t i, std::size_t j) const {
-  build_ramp();
-  const std::size_t nr = ramp_speeds();
-  const std::size_t c = std::min(nr - 1, (i + kRampStep / 2) / kRampStep);
-  return {&ramp_[(j * nr + c) * ns_], ramp_scale_[j]};
-}
-
-const float* SpeedTable::coarse_ramp(std::size_t i, std::size_t j) const {
-  build_ramp();
-  const std::size_t c = std::min(nc_ - 1, (i + kCoarse / 2) / kCoarse);
-  return &coarse_ramp_[(j * nc_ + c) * cns_];
 }
 
 std::size_t SpeedTable::bytes() const {

@@ -28,6 +28,8 @@
 // Size and build time for the default car: bench/estimator_bench prints them. Immutable after construction (the lazy ramp part is built
 // once under a lock); shareable between threads.
 
+#include <algorithm>
+#include <atomic>
 #include <cstddef>
 #include <cstdint>
 #include <memory>
@@ -77,8 +79,19 @@ class SpeedTable {
   static constexpr std::size_t kRampStep = 8;
   static_assert(kCoarse % kRampStep == 0);
   std::size_t ramp_speeds() const { return (nv_ - 1) / kRampStep + 1; }
-  PackedRow ramp(std::size_t i, std::size_t j) const;
-  const float* coarse_ramp(std::size_t i, std::size_t j) const;
+  // (Inline, with the built part's flag read before the once-only build is called: the search
+  // asks for these rows at most of its grid points.)
+  PackedRow ramp(std::size_t i, std::size_t j) const {
+    if (!ramp_built_.load(std::memory_order_acquire)) build_ramp();
+    const std::size_t nr = ramp_speeds();
+    const std::size_t c = std::min(nr - 1, (i + kRampStep / 2) / kRampStep);
+    return {&ramp_[(j * nr + c) * ns_], ramp_scale_[j]};
+  }
+  const float* coarse_ramp(std::size_t i, std::size_t j) const {
+    if (!ramp_built_.load(std::memory_order_acquire)) build_ramp();
+    const std::size_t c = std::min(nc_ - 1, (i + kCoarse / 2) / kCoarse);
+    return &coarse_ramp_[(j * nc_ + c) * cns_];
+  }
   // Bytes held, the ramp part included (as if built).
   std::size_t bytes() const;
 
@@ -93,6 +106,7 @@ class SpeedTable {
   std::vector<double> coarse_sum_log_;
   void build_ramp() const;
   mutable std::once_flag ramp_once_;
+  mutable std::atomic<bool> ramp_built_{false};  // set once build_ramp() has filled the part
   mutable std::vector<std::uint16_t> ramp_;
   mutable std::vector<float> ramp_scale_;  // per load
   mutable std::vector<float> coarse_ramp_;

@@ -82,17 +82,6 @@ const std::vector<double>& WelchModel::ramp_mean(double n, double v) {
   return m_;
 }
 
-RideProfile ride_profile(double v, double ride_s, double ramp_accel) {
-  double ta = v / ramp_accel, tc = ride_s - 2 * ta;
-  double peak = v;
-  if (tc < 0) {  // triangular: the peak speed follows from the duration
-    ta = ride_s / 2;
-    tc = 0;
-    peak = std::min(v, ramp_accel * ta);
-  }
-  return {peak, tc / ride_s, 2 * ta / ride_s};
-}
-
 const std::vector<double>& WelchModel::over_ride(double n, double v, double ride_s, double ramp_accel) {
   const RideProfile p = ride_profile(v, ride_s, ramp_accel);
   ramp_mean(n, p.peak_mps);

@@ -9,6 +9,7 @@
 //
 // Holds scratch buffers: one WelchModel per thread. The bank must outlive it.
 
+#include <algorithm>
 #include <complex>
 #include <cstddef>
 #include <vector>
@@ -23,7 +24,17 @@ namespace paxsense::estimate {
 struct RideProfile {
   double peak_mps, cruise_share, ramp_share;
 };
-RideProfile ride_profile(double v, double ride_s, double ramp_accel);
+// (Inline: the table search asks for it at every speed it scans.)
+inline RideProfile ride_profile(double v, double ride_s, double ramp_accel) {
+  double ta = v / ramp_accel, tc = ride_s - 2 * ta;
+  double peak = v;
+  if (tc < 0) {  // triangular: the peak speed follows from the duration
+    ta = ride_s / 2;
+    tc = 0;
+    peak = std::min(v, ramp_accel * ta);
+  }
+  return {peak, tc / ride_s, 2 * ta / ride_s};
+}
 
 class WelchModel {
  public:
