@@ -3,6 +3,8 @@
 // refined on the fine grid, the candidates compared by the exact likelihood, and the interval
 // from the profile over load.
 #include <algorithm>
+#include <array>
+#include <cstdint>
 #include <cmath>
 #include <optional>
 #include <vector>
@@ -27,6 +29,39 @@ constexpr std::size_t kMinimaPerScanWholeRide = 3;
 constexpr long kCellReachWholeRide = 2;
 // The extra minimum only when its coarse −ℓ is within this of the scan's best (a near tie).
 constexpr double kExtraMinimumWithin = 20.0;
+
+// A fine grid point's −ℓ from TableFit::approx and the level it ended at (TableFit::evaluated).
+struct Evaluated {
+  std::uint32_t generation = 0, key = 0;
+  double value = 0, log_level = 0;
+};
+constexpr std::size_t kEvaluatedBits = 10, kEvaluated = std::size_t{1} << kEvaluatedBits;
+thread_local std::array<Evaluated, kEvaluated> t_evaluated{};
+thread_local std::uint32_t t_generation = 0;
+
+// A candidate of the search: −ℓ at fine grid point (i, j).
+struct Cand {
+  double val;
+  std::size_t i, j;
+};
+// The interval's profile over load at one load: −ℓ, the speed index of its minimum, the level.
+struct Point {
+  double nll, speed_index, log_level;
+};
+// One thread's buffers of the table search (TableFit's and estimate_table's), kept from one
+// estimate to the next so that an estimate allocates nothing once they have grown (about 15
+// allocations an estimate before). Each use sizes and fills them first.
+struct SearchScratch {
+  std::vector<double> pc, pc2, prior_at, scans;
+  std::vector<float> pf, x, pf2, xc;
+  std::vector<Cand> cands;
+  std::vector<std::pair<std::size_t, std::size_t>> refined;
+  std::vector<std::pair<double, std::size_t>> minima;
+  std::vector<std::pair<double, double>> modes;
+  std::vector<Point> prof;
+  std::vector<char> done;
+};
+thread_local SearchScratch t_scratch;
 
 // One summary against one speed table: −ℓ on the table's grid points.
 class TableFit {
@@ -56,7 +91,7 @@ class TableFit {
       ride_s_ = static_cast<double>(s.ride_end_ms - s.ride_start_ms) / 1000.0;
       ramp_accel_ = ramp_accel;
     }
-    prior_at_.resize(t.loads(), 0.0);
+    prior_at_.assign(t.loads(), 0.0);
     if (prior)
       for (std::size_t j = 0; j < t.loads(); ++j) prior_at_[j] = prior_term(*prior, t.load(j));
   }
@@ -78,7 +113,21 @@ class TableFit {
   // step's quadratic: for scans along the grid, where the level changes little between points
   // and one step is the rule (measured: the same estimates as with a 0.05 stop).
   // A whole ride's rows are not made: the kernel mixes them bin by bin (level_terms_ride_f).
+  // A fine grid point's value is kept for the rest of the estimate, with the level it ended
+  // at, and given again when the search comes back to the point (evaluated(), below).
   double approx(std::size_t i, std::size_t j, bool coarse = false) {
+    if (coarse) return approx_at(i, j, true);
+    Evaluated* e = evaluated(i, j);
+    if (e && e->generation == generation_) {
+      la_ = e->log_level;
+      return e->value;
+    }
+    const double v = approx_at(i, j, false);
+    if (e) *e = {generation_, point_key(i, j), v, la_}, ++evaluated_count_;
+    return v;
+  }
+  // approx() without the record: the kernels' Newton steps at (i, j).
+  double approx_at(std::size_t i, std::size_t j, bool coarse) {
     if (ride_s_ > 0)
       return with_ride_rows(ride_at(i, coarse), j, coarse,
                             [&](const auto& rr) { return newton(coarse, nullptr, &la_, [&](double la) { return ride_terms(rr, coarse, la); }); }) +
@@ -194,6 +243,18 @@ class TableFit {
   // (The double kernel this replaced, at twice the cost of a call, gave every table of
   // estimator_accuracy 240 12 the same to its last printed digit: docs/accuracy.md.)
   double exact(std::size_t i, std::size_t j, double* level = nullptr) {
+    Evaluated* e = evaluated(i, j, true);
+    if (e && e->generation == generation_) {
+      la_ = e->log_level;
+      if (level) *level = std::exp(la_);
+      return e->value;
+    }
+    const double v = exact_at(i, j, level);
+    if (e) *e = {generation_, point_key(i, j, true), v, la_}, ++evaluated_count_;
+    return v;
+  }
+  // exact() without the record.
+  double exact_at(std::size_t i, std::size_t j, double* level) {
     const bool ride = ride_s_ > 0;
     const FineRideRows rr = ride ? fine_ride_rows(ride_at(i, false), j) : FineRideRows{t_.inv(i, j), {nullptr, 1.0f}, 0, 0, t_.sum_log(i, j)};
     double la = la_, total = 0;
@@ -301,12 +362,39 @@ class TableFit {
                   : level_terms_ride_f(rr.x, rr.ramp, rr.cruise_share, rr.ramp_share, pf_.data(), nb_, ns_, la, n0_, rr.sum_ln_m);
   }
 
+  // The fine grid points approx() (and, apart, exact()) has evaluated in this estimate. The
+  // candidates' descents come back to points already evaluated (their paths merge; a cell's
+  // refinement and a load scan can meet): 16 % of a whole ride's fine approx() calls and 7 % of
+  // a cruise spectrum's on estimator_bench's rides; and the interval's profile starts at the
+  // best candidate's exact fit, and the track level is fitted again at the estimate (2.4 of
+  // 26–39 exact() calls). An open-addressed table per thread, its entries valid for one
+  // generation (one TableFit); nullptr once it is three quarters full (then nothing is kept).
+  Evaluated* evaluated(std::size_t i, std::size_t j, bool exact = false) {
+    if (evaluated_count_ >= kEvaluated * 3 / 4) return nullptr;
+    const std::uint32_t k = point_key(i, j, exact);
+    std::size_t h = (k * 2654435761u) >> (32 - kEvaluatedBits);
+    while (t_evaluated[h].generation == generation_ && t_evaluated[h].key != k) h = (h + 1) % kEvaluated;
+    return &t_evaluated[h];
+  }
+  static std::uint32_t point_key(std::size_t i, std::size_t j, bool exact = false) {
+    return static_cast<std::uint32_t>(i << 12 | j) | (exact ? 0x80000000u : 0u);
+  }
+  static std::uint32_t next_generation() {
+    if (++t_generation == 0) {  // wrapped: entries of old generations could match again
+      t_evaluated.fill({});
+      t_generation = 1;
+    }
+    return t_generation;
+  }
+  std::uint32_t generation_ = next_generation();
+  std::size_t evaluated_count_ = 0;
+
   const SpeedTable& t_;
   std::size_t nb_, ns_, cnb_, cns_;
   double k_, n0_;
   LevelPrior lp_;
-  std::vector<double> pc_, pc2_, prior_at_;
-  std::vector<float> pf_, x_, pf2_, xc_;
+  std::vector<double>&pc_ = t_scratch.pc, &pc2_ = t_scratch.pc2, &prior_at_ = t_scratch.prior_at;
+  std::vector<float>&pf_ = t_scratch.pf, &x_ = t_scratch.x, &pf2_ = t_scratch.pf2, &xc_ = t_scratch.xc;
   double ride_s_ = 0, ramp_accel_ = 0, la_ = 0, sum_ln_m_ = 0;  // la_: ln of the current level
   double la3_[3] = {0, 0, 0};  // the coarse scans' levels
   mutable SearchWork work_;  // kernel rows evaluated so far
@@ -365,15 +453,13 @@ Estimate Estimator::estimate_table(const PsdSummary& s, const std::optional<Prio
   //    speed; the best two local minima of each scan, each refined on the fine speeds of its
   //    cell, become candidates (a third per scan cost a fifth of the time and gained nothing
   //    in estimator_accuracy: docs/accuracy.md).
-  struct Cand {
-    double val;
-    std::size_t i, j;
-  };
-  std::vector<Cand> cands;
+  std::vector<Cand>& cands = t_scratch.cands;
+  cands.clear();
   // (The coarse speeds up to the first at or above the last speed searched.)
   const std::size_t C = SpeedTable::kCoarse, nc = std::min(t.coarse_speeds(), (nv - 1 + C - 1) / C + 1);
   const std::size_t scan_j[3] = {jlo + span / 6, jlo + span / 2, jlo + 5 * span / 6};
-  std::vector<double> scans(3 * nc);  // scans[r * nc + c]: load scan_j[r], coarse speed c
+  std::vector<double>& scans = t_scratch.scans;  // scans[r * nc + c]: load scan_j[r], coarse speed c
+  scans.assign(3 * nc, 0.0);
   fit.restart_coarse3(scan_j);
   for (std::size_t c = 0; c < nc; ++c) {
     double e[3];
@@ -389,7 +475,8 @@ Estimate Estimator::estimate_table(const PsdSummary& s, const std::optional<Prio
   // 172-passenger ride on seed 99 kept the cell's minimum at 83.5 km/h that the light scan found,
   // 25 fine speeds from the true 78.2, and the search ended at the 300-passenger bound; the
   // middle scan, which found that cell again, refines it to 78.2.)
-  std::vector<std::pair<std::size_t, std::size_t>> refined;  // (coarse cell, load) already refined
+  auto& refined = t_scratch.refined;  // (coarse cell, load) already refined
+  refined.clear();
   auto refine_cell = [&](std::size_t c, std::size_t j, bool own_cell = false) {
     if (std::find(refined.begin(), refined.end(), std::pair{c, j}) != refined.end()) return;
     refined.emplace_back(c, j);
@@ -424,7 +511,7 @@ Estimate Estimator::estimate_table(const PsdSummary& s, const std::optional<Prio
     }
   };
   // The local minima of a coarse scan, best first.
-  std::vector<std::pair<double, std::size_t>> minima;
+  auto& minima = t_scratch.minima;
   auto find_minima = [&](const double* scan) {
     minima.clear();
     for (std::size_t c = 0; c < nc; ++c)
@@ -446,7 +533,8 @@ Estimate Estimator::estimate_table(const PsdSummary& s, const std::optional<Prio
   //    to the last printed digit, one of estimator_bench's 24 rides moved by 0.6 passengers.)
   double best = kInf;
   std::size_t bi = cands.empty() ? nv / 2 : cands[0].i, bj = jlo + span / 2;
-  std::vector<std::pair<double, double>> modes;  // (exact −ℓ, load) of each refined candidate
+  auto& modes = t_scratch.modes;  // (exact −ℓ, load) of each refined candidate
+  modes.clear();
   double best_level = 1;
   const long jstep = std::max<long>(1, std::lround(40.0 * scale / n_step));
   auto refine_candidate = [&](const Cand& cand) {
@@ -532,11 +620,10 @@ Estimate Estimator::estimate_table(const PsdSummary& s, const std::optional<Prio
   //    (the walk below alternates between the interval's two ends, whose levels differ; started
   //    from the other end's level instead, estimator_bench took 1.63 kernel calls per exact fit
   //    for cruise spectra and 1.38 for whole rides, against 1.44 and 1.04).
-  struct Point {
-    double nll, speed_index, log_level;
-  };
-  std::vector<Point> prof(nn, Point{kInf, 0, 0});
-  std::vector<char> done(nn, 0);
+  std::vector<Point>& prof = t_scratch.prof;
+  prof.assign(nn, Point{kInf, 0, 0});
+  std::vector<char>& done = t_scratch.done;
+  done.assign(nn, 0);
   std::size_t ridge = bi;
   auto profile = [&](std::size_t j, double log_level) -> const Point& {
     if (done[j]) return prof[j];

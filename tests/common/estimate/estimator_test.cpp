@@ -2,6 +2,7 @@
 
 #include <catch2/catch.hpp>
 #include <cmath>
+#include <thread>
 
 #include "common/estimate/speed_table.hpp"
 #include "support/simulated_ride.hpp"
@@ -175,4 +176,35 @@ TEST_CASE("whole rides: cruise speeds beyond the ride's reach are not searched",
   CHECK(t.passengers_low <= 64);
   CHECK(t.passengers_high >= 64);
   CHECK(t.neg_log_likelihood <= x.neg_log_likelihood + 3.0);
+}
+
+TEST_CASE("an estimate does not depend on what was estimated before it", "[estimate]") {
+  // The table search keeps the grid points it has evaluated, per thread, for the rest of one
+  // estimate (TableFit::evaluated): nothing of one estimate may reach the next. The same ride,
+  // estimated first, after other rides on the same thread, and on a fresh thread, gives the same
+  // estimate to the last digit; whole-ride and cruise spectra alike.
+  const CarClass car = builtin_car_class("metro-zhou2009");
+  const estimate::Estimator est(car);
+  const PsdSummary whole = testing::simulated_ride_summary(car, {526.72351042202899, 4, 10997741858636686065ULL, 73.074341078940193, 64},
+                                                           car.bogie_half_distance_m, 10997741858636686066ULL);
+  const PsdSummary cruise = ride_summary(car, 140, 62, 5, 0.0, 4242);
+  REQUIRE_FALSE(whole.cruise_only);
+  REQUIRE(cruise.cruise_only);
+  auto same = [](const estimate::Estimate& a, const estimate::Estimate& b) {
+    CHECK(a.passengers == b.passengers);
+    CHECK(a.passengers_low == b.passengers_low);
+    CHECK(a.passengers_high == b.passengers_high);
+    CHECK(a.speed_kmh == b.speed_kmh);
+    CHECK(a.neg_log_likelihood == b.neg_log_likelihood);
+    CHECK(a.work.fine_rows == b.work.fine_rows);
+    CHECK(a.work.coarse_rows == b.work.coarse_rows);
+  };
+  const auto w1 = est.estimate(whole), c1 = est.estimate(cruise);
+  for (int k = 0; k < 3; ++k) est.estimate(k % 2 ? whole : cruise);
+  same(est.estimate(whole), w1);
+  same(est.estimate(cruise), c1);
+  estimate::Estimate w2, c2;
+  std::thread([&] { c2 = est.estimate(cruise), w2 = est.estimate(whole); }).join();
+  same(w2, w1);
+  same(c2, c1);
 }
