@@ -139,6 +139,7 @@ class TableFit {
   // is a row of the table's length in speeds away (about 0.5 MB), beyond the hardware's
   // prefetchers, so each such row would otherwise wait for memory when its kernel reads it.
   void prefetch(std::size_t i, std::size_t j) const {
+    if (const Evaluated* e = evaluated(i, j); e && e->generation == generation_) return;  // (read already, and kept)
     const std::uint16_t* ramp = nullptr;
     if (ride_s_ > 0) {
       const RideAt at = ride_at(i, false);
@@ -369,7 +370,7 @@ class TableFit {
   // best candidate's exact fit, and the track level is fitted again at the estimate (2.4 of
   // 26–39 exact() calls). An open-addressed table per thread, its entries valid for one
   // generation (one TableFit); nullptr once it is three quarters full (then nothing is kept).
-  Evaluated* evaluated(std::size_t i, std::size_t j, bool exact = false) {
+  Evaluated* evaluated(std::size_t i, std::size_t j, bool exact = false) const {
     if (evaluated_count_ >= kEvaluated * 3 / 4) return nullptr;
     const std::uint32_t k = point_key(i, j, exact);
     std::size_t h = (k * 2654435761u) >> (32 - kEvaluatedBits);
