@@ -6,6 +6,7 @@
 #include <array>
 #include <cstdint>
 #include <cmath>
+#include <limits>
 #include <optional>
 #include <vector>
 
@@ -284,27 +285,30 @@ class TableFit {
   }
 
  private:
-  // f(x), a double, of the row x of 1/m_k at grid point (i, j), with sum_ln_m_ = Σ ln m_k: the
-  // table's packed fine row (a PackedRow), or a float row (float_row: the coarse copy's, or a
-  // whole ride's made).
+  // f(x), a double, of the row x of 1/m_k at grid point (i, j), with sum_ln_m_ = Σ ln m_k (but
+  // for a whole ride's row: float_row): the table's packed fine row (a PackedRow), or a float row
+  // (float_row: the coarse copy's, or a whole ride's made).
   template <class F>
   double with_row(std::size_t i, std::size_t j, bool coarse, F&& f) {
     if (coarse || ride_s_ > 0) return f(float_row(i, j, coarse));
     sum_ln_m_ = t_.sum_log(i, j);
     return f(t_.inv(i, j));
   }
-  // The row of 1/m_k at grid point (i, j) in float, with sum_ln_m_: the coarse copy's row, or a
-  // whole ride's (fine or coarse) made in x_ or xc_. (Not for a cruise spectrum's fine rows,
-  // which the table holds packed: with_row.)
+  // The row of 1/m_k at grid point (i, j) in float: the coarse copy's row, with sum_ln_m_; or a
+  // whole ride's (fine or coarse) made in x_ or xc_, without it (sum_ln_m_ NaN: the callers of a
+  // whole ride's row, a scan's first level and the variance inflation, use the row only). (Not
+  // for a cruise spectrum's fine rows, which the table holds packed: with_row.)
   const float* float_row(std::size_t i, std::size_t j, bool coarse) {
     if (ride_s_ <= 0) {
       sum_ln_m_ = t_.coarse_sum_log(i, j);
       return t_.coarse_inv(i, j);
     }
     float* out = coarse ? xc_.data() : x_.data();
-    sum_ln_m_ = with_ride_rows(ride_at(i, coarse), j, coarse, [&](const auto& rr) {
-      return ride_row_f(rr.x, rr.ramp, coarse ? cns_ : ns_, rr.cruise_share, rr.ramp_share, out);
+    with_ride_rows(ride_at(i, coarse), j, coarse, [&](const auto& rr) {
+      ride_row_values_f(rr.x, rr.ramp, coarse ? cns_ : ns_, rr.cruise_share, rr.ramp_share, out);
+      return 0.0;
     });
+    sum_ln_m_ = std::numeric_limits<double>::quiet_NaN();
     return out;
   }
 

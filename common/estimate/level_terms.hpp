@@ -60,5 +60,8 @@ void level_terms_ride_f3(const float* const* x, const float* const* ramp, double
 // Float, with Σ ln m to about 1e-5 absolute.
 double ride_row_f(const float* x, const float* ramp, std::size_t ns, double cruise_share, double ramp_share, float* out);
 double ride_row_f(PackedRow x, PackedRow ramp, std::size_t ns, double cruise_share, double ramp_share, float* out);
+// The same row without Σ ln m_k (for a scan's first level, which needs the row only).
+void ride_row_values_f(const float* x, const float* ramp, std::size_t ns, double cruise_share, double ramp_share, float* out);
+void ride_row_values_f(PackedRow x, PackedRow ramp, std::size_t ns, double cruise_share, double ramp_share, float* out);
 
 }  // namespace paxsense::estimate

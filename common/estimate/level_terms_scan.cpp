@@ -123,8 +123,8 @@ void level_terms_ride_f3(const float* const* x, const float* const* ramp, double
 }
 
 namespace {
-// ride_row_f on float or packed rows.
-template <class Row>
+// ride_row_f on float or packed rows (SumLog false: ride_row_values_f, returning 0).
+template <bool SumLog, class Row>
 [[gnu::always_inline]] inline double ride_row(const Row& x, const Row& ramp, std::size_t ns, double cruise_share, double ramp_share, float* out) {
   using V = Lanes<float>::V;
   const V c = V{} + static_cast<float>(cruise_share), r = V{} + static_cast<float>(ramp_share);
@@ -139,8 +139,9 @@ template <class Row>
     m = m > 1e-30f ? m : V{} + 1e-30f;
     const V o = valid ? 1.0f / m : V{};
     std::memcpy(out + c0, &o, sizeof o);
-    lm.mul(valid ? m : V{} + 1.0f);  // m ≤ 1e30 for any row the model gives
+    if constexpr (SumLog) lm.mul(valid ? m : V{} + 1.0f);  // m ≤ 1e30 for any row the model gives
   }
+  if constexpr (!SumLog) return 0;
   float prod = 1;  // 8 factors in [1, 2)
   std::int64_t e = -127 * static_cast<std::int64_t>(ns);
   for (int l = 0; l < 8; ++l) prod *= lm.pr[l], e += lm.ex[l];
@@ -152,14 +153,28 @@ template <class Row>
 __attribute__((target_clones("arch=x86-64-v3", "default")))
 #endif
 double ride_row_f(const float* x, const float* ramp, std::size_t ns, double cruise_share, double ramp_share, float* out) {
-  return ride_row(x, ramp, ns, cruise_share, ramp_share, out);
+  return ride_row<true>(x, ramp, ns, cruise_share, ramp_share, out);
 }
 
 #if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
 __attribute__((target_clones("arch=x86-64-v3", "default")))
 #endif
 double ride_row_f(PackedRow x, PackedRow ramp, std::size_t ns, double cruise_share, double ramp_share, float* out) {
-  return ride_row(x, ramp, ns, cruise_share, ramp_share, out);
+  return ride_row<true>(x, ramp, ns, cruise_share, ramp_share, out);
+}
+
+#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
+__attribute__((target_clones("arch=x86-64-v3", "default")))
+#endif
+void ride_row_values_f(const float* x, const float* ramp, std::size_t ns, double cruise_share, double ramp_share, float* out) {
+  ride_row<false>(x, ramp, ns, cruise_share, ramp_share, out);
+}
+
+#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
+__attribute__((target_clones("arch=x86-64-v3", "default")))
+#endif
+void ride_row_values_f(PackedRow x, PackedRow ramp, std::size_t ns, double cruise_share, double ramp_share, float* out) {
+  ride_row<false>(x, ramp, ns, cruise_share, ramp_share, out);
 }
 
 }  // namespace paxsense::estimate

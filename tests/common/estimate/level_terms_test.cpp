@@ -129,6 +129,10 @@ TEST_CASE("a whole ride's model row mixes the cruise and the ramps", "[estimate]
   CHECK(sl == Approx(ref).margin(1e-5));
   CHECK(out[102] == 0.0f);  // padding stays padding
   CHECK(out[103] == 0.0f);
+  // The row alone (without Σ ln m): the same entries.
+  std::vector<float> values(104, -1.0f);
+  estimate::ride_row_values_f(r.x.data(), ramp.data(), 104, c, rs, values.data());
+  for (std::size_t b = 0; b < 104; ++b) CHECK(values[b] == out[b]);
 }
 
 TEST_CASE("the whole-ride float kernel equals its row made first", "[estimate]") {
@@ -211,5 +215,8 @@ TEST_CASE("the kernels on packed rows give the float kernels' terms on the rows 
     std::vector<float> made_p(ns, -1.0f), made_f(ns, -1.0f);
     CHECK(estimate::ride_row_f(x, rr, ns, c, rs, made_p.data()) == Approx(estimate::ride_row_f(xd.data(), rd.data(), ns, c, rs, made_f.data())).epsilon(1e-12));
     for (std::size_t b = 0; b < ns; ++b) CHECK(made_p[b] == made_f[b]);
+    std::vector<float> values_p(ns, -1.0f);
+    estimate::ride_row_values_f(x, rr, ns, c, rs, values_p.data());
+    for (std::size_t b = 0; b < ns; ++b) CHECK(values_p[b] == made_p[b]);
   }
 }
