@@ -4,10 +4,11 @@
 // from the profile over load.
 #include <algorithm>
 #include <array>
-#include <cstdint>
 #include <cmath>
+#include <cstdint>
 #include <limits>
 #include <optional>
+#include <stdexcept>
 #include <vector>
 
 #include "common/estimate/estimator.hpp"
@@ -31,7 +32,8 @@ constexpr long kCellReachWholeRide = 2;
 // The extra minimum only when its coarse −ℓ is within this of the scan's best (a near tie).
 constexpr double kExtraMinimumWithin = 20.0;
 
-// A fine grid point's −ℓ from TableFit::approx and the level it ended at (TableFit::evaluated).
+// A fine grid point's −ℓ from TableFit::approx or TableFit::exact and the level it ended at
+// (TableFit::evaluated).
 struct Evaluated {
   std::uint32_t generation = 0, key = 0;
   double value = 0, log_level = 0;
@@ -92,6 +94,7 @@ class TableFit {
       ride_s_ = static_cast<double>(s.ride_end_ms - s.ride_start_ms) / 1000.0;
       ramp_accel_ = ramp_accel;
     }
+    if (t.speeds() * t.loads() > 0x7fffffffu) throw std::length_error("table search: more grid points than its record's keys hold");
     prior_at_.assign(t.loads(), 0.0);
     if (prior)
       for (std::size_t j = 0; j < t.loads(); ++j) prior_at_[j] = prior_term(*prior, t.load(j));
@@ -376,13 +379,13 @@ class TableFit {
   // generation (one TableFit); nullptr once it is three quarters full (then nothing is kept).
   Evaluated* evaluated(std::size_t i, std::size_t j, bool exact = false) const {
     if (evaluated_count_ >= kEvaluated * 3 / 4) return nullptr;
-    const std::uint32_t k = point_key(i, j, exact);
+    const std::uint32_t k = point_key(i, j, exact);  // (i·loads + j < 2^31: the constructor checks)
     std::size_t h = (k * 2654435761u) >> (32 - kEvaluatedBits);
     while (t_evaluated[h].generation == generation_ && t_evaluated[h].key != k) h = (h + 1) % kEvaluated;
     return &t_evaluated[h];
   }
-  static std::uint32_t point_key(std::size_t i, std::size_t j, bool exact = false) {
-    return static_cast<std::uint32_t>(i << 12 | j) | (exact ? 0x80000000u : 0u);
+  std::uint32_t point_key(std::size_t i, std::size_t j, bool exact = false) const {
+    return static_cast<std::uint32_t>(i * t_.loads() + j) | (exact ? 0x80000000u : 0u);
   }
   static std::uint32_t next_generation() {
     if (++t_generation == 0) {  // wrapped: entries of old generations could match again
