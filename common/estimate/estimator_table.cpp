@@ -9,6 +9,7 @@
 #include <limits>
 #include <optional>
 #include <stdexcept>
+#include <type_traits>
 #include <vector>
 
 #include "common/estimate/estimator.hpp"
@@ -121,14 +122,7 @@ class TableFit {
   // at, and given again when the search comes back to the point (evaluated(), below).
   double approx(std::size_t i, std::size_t j, bool coarse = false) {
     if (coarse) return approx_at(i, j, true);
-    Evaluated* e = evaluated(i, j);
-    if (e && e->generation == generation_) {
-      la_ = e->log_level;
-      return e->value;
-    }
-    const double v = approx_at(i, j, false);
-    if (e) *e = {generation_, point_key(i, j), v, la_}, ++evaluated_count_;
-    return v;
+    return kept(i, j, false, [&] { return approx_at(i, j, false); });
   }
   // approx() without the record: the kernels' Newton steps at (i, j).
   double approx_at(std::size_t i, std::size_t j, bool coarse) {
@@ -143,7 +137,7 @@ class TableFit {
   // is a row of the table's length in speeds away (about 0.5 MB), beyond the hardware's
   // prefetchers, so each such row would otherwise wait for memory when its kernel reads it.
   void prefetch(std::size_t i, std::size_t j) const {
-    if (const Evaluated* e = evaluated(i, j); e && e->generation == generation_) return;  // (read already, and kept)
+    if (is_kept(i, j)) return;  // (read already)
     const std::uint16_t* ramp = nullptr;
     if (ride_s_ > 0) {
       const RideAt at = ride_at(i, false);
@@ -231,7 +225,6 @@ class TableFit {
     auto model_into = [&](std::size_t ii, std::size_t jj, double* out, double sign) {
       with_row(ii, jj, false, [&](const auto& x) {
         for (std::size_t b = 0; b < nb_; ++b) out[b] += sign * (level / static_cast<double>(x[b]) + n0_);
-        return 0.0;
       });
     };
     std::fill(buf.begin(), buf.begin() + 3 * nb_, 0.0);
@@ -248,18 +241,12 @@ class TableFit {
   // (The double kernel this replaced, at twice the cost of a call, gave every table of
   // estimator_accuracy 240 12 the same to its last printed digit: docs/accuracy.md.)
   double exact(std::size_t i, std::size_t j, double* level = nullptr) {
-    Evaluated* e = evaluated(i, j, true);
-    if (e && e->generation == generation_) {
-      la_ = e->log_level;
-      if (level) *level = std::exp(la_);
-      return e->value;
-    }
-    const double v = exact_at(i, j, level);
-    if (e) *e = {generation_, point_key(i, j, true), v, la_}, ++evaluated_count_;
+    const double v = kept(i, j, true, [&] { return exact_at(i, j); });
+    if (level) *level = std::exp(la_);
     return v;
   }
-  // exact() without the record.
-  double exact_at(std::size_t i, std::size_t j, double* level) {
+  // exact() without the record; la_ is left at the fitted level.
+  double exact_at(std::size_t i, std::size_t j) {
     const bool ride = ride_s_ > 0;
     const FineRideRows rr = ride ? fine_ride_rows(ride_at(i, false), j) : FineRideRows{t_.inv(i, j), {nullptr, 1.0f}, 0, 0, t_.sum_log(i, j)};
     double la = la_, total = 0;
@@ -283,16 +270,15 @@ class TableFit {
       la += step;
     }
     la_ = la;
-    if (level) *level = std::exp(la);
     return total + prior_at_[j];
   }
 
  private:
-  // f(x), a double, of the row x of 1/m_k at grid point (i, j), with sum_ln_m_ = Σ ln m_k (but
+  // f(x) of the row x of 1/m_k at grid point (i, j), with sum_ln_m_ = Σ ln m_k (but
   // for a whole ride's row: float_row): the table's packed fine row (a PackedRow), or a float row
   // (float_row: the coarse copy's, or a whole ride's made).
   template <class F>
-  double with_row(std::size_t i, std::size_t j, bool coarse, F&& f) {
+  auto with_row(std::size_t i, std::size_t j, bool coarse, F&& f) -> std::invoke_result_t<F&, const float*> {
     if (coarse || ride_s_ > 0) return f(float_row(i, j, coarse));
     sum_ln_m_ = t_.sum_log(i, j);
     return f(t_.inv(i, j));
@@ -309,7 +295,6 @@ class TableFit {
     float* out = coarse ? xc_.data() : x_.data();
     with_ride_rows(ride_at(i, coarse), j, coarse, [&](const auto& rr) {
       ride_row_values_f(rr.x, rr.ramp, coarse ? cns_ : ns_, rr.cruise_share, rr.ramp_share, out);
-      return 0.0;
     });
     sum_ln_m_ = std::numeric_limits<double>::quiet_NaN();
     return out;
@@ -359,7 +344,7 @@ class TableFit {
     return {t_.inv(at.ic, j), t_.ramp(at.ic, j), at.cruise_share, at.ramp_share, t_.sum_log(at.ic, j)};
   }
   template <class F>
-  double with_ride_rows(const RideAt& at, std::size_t j, bool coarse, F&& f) const {
+  auto with_ride_rows(const RideAt& at, std::size_t j, bool coarse, F&& f) const -> std::invoke_result_t<F&, const CoarseRideRows&> {
     return coarse ? f(coarse_ride_rows(at, j)) : f(fine_ride_rows(at, j));
   }
   // The float terms of such rows at ln a, the kernel mixing them bin by bin.
@@ -377,6 +362,24 @@ class TableFit {
   // best candidate's exact fit, and the track level is fitted again at the estimate (2.4 of
   // 26–39 exact() calls). An open-addressed table per thread, its entries valid for one
   // generation (one TableFit); nullptr once it is three quarters full (then nothing is kept).
+  // compute() (approx_at or exact_at, which leave la_ at the point's level) at (i, j), or the value
+  // and level kept from its first call in this estimate.
+  template <class F>
+  double kept(std::size_t i, std::size_t j, bool exact, F&& compute) {
+    Evaluated* e = evaluated(i, j, exact);
+    if (e && e->generation == generation_) {
+      la_ = e->log_level;
+      return e->value;
+    }
+    const double v = compute();
+    if (e) *e = {generation_, point_key(i, j, exact), v, la_}, ++evaluated_count_;
+    return v;
+  }
+  // Whether approx() has a value kept at (i, j).
+  bool is_kept(std::size_t i, std::size_t j) const {
+    const Evaluated* e = evaluated(i, j);
+    return e && e->generation == generation_;
+  }
   Evaluated* evaluated(std::size_t i, std::size_t j, bool exact = false) const {
     if (evaluated_count_ >= kEvaluated * 3 / 4) return nullptr;
     const std::uint32_t k = point_key(i, j, exact);  // (i·loads + j < 2^31: the constructor checks)
