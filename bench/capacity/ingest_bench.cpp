@@ -2,7 +2,9 @@
 // device token, posting batches of real summaries to paxsense-server as shipped (SQLite WAL with
 // synchronous=FULL, estimation on ingest), after one untimed batch that builds the estimator's
 // tables. Then the same clients against a bare Beast HTTPS
-// endpoint (the project's HttpServer answering 200 with no work), and the ratio.
+// endpoint (the project's HttpServer answering 200 with no work), and the ratio. Each client
+// encodes its pool of summaries once and restamps each upload's seqs (restamp_summary), so that
+// the load generator's own work takes little of the two cores.
 // --calibrated 1: each client's car gets a calibration of its own first (PUT, mass offsets
 // spread over ±1.2 t and stiffness scales over 0.97–1.03), as a calibrated fleet's cars have.
 // After the run: the server's estimator table cache (builds, evictions) from /metrics.
@@ -47,6 +49,17 @@ Result run_clients(const net::HttpClientOptions& o, const std::vector<std::pair<
                    std::vector<std::uint64_t>* next_seq, int max_uploads = 1000000) {
   Result res;
   std::mutex mu;
+  // Each client's summaries encoded once (its ids on every pool summary), then restamped with
+  // each upload's seqs (restamp_summary): encoding quantises every bin (a log10 each), which took
+  // about half of the clients' CPU (perf: log10, rounding, the checksum), on the cores they share
+  // with the server.
+  std::vector<std::vector<std::vector<std::uint8_t>>> wires(devices.size());
+  for (std::size_t c = 0; c < devices.size(); ++c)
+    for (PsdSummary s : pool) {
+      s.device_id = devices[c].first;
+      s.car_id = car_ids[c];
+      wires[c].push_back(encode_summary(s));
+    }
   const auto t0 = Clock::now();
   const auto deadline = t0 + std::chrono::duration<double>(seconds);
   std::vector<std::thread> threads;
@@ -59,13 +72,9 @@ Result run_clients(const net::HttpClientOptions& o, const std::vector<std::pair<
       for (int n = 0; n < max_uploads && Clock::now() < deadline; ++n) {
         std::string body;
         for (int b = 0; b < batch; ++b) {
-          PsdSummary s = pool[(seq + c) % pool.size()];
-          s.device_id = devices[c].first;
-          s.car_id = car_ids[c];
-          s.seq = seq;
-          s.ride_seq = static_cast<std::uint32_t>(seq);
+          std::vector<std::uint8_t>& w = wires[c][(seq + c) % pool.size()];
+          restamp_summary(w, seq, static_cast<std::uint32_t>(seq));
           ++seq;
-          const auto w = encode_summary(s);
           body.append(reinterpret_cast<const char*>(w.data()), w.size());
         }
         const auto a = Clock::now();

@@ -148,6 +148,22 @@ std::vector<std::uint8_t> encode_summary(const PsdSummary& s) {
   return std::move(w.out);
 }
 
+void restamp_summary(std::span<std::uint8_t> wire, std::uint64_t seq, std::uint32_t ride_seq) {
+  if (wire.size() < kFixedBytes + 2 || wire[0] != 'P' || wire[1] != 'X' || wire[2] != kSummaryFormatVersion)
+    throw SummaryDecodeError(DecodeErrc::kBadMagic, "restamp: not a paxsense summary");
+  const std::size_t len = static_cast<std::size_t>(wire[4]) | (static_cast<std::size_t>(wire[5]) << 8);
+  if (len != wire.size()) throw SummaryDecodeError(DecodeErrc::kBadLength, "restamp: declared length " + std::to_string(len) + ", have " +
+                                                                               std::to_string(wire.size()) + " bytes");
+  const std::size_t d = wire[6];
+  if (7 + d >= len) throw SummaryDecodeError(DecodeErrc::kBadId, "restamp: device id past the end");
+  const std::size_t at = 8 + d + wire[7 + d];  // seq, then ride_seq
+  if (at + 60 > len) throw SummaryDecodeError(DecodeErrc::kBadLength, "restamp: ids leave no room for the fixed fields");
+  std::memcpy(wire.data() + at, &seq, 8);
+  std::memcpy(wire.data() + at + 8, &ride_seq, 4);
+  const std::uint32_t crc = crc32(wire.data(), len - 4);
+  std::memcpy(wire.data() + len - 4, &crc, 4);
+}
+
 PsdSummary decode_summary(std::span<const std::uint8_t> bytes, std::size_t* consumed) {
   if (bytes.size() < 6) throw SummaryDecodeError(DecodeErrc::kTruncated, "shorter than a summary header");
   if (bytes[0] != 'P' || bytes[1] != 'X') throw SummaryDecodeError(DecodeErrc::kBadMagic, "not a paxsense summary (magic)");

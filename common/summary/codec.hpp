@@ -73,6 +73,11 @@ class SummaryDecodeError : public std::runtime_error {
 };
 
 std::vector<std::uint8_t> encode_summary(const PsdSummary& s);
+// Rewrites the seq and ride_seq of one encoded summary (exactly `wire`, as encode_summary gave
+// it) and its checksum, in place: the bytes encode_summary gives for the summary with those
+// fields, without quantising its bins again (for load generators that send one ride under many
+// seqs). Throws SummaryDecodeError if `wire` is not one summary's bytes by its header.
+void restamp_summary(std::span<std::uint8_t> wire, std::uint64_t seq, std::uint32_t ride_seq);
 // Decodes the summary at the start of `bytes`; *consumed (if given) receives its length.
 PsdSummary decode_summary(std::span<const std::uint8_t> bytes, std::size_t* consumed = nullptr);
 // Decodes a whole batch. Throws on the first bad summary (its index in the message).

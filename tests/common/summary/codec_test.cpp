@@ -167,6 +167,33 @@ TEST_CASE("encoder refuses what the format cannot hold", "[codec]") {
   CHECK_THROWS_AS(encode_summary(s), std::invalid_argument);  // > 512 bytes
 }
 
+TEST_CASE("a restamped summary is the encoding of the summary with the new seq and ride_seq", "[codec]") {
+  const PsdSummary s = sample_summary();
+  std::vector<std::uint8_t> wire = encode_summary(s);
+  for (const auto& [seq, ride] : {std::pair<std::uint64_t, std::uint32_t>{7, 7}, {0xFFFFFFFFFFFFFFFFull, 0xFFFFFFFFu}, {1, 0}}) {
+    restamp_summary(wire, seq, ride);
+    PsdSummary t = s;
+    t.seq = seq, t.ride_seq = ride;
+    CHECK(wire == encode_summary(t));
+    const PsdSummary d = decode_summary(sp(wire));
+    CHECK(d.seq == seq);
+    CHECK(d.ride_seq == ride);
+  }
+  // Not one whole summary: refused, the bytes left as they were.
+  std::vector<std::uint8_t> longer = wire;
+  longer.push_back(0);
+  CHECK_THROWS_AS(restamp_summary(longer, 9, 9), SummaryDecodeError);
+  CHECK(std::equal(wire.begin(), wire.end(), longer.begin()));
+  std::vector<std::uint8_t> shorter(wire.begin(), wire.end() - 1);
+  CHECK_THROWS_AS(restamp_summary(shorter, 9, 9), SummaryDecodeError);
+  std::vector<std::uint8_t> bad_magic = wire;
+  bad_magic[0] = 'Q';
+  CHECK_THROWS_AS(restamp_summary(bad_magic, 9, 9), SummaryDecodeError);
+  std::vector<std::uint8_t> long_ids = wire;
+  long_ids[6] = 255, long_ids[7 + 255] = 255;  // ids that leave no room for the fields after them
+  CHECK_THROWS_AS(restamp_summary(long_ids, 9, 9), SummaryDecodeError);
+}
+
 TEST_CASE("random bytes never crash the decoder", "[codec]") {
   std::mt19937_64 rng(99);
   const auto good = encode_summary(sample_summary());
