@@ -12,6 +12,7 @@
 // seconds/R on each (shipped first in even rounds, bare first in odd ones), so that a spell of
 // this virtual machine's speed falls on both alike; the ratio is then also printed per round.
 //   ingest_bench [--server build/server/paxsense-server] [--clients 8] [--batch 10] [--seconds 10] [--calibrated 0|1] [--rounds 1]
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <cmath>
@@ -41,12 +42,20 @@ struct Result {
   }
 };
 
+// When a device's ride `seq` starts: one ride every every_ms (the pool's longest ride and a
+// stop), counted from first_ms, so that each seq's ride is later than the one before it, as a
+// real car's rides are.
+struct RideClock {
+  std::int64_t first_ms = 0, every_ms = 0;
+  std::int64_t start(std::uint64_t seq) const { return first_ms + static_cast<std::int64_t>(seq) * every_ms; }
+};
+
 // Each client posts batches of `batch` summaries (its own device, increasing seq from
 // (*next_seq)[c], which it leaves at the next unused one) until the deadline; bounded by time
 // and by max_uploads per client.
 Result run_clients(const net::HttpClientOptions& o, const std::vector<std::pair<std::string, std::string>>& devices,
-                   const std::vector<std::string>& car_ids, const std::vector<PsdSummary>& pool, int batch, double seconds,
-                   std::vector<std::uint64_t>* next_seq, int max_uploads = 1000000) {
+                   const std::vector<std::string>& car_ids, const std::vector<PsdSummary>& pool, const RideClock& clock, int batch,
+                   double seconds, std::vector<std::uint64_t>* next_seq, int max_uploads = 1000000) {
   Result res;
   std::mutex mu;
   // Each client's summaries encoded once (its ids on every pool summary), then restamped with
@@ -72,8 +81,13 @@ Result run_clients(const net::HttpClientOptions& o, const std::vector<std::pair<
       for (int n = 0; n < max_uploads && Clock::now() < deadline; ++n) {
         std::string body;
         for (int b = 0; b < batch; ++b) {
-          std::vector<std::uint8_t>& w = wires[c][(seq + c) % pool.size()];
-          restamp_summary(w, seq, static_cast<std::uint32_t>(seq));
+          const std::size_t k = (seq + c) % pool.size();
+          std::vector<std::uint8_t>& w = wires[c][k];
+          // The car's rides one after another, as a real car's are (the pool's own times repeat
+          // every pool.size() rides, which put each car's rows at that many places of the
+          // time indexes instead of their ends).
+          const std::int64_t start = clock.start(seq);
+          restamp_summary(w, {seq, static_cast<std::uint32_t>(seq), start, start + (pool[k].ride_end_ms - pool[k].ride_start_ms)});
           ++seq;
           body.append(reinterpret_cast<const char*>(w.data()), w.size());
         }
@@ -133,6 +147,9 @@ int main(int argc, char** argv) {
     return 2;
   }
   const auto pool = bench::simulated_summaries(40, 7);
+  RideClock clock;
+  for (const PsdSummary& p : pool) clock.every_ms = std::max(clock.every_ms, p.ride_end_ms - p.ride_start_ms + 30000);
+  clock.first_ms = pool.front().ride_start_ms;
   std::printf("ingest: %d clients%s, batches of %d real summaries (%zu distinct, %zu B each on the wire), %.0f s per endpoint%s, %u cores\n", clients,
               calibrated ? " (cars calibrated, one calibration each)" : "", batch, pool.size(), encode_summary(pool[0]).size(), seconds,
               rounds > 1 ? (" in " + std::to_string(rounds) + " alternating rounds").c_str() : "", std::thread::hardware_concurrency());
@@ -155,7 +172,7 @@ int main(int argc, char** argv) {
   for (int c = 0; c < clients; ++c) bare_devs.emplace_back("dev-" + std::to_string(c), "token"), bare_cars.push_back("car-" + std::to_string(c));
   std::vector<std::uint64_t> bare_seq(static_cast<std::size_t>(clients), 1);
   Result b;
-  auto bare_round = [&](double s) { return run_clients(bare_client, bare_devs, bare_cars, pool, batch, s, &bare_seq); };
+  auto bare_round = [&](double s) { return run_clients(bare_client, bare_devs, bare_cars, pool, clock, batch, s, &bare_seq); };
 
   Result shipped;
   double shipped_cpu = 0;
@@ -182,11 +199,11 @@ int main(int argc, char** argv) {
     // car class (about 1.2 s to build, once per server) are built before the clock starts.
     const auto warm = srv.provision("car-warmup");
     std::vector<std::uint64_t> warm_seq(1, 1), seq(static_cast<std::size_t>(clients), 1);
-    const Result w = run_clients(srv.client_options(), {warm}, {"car-warmup"}, pool, 40, 60, &warm_seq, 1);
+    const Result w = run_clients(srv.client_options(), {warm}, {"car-warmup"}, pool, clock, 40, 60, &warm_seq, 1);
     if (w.uploads != 1) throw std::runtime_error("the warm-up upload failed");
     auto shipped_round = [&](double s) {
       const double cpu0 = srv.cpu_seconds();
-      const Result r = run_clients(srv.client_options(), devs, cars, pool, batch, s, &seq);
+      const Result r = run_clients(srv.client_options(), devs, cars, pool, clock, batch, s, &seq);
       shipped_cpu += srv.cpu_seconds() - cpu0;
       return r;
     };

@@ -13,6 +13,7 @@ namespace {
 static_assert(std::endian::native == std::endian::little, "wire format code assumes a little-endian host");
 
 constexpr std::size_t kFixedBytes = 68;  // everything but the two ids and the codes
+constexpr std::int64_t kEarliestMs = 946684800000LL, kLatestMs = 4102444800000LL;  // 2000-01-01, 2100-01-01 UTC
 constexpr double kMinStep = 0.01;
 
 class Writer {
@@ -148,7 +149,7 @@ std::vector<std::uint8_t> encode_summary(const PsdSummary& s) {
   return std::move(w.out);
 }
 
-void restamp_summary(std::span<std::uint8_t> wire, std::uint64_t seq, std::uint32_t ride_seq) {
+void restamp_summary(std::span<std::uint8_t> wire, const SummaryStamp& stamp) {
   if (wire.size() < kFixedBytes + 2 || wire[0] != 'P' || wire[1] != 'X' || wire[2] != kSummaryFormatVersion)
     throw SummaryDecodeError(DecodeErrc::kBadMagic, "restamp: not a paxsense summary");
   const std::size_t len = static_cast<std::size_t>(wire[4]) | (static_cast<std::size_t>(wire[5]) << 8);
@@ -156,10 +157,15 @@ void restamp_summary(std::span<std::uint8_t> wire, std::uint64_t seq, std::uint3
                                                                                std::to_string(wire.size()) + " bytes");
   const std::size_t d = wire[6];
   if (7 + d >= len) throw SummaryDecodeError(DecodeErrc::kBadId, "restamp: device id past the end");
-  const std::size_t at = 8 + d + wire[7 + d];  // seq, then ride_seq
+  const std::size_t at = 8 + d + wire[7 + d];  // seq, ride_seq, ride start, ride end
   if (at + 60 > len) throw SummaryDecodeError(DecodeErrc::kBadLength, "restamp: ids leave no room for the fixed fields");
-  std::memcpy(wire.data() + at, &seq, 8);
-  std::memcpy(wire.data() + at + 8, &ride_seq, 4);
+  if (!(stamp.ride_start_ms >= kEarliestMs && stamp.ride_start_ms <= kLatestMs && stamp.ride_end_ms >= stamp.ride_start_ms &&
+        stamp.ride_end_ms <= kLatestMs))
+    throw std::invalid_argument("restamp: ride times outside 2000-2100 or ending before they start");
+  std::memcpy(wire.data() + at, &stamp.seq, 8);
+  std::memcpy(wire.data() + at + 8, &stamp.ride_seq, 4);
+  std::memcpy(wire.data() + at + 12, &stamp.ride_start_ms, 8);
+  std::memcpy(wire.data() + at + 20, &stamp.ride_end_ms, 8);
   const std::uint32_t crc = crc32(wire.data(), len - 4);
   std::memcpy(wire.data() + len - 4, &crc, 4);
 }
@@ -201,8 +207,8 @@ PsdSummary decode_summary(std::span<const std::uint8_t> bytes, std::size_t* cons
   const double base = r.get<float>();
   const double step = r.get<float>();
   // Times: 2000-01-01 .. 2100-01-01.
-  check(s.ride_start_ms >= 946684800000LL && s.ride_start_ms <= 4102444800000LL, "ride start outside 2000-2100");
-  check(s.ride_end_ms >= s.ride_start_ms && s.ride_end_ms <= 4102444800000LL, "ride end before start or after 2100");
+  check(s.ride_start_ms >= kEarliestMs && s.ride_start_ms <= kLatestMs, "ride start outside 2000-2100");
+  check(s.ride_end_ms >= s.ride_start_ms && s.ride_end_ms <= kLatestMs, "ride end before start or after 2100");
   check(s.fs_hz >= 1.0 && s.fs_hz <= 10000.0, "fs_hz outside 1-10000");
   check(s.nperseg >= 16, "nperseg below 16");
   check(std::isfinite(s.rms_mps2) && s.rms_mps2 >= 0, "rms not finite or negative");

@@ -73,11 +73,18 @@ class SummaryDecodeError : public std::runtime_error {
 };
 
 std::vector<std::uint8_t> encode_summary(const PsdSummary& s);
-// Rewrites the seq and ride_seq of one encoded summary (exactly `wire`, as encode_summary gave
-// it) and its checksum, in place: the bytes encode_summary gives for the summary with those
-// fields, without quantising its bins again (for load generators that send one ride under many
-// seqs). Throws SummaryDecodeError if `wire` is not one summary's bytes by its header.
-void restamp_summary(std::span<std::uint8_t> wire, std::uint64_t seq, std::uint32_t ride_seq);
+// What a load generator changes from one upload of a ride to the next: the device's seq and the
+// ride's, and when the ride was.
+struct SummaryStamp {
+  std::uint64_t seq = 0;
+  std::uint32_t ride_seq = 0;
+  std::int64_t ride_start_ms = 0, ride_end_ms = 0;
+};
+// Rewrites those fields of one encoded summary (exactly `wire`, as encode_summary gave it) and
+// its checksum, in place: the bytes encode_summary gives for the summary with them, without
+// quantising its bins again. Throws SummaryDecodeError if `wire` is not one summary's bytes by
+// its header, std::invalid_argument for times the format does not hold (then `wire` is unchanged).
+void restamp_summary(std::span<std::uint8_t> wire, const SummaryStamp& stamp);
 // Decodes the summary at the start of `bytes`; *consumed (if given) receives its length.
 PsdSummary decode_summary(std::span<const std::uint8_t> bytes, std::size_t* consumed = nullptr);
 // Decodes a whole batch. Throws on the first bad summary (its index in the message).

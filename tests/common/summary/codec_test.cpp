@@ -167,31 +167,43 @@ TEST_CASE("encoder refuses what the format cannot hold", "[codec]") {
   CHECK_THROWS_AS(encode_summary(s), std::invalid_argument);  // > 512 bytes
 }
 
-TEST_CASE("a restamped summary is the encoding of the summary with the new seq and ride_seq", "[codec]") {
+TEST_CASE("a restamped summary is the encoding of the summary with the new seqs and times", "[codec]") {
   const PsdSummary s = sample_summary();
   std::vector<std::uint8_t> wire = encode_summary(s);
-  for (const auto& [seq, ride] : {std::pair<std::uint64_t, std::uint32_t>{7, 7}, {0xFFFFFFFFFFFFFFFFull, 0xFFFFFFFFu}, {1, 0}}) {
-    restamp_summary(wire, seq, ride);
+  const SummaryStamp stamps[] = {{7, 7, 1796000000000, 1796000090000},
+                                 {0xFFFFFFFFFFFFFFFFull, 0xFFFFFFFFu, 946684800000, 4102444800000},
+                                 {1, 0, 1800000000000, 1800000000000}};
+  for (const SummaryStamp& st : stamps) {
+    restamp_summary(wire, st);
     PsdSummary t = s;
-    t.seq = seq, t.ride_seq = ride;
+    t.seq = st.seq, t.ride_seq = st.ride_seq, t.ride_start_ms = st.ride_start_ms, t.ride_end_ms = st.ride_end_ms;
     CHECK(wire == encode_summary(t));
     const PsdSummary d = decode_summary(sp(wire));
-    CHECK(d.seq == seq);
-    CHECK(d.ride_seq == ride);
+    CHECK(d.seq == st.seq);
+    CHECK(d.ride_seq == st.ride_seq);
+    CHECK(d.ride_start_ms == st.ride_start_ms);
+    CHECK(d.ride_end_ms == st.ride_end_ms);
   }
-  // Not one whole summary: refused, the bytes left as they were.
+  // Times the format does not hold: refused, the bytes left as they were.
+  const std::vector<std::uint8_t> before = wire;
+  CHECK_THROWS_AS(restamp_summary(wire, {9, 9, 1796000090000, 1796000000000}), std::invalid_argument);  // ends before it starts
+  CHECK_THROWS_AS(restamp_summary(wire, {9, 9, 946684799999, 1796000000000}), std::invalid_argument);   // before 2000
+  CHECK_THROWS_AS(restamp_summary(wire, {9, 9, 1796000000000, 4102444800001}), std::invalid_argument);  // after 2100
+  CHECK(wire == before);
+  // Not one whole summary: refused.
+  const SummaryStamp ok{9, 9, 1796000000000, 1796000090000};
   std::vector<std::uint8_t> longer = wire;
   longer.push_back(0);
-  CHECK_THROWS_AS(restamp_summary(longer, 9, 9), SummaryDecodeError);
+  CHECK_THROWS_AS(restamp_summary(longer, ok), SummaryDecodeError);
   CHECK(std::equal(wire.begin(), wire.end(), longer.begin()));
   std::vector<std::uint8_t> shorter(wire.begin(), wire.end() - 1);
-  CHECK_THROWS_AS(restamp_summary(shorter, 9, 9), SummaryDecodeError);
+  CHECK_THROWS_AS(restamp_summary(shorter, ok), SummaryDecodeError);
   std::vector<std::uint8_t> bad_magic = wire;
   bad_magic[0] = 'Q';
-  CHECK_THROWS_AS(restamp_summary(bad_magic, 9, 9), SummaryDecodeError);
+  CHECK_THROWS_AS(restamp_summary(bad_magic, ok), SummaryDecodeError);
   std::vector<std::uint8_t> long_ids = wire;
   long_ids[6] = 255, long_ids[7 + 255] = 255;  // ids that leave no room for the fields after them
-  CHECK_THROWS_AS(restamp_summary(long_ids, 9, 9), SummaryDecodeError);
+  CHECK_THROWS_AS(restamp_summary(long_ids, ok), SummaryDecodeError);
 }
 
 TEST_CASE("random bytes never crash the decoder", "[codec]") {
