@@ -84,7 +84,8 @@ void add_summary_routes(Router& r, ApiContext& ctx) {
     // Summaries the device has stored already (a retry of a batch whose response was lost) are
     // duplicates: they get no second estimate.
     std::vector<EstimateRow> estimates;
-    if (auto car = batch.empty() ? std::nullopt : ctx.store.car(p.car_id)) {
+    const std::optional<CarRow> car = batch.empty() ? std::nullopt : ctx.store.car(p.car_id);
+    if (car) {
       std::vector<std::uint64_t> seqs;
       for (const PsdSummary& s : batch) seqs.push_back(s.seq);
       estimates = ctx.estimation.estimate_batch(batch, *car, ctx.store.stored_seqs(p.id, seqs));
@@ -105,7 +106,7 @@ void add_summary_routes(Router& r, ApiContext& ctx) {
     for (std::size_t i = 0; i < batch.size(); ++i)
       if (results[i] == IngestResult::kStored)
         estimated |= std::any_of(estimates.begin(), estimates.end(), [&](const EstimateRow& e) { return e.seq == batch[i].seq; });
-    if (estimated && ctx.feed) ctx.feed->publish_car(p.car_id);
+    if (estimated && ctx.feed) ctx.feed->publish_car(*car);  // (estimates only for a car found above)
     return json_response(200, {{"stored", stored}, {"duplicates", dup}, {"results", res}});
   }, kMaxBatch * kMaxSummaryBytes);
 

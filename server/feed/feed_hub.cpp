@@ -171,9 +171,11 @@ void FeedHub::fan_out(const std::string& train_key, const std::string& key, cons
 }
 
 void FeedHub::publish_car(const std::string& car_id) {
-  auto car = ctx_.store.car(car_id);
-  if (!car) return;
-  fan_out(car->train_id.value_or(""), "car:" + car_id, [&] { return text(feed::car_update(ctx_, *car)); });
+  if (auto car = ctx_.store.car(car_id)) publish_car(*car);
+}
+
+void FeedHub::publish_car(const CarRow& car) {
+  fan_out(car.train_id.value_or(""), "car:" + car.car_id, [&] { return text(feed::car_update(ctx_, car)); });
 }
 
 void FeedHub::publish_train(const std::string& train_id) {

@@ -42,6 +42,9 @@ class FeedHub {
   // browsers) and selection are checked before the handshake.
   UpgradeDecision upgrade(Request& req);
   void publish_car(const std::string& car_id);      // the car's latest estimate changed
+  // The same for a car's row the caller has just read (an upload's, read as its request began),
+  // without reading it again: its train is the one the update goes to.
+  void publish_car(const CarRow& car);
   void publish_train(const std::string& train_id);  // consist changed, or the train was removed
   // Heartbeats, slow-client and subscribe-timeout checks; call about once a second.
   void tick();
