@@ -26,6 +26,7 @@ add_library(paxsense_server STATIC
   store/store_fleet.cpp
   store/store_ingest.cpp
   store/commit_group.cpp
+  work_pool.cpp
   auth/auth.cpp
   api/api.cpp
   api/views.cpp

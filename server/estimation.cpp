@@ -41,6 +41,11 @@ std::shared_ptr<const estimate::Estimator> EstimationService::estimator_for(cons
 
 std::vector<EstimateRow> EstimationService::estimate_batch(const std::vector<PsdSummary>& batch, const CarRow& car,
                                                           const std::set<std::uint64_t>& skip) {
+  return pool_.run([&] { return estimate_batch_here(batch, car, skip); });
+}
+
+std::vector<EstimateRow> EstimationService::estimate_batch_here(const std::vector<PsdSummary>& batch, const CarRow& car,
+                                                               const std::set<std::uint64_t>& skip) {
   std::vector<EstimateRow> out;
   std::optional<EstimateRow> previous = store_.latest_estimate(car.car_id);
   for (const PsdSummary& s : batch) {

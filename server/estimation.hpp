@@ -6,6 +6,7 @@
 // A summary the model cannot use (e.g. too short for the band) gets no estimate; that is logged
 // and counted, and the summary stays stored.
 
+#include <algorithm>
 #include <functional>
 #include <map>
 #include <memory>
@@ -13,20 +14,27 @@
 #include <optional>
 #include <set>
 #include <string>
+#include <thread>
 
 #include "common/estimate/estimator.hpp"
 #include "server/metrics.hpp"
 #include "server/store/store.hpp"
+#include "server/work_pool.hpp"
 
 namespace paxsense::server {
 
 class EstimationService {
  public:
-  EstimationService(Store& store, Metrics& metrics) : store_(store), metrics_(metrics) {}
+  // threads: how many uploads' estimates run at once (0: one per core).
+  EstimationService(Store& store, Metrics& metrics, unsigned threads = 0)
+      : store_(store), metrics_(metrics), pool_(threads > 0 ? threads : std::max(1u, std::thread::hardware_concurrency())) {}
   // The summaries of one upload (of one car, in order), estimated in turn (each ride's prior
-  // from the estimate before it, the first's from the car's latest stored one). Stores nothing:
-  // the caller commits them with the summaries (Store::insert_summaries). Returns those that got
-  // one. Summaries whose seq is in `skip` (the device's duplicates) are left out.
+  // from the estimate before it, the first's from the car's latest stored one), on the service's
+  // pool of threads (WorkPool: at most one upload's estimates per thread at once, however many
+  // callers wait; an estimator table's build, 1–4 s the first time a class and sensor position
+  // is needed, holds one of them meanwhile, which is why warm_up builds them at start). Stores nothing: the caller commits them with the summaries
+  // (Store::insert_summaries). Returns those that got one. Summaries whose seq is in `skip` (the
+  // device's duplicates) are left out.
   std::vector<EstimateRow> estimate_batch(const std::vector<PsdSummary>& batch, const CarRow& car, const std::set<std::uint64_t>& skip = {});
   // The estimator for a car (class, plus calibration when it has one). Throws on a bad class.
   std::shared_ptr<const estimate::Estimator> estimator_for(const CarRow& car);
@@ -46,6 +54,10 @@ class EstimationService {
   Metrics& metrics_;
   std::mutex mu_;
   std::map<std::string, std::shared_ptr<const estimate::Estimator>> estimators_;  // by class + calibration
+
+ private:
+  std::vector<EstimateRow> estimate_batch_here(const std::vector<PsdSummary>& batch, const CarRow& car, const std::set<std::uint64_t>& skip);
+  WorkPool pool_;  // last: its threads stop before the rest goes
 };
 
 }  // namespace paxsense::server
