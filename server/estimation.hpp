@@ -32,9 +32,9 @@ class EstimationService {
   // from the estimate before it, the first's from the car's latest stored one), on the service's
   // pool of threads (WorkPool: at most one upload's estimates per thread at once, however many
   // callers wait; an estimator table's build, 1–4 s the first time a class and sensor position
-  // is needed, holds one of them meanwhile, which is why warm_up builds them at start). Stores nothing: the caller commits them with the summaries
-  // (Store::insert_summaries). Returns those that got one. Summaries whose seq is in `skip` (the
-  // device's duplicates) are left out.
+  // is needed, holds one of them meanwhile, which is why warm_up builds them at start). Stores
+  // nothing: the caller commits them with the summaries (Store::insert_summaries). Returns those
+  // that got one. Summaries whose seq is in `skip` (the device's duplicates) are left out.
   std::vector<EstimateRow> estimate_batch(const std::vector<PsdSummary>& batch, const CarRow& car, const std::set<std::uint64_t>& skip = {});
   // The estimator for a car (class, plus calibration when it has one). Throws on a bad class.
   std::shared_ptr<const estimate::Estimator> estimator_for(const CarRow& car);

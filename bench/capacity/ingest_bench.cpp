@@ -3,8 +3,9 @@
 // synchronous=FULL, estimation on ingest), after one untimed batch that builds the estimator's
 // tables. Then the same clients against a bare Beast HTTPS
 // endpoint (the project's HttpServer answering 200 with no work), and the ratio. Each client
-// encodes its pool of summaries once and restamps each upload's seqs (restamp_summary), so that
-// the load generator's own work takes little of the two cores.
+// encodes its pool of summaries once and restamps each upload's seqs and ride times
+// (restamp_summary), so that the load generator's own work takes little of the two cores; a
+// device's rides follow one another in time, as a real car's do.
 // --calibrated 1: each client's car gets a calibration of its own first (PUT, mass offsets
 // spread over ±1.2 t and stiffness scales over 0.97–1.03), as a calibrated fleet's cars have.
 // After the run: the server's estimator table cache (builds, evictions) from /metrics.
@@ -59,7 +60,7 @@ Result run_clients(const net::HttpClientOptions& o, const std::vector<std::pair<
   Result res;
   std::mutex mu;
   // Each client's summaries encoded once (its ids on every pool summary), then restamped with
-  // each upload's seqs (restamp_summary): encoding quantises every bin (a log10 each), which took
+  // each upload's seqs and times (restamp_summary): encoding quantises every bin (a log10 each), which took
   // about half of the clients' CPU (perf: log10, rounding, the checksum), on the cores they share
   // with the server.
   std::vector<std::vector<std::vector<std::uint8_t>>> wires(devices.size());
