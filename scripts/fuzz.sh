@@ -22,7 +22,7 @@ case "$TARGET" in
     [ -f "$BUILD/server/proto/gtfs-realtime.pb.cc" ] || { echo "fuzz: build the CMake tree first ($BUILD)"; exit 1; }
     SRC=(tests/fuzz/request_fuzz.cpp server/http/message.cpp server/http/router.cpp server/store/*.cpp server/auth/auth.cpp
          server/api/*.cpp server/feed/*.cpp server/gtfs/*.cpp server/metrics.cpp server/process_stats.cpp server/tls_status.cpp
-         server/estimation.cpp common/net/crypto.cpp
+         server/estimation.cpp server/work_pool.cpp common/net/crypto.cpp
          $(ls common/*/*.cpp | grep -v -e common/net/ -e common/sim/ -e common/daemon/) "$BUILD/server/embedded_migrations.cpp"
          "$BUILD/common/embedded_car_classes.cpp" "$BUILD/server/proto/gtfs-realtime.pb.cc")
     FLAGS+=(-I"$BUILD/server/proto")
