@@ -6,7 +6,6 @@
 // A summary the model cannot use (e.g. too short for the band) gets no estimate; that is logged
 // and counted, and the summary stays stored.
 
-#include <algorithm>
 #include <functional>
 #include <map>
 #include <memory>
@@ -25,9 +24,9 @@ namespace paxsense::server {
 
 class EstimationService {
  public:
-  // threads: how many uploads' estimates run at once (0: one per core).
+  // threads: how many uploads' estimates run at once (0: one per core; a WorkPool of 0 has 1).
   EstimationService(Store& store, Metrics& metrics, unsigned threads = 0)
-      : store_(store), metrics_(metrics), pool_(threads > 0 ? threads : std::max(1u, std::thread::hardware_concurrency())) {}
+      : store_(store), metrics_(metrics), pool_(threads > 0 ? threads : std::thread::hardware_concurrency()) {}
   // The summaries of one upload (of one car, in order), estimated in turn (each ride's prior
   // from the estimate before it, the first's from the car's latest stored one), on the service's
   // pool of threads (WorkPool: at most one upload's estimates per thread at once, however many

@@ -57,10 +57,13 @@ void level_terms_ride_f3(const float* const* x, const float* const* ramp, double
 // A whole ride's model row (WelchModel::over_ride on a table's grid): m_k = c/x_k + r·ramp_k
 // (c, r: the cruise and ramp time shares), written as out_k = 1/m_k over ns entries (0 where
 // x_k = 0, the padding); returns Σ ln m_k over the bins with x_k > 0. m_k is kept ≥ 1e-30.
-// Float, with Σ ln m to about 1e-5 absolute.
+// Float, with Σ ln m to about 1e-5 absolute. The search itself makes rows with
+// ride_row_values_f (below) and mixes them inside level_terms_ride_f; this one, with its Σ ln m,
+// is the row those kernels are tested against (level_terms_test.cpp).
 double ride_row_f(const float* x, const float* ramp, std::size_t ns, double cruise_share, double ramp_share, float* out);
 double ride_row_f(PackedRow x, PackedRow ramp, std::size_t ns, double cruise_share, double ramp_share, float* out);
-// The same row without Σ ln m_k (for a scan's first level, which needs the row only).
+// The same row without Σ ln m_k (for a scan's first level and the variance inflation, which
+// need the row only).
 void ride_row_values_f(const float* x, const float* ramp, std::size_t ns, double cruise_share, double ramp_share, float* out);
 void ride_row_values_f(PackedRow x, PackedRow ramp, std::size_t ns, double cruise_share, double ramp_share, float* out);
 
