@@ -11,6 +11,16 @@
 #include "common/estimate/lanes.hpp"
 #include "common/estimate/level_terms.hpp"
 
+// Each public kernel in three builds on x86-64 with GCC, chosen when the program loads by what
+// the processor has: x86-64-v4 (AVX-512: the 256-bit vectors of lanes.hpp, with 32 vector
+// registers instead of 16, which the three-row kernels' accumulators need; 2-4 % faster estimates
+// than the v3 build on this project's VM, estimator_bench), x86-64-v3 (AVX2, FMA) and the default.
+#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
+#define PAXSENSE_KERNEL_CLONES __attribute__((target_clones("arch=x86-64-v4", "arch=x86-64-v3", "default")))
+#else
+#define PAXSENSE_KERNEL_CLONES
+#endif
+
 namespace paxsense::estimate {
 namespace {
 
@@ -64,23 +74,17 @@ namespace {
 
 }  // namespace
 
-#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
-__attribute__((target_clones("arch=x86-64-v3", "default")))
-#endif
+PAXSENSE_KERNEL_CLONES
 LevelTerms level_terms_f(const float* x, const float* p, std::size_t nb, std::size_t ns, double log_a, double n0, double sum_ln_m) {
   return terms(level_sums<float>(x, p, ns, static_cast<float>(exp_level(log_a)), static_cast<float>(n0)), nb, ns, log_a, sum_ln_m);
 }
 
-#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
-__attribute__((target_clones("arch=x86-64-v3", "default")))
-#endif
+PAXSENSE_KERNEL_CLONES
 LevelTerms level_terms_f(PackedRow x, const float* p, std::size_t nb, std::size_t ns, double log_a, double n0, double sum_ln_m) {
   return terms(level_sums<float>(x, p, ns, static_cast<float>(exp_level(log_a)), static_cast<float>(n0)), nb, ns, log_a, sum_ln_m);
 }
 
-#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
-__attribute__((target_clones("arch=x86-64-v3", "default")))
-#endif
+PAXSENSE_KERNEL_CLONES
 void level_terms_f3(const float* const* x, const float* p, std::size_t nb, std::size_t ns, const double* log_a, double n0, const double* sum_ln_m,
                     LevelTerms* out) {
   float a[3];
@@ -90,9 +94,7 @@ void level_terms_f3(const float* const* x, const float* p, std::size_t nb, std::
   for (int r = 0; r < 3; ++r) out[r] = terms(s[r], nb, ns, log_a[r], sum_ln_m[r]);
 }
 
-#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
-__attribute__((target_clones("arch=x86-64-v3", "default")))
-#endif
+PAXSENSE_KERNEL_CLONES
 LevelTerms level_terms_ride_f(const float* x, const float* ramp, double cruise_share, double ramp_share, const float* p, std::size_t nb, std::size_t ns,
                               double log_a, double n0, double sum_ln_m) {
   const auto s = level_sums_ride<float>(x, ramp, p, nb, ns, static_cast<float>(cruise_share), static_cast<float>(ramp_share),
@@ -100,9 +102,7 @@ LevelTerms level_terms_ride_f(const float* x, const float* ramp, double cruise_s
   return ride_terms(s, nb, ns, sum_ln_m);
 }
 
-#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
-__attribute__((target_clones("arch=x86-64-v3", "default")))
-#endif
+PAXSENSE_KERNEL_CLONES
 LevelTerms level_terms_ride_f(PackedRow x, PackedRow ramp, double cruise_share, double ramp_share, const float* p, std::size_t nb, std::size_t ns,
                               double log_a, double n0, double sum_ln_m) {
   const auto s = level_sums_ride<float>(x, ramp, p, nb, ns, static_cast<float>(cruise_share), static_cast<float>(ramp_share),
@@ -110,9 +110,7 @@ LevelTerms level_terms_ride_f(PackedRow x, PackedRow ramp, double cruise_share, 
   return ride_terms(s, nb, ns, sum_ln_m);
 }
 
-#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
-__attribute__((target_clones("arch=x86-64-v3", "default")))
-#endif
+PAXSENSE_KERNEL_CLONES
 void level_terms_ride_f3(const float* const* x, const float* const* ramp, double cruise_share, double ramp_share, const float* p, std::size_t nb,
                          std::size_t ns, const double* log_a, double n0, const double* sum_ln_m, LevelTerms* out) {
   float a[3];
@@ -149,30 +147,22 @@ template <bool SumLog, class Row>
 }
 }  // namespace
 
-#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
-__attribute__((target_clones("arch=x86-64-v3", "default")))
-#endif
+PAXSENSE_KERNEL_CLONES
 double ride_row_f(const float* x, const float* ramp, std::size_t ns, double cruise_share, double ramp_share, float* out) {
   return ride_row<true>(x, ramp, ns, cruise_share, ramp_share, out);
 }
 
-#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
-__attribute__((target_clones("arch=x86-64-v3", "default")))
-#endif
+PAXSENSE_KERNEL_CLONES
 double ride_row_f(PackedRow x, PackedRow ramp, std::size_t ns, double cruise_share, double ramp_share, float* out) {
   return ride_row<true>(x, ramp, ns, cruise_share, ramp_share, out);
 }
 
-#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
-__attribute__((target_clones("arch=x86-64-v3", "default")))
-#endif
+PAXSENSE_KERNEL_CLONES
 void ride_row_values_f(const float* x, const float* ramp, std::size_t ns, double cruise_share, double ramp_share, float* out) {
   ride_row<false>(x, ramp, ns, cruise_share, ramp_share, out);
 }
 
-#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
-__attribute__((target_clones("arch=x86-64-v3", "default")))
-#endif
+PAXSENSE_KERNEL_CLONES
 void ride_row_values_f(PackedRow x, PackedRow ramp, std::size_t ns, double cruise_share, double ramp_share, float* out) {
   ride_row<false>(x, ramp, ns, cruise_share, ramp_share, out);
 }
