@@ -35,6 +35,10 @@ class EstimationService {
   // nothing: the caller commits them with the summaries (Store::insert_summaries). Returns those
   // that got one. Summaries whose seq is in `skip` (the device's duplicates) are left out.
   std::vector<EstimateRow> estimate_batch(const std::vector<PsdSummary>& batch, const CarRow& car, const std::set<std::uint64_t>& skip = {});
+  // The same with the car's latest estimate (Store::latest_estimate) read by the caller, in the
+  // same read transaction as its other lookups (the upload route's Store::ReadScope).
+  std::vector<EstimateRow> estimate_batch(const std::vector<PsdSummary>& batch, const CarRow& car, const std::set<std::uint64_t>& skip,
+                                          std::optional<EstimateRow> previous);
   // The estimator for a car (class, plus calibration when it has one). Throws on a bad class.
   std::shared_ptr<const estimate::Estimator> estimator_for(const CarRow& car);
   // Estimates without storing; `previous` is the car's latest estimate so far (the prior).
@@ -55,7 +59,8 @@ class EstimationService {
   std::map<std::string, std::shared_ptr<const estimate::Estimator>> estimators_;  // by class + calibration
 
  private:
-  std::vector<EstimateRow> estimate_batch_here(const std::vector<PsdSummary>& batch, const CarRow& car, const std::set<std::uint64_t>& skip);
+  std::vector<EstimateRow> estimate_batch_here(const std::vector<PsdSummary>& batch, const CarRow& car, const std::set<std::uint64_t>& skip,
+                                              std::optional<EstimateRow> previous);
   WorkPool pool_;  // last: its threads stop before the rest goes
 };
 

@@ -50,6 +50,9 @@ DeviceHealth health_from_headers(const Request& req) {
 
 void add_summary_routes(Router& r, ApiContext& ctx) {
   r.add("POST", "/api/v1/summaries", [&ctx](Request& req) {
+    // The upload's lookups (its token, its car, the seqs it stored already, the car's latest
+    // estimate) in one read transaction, ended before the write.
+    Store::ReadScope reads(ctx.store);
     const Principal p = authenticate(ctx.store, req);
     if (p.kind == Principal::Kind::kNone) return unauthorized(p);
     if (p.kind != Principal::Kind::kDevice) return forbidden("only device tokens upload summaries");
@@ -88,8 +91,12 @@ void add_summary_routes(Router& r, ApiContext& ctx) {
     if (car) {
       std::vector<std::uint64_t> seqs;
       for (const PsdSummary& s : batch) seqs.push_back(s.seq);
-      estimates = ctx.estimation.estimate_batch(batch, *car, ctx.store.stored_seqs(p.id, seqs));
+      const auto stored = ctx.store.stored_seqs(p.id, seqs);
+      auto previous = ctx.store.latest_estimate(p.car_id);
+      reads.end();  // not held through the estimates: an open snapshot delays the WAL's start-over
+      estimates = ctx.estimation.estimate_batch(batch, *car, stored, std::move(previous));
     }
+    reads.end();
     const std::int64_t now = utc_now_ms();
     const auto t0 = std::chrono::steady_clock::now();
     const auto results = ctx.store.insert_summaries(p.id, batch, wire, now, &h, &estimates);

@@ -1,7 +1,7 @@
 #pragma once
 // Store::ReadLease, for the store's own source files: a connection borrowed for reading, from
-// the pool of read-only connections (at most 8 kept), or the writer itself, under the writer's
-// lock, for ":memory:". Internal to server/store.
+// the pool of read-only connections (at most 8 kept), or the thread's open ReadScope's, or the
+// writer itself, under the writer's lock, for ":memory:". Internal to server/store.
 
 #include <memory>
 #include <mutex>
@@ -19,23 +19,15 @@ class Store::ReadLease {
       db_ = s.writer_.get();
       return;
     }
-    std::lock_guard l(s.pool_mu_);
-    if (!s.pool_.empty()) {
-      owned_ = std::move(s.pool_.back());
-      s.pool_.pop_back();
+    if (Store::scope_ && &Store::scope_->s_ == &s) {
+      db_ = Store::scope_->db_.get();
+      return;
     }
-    if (!owned_) {
-      db::OpenOptions o;
-      o.read_only = true;
-      owned_ = std::make_unique<db::Database>(s.path_, o);
-    }
+    owned_ = s.take_reader();
     db_ = owned_.get();
   }
   ~ReadLease() {
-    if (owned_) {
-      std::lock_guard l(s_.pool_mu_);
-      if (s_.pool_.size() < 8) s_.pool_.push_back(std::move(owned_));
-    }
+    if (owned_) s_.give_back_reader(std::move(owned_));
   }
   db::Database& operator*() { return *db_; }
 

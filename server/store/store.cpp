@@ -12,6 +12,49 @@ namespace paxsense::server {
 
 Store::ReadLease Store::read() { return ReadLease(*this); }
 
+thread_local Store::ReadScope* Store::scope_ = nullptr;
+
+std::unique_ptr<db::Database> Store::take_reader() {
+  {
+    std::lock_guard l(pool_mu_);
+    if (!pool_.empty()) {
+      auto db = std::move(pool_.back());
+      pool_.pop_back();
+      return db;
+    }
+  }
+  db::OpenOptions o;
+  o.read_only = true;
+  return std::make_unique<db::Database>(path_, o);
+}
+
+void Store::give_back_reader(std::unique_ptr<db::Database> db) {
+  std::lock_guard l(pool_mu_);
+  if (pool_.size() < 8) pool_.push_back(std::move(db));
+}
+
+Store::ReadScope::ReadScope(Store& s) : s_(s) {
+  if (s.path_ == ":memory:") return;
+  if (scope_) throw std::logic_error("store read scopes do not nest");
+  db_ = s.take_reader();
+  db_->run("BEGIN");  // deferred: the first read starts the transaction
+  scope_ = this;
+}
+
+Store::ReadScope::~ReadScope() { end(); }
+
+void Store::ReadScope::end() {
+  if (!db_) return;
+  if (scope_ == this) scope_ = nullptr;
+  try {
+    db_->run("COMMIT");  // of a read transaction: ends the snapshot
+  } catch (const std::exception&) {
+    db_.reset();  // the connection is dropped, not pooled, with its transaction
+    return;
+  }
+  s_.give_back_reader(std::move(db_));
+}
+
 Store::Store(const std::string& path) : path_(path) {
   db::OpenOptions o;
   o.synchronous = "FULL";

@@ -119,6 +119,29 @@ class Store {
   explicit Store(const std::string& path);
   ~Store();
 
+  // One read transaction for a request's several reads. While a ReadScope is open on a thread,
+  // the store's reads on that thread share one connection and one snapshot, that of the scope's
+  // first read. Otherwise each read takes a connection and a transaction of its own, and under
+  // continuous ingest each new read transaction starts with an empty page cache (SQLite drops a
+  // connection's cache when the database changed since its last transaction), so an upload's
+  // four lookups read their B-tree pages four times. Reads in a scope do not see commits made
+  // after its first read, writes are not affected, and a scope held long keeps the WAL from
+  // starting over: open it for a few lookups, then end() it. For ":memory:" it does nothing.
+  // Scopes do not nest (std::logic_error).
+  class ReadScope {
+   public:
+    explicit ReadScope(Store& s);
+    ~ReadScope();
+    ReadScope(const ReadScope&) = delete;
+    ReadScope& operator=(const ReadScope&) = delete;
+    void end();
+
+   private:
+    friend class Store;
+    Store& s_;
+    std::unique_ptr<db::Database> db_;
+  };
+
   // Cars
   CarRow create_car(const std::string& car_id, const std::string& label, const std::string& car_class);
   std::optional<CarRow> car(const std::string& car_id);
@@ -237,6 +260,10 @@ class Store {
   };
   class ReadLease;
   ReadLease read();
+  // A read-only connection from the pool (or a new one), and back to it.
+  std::unique_ptr<db::Database> take_reader();
+  void give_back_reader(std::unique_ptr<db::Database> db);
+  static thread_local ReadScope* scope_;  // this thread's open scope, if any
   std::string path_;
   std::mutex write_mu_;
   std::unique_ptr<db::Database> writer_;

@@ -2,6 +2,7 @@
 
 #include <catch2/catch.hpp>
 #include <filesystem>
+#include <thread>
 
 #include "common/summary/codec.hpp"
 #include "server/store/migrations.hpp"
@@ -372,4 +373,34 @@ TEST_CASE("store: a size cap refuses writes as a full disk would, until retentio
   CHECK(st.set_max_bytes(0) == 0);
   for (int k = 0; k < batches; ++k) put(6000 + k);
   CHECK(st.database_bytes() > cap);
+}
+
+TEST_CASE("store: a read scope's reads share one snapshot, until it ends", "[store]") {
+  testing::TempDb t("store-scope");
+  Store st(t.path.string());
+  st.create_car("c1", "Car 1", "metro-zhou2009");
+  {
+    Store::ReadScope reads(st);
+    CHECK_THROWS_AS(Store::ReadScope(st), std::logic_error);  // scopes do not nest
+    REQUIRE(st.car("c1"));                                     // the snapshot begins here
+    st.create_car("c2", "Car 2", "metro-zhou2009");            // committed through the writer
+    CHECK_FALSE(st.car("c2"));                                 // not in the scope's snapshot
+    CHECK(st.cars().size() == 1);
+    // Another thread's reads are its own, and see the commit.
+    bool seen_elsewhere = false;
+    std::thread([&] { seen_elsewhere = st.car("c2").has_value(); }).join();
+    CHECK(seen_elsewhere);
+    reads.end();
+    CHECK(st.car("c2"));  // each read its own transaction again
+    reads.end();          // a second end does nothing
+  }
+  Store::ReadScope again(st);  // the ended scope is gone from this thread
+  CHECK(st.cars().size() == 2);
+}
+
+TEST_CASE("store: a read scope on an in-memory store does nothing", "[store]") {
+  Store st(":memory:");
+  Store::ReadScope reads(st);
+  st.create_car("c1", "Car 1", "metro-zhou2009");
+  CHECK(st.car("c1"));  // the writer's own connection: it sees its writes
 }
