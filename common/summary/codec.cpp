@@ -220,14 +220,16 @@ PsdSummary decode_summary(std::span<const std::uint8_t> bytes, std::size_t* cons
   if (r.pos() + n != len - 4) throw SummaryDecodeError(DecodeErrc::kBadLength, "declared length does not match the bin count");
   s.psd.resize(n);
   const std::uint8_t* codes = r.here();
-  // One pow per distinct code, not per bin (a summary's bins share codes; the values are the same).
+  // The values of the codes the summary uses, lowest to highest, from one pow and then a product
+  // per code (10^(base + (c+1)·step) = 10^(base + c·step)·10^step; a relative error of about
+  // 2e-16 per code, at most 6e-14, where a code's step is at least 2.3 %), not a pow per bin.
+  std::uint8_t lo = 255, hi = 0;
+  for (std::size_t i = 0; i < n; ++i) lo = std::min(lo, codes[i]), hi = std::max(hi, codes[i]);
   double value[256];
-  std::uint8_t known[256] = {};
-  for (std::size_t i = 0; i < n; ++i) {
-    const std::uint8_t c = codes[i];
-    if (!known[c]) value[c] = std::pow(10.0, base + c * step), known[c] = 1;
-    s.psd[i] = value[c];
-  }
+  value[lo] = std::pow(10.0, base + lo * step);
+  const double ratio = std::pow(10.0, step);
+  for (int c = lo + 1; c <= hi; ++c) value[c] = value[c - 1] * ratio;
+  for (std::size_t i = 0; i < n; ++i) s.psd[i] = value[codes[i]];
   if (consumed) *consumed = len;
   return s;
 }

@@ -46,6 +46,27 @@ DeviceHealth health_from_headers(const Request& req) {
   }
   return h;
 }
+// The upload's answer, {"duplicates":D,"results":[{"seq":S,"status":"stored"|"duplicate"},…],
+// "stored":N}, written directly: as nlohmann::json would write it (keys in order, no spaces),
+// without building the document first (about 2 % of the server's CPU under ingest_bench).
+Response upload_response(std::int64_t stored, std::int64_t dup, const std::vector<PsdSummary>& batch, const std::vector<IngestResult>& results) {
+  Response r;
+  r.status = 200;
+  std::string& b = r.body;
+  b.reserve(48 + 40 * batch.size());
+  b += "{\"duplicates\":";
+  b += std::to_string(dup);
+  b += ",\"results\":[";
+  for (std::size_t i = 0; i < batch.size(); ++i) {
+    b += i ? ",{\"seq\":" : "{\"seq\":";
+    b += std::to_string(batch[i].seq);
+    b += results[i] == IngestResult::kStored ? ",\"status\":\"stored\"}" : ",\"status\":\"duplicate\"}";
+  }
+  b += "],\"stored\":";
+  b += std::to_string(stored);
+  b += '}';
+  return r;
+}
 }  // namespace
 
 void add_summary_routes(Router& r, ApiContext& ctx) {
@@ -101,20 +122,15 @@ void add_summary_routes(Router& r, ApiContext& ctx) {
     const auto t0 = std::chrono::steady_clock::now();
     const auto results = ctx.store.insert_summaries(p.id, batch, wire, now, &h, &estimates);
     ctx.metrics.record_db(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
-    json res = json::array();
     std::int64_t stored = 0, dup = 0;
-    for (std::size_t i = 0; i < batch.size(); ++i) {
-      const bool st = results[i] == IngestResult::kStored;
-      (st ? stored : dup)++;
-      res.push_back({{"seq", batch[i].seq}, {"status", st ? "stored" : "duplicate"}});
-    }
+    for (const IngestResult r : results) (r == IngestResult::kStored ? stored : dup)++;
     ctx.metrics.add_ingested(stored, dup, 0);
     bool estimated = false;
     for (std::size_t i = 0; i < batch.size(); ++i)
       if (results[i] == IngestResult::kStored)
         estimated |= std::any_of(estimates.begin(), estimates.end(), [&](const EstimateRow& e) { return e.seq == batch[i].seq; });
     if (estimated && ctx.feed) ctx.feed->publish_car(*car);  // (estimates only for a car found above)
-    return json_response(200, {{"stored", stored}, {"duplicates", dup}, {"results", res}});
+    return upload_response(stored, dup, batch, results);
   }, kMaxBatch * kMaxSummaryBytes);
 
   // A device's health without summaries (the agent sends one after its heartbeat_s with nothing

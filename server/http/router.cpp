@@ -5,8 +5,9 @@
 namespace paxsense::server {
 namespace {
 
-std::vector<std::string> split_path(const std::string& p) {
-  std::vector<std::string> out;
+// A path's segments, as views into it (empty segments skipped: "/a//b/" is a, b).
+void split_path(std::string_view p, std::vector<std::string_view>* out) {
+  out->clear();
   std::size_t i = 0;
   while (i < p.size()) {
     if (p[i] == '/') {
@@ -14,26 +15,31 @@ std::vector<std::string> split_path(const std::string& p) {
       continue;
     }
     const auto j = p.find('/', i);
-    out.push_back(p.substr(i, j == std::string::npos ? std::string::npos : j - i));
-    if (j == std::string::npos) break;
+    out->push_back(p.substr(i, j == std::string_view::npos ? std::string_view::npos : j - i));
+    if (j == std::string_view::npos) break;
     i = j;
   }
-  return out;
 }
 
-bool match_pattern(const std::string& pattern, const std::string& path, std::map<std::string, std::string>* params) {
-  const auto ps = split_path(pattern), xs = split_path(path);
+bool is_param(std::string_view seg) { return seg.size() > 2 && seg.front() == '{' && seg.back() == '}'; }
+
+// Whether the path's segments xs match the pattern's ps; the parameters' values into *params
+// (only on a match, and only when params is given).
+bool match_segments(const std::vector<std::string_view>& ps, const std::vector<std::string_view>& xs,
+                    std::map<std::string, std::string>* params) {
   if (ps.size() != xs.size()) return false;
-  std::map<std::string, std::string> got;
   for (std::size_t i = 0; i < ps.size(); ++i) {
-    if (ps[i].size() > 2 && ps[i].front() == '{' && ps[i].back() == '}') {
+    if (is_param(ps[i])) {
       if (xs[i].empty()) return false;
-      got[ps[i].substr(1, ps[i].size() - 2)] = xs[i];
     } else if (ps[i] != xs[i]) {
       return false;
     }
   }
-  if (params) *params = std::move(got);
+  if (params) {
+    params->clear();
+    for (std::size_t i = 0; i < ps.size(); ++i)
+      if (is_param(ps[i])) (*params)[std::string(ps[i].substr(1, ps[i].size() - 2))] = std::string(xs[i]);
+  }
   return true;
 }
 
@@ -41,16 +47,23 @@ bool match_pattern(const std::string& pattern, const std::string& path, std::map
 
 void Router::add(std::string method, std::string pattern, Handler h, std::size_t body_limit) {
   routes_.push_back({std::move(method), std::move(pattern), std::move(h), body_limit});
+  segments_.clear();  // views into the patterns, which may have moved with the vector
+  for (const Route& r : routes_) {
+    segments_.emplace_back();
+    split_path(r.pattern, &segments_.back());
+  }
 }
 
 const Route* Router::match(const std::string& method, const std::string& path, Request* req, bool* path_matched) const {
   *path_matched = false;
-  for (const auto& r : routes_) {
-    std::map<std::string, std::string> params;
-    if (!match_pattern(r.pattern, path, &params)) continue;
+  thread_local std::vector<std::string_view> xs;
+  split_path(path, &xs);
+  for (std::size_t k = 0; k < routes_.size(); ++k) {
+    const Route& r = routes_[k];
+    if (!match_segments(segments_[k], xs, nullptr)) continue;
     *path_matched = true;
     if (r.method == method || (method == "HEAD" && r.method == "GET")) {
-      if (req) req->params = std::move(params);
+      if (req) match_segments(segments_[k], xs, &req->params);
       return &r;
     }
   }
@@ -73,8 +86,10 @@ Response Router::dispatch(Request& req) const {
     }
     if (path_matched) {
       std::string allow;
-      for (const auto& x : routes_)
-        if (match_pattern(x.pattern, req.path, nullptr)) allow += (allow.empty() ? "" : ", ") + x.method;
+      std::vector<std::string_view> xs;
+      split_path(req.path, &xs);
+      for (std::size_t k = 0; k < routes_.size(); ++k)
+        if (match_segments(segments_[k], xs, nullptr)) allow += (allow.empty() ? "" : ", ") + routes_[k].method;
       req.route = "(method-not-allowed)";
       Response res = error_response(405, "method_not_allowed", "method " + req.method + " not allowed on " + req.path);
       res.headers["Allow"] = allow;

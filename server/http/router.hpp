@@ -13,6 +13,7 @@
 #include <functional>
 #include <optional>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "server/http/message.hpp"
@@ -45,6 +46,7 @@ class Router {
  private:
   const Route* match(const std::string& method, const std::string& path, Request* req, bool* path_matched) const;
   std::vector<Route> routes_;
+  std::vector<std::vector<std::string_view>> segments_;  // each route's pattern split, made by add()
   Handler fallback_;
   ErrorMapper error_mapper_;
 };

@@ -72,6 +72,10 @@ TEST_CASE("API auth boundaries and bad input", "[integration][api]") {
   CHECK(json::parse(r.body)["stored"] == 1);
   CHECK(json::parse(r.body)["duplicates"] == 1);
   CHECK(estimates_computed(*c) == estimated + 1);  // only the new one
+  // The answer, written without a JSON document, is the document's compact form.
+  const json expected = {{"stored", 1}, {"duplicates", 1},
+                         {"results", json::array({{{"seq", 2}, {"status", "duplicate"}}, {{"seq", 3}, {"status", "stored"}}})}};
+  CHECK(r.body == expected.dump());
   r = c->request("POST", "/api/v1/summaries", wire_of(dev_b, "car-b", 1), ct, device);
   CHECK(r.status == 403);
   r = c->request("POST", "/api/v1/summaries", wire_of(dev_a, "car-b", 3), ct, device);
