@@ -66,12 +66,14 @@ target_link_libraries(paxsense_net PUBLIC Boost::headers OpenSSL::SSL OpenSSL::C
 
 # The estimator's per-bin likelihood kernels (estimate/level_terms.hpp) are written for
 # `#pragma omp simd` (reductions the compiler may reorder; no OpenMP runtime is used). The
-# estimator's own per-bin loops need -fno-trapping-math to be vectorised at -O2 (nothing relies
-# on floating-point traps). The float kernels are built with -ffast-math, and on x86-64 with
+# estimator's own per-bin loops need -fno-trapping-math to be vectorised (nothing relies on
+# floating-point traps); its search is built at -O3 (estimator_bench 24 10 table, alternating
+# builds three times: cruise 34.8-35.3 against 35.9-37.2 us, whole ride 46.9-48.5 against
+# 47.5-51.1 us at -O2; IEEE semantics are the same at both levels). The float kernels are built with -ffast-math, and on x86-64 with
 # -mrecip (the division as a reciprocal estimate and a Newton step): their rounding, about 1e-6
 # of the terms' magnitudes, is far below the likelihood differences the search compares.
 set_source_files_properties(estimate/estimator.cpp estimate/estimator_exact.cpp estimate/estimator_table.cpp estimate/search_terms.cpp
-                            PROPERTIES COMPILE_OPTIONS "-fopenmp-simd;-fno-trapping-math")
+                            PROPERTIES COMPILE_OPTIONS "-O3;-fopenmp-simd;-fno-trapping-math")
 set(PAXSENSE_SCAN_KERNEL_FLAGS -O3 -fopenmp-simd -ffast-math)
 if(CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64")
   list(APPEND PAXSENSE_SCAN_KERNEL_FLAGS -mrecip)
