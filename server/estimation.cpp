@@ -40,11 +40,6 @@ std::shared_ptr<const estimate::Estimator> EstimationService::estimator_for(cons
 }
 
 std::vector<EstimateRow> EstimationService::estimate_batch(const std::vector<PsdSummary>& batch, const CarRow& car,
-                                                          const std::set<std::uint64_t>& skip) {
-  return estimate_batch(batch, car, skip, store_.latest_estimate(car.car_id));
-}
-
-std::vector<EstimateRow> EstimationService::estimate_batch(const std::vector<PsdSummary>& batch, const CarRow& car,
                                                           const std::set<std::uint64_t>& skip, std::optional<EstimateRow> previous) {
   return pool_.run([&] { return estimate_batch_here(batch, car, skip, std::move(previous)); });
 }

@@ -27,16 +27,15 @@ class EstimationService {
   // threads: how many uploads' estimates run at once (0: one per core; a WorkPool of 0 has 1).
   EstimationService(Store& store, Metrics& metrics, unsigned threads = 0)
       : store_(store), metrics_(metrics), pool_(threads > 0 ? threads : std::thread::hardware_concurrency()) {}
-  // The summaries of one upload (of one car, in order), estimated in turn (each ride's prior
-  // from the estimate before it, the first's from the car's latest stored one), on the service's
-  // pool of threads (WorkPool: at most one upload's estimates per thread at once, however many
-  // callers wait; an estimator table's build, 1–4 s the first time a class and sensor position
-  // is needed, holds one of them meanwhile, which is why warm_up builds them at start). Stores
-  // nothing: the caller commits them with the summaries (Store::insert_summaries). Returns those
-  // that got one. Summaries whose seq is in `skip` (the device's duplicates) are left out.
-  std::vector<EstimateRow> estimate_batch(const std::vector<PsdSummary>& batch, const CarRow& car, const std::set<std::uint64_t>& skip = {});
-  // The same with the car's latest estimate (Store::latest_estimate) read by the caller, in the
-  // same read transaction as its other lookups (the upload route's Store::ReadScope).
+  // The summaries of one upload (of one car, in order), estimated in turn: each ride's prior
+  // from the estimate before it, the first's from `previous`, the car's latest stored estimate
+  // (Store::latest_estimate, which the upload route reads with its other lookups in one
+  // Store::ReadScope). On the service's pool of threads (WorkPool: at most one upload's
+  // estimates per thread at once, however many callers wait; an estimator table's build, 1–4 s
+  // the first time a class and sensor position is needed, holds one of them meanwhile, which is
+  // why warm_up builds them at start). Stores nothing: the caller commits them with the
+  // summaries (Store::insert_summaries). Returns those that got one. Summaries whose seq is in
+  // `skip` (the device's duplicates) are left out.
   std::vector<EstimateRow> estimate_batch(const std::vector<PsdSummary>& batch, const CarRow& car, const std::set<std::uint64_t>& skip,
                                           std::optional<EstimateRow> previous);
   // The estimator for a car (class, plus calibration when it has one). Throws on a bad class.

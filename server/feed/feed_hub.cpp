@@ -170,10 +170,6 @@ void FeedHub::fan_out(const std::string& train_key, const std::string& key, cons
   for (const auto& c : to) deliver(c, key, m);
 }
 
-void FeedHub::publish_car(const std::string& car_id) {
-  if (auto car = ctx_.store.car(car_id)) publish_car(*car);
-}
-
 void FeedHub::publish_car(const CarRow& car) {
   fan_out(car.train_id.value_or(""), "car:" + car.car_id, [&] { return text(feed::car_update(ctx_, car)); });
 }

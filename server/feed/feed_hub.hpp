@@ -41,9 +41,8 @@ class FeedHub {
   // Decides a websocket upgrade of GET /api/v1/feed: key (Authorization: Bearer, or ?key= for
   // browsers) and selection are checked before the handshake.
   UpgradeDecision upgrade(Request& req);
-  void publish_car(const std::string& car_id);      // the car's latest estimate changed
-  // The same for a car's row the caller has just read (an upload's, read as its request began),
-  // without reading it again: its train is the one the update goes to.
+  // The car's latest estimate changed. `car` is its row as the caller read it (an upload's, read
+  // as its request began; not read again here): its train is the one the update goes to.
   void publish_car(const CarRow& car);
   void publish_train(const std::string& train_id);  // consist changed, or the train was removed
   // Heartbeats, slow-client and subscribe-timeout checks; call about once a second.

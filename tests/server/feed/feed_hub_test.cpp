@@ -130,13 +130,13 @@ TEST_CASE("feed hub: snapshot in order of travel, then updates only for the sele
   CHECK(all.peer->last()["cars_without_train"][0]["car_id"] == "c4");
 
   w.add_estimate("c1", 2, 77);
-  hub.publish_car("c1");
+  hub.publish_car(*w.store.car("c1"));
   CHECK(t1.peer->sent.size() == 2);
   CHECK(t1.peer->last()["type"] == "car");
   CHECK(t1.peer->last()["car"]["estimate"]["passengers"] == 77.0);
   CHECK(line.peer->sent.size() == 1);  // T2 only
   CHECK(all.peer->sent.size() == 2);
-  hub.publish_car("c4");  // in no train: only the whole-fleet client
+  hub.publish_car(*w.store.car("c4"));  // in no train: only the whole-fleet client
   CHECK(t1.peer->sent.size() == 2);
   CHECK(all.peer->last()["car"]["car_id"] == "c4");
 
@@ -171,7 +171,7 @@ TEST_CASE("feed hub: a connection that does not drain gets coalesced updates, th
   auto fast = connect(hub, w.admin, {{"train", "T1"}});
   for (int i = 0; i < 50; ++i) {
     w.add_estimate(i % 2 ? "c1" : "c2", static_cast<std::uint64_t>(i + 1), i);
-    hub.publish_car(i % 2 ? "c1" : "c2");
+    hub.publish_car(*w.store.car(i % 2 ? "c1" : "c2"));
     fast.h.on_sent(0);  // the fast client acknowledges everything
   }
   CHECK(fast.peer->sent.size() == 51);
@@ -188,7 +188,7 @@ TEST_CASE("feed hub: a connection that does not drain gets coalesced updates, th
   // Behind again and for longer than the limit: disconnected with 1013; the fast one stays.
   for (int i = 0; i < 4; ++i) {
     w.add_estimate("c1", static_cast<std::uint64_t>(100 + i), i);
-    hub.publish_car("c1");
+    hub.publish_car(*w.store.car("c1"));
     fast.h.on_sent(0);
   }
   std::this_thread::sleep_for(std::chrono::milliseconds(400));
