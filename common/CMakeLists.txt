@@ -69,9 +69,10 @@ target_link_libraries(paxsense_net PUBLIC Boost::headers OpenSSL::SSL OpenSSL::C
 # estimator's own per-bin loops need -fno-trapping-math to be vectorised (nothing relies on
 # floating-point traps); its search is built at -O3 (estimator_bench 24 10 table, alternating
 # builds three times: cruise 34.8-35.3 against 35.9-37.2 us, whole ride 46.9-48.5 against
-# 47.5-51.1 us at -O2; IEEE semantics are the same at both levels). The float kernels are built with -ffast-math, and on x86-64 with
-# -mrecip (the division as a reciprocal estimate and a Newton step): their rounding, about 1e-6
-# of the terms' magnitudes, is far below the likelihood differences the search compares.
+# 47.5-51.1 us at -O2; IEEE semantics are the same at both levels). The float kernels are built
+# with -ffast-math, and on x86-64 with -mrecip (the division as a reciprocal estimate and a
+# Newton step): their rounding, about 1e-6 of the terms' magnitudes, is far below the likelihood
+# differences the search compares.
 set_source_files_properties(estimate/estimator.cpp estimate/estimator_exact.cpp estimate/estimator_table.cpp estimate/search_terms.cpp
                             PROPERTIES COMPILE_OPTIONS "-O3;-fopenmp-simd;-fno-trapping-math")
 set(PAXSENSE_SCAN_KERNEL_FLAGS -O3 -fopenmp-simd -ffast-math)

@@ -1,7 +1,7 @@
 #pragma once
 // Internal to the likelihood kernels (level_terms_scan.cpp): 32-byte vectors of T (8 floats;
-// GCC/Clang vector extensions: AVX registers in the x86-64-v3 and -v4 clones, pairs of SSE or NEON
-// registers otherwise) and the per-bin work of level_terms.hpp for one group of lanes. In an
+// GCC/Clang vector extensions: AVX registers in the x86-64-v3 and -v4 clones, pairs of SSE or
+// NEON registers otherwise) and the per-bin work of level_terms.hpp for one group of lanes. In an
 // anonymous namespace on purpose: a translation unit that includes it is built with its own
 // floating-point flags and keeps its own copy.
 

@@ -12,9 +12,9 @@
 // in the coarse scans, about 160 calls in the fine scans and 35 in the exact phase — the
 // candidates' comparison and the profile for the interval — per estimate), built with fast-math
 // flags in its own translation unit and, on x86-64 with GCC, as AVX-512 and AVX2 clones beside
-// the default one. The speed table's fine rows come packed in 16 bits (packed_row.hpp) and are decoded as
-// the kernel reads them (three vector operations a block of eight bins); the coarse rows and the
-// rows a search makes itself are float.
+// the default one. The speed table's fine rows come packed in 16 bits (packed_row.hpp) and are
+// decoded as the kernel reads them (three vector operations a block of eight bins); the coarse
+// rows and the rows a search makes itself are float.
 
 #include <cstddef>
 
