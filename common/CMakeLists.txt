@@ -80,6 +80,7 @@ if(CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64")
   list(APPEND PAXSENSE_SCAN_KERNEL_FLAGS -mrecip)
 endif()
 set_source_files_properties(estimate/level_terms_scan.cpp PROPERTIES COMPILE_OPTIONS "${PAXSENSE_SCAN_KERNEL_FLAGS}")
+set(PAXSENSE_SCAN_KERNEL_FLAGS ${PAXSENSE_SCAN_KERNEL_FLAGS} PARENT_SCOPE)  # the kernel tests per ISA level build it alike
 
 # paxsense_daemon: sd_notify for Type=notify services and their watchdog (Debian's
 # libsystemd-dev), for the agent and the server.

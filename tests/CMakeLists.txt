@@ -47,6 +47,26 @@ if(PAXSENSE_AGENT_ONLY)
   return()
 endif()
 
+# The likelihood kernels are built as x86-64-v4, v3 and baseline clones, and the loader gives
+# common_tests the processor's best one only. Here the kernel TU is built for one level each,
+# without clones, with the flags of common/CMakeLists.txt, and the kernel tests run on it; a
+# level this processor lacks is reported as skipped.
+if(CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64" AND CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+  foreach(level x86-64 x86-64-v3 x86-64-v4)
+    string(REPLACE "-" "_" id ${level})
+    add_library(kernels_${id} OBJECT ${PAXSENSE_ROOT}/common/estimate/level_terms_scan.cpp)
+    target_include_directories(kernels_${id} PRIVATE ${PAXSENSE_ROOT})
+    target_compile_definitions(kernels_${id} PRIVATE PAXSENSE_KERNEL_ONE_ISA)
+    target_compile_options(kernels_${id} PRIVATE ${PAXSENSE_SCAN_KERNEL_FLAGS} -march=${level})
+    add_executable(kernel_tests_${id} common/estimate/level_terms_test.cpp kernel_isa_main.cpp $<TARGET_OBJECTS:kernels_${id}>)
+    target_include_directories(kernel_tests_${id} PRIVATE ${PAXSENSE_ROOT})
+    target_compile_definitions(kernel_tests_${id} PRIVATE PAXSENSE_KERNEL_ISA="${level}")
+    target_link_libraries(kernel_tests_${id} PRIVATE Catch2::Catch2)
+    add_test(NAME kernel_tests_${id} COMMAND kernel_tests_${id} --order rand --rng-seed 20261213)
+    set_tests_properties(kernel_tests_${id} PROPERTIES SKIP_RETURN_CODE 77)
+  endforeach()
+endif()
+
 # Tests that run the real executables.
 paxsense_test(integration_tests
   SOURCES integration/process.cpp integration/server_fixture.cpp integration/walking_skeleton_test.cpp integration/api_test.cpp integration/device_health_test.cpp integration/token_rotation_test.cpp

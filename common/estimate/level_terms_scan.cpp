@@ -15,7 +15,10 @@
 // the processor has: x86-64-v4 (AVX-512: the 256-bit vectors of lanes.hpp, with 32 vector
 // registers instead of 16, which the three-row kernels' accumulators need; 2-4 % faster estimates
 // than the v3 build on this project's VM, estimator_bench), x86-64-v3 (AVX2, FMA) and the default.
-#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
+// PAXSENSE_KERNEL_ONE_ISA builds one version only, for the ISA the TU is compiled for: the
+// kernel tests run each level that way (tests/CMakeLists.txt), since the loader would give them
+// the processor's best one only.
+#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__) && !defined(PAXSENSE_KERNEL_ONE_ISA)
 #define PAXSENSE_KERNEL_CLONES __attribute__((target_clones("arch=x86-64-v4", "arch=x86-64-v3", "default")))
 #else
 #define PAXSENSE_KERNEL_CLONES
