@@ -50,7 +50,9 @@ std::unique_ptr<ServerConfig> parse_server_flags(int argc, char** argv) {
       .toggle("public-read", "allow reading cars, trains, the feed and GTFS-realtime without a key")
       .toggle("public-feed", "public signage mode: the websocket feed and GTFS-realtime without a key (REST stays keyed)")
       .value("feed-heartbeat", "S", "seconds between feed heartbeats (displays call a feed stale without them)", "10")
-      .value("threads", "N", "I/O threads (default: 4 x the number of cores; an upload waits for its commit's fsync)")
+      .value("threads", "N",
+             "I/O threads (default: 4 x the number of cores). An upload holds one until its commit's fsync, so N bounds the uploads in "
+             "flight: set it near the number of agents uploading at once (docs/performance.md)")
       .value("rate-limit-per-address", "R", "requests per second per client address, burst 2R; 0 = off", "1000")
       .value("rate-limit-per-token", "R", "requests per second per API key or device token, burst 2R; 0 = off", "50")
       .value("retention-days", "N", "delete raw summaries older than N days (estimates are kept)", "90")
@@ -228,7 +230,9 @@ ServerApp::ServerApp(const ServerConfig& cfg) : impl_(std::make_unique<Impl>()) 
   split_listen(cfg.listen, &h.address, &h.port);
   // Request handlers block: an upload waits for its group commit's fsync. More threads than
   // cores keep the CPU busy meanwhile and let concurrent uploads share the next commit
-  // (ingest_bench: 8 threads on 2 cores carry 10-25 % more than 2).
+  // (ingest_bench: 8 threads on 2 cores carry 10-25 % more than 2). Idle threads cost as well:
+  // with 8 agents, 32 threads carried about 10 % less than 8; with 32 agents, 32 threads about
+  // 17 % more (docs/performance.md, 2026-12-22).
   h.threads = cfg.threads > 0 ? cfg.threads : 4 * static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
   h.tls = !cfg.insecure_http;
   if (!cfg.self_signed_dir.empty()) {

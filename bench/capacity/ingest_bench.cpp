@@ -12,7 +12,10 @@
 // --rounds R > 1: both endpoints stay up and the clients alternate between them, R rounds of
 // seconds/R on each (shipped first in even rounds, bare first in odd ones), so that a spell of
 // this virtual machine's speed falls on both alike; the ratio is then also printed per round.
+// --server-threads T: the server's --threads (its I/O threads; by default 4 x the cores). Each
+// upload holds one of them until its commit, so T bounds the uploads in flight.
 //   ingest_bench [--server build/server/paxsense-server] [--clients 8] [--batch 10] [--seconds 10] [--calibrated 0|1] [--rounds 1]
+//                [--server-threads T]
 #include <algorithm>
 #include <atomic>
 #include <chrono>
@@ -127,10 +130,10 @@ void print(const char* what, const Result& r, double cpu_s) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  const char* kUsage = "usage: ingest_bench [--server BIN] [--clients N] [--batch B] [--seconds S] [--calibrated 0|1] [--rounds R]";
+  const char* kUsage = "usage: ingest_bench [--server BIN] [--clients N] [--batch B] [--seconds S] [--calibrated 0|1] [--rounds R] [--server-threads T]";
   bool calibrated = false;
   std::string bin = "build/server/paxsense-server";
-  int clients = 8, batch = 10, rounds = 1;
+  int clients = 8, batch = 10, rounds = 1, server_threads = 0;
   double seconds = 10;
   if (const int rc = bench::parse_flags(argc, argv, kUsage, [&](const std::string& n, const char* v) {
     if (n == "--server") bin = v;
@@ -139,21 +142,24 @@ int main(int argc, char** argv) {
     else if (n == "--seconds") seconds = std::atof(v);
     else if (n == "--calibrated") calibrated = std::atoi(v) != 0;
     else if (n == "--rounds") rounds = std::atoi(v);
+    else if (n == "--server-threads") server_threads = std::atoi(v);
     else return false;
     return true;
   }); rc >= 0)
     return rc;
-  if (clients < 1 || batch < 1 || !(seconds > 0) || rounds < 1) {
-    std::fprintf(stderr, "%s\n--clients, --batch and --rounds must be at least 1, --seconds above 0\n", kUsage);
+  if (clients < 1 || batch < 1 || !(seconds > 0) || rounds < 1 || server_threads < 0 || server_threads > 256) {
+    std::fprintf(stderr, "%s\n--clients, --batch and --rounds must be at least 1, --seconds above 0, --server-threads 0-256\n", kUsage);
     return 2;
   }
   const auto pool = bench::simulated_summaries(40, 7);
   RideClock clock;
   for (const PsdSummary& p : pool) clock.every_ms = std::max(clock.every_ms, p.ride_end_ms - p.ride_start_ms + 30000);
   clock.first_ms = pool.front().ride_start_ms;
-  std::printf("ingest: %d clients%s, batches of %d real summaries (%zu distinct, %zu B each on the wire), %.0f s per endpoint%s, %u cores\n", clients,
+  const std::string threads_note = server_threads > 0 ? ", server --threads " + std::to_string(server_threads) : "";
+  std::printf("ingest: %d clients%s, batches of %d real summaries (%zu distinct, %zu B each on the wire), %.0f s per endpoint%s, %u cores%s\n", clients,
               calibrated ? " (cars calibrated, one calibration each)" : "", batch, pool.size(), encode_summary(pool[0]).size(), seconds,
-              rounds > 1 ? (" in " + std::to_string(rounds) + " alternating rounds").c_str() : "", std::thread::hardware_concurrency());
+              rounds > 1 ? (" in " + std::to_string(rounds) + " alternating rounds").c_str() : "", std::thread::hardware_concurrency(),
+              threads_note.c_str());
 
   // The bare endpoint: same TLS front end, a handler that does nothing.
   const auto dir = std::filesystem::temp_directory_path() / ("paxsense-bare-" + std::to_string(::getpid()));
@@ -179,7 +185,7 @@ int main(int argc, char** argv) {
   double shipped_cpu = 0;
   std::vector<double> round_ratios;
   {
-    bench::BenchServer srv(bin, {});
+    bench::BenchServer srv(bin, server_threads > 0 ? std::vector<std::string>{"--threads", std::to_string(server_threads)} : std::vector<std::string>{});
     std::vector<std::pair<std::string, std::string>> devs;
     std::vector<std::string> cars;
     for (int c = 0; c < clients; ++c) {
