@@ -58,7 +58,7 @@ if(CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64" AND CMAKE_CXX_COMPILER_ID STREQ
     target_include_directories(kernels_${id} PRIVATE ${PAXSENSE_ROOT})
     target_compile_definitions(kernels_${id} PRIVATE PAXSENSE_KERNEL_ONE_ISA)
     target_compile_options(kernels_${id} PRIVATE ${PAXSENSE_SCAN_KERNEL_FLAGS} -march=${level})
-    add_executable(kernel_tests_${id} common/estimate/level_terms_test.cpp kernel_isa_main.cpp $<TARGET_OBJECTS:kernels_${id}>)
+    add_executable(kernel_tests_${id} common/estimate/level_terms_test.cpp common/estimate/level_terms_isa_main.cpp $<TARGET_OBJECTS:kernels_${id}>)
     target_include_directories(kernel_tests_${id} PRIVATE ${PAXSENSE_ROOT})
     target_compile_definitions(kernel_tests_${id} PRIVATE PAXSENSE_KERNEL_ISA="${level}")
     target_link_libraries(kernel_tests_${id} PRIVATE Catch2::Catch2)
