@@ -4,7 +4,8 @@
 #   2. promtool test rules tests/packaging/paxsense-alerts.test.yml (each alert fires on the
 #      series it is meant for, at the time it should, with its annotations, and not before);
 #   3. every paxsense_* and process_* metric the rules name is served by this build's server
-#      (a rule on a metric the server does not have would never fire).
+#      (a rule on a metric the server does not have would never fire; a histogram's _sum, _count
+#      and _bucket by the histogram's own TYPE line).
 # promtool comes from Debian's prometheus package, fetched with apt-get download and unpacked into
 # a cache folder (not installed: that would start a Prometheus service).
 #   scripts/test-alert-rules.sh BUILD_DIR
@@ -48,7 +49,9 @@ names=$(grep -v '^\s*#' "$RULES" | grep -oE '\b(paxsense|process)_[a-z0-9_]+' | 
 [ -n "$names" ] || { echo "test-alert-rules: no metric names found in $RULES"; exit 1; }
 missing=0
 for n in $names; do
-  if ! grep -q "^# TYPE $n " <<<"$metrics"; then
+  # A histogram's _sum, _count and _bucket series are typed under its own name.
+  base=$(sed -E 's/_(sum|count|bucket)$//' <<<"$n")
+  if ! grep -q "^# TYPE $n " <<<"$metrics" && ! grep -qE "^# TYPE $base (histogram|summary)$" <<<"$metrics"; then
     echo "test-alert-rules: $RULES names $n, which the server's /metrics does not serve"
     missing=1
   fi

@@ -272,6 +272,7 @@ ServerApp::ServerApp(const ServerConfig& cfg) : impl_(std::make_unique<Impl>()) 
   impl_->estimation = std::make_unique<EstimationService>(*impl_->store, impl_->metrics);
   impl_->ctx = std::make_unique<ApiContext>(*impl_->store, impl_->metrics, api, *impl_->estimation);
   impl_->ctx->device_silent_after_ms = static_cast<std::int64_t>(cfg.device_silent_after_s * 1000.0);
+  impl_->ctx->http_threads = h.threads;
   if (cfg.max_db_mb > 0) {
     impl_->ctx->max_db_bytes = impl_->store->set_max_bytes(cfg.max_db_mb << 20);
     LogLine() << "paxsense-server: database capped at " << (impl_->ctx->max_db_bytes >> 20) << " MiB (--max-db-mb; "

@@ -38,6 +38,16 @@ groups:
           summary: "paxsense-server {{ $labels.instance }} answers {{ printf \"%.2f\" $value }} requests/s with a 5xx"
           description: "The server's log has a line per request with its status (and who made it)."
 
+      - alert: PaxsenseUploadThreadsBusy
+        expr: |
+          sum by (instance) (rate(paxsense_http_request_duration_seconds_sum{route="/api/v1/summaries"}[5m]))
+            / max by (instance) (paxsense_http_threads) > 0.8
+        for: 15m
+        labels: {severity: warning}
+        annotations:
+          summary: "uploads hold {{ $value | humanizePercentage }} of paxsense-server {{ $labels.instance }}'s I/O threads"
+          description: "An upload holds an I/O thread until its commit, so --threads bounds the uploads in flight; when they are all held, agents wait for a thread and the commits share fewer uploads. Raise --threads towards the number of agents uploading at once (docs/performance.md, 'Uploads in flight')."
+
       - alert: PaxsenseEstimatesFailing
         expr: |
           sum by (instance) (rate(paxsense_estimates_total{outcome="failed"}[15m]))

@@ -42,6 +42,9 @@ struct ApiContext {
   // A device not heard from (an upload or a heartbeat) for this long is silent: its agent, its
   // power or its network is down (the agent's heartbeat keeps a quiet car from counting).
   std::int64_t device_silent_after_ms = 15 * 60000;
+  // The server's I/O threads (--threads), for /metrics: an upload holds one until its commit, so
+  // the uploads' time in flight against this count says when to raise it.
+  int http_threads = 0;
 };
 
 void add_car_routes(Router& r, ApiContext& ctx);

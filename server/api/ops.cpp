@@ -42,6 +42,7 @@ void add_ops_routes(Router& r, ApiContext& ctx) {
     gauges["paxsense_estimator_table_bytes"] = static_cast<double>(tables.bytes);
     gauges["paxsense_estimator_tables"] = static_cast<double>(tables.tables);
     gauges["paxsense_calibrations_running"] = static_cast<double>(ctx.calibrations_running.load());
+    if (ctx.http_threads > 0) gauges["paxsense_http_threads"] = static_cast<double>(ctx.http_threads);
     const std::int64_t cert_end_s = ctx.tls.served().not_after_s;  // 0: plain HTTP
     if (cert_end_s) gauges["paxsense_tls_certificate_expiry_timestamp_seconds"] = static_cast<double>(cert_end_s);
     // Devices (not revoked) whose clock their last upload said was off by a minute or more, or

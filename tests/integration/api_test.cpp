@@ -533,10 +533,16 @@ TEST_CASE("/metrics describes the server process and its version", "[integration
   CHECK(value("process_virtual_memory_bytes") >= value("process_resident_memory_bytes"));
   CHECK(value("process_open_fds") >= 4);  // stdio, the listening socket, the database
   CHECK(value("process_open_fds") <= value("process_max_fds"));
+  CHECK(value("paxsense_http_threads") == 4.0 * std::max(1u, std::thread::hardware_concurrency()));  // the default
   const double now_s = static_cast<double>(paxsense::utc_now_ms()) / 1000;
   CHECK(value("process_start_time_seconds") <= now_s + 1);
   CHECK(value("process_start_time_seconds") > now_s - 120);
   CHECK(srv.process().log().find("paxsense-server: version 0.1.0, listening on https://127.0.0.1:") != std::string::npos);
+}
+
+TEST_CASE("/metrics gives the I/O threads an operator set", "[integration][metrics]") {
+  ServerFixture srv("threads-metric", {"--threads", "3"});
+  CHECK(metric_value(srv.client()->get("/metrics").body, "paxsense_http_threads") == 3);
 }
 
 TEST_CASE("the server raises its soft open-file limit to the hard one", "[integration][metrics]") {

@@ -94,6 +94,32 @@ tests:
               summary: "20% of uploads get no passenger estimate"
               description: "The server logs 'no estimate for car … seq …' with the reason (a summary the model cannot use: a wrong car class or calibration, or a sensor mounted other than configured)."
 
+  # Uploads holding 90 % of the I/O threads (7.2 s of upload time a second on 8 threads), against
+  # a server at 25 % whose other routes are busy (they do not count).
+  - interval: 1m
+    input_series:
+      - series: 'paxsense_http_request_duration_seconds_sum{route="/api/v1/summaries", instance="a"}'
+        values: '0+432x40'
+      - series: 'paxsense_http_threads{instance="a"}'
+        values: '8x40'
+      - series: 'paxsense_http_request_duration_seconds_sum{route="/api/v1/summaries", instance="b"}'
+        values: '0+120x40'
+      - series: 'paxsense_http_request_duration_seconds_sum{route="/api/v1/cars", instance="b"}'
+        values: '0+600x40'
+      - series: 'paxsense_http_threads{instance="b"}'
+        values: '8x40'
+    alert_rule_test:
+      - eval_time: 10m
+        alertname: PaxsenseUploadThreadsBusy
+        exp_alerts: []
+      - eval_time: 30m
+        alertname: PaxsenseUploadThreadsBusy
+        exp_alerts:
+          - exp_labels: {severity: warning, instance: a}
+            exp_annotations:
+              summary: "uploads hold 90% of paxsense-server a's I/O threads"
+              description: "An upload holds an I/O thread until its commit, so --threads bounds the uploads in flight; when they are all held, agents wait for a thread and the commits share fewer uploads. Raise --threads towards the number of agents uploading at once (docs/performance.md, 'Uploads in flight')."
+
   # Estimator tables: rebuilt every five minutes (a cache too small), against a few builds at start.
   - interval: 5m
     input_series:
