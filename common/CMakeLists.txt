@@ -74,7 +74,7 @@ target_link_libraries(paxsense_net PUBLIC Boost::headers OpenSSL::SSL OpenSSL::C
 # Newton step): their rounding, about 1e-6 of the terms' magnitudes, is far below the likelihood
 # differences the search compares.
 set_source_files_properties(estimate/estimator.cpp estimate/estimator_exact.cpp estimate/estimator_table.cpp estimate/search_terms.cpp
-                            PROPERTIES COMPILE_OPTIONS "-O3;-fopenmp-simd;-fno-trapping-math")
+                            estimate/whittle_inflation.cpp PROPERTIES COMPILE_OPTIONS "-O3;-fopenmp-simd;-fno-trapping-math")
 set(PAXSENSE_SCAN_KERNEL_FLAGS -O3 -fopenmp-simd -ffast-math)
 if(CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64")
   list(APPEND PAXSENSE_SCAN_KERNEL_FLAGS -mrecip)

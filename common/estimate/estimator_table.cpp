@@ -107,6 +107,7 @@ class TableFit {
     const double* pc = coarse ? pc2_.data() : pc_.data();
     const double q = with_row(i, j, coarse, [&](const auto& x) {
       double sum = 0;
+#pragma omp simd reduction(+ : sum)
       for (std::size_t b = 0; b < nb; ++b) sum += pc[b] * x[b];
       return sum;
     });
@@ -470,7 +471,7 @@ Estimate Estimator::estimate_table(const PsdSummary& s, const std::optional<Prio
   const std::size_t C = SpeedTable::kCoarse, nc = std::min(t.coarse_speeds(), (nv - 1 + C - 1) / C + 1);
   const std::size_t scan_j[3] = {jlo + span / 6, jlo + span / 2, jlo + 5 * span / 6};
   std::vector<double>& scans = t_scratch.scans;  // scans[r * nc + c]: load scan_j[r], coarse speed c
-  scans.assign(3 * nc, 0.0);
+  scans.resize(3 * nc);  // (every entry written below before it is read)
   fit.restart_coarse3(scan_j);
   for (std::size_t c = 0; c < nc; ++c) {
     double e[3];
@@ -521,13 +522,18 @@ Estimate Estimator::estimate_table(const PsdSummary& s, const std::optional<Prio
       *dup = best_fine;
     }
   };
-  // The local minima of a coarse scan, best first.
+  // The best local minima of a coarse scan, best first: as many as any use of them reads
+  // (kMinimaUsed), ordered as a sort of all of them would order them (by value, then speed). (A
+  // scan's comb has dozens; sorting them all took 1.4 % of an upload's instructions.)
   auto& minima = t_scratch.minima;
+  constexpr std::size_t kMinimaUsed = std::max(kMinimaPerScan, kMinimaPerScanWholeRide);
   auto find_minima = [&](const double* scan) {
     minima.clear();
     for (std::size_t c = 0; c < nc; ++c)
       if ((c == 0 || scan[c] <= scan[c - 1]) && (c + 1 == nc || scan[c] <= scan[c + 1])) minima.emplace_back(scan[c], c);
-    std::sort(minima.begin(), minima.end());
+    const auto used = minima.begin() + static_cast<std::ptrdiff_t>(std::min(kMinimaUsed, minima.size()));
+    std::partial_sort(minima.begin(), used, minima.end());
+    minima.erase(used, minima.end());
   };
   for (std::size_t r = 0; r < 3; ++r) {
     find_minima(&scans[r * nc]);
@@ -632,7 +638,7 @@ Estimate Estimator::estimate_table(const PsdSummary& s, const std::optional<Prio
   //    from the other end's level instead, estimator_bench took 1.63 kernel calls per exact fit
   //    for cruise spectra and 1.38 for whole rides, against 1.44 and 1.04).
   std::vector<Point>& prof = t_scratch.prof;
-  prof.assign(nn, Point{kInf, 0, 0});
+  prof.resize(nn);  // (an entry is read only once done[] says profile() wrote it)
   std::vector<char>& done = t_scratch.done;
   done.assign(nn, 0);
   std::size_t ridge = bi;
