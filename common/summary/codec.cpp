@@ -218,7 +218,6 @@ PsdSummary decode_summary(std::span<const std::uint8_t> bytes, std::size_t* cons
   check(finite_f32(base) && base > -60 && base < 30, "log10 base out of range");
   check(std::isfinite(step) && step > 0 && step <= 1, "log10 step out of range");
   if (r.pos() + n != len - 4) throw SummaryDecodeError(DecodeErrc::kBadLength, "declared length does not match the bin count");
-  s.psd.resize(n);
   const std::uint8_t* codes = r.here();
   // The values of the codes the summary uses, lowest to highest, from one pow and then a product
   // per code (10^(base + (c+1)·step) = 10^(base + c·step)·10^step; a relative error of about
@@ -229,7 +228,8 @@ PsdSummary decode_summary(std::span<const std::uint8_t> bytes, std::size_t* cons
   value[lo] = std::pow(10.0, base + lo * step);
   const double ratio = std::pow(10.0, step);
   for (int c = lo + 1; c <= hi; ++c) value[c] = value[c - 1] * ratio;
-  for (std::size_t i = 0; i < n; ++i) s.psd[i] = value[codes[i]];
+  s.psd.reserve(n);  // (not resized first: zeroing the bins before writing them was half the loop's cost)
+  for (std::size_t i = 0; i < n; ++i) s.psd.push_back(value[codes[i]]);
   if (consumed) *consumed = len;
   return s;
 }
