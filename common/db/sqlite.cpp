@@ -126,6 +126,14 @@ Statement& Statement::bind_blob(int i, const void* data, std::size_t n) {
     fail(db_.handle(), rc, "bind");
   return *this;
 }
+Statement& Statement::bind_static(int i, std::string_view t) {
+  if (int rc = sqlite3_bind_text(st_, i, t.data(), static_cast<int>(t.size()), SQLITE_STATIC); rc != SQLITE_OK) fail(db_.handle(), rc, "bind");
+  return *this;
+}
+Statement& Statement::bind_blob_static(int i, const void* data, std::size_t n) {
+  if (int rc = sqlite3_bind_blob(st_, i, data, static_cast<int>(n), SQLITE_STATIC); rc != SQLITE_OK) fail(db_.handle(), rc, "bind");
+  return *this;
+}
 Statement& Statement::bind_null(int i) {
   if (int rc = sqlite3_bind_null(st_, i); rc != SQLITE_OK) fail(db_.handle(), rc, "bind");
   return *this;

@@ -88,6 +88,11 @@ class Statement {
   Statement& bind(int i, const char* text) { return bind(i, std::string_view(text)); }
   Statement& bind(int i, const std::string& text) { return bind(i, std::string_view(text)); }
   Statement& bind_blob(int i, const void* data, std::size_t n);
+  // Bound without a copy: the bytes must stay in place and unchanged until the statement has
+  // been stepped and reset (or destroyed). For the hot insert paths, whose values outlive the
+  // statement's use; bind() copies (SQLite's build here has no lookaside: each copy is a malloc).
+  Statement& bind_static(int i, std::string_view text);
+  Statement& bind_blob_static(int i, const void* data, std::size_t n);
   Statement& bind_null(int i);
   // Steps once: true when a row is available, false when done.
   bool step();

@@ -123,7 +123,7 @@ void add_summary_routes(Router& r, ApiContext& ctx) {
     const auto results = ctx.store.insert_summaries(p.id, batch, wire, now, &h, &estimates);
     ctx.metrics.record_db(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
     std::int64_t stored = 0, dup = 0;
-    for (const IngestResult r : results) (r == IngestResult::kStored ? stored : dup)++;
+    for (const IngestResult res : results) (res == IngestResult::kStored ? stored : dup)++;
     ctx.metrics.add_ingested(stored, dup, 0);
     bool estimated = false;
     for (std::size_t i = 0; i < batch.size(); ++i)

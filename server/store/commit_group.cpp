@@ -39,24 +39,43 @@ void CommitGroup::run(const std::function<void()>& work) {
 void CommitGroup::commit(const std::vector<Item*>& group) {
   try {
     std::lock_guard w(write_mu_);
-    db::Transaction tx(db_);
-    for (Item* it : group) {
-      db_.run("SAVEPOINT write");
-      try {
-        (*it->work)();
-        db_.run("RELEASE write");
-      } catch (...) {
-        it->error = std::current_exception();
-        db_.run("ROLLBACK TO write");  // a failure here fails the whole group, below
-        db_.run("RELEASE write");
-      }
-    }
-    tx.commit();
+    if (!commit_together(group)) commit_apart(group);
   } catch (...) {
     const std::exception_ptr e = std::current_exception();
     for (Item* it : group)
       if (!it->error) it->error = e;
   }
+}
+
+bool CommitGroup::commit_together(const std::vector<Item*>& group) {
+  db::Transaction tx(db_);  // (rolled back by its destructor when not committed)
+  for (Item* it : group) {
+    try {
+      (*it->work)();
+    } catch (...) {
+      if (group.size() > 1) return false;  // the others again, apart from it
+      it->error = std::current_exception();  // alone: the rollback takes its changes, as a savepoint's would
+      return true;
+    }
+  }
+  tx.commit();
+  return true;
+}
+
+void CommitGroup::commit_apart(const std::vector<Item*>& group) {
+  db::Transaction tx(db_);
+  for (Item* it : group) {
+    db_.run("SAVEPOINT write");
+    try {
+      (*it->work)();
+      db_.run("RELEASE write");
+    } catch (...) {
+      it->error = std::current_exception();
+      db_.run("ROLLBACK TO write");  // a failure here fails the whole group (commit)
+      db_.run("RELEASE write");
+    }
+  }
+  tx.commit();
 }
 
 std::size_t CommitGroup::commits() const {

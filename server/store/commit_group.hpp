@@ -6,9 +6,15 @@
 // run(work) returns once the transaction holding `work` has committed, exactly as if it had
 // committed alone: a caller acknowledges its data only after run() returned. `work` runs on the
 // thread that leads the group (the caller's own or another waiting caller's), with the writer
-// lock held, under a savepoint of its own: if it throws, only its changes are rolled back and
-// its exception is rethrown to its caller; if the commit fails, every caller of the group gets
-// that error and nothing of the group is stored. At most max_group writes share a transaction.
+// lock held: if it throws, only its changes are rolled back and its exception is rethrown to its
+// caller; if the commit fails, every caller of the group gets that error and nothing of the
+// group is stored. At most max_group writes share a transaction.
+// The group's writes run first one after another in the transaction, without savepoints. If one
+// throws, the transaction is rolled back and every write of the group runs again, each under a
+// savepoint of its own, the failing one's rolled back alone. So `work` may run twice, and must
+// give the same result when run again after a rollback: it sets what it returns anew on each run
+// and changes nothing outside the database. (A savepoint per write copied each page the write
+// changed into an in-memory journal, about 20 % of SQLite's allocations on ingest.)
 
 #include <condition_variable>
 #include <cstddef>
@@ -43,6 +49,8 @@ class CommitGroup {
     std::condition_variable cv;
   };
   void commit(const std::vector<Item*>& group);
+  bool commit_together(const std::vector<Item*>& group);  // false: one write threw, nothing stored
+  void commit_apart(const std::vector<Item*>& group);
 
   db::Database& db_;
   std::mutex& write_mu_;

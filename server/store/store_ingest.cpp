@@ -37,9 +37,10 @@ std::vector<IngestResult> Store::insert_summaries(const std::string& device_id, 
                       "n_avg, rms_mps2, wire) VALUES (?,?,?,?,?,?,?,?,?,?,?) ON CONFLICT(device_id, seq) DO NOTHING");
     for (std::size_t i = 0; i < batch.size(); ++i) {
       const PsdSummary& s = batch[i];
-      ins.bind(1, device_id).bind(2, static_cast<std::int64_t>(s.seq)).bind(3, s.car_id).bind(4, static_cast<std::int64_t>(s.ride_seq));
+      // (Strings and the wire bytes bound in place: the batch outlives the step and reset below.)
+      ins.bind_static(1, device_id).bind(2, static_cast<std::int64_t>(s.seq)).bind_static(3, s.car_id).bind(4, static_cast<std::int64_t>(s.ride_seq));
       ins.bind(5, s.final ? 1 : 0).bind(6, s.ride_start_ms).bind(7, s.ride_end_ms).bind(8, now);
-      ins.bind(9, static_cast<std::int64_t>(s.n_avg)).bind(10, s.rms_mps2).bind_blob(11, wire[i].data(), wire[i].size());
+      ins.bind(9, static_cast<std::int64_t>(s.n_avg)).bind(10, s.rms_mps2).bind_blob_static(11, wire[i].data(), wire[i].size());
       ins.run();
       const bool stored = writer_->changes() == 1;
       out.push_back(stored ? IngestResult::kStored : IngestResult::kDuplicate);
@@ -121,9 +122,10 @@ void Store::insert_estimates_locked(const std::vector<EstimateRow>& rows, const 
   for (const EstimateRow& e : rows) {
     if (only_seqs && !only_seqs->count(e.seq)) continue;
     s.reset();
-    s.bind(1, e.car_id).bind(2, e.device_id).bind(3, static_cast<std::int64_t>(e.seq)).bind(4, static_cast<std::int64_t>(e.ride_seq));
+    // (Strings bound in place: the rows outlive the step; the next reset comes first.)
+    s.bind_static(1, e.car_id).bind_static(2, e.device_id).bind(3, static_cast<std::int64_t>(e.seq)).bind(4, static_cast<std::int64_t>(e.ride_seq));
     s.bind(5, e.final ? 1 : 0).bind(6, e.ride_start_ms).bind(7, e.ride_end_ms).bind(8, e.computed_ms).bind(9, e.passengers);
-    s.bind(10, e.passengers_low).bind(11, e.passengers_high).bind(12, e.load_percent).bind(13, e.occupancy_status);
+    s.bind(10, e.passengers_low).bind(11, e.passengers_high).bind(12, e.load_percent).bind_static(13, e.occupancy_status);
     s.bind(14, e.speed_kmh).bind(15, static_cast<std::int64_t>(e.n_avg)).run();
     if (writer_->changes() == 1) latest.note(e.car_id, writer_->last_insert_rowid());
   }

@@ -1,6 +1,9 @@
 #include "common/db/sqlite.hpp"
 
 #include <catch2/catch.hpp>
+#include <cstdint>
+#include <string>
+#include <vector>
 
 using namespace paxsense;
 
@@ -45,4 +48,35 @@ TEST_CASE("sqlite: run() executes one statement, errors are thrown", "[db]") {
   db::Statement s(d, "SELECT count(*) FROM t");
   REQUIRE(s.step());
   CHECK(s.int64(0) == 2);
+}
+
+TEST_CASE("sqlite: values bound in place are stored as they were at the step, and not kept after it", "[db]") {
+  db::Database d(":memory:");
+  d.exec("CREATE TABLE t(a TEXT, b BLOB)");
+  std::string text = "car-1";
+  std::vector<std::uint8_t> bytes{1, 2, 3, 0, 4};
+  {
+    db::Statement ins(d, "INSERT INTO t VALUES (?, ?)");
+    ins.bind_static(1, text).bind_blob_static(2, bytes.data(), bytes.size()).run();
+    ins.reset();
+    // The same buffers changed, bound again: the second row holds the new values.
+    text = "car-2", bytes[0] = 9;
+    ins.bind_static(1, text).bind_blob_static(2, bytes.data(), bytes.size()).run();
+  }
+  // The buffers changed after the steps: the rows keep what was stored.
+  text = "changed", bytes.assign(5, 7);
+  db::Statement s(d, "SELECT a, b FROM t ORDER BY rowid");
+  REQUIRE(s.step());
+  CHECK(s.text(0) == "car-1");
+  CHECK(s.blob(1) == std::vector<std::uint8_t>{1, 2, 3, 0, 4});
+  REQUIRE(s.step());
+  CHECK(s.text(0) == "car-2");
+  CHECK(s.blob(1) == std::vector<std::uint8_t>{9, 2, 3, 0, 4});
+  CHECK_FALSE(s.step());
+  // A statement taken again from the cache has no binding left pointing at the old buffers.
+  db::Statement again(d, "INSERT INTO t VALUES (?, ?)");
+  again.run();
+  db::Statement n(d, "SELECT count(*) FROM t WHERE a IS NULL AND b IS NULL");
+  REQUIRE(n.step());
+  CHECK(n.int64(0) == 1);
 }

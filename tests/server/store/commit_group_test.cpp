@@ -4,7 +4,9 @@
 #include <atomic>
 #include <chrono>
 #include <filesystem>
+#include <functional>
 #include <stdexcept>
+#include <string>
 #include <thread>
 #include <vector>
 
@@ -90,4 +92,72 @@ TEST_CASE("commit group: a failing write is rolled back alone; a failed commit f
   CHECK(failed == 2);
   CHECK(testing::query_int(d, "SELECT count(*) FROM p WHERE id = 3") == 0);
   CHECK(testing::query_int(d, "SELECT count(*) FROM c") == 0);
+}
+
+TEST_CASE("commit group: a write that throws in a group of several is rolled back alone, the others stored", "[store]") {
+  testing::TempDb t("cg");
+  db::Database d(t.path.string());
+  d.exec("CREATE TABLE p(id INTEGER PRIMARY KEY)");
+  std::mutex mu;
+  CommitGroup g(d, mu);
+  // A first write holds its commit open until three more are queued behind it; those three then
+  // form one group, whose middle write throws after changing rows.
+  std::atomic<bool> leading{false};
+  std::thread first([&] {
+    g.run([&] {
+      leading = true;
+      const auto end = std::chrono::steady_clock::now() + std::chrono::seconds(10);
+      while (g.queued() < 3 && std::chrono::steady_clock::now() < end) std::this_thread::sleep_for(std::chrono::milliseconds(1));
+    });
+  });
+  while (!leading) std::this_thread::yield();
+  std::atomic<int> runs_ok{0}, runs_bad{0};
+  std::atomic<bool> bad_threw{false};
+  std::vector<std::thread> ts;
+  auto queue_write = [&](std::function<void()> w) {
+    const std::size_t before = g.queued();
+    ts.emplace_back(std::move(w));
+    // Queued in this order (the group runs its writes in the order they were queued).
+    const auto end = std::chrono::steady_clock::now() + std::chrono::seconds(10);
+    while (g.queued() == before && std::chrono::steady_clock::now() < end) std::this_thread::yield();
+  };
+  queue_write([&] { g.run([&] { ++runs_ok, d.run("INSERT INTO p VALUES (10)"); }); });
+  queue_write([&] {
+    try {
+      g.run([&] {
+        ++runs_bad;
+        d.run("INSERT INTO p VALUES (20)");
+        throw std::runtime_error("bad upload");
+      });
+    } catch (const std::runtime_error& e) {
+      bad_threw = std::string(e.what()) == "bad upload";
+    }
+  });
+  queue_write([&] { g.run([&] { ++runs_ok, d.run("INSERT INTO p VALUES (30)"); }); });
+  first.join();
+  for (auto& th : ts) th.join();
+  CHECK(bad_threw);
+  CHECK(g.commits() == 2);  // the first's, and one for the three
+  CHECK(testing::query_int(d, "SELECT count(*) FROM p WHERE id IN (10, 30)") == 2);
+  CHECK(testing::query_int(d, "SELECT count(*) FROM p WHERE id = 20") == 0);
+  // Together first (the third write not reached), then each under its savepoint.
+  CHECK(runs_bad == 2);
+  CHECK(runs_ok == 3);
+}
+
+TEST_CASE("commit group: writes that succeed run once, without a savepoint", "[store]") {
+  testing::TempDb t("cg");
+  db::Database d(t.path.string());
+  d.exec("CREATE TABLE p(id INTEGER PRIMARY KEY)");
+  std::mutex mu;
+  CommitGroup g(d, mu);
+  int runs = 0;
+  g.run([&] {
+    ++runs;
+    // Inside a savepoint, SQLite's savepoint named "write" could be released; outside one it cannot.
+    CHECK_THROWS_AS(d.run("RELEASE write"), db::SqliteError);
+    d.run("INSERT INTO p VALUES (1)");
+  });
+  CHECK(runs == 1);
+  CHECK(testing::query_int(d, "SELECT count(*) FROM p") == 1);
 }
