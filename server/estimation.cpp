@@ -48,9 +48,16 @@ std::vector<EstimateRow> EstimationService::estimate_batch_here(const std::vecto
                                                                const std::set<std::uint64_t>& skip,
                                                                std::optional<EstimateRow> previous) {
   std::vector<EstimateRow> out;
+  // The car's estimator once for the batch (a key built and a map searched under the lock per
+  // summary before). When it cannot be had, each summary's estimate says why.
+  std::shared_ptr<const estimate::Estimator> est;
+  try {
+    est = estimator_for(car);
+  } catch (const std::exception&) {
+  }
   for (const PsdSummary& s : batch) {
     if (skip.count(s.seq)) continue;
-    if (auto r = estimate_one(s, car, previous)) {
+    if (auto r = estimate_with(est.get(), s, car, previous)) {
       previous = r;
       out.push_back(std::move(*r));
     }
@@ -59,9 +66,16 @@ std::vector<EstimateRow> EstimationService::estimate_batch_here(const std::vecto
 }
 
 std::optional<EstimateRow> EstimationService::estimate_one(const PsdSummary& s, const CarRow& car, const std::optional<EstimateRow>& prev) {
+  return estimate_with(nullptr, s, car, prev);
+}
+
+std::optional<EstimateRow> EstimationService::estimate_with(const estimate::Estimator* known, const PsdSummary& s, const CarRow& car,
+                                                           const std::optional<EstimateRow>& prev) {
   const auto t0 = std::chrono::steady_clock::now();
   try {
-    auto est = estimator_for(car);
+    std::shared_ptr<const estimate::Estimator> found;
+    if (!known) found = estimator_for(car);
+    const estimate::Estimator* est = known ? known : found.get();
     std::optional<estimate::Prior> prior;
     if (prev && prev->final && prev->ride_seq != s.ride_seq && s.ride_start_ms - prev->ride_end_ms < 30 * 60 * 1000)
       prior = estimate::Prior{prev->passengers, 0.5 * est->car().rated_capacity()};

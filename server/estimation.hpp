@@ -60,6 +60,9 @@ class EstimationService {
  private:
   std::vector<EstimateRow> estimate_batch_here(const std::vector<PsdSummary>& batch, const CarRow& car, const std::set<std::uint64_t>& skip,
                                               std::optional<EstimateRow> previous);
+  // estimate_one with the car's estimator given (or, when null, found for the car).
+  std::optional<EstimateRow> estimate_with(const estimate::Estimator* est, const PsdSummary& s, const CarRow& car,
+                                           const std::optional<EstimateRow>& previous);
   WorkPool pool_;  // last: its threads stop before the rest goes
 };
 
