@@ -9,6 +9,7 @@
 //   upload_path_bench [--uploads 2000] [--batch 10] [--cars 8] [--dir /tmp]
 #include <sys/resource.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
@@ -118,13 +119,15 @@ int main(int argc, char** argv) {
         d.wires.push_back(encode_summary(s));
       }
     }
-    // Warm-up: every car's first uploads (the estimator table is built on the first).
+    // Warm-up: every summary of the pool once per car, and at least three uploads per car (the
+    // estimator table is built on the first upload, its whole-ride part on the first whole ride).
     auto post = [&](Device& d) {
       Request req = upload(d, pool, batch, pool.front().ride_start_ms, every_ms);
       const Response r = router.dispatch(req);
       if (r.status != 200) throw std::runtime_error("upload answered " + std::to_string(r.status) + ": " + r.body);
     };
-    for (int round = 0; round < 3; ++round)
+    const int warm_rounds = std::max(3, static_cast<int>((pool.size() + static_cast<std::size_t>(batch) - 1) / static_cast<std::size_t>(batch)));
+    for (int round = 0; round < warm_rounds; ++round)
       for (Device& d : devices) post(d);
 
     const double cpu0 = cpu_seconds();
