@@ -523,17 +523,22 @@ Estimate Estimator::estimate_table(const PsdSummary& s, const std::optional<Prio
     }
   };
   // The best local minima of a coarse scan, best first: as many as any use of them reads
-  // (kMinimaUsed), ordered as a sort of all of them would order them (by value, then speed). (A
-  // scan's comb has dozens; sorting them all took 1.4 % of an upload's instructions.)
+  // (kMinimaUsed), ordered as a sort of all of them would order them (by value, then speed),
+  // kept in order as the scan is read. (A scan's comb has dozens; collecting and sorting them
+  // all took 1.4 % of an upload's instructions.)
   auto& minima = t_scratch.minima;
   constexpr std::size_t kMinimaUsed = std::max(kMinimaPerScan, kMinimaPerScanWholeRide);
   auto find_minima = [&](const double* scan) {
     minima.clear();
-    for (std::size_t c = 0; c < nc; ++c)
-      if ((c == 0 || scan[c] <= scan[c - 1]) && (c + 1 == nc || scan[c] <= scan[c + 1])) minima.emplace_back(scan[c], c);
-    const auto used = minima.begin() + static_cast<std::ptrdiff_t>(std::min(kMinimaUsed, minima.size()));
-    std::partial_sort(minima.begin(), used, minima.end());
-    minima.erase(used, minima.end());
+    for (std::size_t c = 0; c < nc; ++c) {
+      if (!((c == 0 || scan[c] <= scan[c - 1]) && (c + 1 == nc || scan[c] <= scan[c + 1]))) continue;
+      const std::pair<double, std::size_t> m{scan[c], c};
+      if (minima.size() == kMinimaUsed) {
+        if (!(m < minima.back())) continue;
+        minima.pop_back();
+      }
+      minima.insert(std::upper_bound(minima.begin(), minima.end(), m), m);  // (kept in order: at most kMinimaUsed)
+    }
   };
   for (std::size_t r = 0; r < 3; ++r) {
     find_minima(&scans[r * nc]);
