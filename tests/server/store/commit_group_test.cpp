@@ -5,6 +5,7 @@
 #include <chrono>
 #include <filesystem>
 #include <functional>
+#include <memory>
 #include <stdexcept>
 #include <string>
 #include <thread>
@@ -14,6 +15,23 @@
 
 using namespace paxsense;
 using namespace paxsense::server;
+
+namespace {
+// A write that holds its commit open until `n` more writes are queued behind it (at most 10 s),
+// so that those form one group. Returns once the write is running, its group taken.
+std::thread hold_commit_until_queued(CommitGroup& g, std::size_t n) {
+  auto leading = std::make_shared<std::atomic<bool>>(false);
+  std::thread first([&g, n, leading] {
+    g.run([&] {
+      *leading = true;
+      const auto end = std::chrono::steady_clock::now() + std::chrono::seconds(10);
+      while (g.queued() < n && std::chrono::steady_clock::now() < end) std::this_thread::sleep_for(std::chrono::milliseconds(1));
+    });
+  });
+  while (!*leading) std::this_thread::yield();
+  return first;
+}
+}  // namespace
 
 TEST_CASE("commit group: concurrent writes share commits, each returns once committed", "[store]") {
   testing::TempDb t("cg");
@@ -66,15 +84,7 @@ TEST_CASE("commit group: a failing write is rolled back alone; a failed commit f
   // writes grouped with it fail with it, and nothing of the group is stored. A first write holds
   // its commit open until two more are queued behind it; those two then form one group.
   std::atomic<int> failed{0};
-  std::atomic<bool> leading{false};
-  std::thread first([&] {
-    g.run([&] {
-      leading = true;
-      const auto end = std::chrono::steady_clock::now() + std::chrono::seconds(10);
-      while (g.queued() < 2 && std::chrono::steady_clock::now() < end) std::this_thread::sleep_for(std::chrono::milliseconds(1));
-    });
-  });
-  while (!leading) std::this_thread::yield();  // first is inside its write, its group taken
+  std::thread first = hold_commit_until_queued(g, 2);
   auto attempt = [&](const char* sql) {
     try {
       g.run([&] { d.run(sql); });
@@ -94,29 +104,30 @@ TEST_CASE("commit group: a failing write is rolled back alone; a failed commit f
   CHECK(testing::query_int(d, "SELECT count(*) FROM c") == 0);
 }
 
-TEST_CASE("commit group: a write that throws in a group of several is rolled back alone, the others stored", "[store]") {
-  testing::TempDb t("cg");
-  db::Database d(t.path.string());
-  d.exec("CREATE TABLE p(id INTEGER PRIMARY KEY)");
+namespace {
+// A file database with table p and a commit group on it.
+struct GroupOnP {
+  testing::TempDb t{"cg"};
+  db::Database d{t.path.string()};
   std::mutex mu;
-  CommitGroup g(d, mu);
+  CommitGroup g{d, mu};
+  GroupOnP() { d.exec("CREATE TABLE p(id INTEGER PRIMARY KEY)"); }
+};
+}  // namespace
+
+TEST_CASE("commit group: a write that throws in a group of several is rolled back alone, the others stored", "[store]") {
+  GroupOnP w;
+  auto& d = w.d;
+  auto& g = w.g;
   // A first write holds its commit open until three more are queued behind it; those three then
   // form one group, whose middle write throws after changing rows.
-  std::atomic<bool> leading{false};
-  std::thread first([&] {
-    g.run([&] {
-      leading = true;
-      const auto end = std::chrono::steady_clock::now() + std::chrono::seconds(10);
-      while (g.queued() < 3 && std::chrono::steady_clock::now() < end) std::this_thread::sleep_for(std::chrono::milliseconds(1));
-    });
-  });
-  while (!leading) std::this_thread::yield();
+  std::thread first = hold_commit_until_queued(g, 3);
   std::atomic<int> runs_ok{0}, runs_bad{0};
   std::atomic<bool> bad_threw{false};
   std::vector<std::thread> ts;
-  auto queue_write = [&](std::function<void()> w) {
+  auto queue_write = [&](std::function<void()> write) {
     const std::size_t before = g.queued();
-    ts.emplace_back(std::move(w));
+    ts.emplace_back(std::move(write));
     // Queued in this order (the group runs its writes in the order they were queued).
     const auto end = std::chrono::steady_clock::now() + std::chrono::seconds(10);
     while (g.queued() == before && std::chrono::steady_clock::now() < end) std::this_thread::yield();
@@ -146,18 +157,14 @@ TEST_CASE("commit group: a write that throws in a group of several is rolled bac
 }
 
 TEST_CASE("commit group: writes that succeed run once, without a savepoint", "[store]") {
-  testing::TempDb t("cg");
-  db::Database d(t.path.string());
-  d.exec("CREATE TABLE p(id INTEGER PRIMARY KEY)");
-  std::mutex mu;
-  CommitGroup g(d, mu);
+  GroupOnP w;
   int runs = 0;
-  g.run([&] {
+  w.g.run([&] {
     ++runs;
-    // Inside a savepoint, SQLite's savepoint named "write" could be released; outside one it cannot.
-    CHECK_THROWS_AS(d.run("RELEASE write"), db::SqliteError);
-    d.run("INSERT INTO p VALUES (1)");
+    // Inside a savepoint named "write" this would release it; outside one it fails.
+    CHECK_THROWS_AS(w.d.run("RELEASE write"), db::SqliteError);
+    w.d.run("INSERT INTO p VALUES (1)");
   });
   CHECK(runs == 1);
-  CHECK(testing::query_int(d, "SELECT count(*) FROM p") == 1);
+  CHECK(testing::query_int(w.d, "SELECT count(*) FROM p") == 1);
 }
