@@ -8,6 +8,7 @@
 // server over HTTPS; this measures the part of it that the server's own code decides.
 //   upload_path_bench [--uploads 2000] [--batch 10] [--cars 8] [--dir /tmp]
 #include <sys/resource.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <chrono>
