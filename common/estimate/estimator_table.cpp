@@ -144,13 +144,14 @@ class TableFit {
       const RideAt at = ride_at(i, false);
       i = at.ic, ramp = t_.ramp(i, j).v;
     }
-    const std::uint16_t* x = t_.inv(i, j).v;
     __builtin_prefetch(t_.sum_log_at(i, j));
-    for (std::size_t b = 0; b < ns_ + 31; b += 32) {  // 64-byte lines of 2-byte entries; a row need not start on one
-      const std::size_t k = std::min(b, ns_ - 1);
-      __builtin_prefetch(x + k);
-      if (ramp) __builtin_prefetch(ramp + k);
-    }
+    prefetch_lines(t_.inv(i, j).v, ns_ * sizeof(std::uint16_t));
+    if (ramp) prefetch_lines(ramp, ns_ * sizeof(std::uint16_t));
+  }
+  // Each 64-byte line of [p, p + bytes) (a row need not start on one).
+  static void prefetch_lines(const void* p, std::size_t bytes) {
+    const auto begin = reinterpret_cast<std::uintptr_t>(p), end = begin + bytes;
+    for (std::uintptr_t a = begin & ~std::uintptr_t{63}; a < end; a += 64) __builtin_prefetch(reinterpret_cast<const void*>(a));
   }
 
   // ln of the level the last call ended at, and the level the next call starts from.
