@@ -160,6 +160,11 @@ int parse_flags(int argc, char** argv, const char* usage, const std::function<bo
   return -1;
 }
 
+RideClock::RideClock(const std::vector<PsdSummary>& pool) {
+  if (!pool.empty()) first_ms = pool.front().ride_start_ms;
+  for (const PsdSummary& p : pool) every_ms = std::max(every_ms, p.ride_end_ms - p.ride_start_ms + 30000);
+}
+
 std::vector<PsdSummary> simulated_summaries(std::size_t n, std::uint64_t seed) {
   const CarClass car = builtin_car_class("metro-zhou2009");
   std::vector<PsdSummary> out;

@@ -44,6 +44,15 @@ class BenchServer {
 // n final summaries of simulated rides of one car (metro-zhou2009), as the agent makes them.
 std::vector<PsdSummary> simulated_summaries(std::size_t n, std::uint64_t seed);
 
+// When a device's ride `seq` starts: one ride every every_ms (the pool's longest ride and a
+// stop), counted from the pool's first ride, so that each seq's ride is later than the one
+// before it, as a real car's rides are.
+struct RideClock {
+  std::int64_t first_ms = 0, every_ms = 0;
+  explicit RideClock(const std::vector<PsdSummary>& pool);
+  std::int64_t start(std::uint64_t seq) const { return first_ms + static_cast<std::int64_t>(seq) * every_ms; }
+};
+
 // A free loopback TCP port.
 int free_port();
 double percentile(std::vector<double> v, double p);

@@ -46,19 +46,11 @@ struct Result {
   }
 };
 
-// When a device's ride `seq` starts: one ride every every_ms (the pool's longest ride and a
-// stop), counted from first_ms, so that each seq's ride is later than the one before it, as a
-// real car's rides are.
-struct RideClock {
-  std::int64_t first_ms = 0, every_ms = 0;
-  std::int64_t start(std::uint64_t seq) const { return first_ms + static_cast<std::int64_t>(seq) * every_ms; }
-};
-
 // Each client posts batches of `batch` summaries (its own device, increasing seq from
 // (*next_seq)[c], which it leaves at the next unused one) until the deadline; bounded by time
 // and by max_uploads per client.
 Result run_clients(const net::HttpClientOptions& o, const std::vector<std::pair<std::string, std::string>>& devices,
-                   const std::vector<std::string>& car_ids, const std::vector<PsdSummary>& pool, const RideClock& clock, int batch,
+                   const std::vector<std::string>& car_ids, const std::vector<PsdSummary>& pool, const bench::RideClock& clock, int batch,
                    double seconds, std::vector<std::uint64_t>* next_seq, int max_uploads = 1000000) {
   Result res;
   std::mutex mu;
@@ -152,9 +144,7 @@ int main(int argc, char** argv) {
     return 2;
   }
   const auto pool = bench::simulated_summaries(40, 7);
-  RideClock clock;
-  for (const PsdSummary& p : pool) clock.every_ms = std::max(clock.every_ms, p.ride_end_ms - p.ride_start_ms + 30000);
-  clock.first_ms = pool.front().ride_start_ms;
+  const bench::RideClock clock(pool);
   const std::string threads_note = server_threads > 0 ? ", server --threads " + std::to_string(server_threads) : "";
   std::printf("ingest: %d clients%s, batches of %d real summaries (%zu distinct, %zu B each on the wire), %.0f s per endpoint%s, %u cores%s\n", clients,
               calibrated ? " (cars calibrated, one calibration each)" : "", batch, pool.size(), encode_summary(pool[0]).size(), seconds,

@@ -58,7 +58,7 @@ struct Device {
 
 // One upload of `batch` summaries from device d: the pool's next ones, restamped with the next
 // seqs and ride times one after another (as ingest_bench's clients send them).
-Request upload(Device& d, const std::vector<PsdSummary>& pool, int batch, std::int64_t first_ms, std::int64_t every_ms) {
+Request upload(Device& d, const std::vector<PsdSummary>& pool, const bench::RideClock& clock, int batch) {
   Request req;
   req.method = "POST";
   req.target = req.path = "/api/v1/summaries";
@@ -68,7 +68,7 @@ Request upload(Device& d, const std::vector<PsdSummary>& pool, int batch, std::i
   for (int b = 0; b < batch; ++b, ++d.next_seq) {
     const std::size_t k = d.next_seq % pool.size();
     std::vector<std::uint8_t>& w = d.wires[k];
-    const std::int64_t start = first_ms + static_cast<std::int64_t>(d.next_seq) * every_ms;
+    const std::int64_t start = clock.start(d.next_seq);
     restamp_summary(w, {d.next_seq, static_cast<std::uint32_t>(d.next_seq), start, start + (pool[k].ride_end_ms - pool[k].ride_start_ms)});
     req.body.append(reinterpret_cast<const char*>(w.data()), w.size());
   }
@@ -106,8 +106,7 @@ int main(int argc, char** argv) {
     add_all_routes(router, ctx);
 
     const auto pool = bench::simulated_summaries(40, 7);
-    std::int64_t every_ms = 0;
-    for (const PsdSummary& p : pool) every_ms = std::max(every_ms, p.ride_end_ms - p.ride_start_ms + 30000);
+    const bench::RideClock clock(pool);
     std::vector<Device> devices(static_cast<std::size_t>(cars));
     for (int c = 0; c < cars; ++c) {
       Device& d = devices[static_cast<std::size_t>(c)];
@@ -123,7 +122,7 @@ int main(int argc, char** argv) {
     // Warm-up: every summary of the pool once per car, and at least three uploads per car (the
     // estimator table is built on the first upload, its whole-ride part on the first whole ride).
     auto post = [&](Device& d) {
-      Request req = upload(d, pool, batch, pool.front().ride_start_ms, every_ms);
+      Request req = upload(d, pool, clock, batch);
       const Response r = router.dispatch(req);
       if (r.status != 200) throw std::runtime_error("upload answered " + std::to_string(r.status) + ": " + r.body);
     };
