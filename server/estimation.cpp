@@ -57,7 +57,7 @@ std::vector<EstimateRow> EstimationService::estimate_batch_here(const std::vecto
   }
   for (const PsdSummary& s : batch) {
     if (skip.count(s.seq)) continue;
-    if (auto r = estimate_with(est.get(), s, car, previous)) {
+    if (auto r = estimate_one(est.get(), s, car, previous)) {
       previous = r;
       out.push_back(std::move(*r));
     }
@@ -65,12 +65,8 @@ std::vector<EstimateRow> EstimationService::estimate_batch_here(const std::vecto
   return out;
 }
 
-std::optional<EstimateRow> EstimationService::estimate_one(const PsdSummary& s, const CarRow& car, const std::optional<EstimateRow>& prev) {
-  return estimate_with(nullptr, s, car, prev);
-}
-
-std::optional<EstimateRow> EstimationService::estimate_with(const estimate::Estimator* known, const PsdSummary& s, const CarRow& car,
-                                                           const std::optional<EstimateRow>& prev) {
+std::optional<EstimateRow> EstimationService::estimate_one(const estimate::Estimator* known, const PsdSummary& s, const CarRow& car,
+                                                          const std::optional<EstimateRow>& prev) {
   const auto t0 = std::chrono::steady_clock::now();
   try {
     std::shared_ptr<const estimate::Estimator> found;

@@ -40,8 +40,6 @@ class EstimationService {
                                           std::optional<EstimateRow> previous);
   // The estimator for a car (class, plus calibration when it has one). Throws on a bad class.
   std::shared_ptr<const estimate::Estimator> estimator_for(const CarRow& car);
-  // Estimates without storing; `previous` is the car's latest estimate so far (the prior).
-  std::optional<EstimateRow> estimate_one(const PsdSummary& s, const CarRow& car, const std::optional<EstimateRow>& previous);
   // Builds the estimator tables the fleet's next uploads will need before they arrive, so that
   // after a restart the first upload of each car class and sensor position does not wait 1–4 s
   // for its table (and every upload needing the same table behind it). Estimates the latest
@@ -60,9 +58,11 @@ class EstimationService {
  private:
   std::vector<EstimateRow> estimate_batch_here(const std::vector<PsdSummary>& batch, const CarRow& car, const std::set<std::uint64_t>& skip,
                                               std::optional<EstimateRow> previous);
-  // estimate_one with the car's estimator given (or, when null, found for the car).
-  std::optional<EstimateRow> estimate_with(const estimate::Estimator* est, const PsdSummary& s, const CarRow& car,
-                                           const std::optional<EstimateRow>& previous);
+  // One summary's estimate, without storing it, by the car's estimator `est` (when null: found
+  // for the car, and a failure to find it is this summary's failure); `previous` is the car's
+  // latest estimate so far (the prior). Records the estimate's time and failure in the metrics.
+  std::optional<EstimateRow> estimate_one(const estimate::Estimator* est, const PsdSummary& s, const CarRow& car,
+                                          const std::optional<EstimateRow>& previous);
   WorkPool pool_;  // last: its threads stop before the rest goes
 };
 
