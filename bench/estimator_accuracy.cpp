@@ -5,17 +5,25 @@
 // 90-98 % with a probability of 10-30 %, so that in most runs some condition would:
 // docs/accuracy.md.)
 //
+// Environment: PAXSENSE_ACCURACY_ROWS=FILE also writes every ride of both tables to FILE as CSV;
+// PAXSENSE_ACCURACY_SPECTRA=drawn replaces each ride's band by a Welch average of a Gaussian
+// process with exactly the model's spectrum (below, drawn_spectrum): the estimator's efficiency
+// apart from how the simulated rides differ from that.
+//
 // Rides: loads 0–250, cruise 30–90 km/h (not told to the estimator), FRA classes 3–6, lengths
 // 600–3000 m, sensor at the centre or above a bogie, steel or air springs, 150 µg/√Hz noise and
 // 16-bit quantisation. The car model is the class itself (no calibration step: every simulated
 // car is exactly its class). Each ride is estimated twice: from the decoded wire summary (what
 // the server sees) and from the full-precision PSD (the cost of compression).
 #include <Eigen/Dense>
+#include <nlohmann/json.hpp>
 #include <chrono>
 #include <cmath>
+#include <complex>
 #include <cstdio>
 #include <cstdlib>
 #include <map>
+#include <memory>
 #include <random>
 #include <string>
 #include <vector>
@@ -24,6 +32,8 @@
 #include "common/estimate/calibration.hpp"
 #include "common/estimate/whittle_inflation.hpp"
 #include "common/estimate/estimator.hpp"
+#include "common/estimate/model_bank.hpp"
+#include "common/estimate/welch_model.hpp"
 #include "common/sim/line_simulator.hpp"
 #include "common/summary/codec.hpp"
 #include "common/summary/ride_summarizer.hpp"
@@ -42,7 +52,7 @@ struct Row {
   double kmh, length, x, cruise_s;
   int track;
   bool air;
-  double est, lo, hi, est_full, est_exact, crb_sd, sb_sd, cb_sd, speed_est;
+  double est, lo, hi, est_full, est_exact, crb_sd, sb_sd, cb_sd, cbm_sd, speed_est;
   std::uint32_t k;
   std::uint64_t track_seed, sim_seed;  // to simulate the ride again
   // A calibrated car's row: the car's true mass offset and stiffness scale, and its calibration.
@@ -51,6 +61,23 @@ struct Row {
   estimate::Calibration cal;
 };
 
+// The model's PSD at (n, V, level a) with the noise floor, on its bank's fine grid (frequencies into
+// *f): the spectrum before the Hann window's smoothing, for the Welch bins' covariance and draws.
+std::shared_ptr<const estimate::ModelBank> fine_model_psd(const estimate::Estimator& est, const PsdSummary& s, double n, double v, double a,
+                                                         std::vector<double>* f, std::vector<double>* p) {
+  estimate::BankKey key;
+  key.car_class_json = car_class_to_json(est.car()).dump();  // the estimator's own key: its cached bank
+  key.position_m = s.position_m, key.fs_hz = s.fs_hz, key.nperseg = s.nperseg;
+  key.band_low_hz = est.options().band_low_hz, key.band_high_hz = est.options().band_high_hz;
+  auto bank = estimate::get_model_bank(est.car(), key);
+  estimate::WelchModel wm(*bank);
+  wm.at(n, v);
+  const double nd = est.options().noise_ug_per_rthz * 1e-6 * kStandardGravity;
+  f->resize(bank->fine_size()), p->resize(bank->fine_size());
+  for (std::size_t j = 0; j < f->size(); ++j) (*f)[j] = bank->fine_f(j), (*p)[j] = a * wm.fine()[j] + nd * nd;
+  return bank;
+}
+
 // Cramér–Rao bound on n from the expected Fisher information of the Whittle likelihood in
 // (n, V, ln a): I = K Σ_k ∇E_k ∇E_kᵀ / E_k². Into *sandwich_sd: the sd the Whittle fit itself
 // can reach from a Welch average, whose neighbouring bins are correlated — the bound times √F
@@ -58,8 +85,12 @@ struct Row {
 // itself with that correlation, from the information K·Gᵀ C⁻¹ G of the bins taken as Gaussian
 // with covariance E_k E_l c_|k−l| / K (G: the gradients of ln E in n, V and ln a; C: the Welch
 // bins' correlation), which no unbiased estimator from the summary beats — the Whittle fit
-// included, whatever search finds its optimum.
-double crb_sd(const estimate::Estimator& est, const PsdSummary& s, double n, double v, double* sandwich_sd, double* correlated_sd) {
+// included, whatever search finds its optimum. Into *model_sd: the same bound with the covariance
+// of the model's own spectrum (dsp::hann_welch_covariance_of), whose wheel-delay comb makes
+// neighbouring bins correlate otherwise than a smooth spectrum's; for a whole-ride spectrum, the
+// covariance of its cruise spectrum (an approximation: the ramps' spectra are smoother).
+double crb_sd(const estimate::Estimator& est, const PsdSummary& s, double n, double v, double* sandwich_sd, double* correlated_sd,
+              double* model_sd) {
   double a = 0;
   est.neg_log_likelihood(s, n, v, &a);
   auto E = [&](double nn, double vv, double la) { return est.model_psd(s, nn, vv, std::exp(la)); };
@@ -91,6 +122,14 @@ double crb_sd(const estimate::Estimator& est, const PsdSummary& s, double n, dou
     }
     const Eigen::Matrix3d info = static_cast<double>(s.n_avg) * (G.transpose() * C.ldlt().solve(G));
     *correlated_sd = std::sqrt(std::max(0.0, info.inverse()(0, 0)));
+    std::vector<double> f, p;
+    const auto bank = fine_model_psd(est, s, n, v, a, &f, &p);
+    const auto cm = dsp::hann_welch_covariance_of(f, p, s.fs_hz, s.nperseg, bank->bin_lo(), static_cast<std::size_t>(nb), s.n_avg);
+    Eigen::MatrixXd M(nb, nb);
+    for (Eigen::Index k = 0; k < nb; ++k)
+      for (Eigen::Index l = 0; l < nb; ++l) M(k, l) = cm.at(static_cast<std::size_t>(k), static_cast<std::size_t>(l));
+    const Eigen::Matrix3d info_m = static_cast<double>(s.n_avg) * (G.transpose() * M.ldlt().solve(G));
+    *model_sd = std::sqrt(std::max(0.0, info_m.inverse()(0, 0)));
   }
   // [I⁻¹]_00 by cofactors.
   const double det = I[0][0] * (I[1][1] * I[2][2] - I[1][2] * I[2][1]) - I[0][1] * (I[1][0] * I[2][2] - I[1][2] * I[2][0]) +
@@ -103,7 +142,7 @@ double crb_sd(const estimate::Estimator& est, const PsdSummary& s, double n, dou
 
 struct Stats {
   int count = 0, covered = 0;
-  double abs = 0, sum = 0, sq = 0, abs_full = 0, abs_exact = 0, crb2 = 0, sb2 = 0;
+  double abs = 0, sum = 0, sq = 0, abs_full = 0, abs_exact = 0, crb2 = 0, sb2 = 0, cbm2 = 0;
   void add(const Row& r) {
     const double e = r.est - r.n;
     ++count;
@@ -114,6 +153,7 @@ struct Stats {
     abs_exact += std::fabs(r.est_exact - r.n);
     crb2 += r.crb_sd * r.crb_sd;
     sb2 += r.sb_sd * r.sb_sd;
+    cbm2 += r.cbm_sd * r.cbm_sd;
     covered += (r.lo <= r.n && r.n <= r.hi);
   }
 };
@@ -132,14 +172,15 @@ std::string target_misses(double mae, double ratio, double cover, double dmae_q,
 }
 
 void print_group(const char* title, const std::map<std::string, Stats>& g, bool mae_target = false) {
-  std::printf("\n%s\n%-22s %5s %7s %7s %7s %7s %9s %8s %9s %8s %8s  %s\n", title, "condition", "rides", "MAE", "bias", "RMSE", "CRB", "RMSE/CRB",
-              "RMSE/SB", "cover95", "dMAE_q", "dMAE_s", "targets");
+  std::printf("\n%s\n%-22s %5s %7s %7s %7s %7s %9s %8s %9s %9s %8s %8s  %s\n", title, "condition", "rides", "MAE", "bias", "RMSE", "CRB", "RMSE/CRB",
+              "RMSE/SB", "RMSE/CBm", "cover95", "dMAE_q", "dMAE_s", "targets");
   for (const auto& [name, s] : g) {
     if (!s.count) continue;
-    const double rmse = std::sqrt(s.sq / s.count), crb = std::sqrt(s.crb2 / s.count), sb = std::sqrt(s.sb2 / s.count);
+    const double rmse = std::sqrt(s.sq / s.count), crb = std::sqrt(s.crb2 / s.count), sb = std::sqrt(s.sb2 / s.count), cbm = std::sqrt(s.cbm2 / s.count);
     const double mae = s.abs / s.count, cover = 100.0 * s.covered / s.count, dq = (s.abs - s.abs_full) / s.count;
-    std::printf("%-22s %5d %7.2f %+7.2f %7.2f %7.2f %9.2f %8.2f %8.1f%% %+8.2f %+8.2f  %s\n", name.c_str(), s.count, mae, s.sum / s.count, rmse, crb,
-                rmse / crb, rmse / sb, cover, dq, (s.abs - s.abs_exact) / s.count, target_misses(mae, rmse / crb, cover, dq, mae_target).c_str());
+    std::printf("%-22s %5d %7.2f %+7.2f %7.2f %7.2f %9.2f %8.2f %9.2f %8.1f%% %+8.2f %+8.2f  %s\n", name.c_str(), s.count, mae, s.sum / s.count, rmse,
+                crb, rmse / crb, rmse / sb, rmse / cbm, cover, dq, (s.abs - s.abs_exact) / s.count,
+                target_misses(mae, rmse / crb, cover, dq, mae_target).c_str());
   }
 }
 
@@ -173,6 +214,59 @@ bool simulate(const CarClass& real, Row& r, PsdSummary* full, double* cruise_mps
   return true;
 }
 
+// PAXSENSE_ACCURACY_SPECTRA=drawn: each ride's band is replaced by a Welch average drawn from a
+// Gaussian process with exactly the model's spectrum, at the ride's true load and speed and the
+// level fitted there: per segment, independent complex normal lines x_j of variance P_j on the
+// bank's fine grid, each bin's coefficient X_k = Σ_j W(k − f_j/Δf) x_j (the periodic Hann
+// window's transform, dsp::hann_transform), so that the bins have the covariance CBm assumes;
+// |X_k|² averaged over the ride's n_avg segments and scaled to the model's E_k. The segments are
+// independent (overlapping ones share 1/36 of their power fluctuation, which CBm counts), so these
+// averages scatter a little less than real ones and an efficient estimator ends a little below CBm.
+// A whole-ride spectrum mixes speeds, and is drawn with the smooth spectrum's correlation instead
+// (X_k = x_k/2 − (x_{k−1} + x_{k+1})/4, x_k of variance 1). Outside the band the summary is left as
+// simulated. The draws use the bench's generator, so the rides after the first differ from those
+// of a run without it (drawn from the same conditions).
+bool g_drawn = false;
+
+PsdSummary drawn_spectrum(const estimate::Estimator& truth, PsdSummary s, double n, double v, std::mt19937_64& rng) {
+  double a = 0;
+  truth.neg_log_likelihood(s, n, v, &a);
+  const auto e = truth.model_psd(s, n, v, a);
+  const auto lo = static_cast<std::size_t>(std::ceil(truth.options().band_low_hz * s.nperseg / s.fs_hz));
+  std::normal_distribution<double> z(0.0, std::sqrt(0.5));
+  std::vector<double> acc(e.size(), 0.0);
+  if (s.cruise_only) {
+    std::vector<double> f, p;
+    const auto bank = fine_model_psd(truth, s, n, v, a, &f, &p);
+    const std::size_t mf = f.size(), nb = e.size();
+    const double df = s.fs_hz / s.nperseg;
+    std::vector<std::complex<double>> w(nb * mf), x(mf);
+    std::vector<double> sd(mf), norm(nb, 0.0);
+    for (std::size_t j = 0; j < mf; ++j) sd[j] = std::sqrt(p[j]);
+    for (std::size_t k = 0; k < nb; ++k)
+      for (std::size_t j = 0; j < mf; ++j) {
+        w[k * mf + j] = dsp::hann_transform(static_cast<double>(bank->bin_lo() + k) - f[j] / df, s.nperseg);
+        norm[k] += std::norm(w[k * mf + j]) * p[j];
+      }
+    for (std::uint32_t seg = 0; seg < s.n_avg; ++seg) {
+      for (std::size_t j = 0; j < mf; ++j) x[j] = sd[j] * std::complex<double>(z(rng), z(rng));
+      for (std::size_t k = 0; k < nb; ++k) {
+        std::complex<double> X = 0;
+        for (std::size_t j = 0; j < mf; ++j) X += w[k * mf + j] * x[j];
+        acc[k] += std::norm(X) / norm[k];
+      }
+    }
+  } else {
+    std::vector<std::complex<double>> x(e.size() + 2);
+    for (std::uint32_t seg = 0; seg < s.n_avg; ++seg) {
+      for (auto& c : x) c = {z(rng), z(rng)};
+      for (std::size_t k = 0; k < e.size(); ++k) acc[k] += std::norm(0.5 * x[k + 1] - 0.25 * (x[k] + x[k + 2])) / 0.375;
+    }
+  }
+  for (std::size_t k = 0; k < e.size(); ++k) s.psd[lo + k - s.first_bin] = e[k] * acc[k] / s.n_avg;
+  return s;
+}
+
 double g_est_seconds = 0;
 int g_est_calls = 0;
 
@@ -184,7 +278,11 @@ bool evaluate(const estimate::Estimator& used, const estimate::Estimator& refere
   r.track_seed = rng();
   r.sim_seed = rng();
   if (!simulate(real, r, &full, &vc)) return false;
-  const PsdSummary decoded = decode_summary(encode_summary(full));
+  PsdSummary decoded = decode_summary(encode_summary(full));
+  if (g_drawn) {
+    decoded = drawn_spectrum(truth, decoded, r.n, vc, rng);
+    full = decoded;
+  }
   try {
     const auto t0 = std::chrono::steady_clock::now();
     const auto e = used.estimate(decoded);
@@ -197,7 +295,7 @@ bool evaluate(const estimate::Estimator& used, const estimate::Estimator& refere
     r.est_exact = reference.estimate(decoded).passengers;
     r.speed_est = e.speed_kmh;
     r.k = e.n_avg;
-    r.crb_sd = crb_sd(truth, decoded, r.n, vc, &r.sb_sd, &r.cb_sd);
+    r.crb_sd = crb_sd(truth, decoded, r.n, vc, &r.sb_sd, &r.cb_sd, &r.cbm_sd);
     if (uncalibrated) *uncal_err = std::fabs(uncalibrated->estimate(decoded).passengers - r.n);
   } catch (const estimate::EstimateError& ex) {
     std::printf("ride: no estimate (%s)\n", ex.what());
@@ -218,7 +316,30 @@ Row random_row(std::mt19937_64& rng, int i, double bogie_x) {
   return r;
 }
 
+// Every ride of a table as one CSV line, when PAXSENSE_ACCURACY_ROWS names a file (for analyses
+// beyond the tables: each ride's error against its own bounds, by any condition).
+void write_rows(const char* heading, const std::vector<Row>& rows) {
+  const char* path = std::getenv("PAXSENSE_ACCURACY_ROWS");
+  if (!path || !*path) return;
+  static bool started = false;
+  std::FILE* f = std::fopen(path, started ? "a" : "w");
+  if (!f) {
+    std::fprintf(stderr, "estimator_accuracy: cannot write %s\n", path);
+    return;
+  }
+  if (!started)
+    std::fprintf(f, "table,truth,kmh,length_m,track_class,sensor_x_m,air,cruise_s,n_avg,est,low,high,est_full,est_exact,speed_est_kmh,"
+                    "crb_sd,sb_sd,cb_sd,cbm_sd\n");
+  started = true;
+  for (const auto& r : rows)
+    std::fprintf(f, "\"%s\",%d,%.3f,%.0f,%d,%.2f,%d,%.1f,%u,%.3f,%.3f,%.3f,%.3f,%.3f,%.3f,%.4f,%.4f,%.4f,%.4f\n", heading, r.n, r.kmh, r.length,
+                 r.track, r.x, r.air ? 1 : 0, r.cruise_s, r.k, r.est, r.lo, r.hi, r.est_full, r.est_exact, r.speed_est, r.crb_sd, r.sb_sd, r.cb_sd,
+                 r.cbm_sd);
+  std::fclose(f);
+}
+
 void report(const char* heading, const std::vector<Row>& rows) {
+  write_rows(heading, rows);
   for (const auto& r : rows)
     if (std::fabs(r.est - r.n) > 10)
       std::printf("large error: truth %d est %.1f [%.1f, %.1f] (exact search %.1f) speed %.1f/%.1f km/h class %d length %.0f cruise %.0f s K %u x %.2f %s\n"
@@ -247,6 +368,7 @@ void report(const char* heading, const std::vector<Row>& rows) {
   std::printf("\n=== %s: %zu rides ===\n", heading, rows.size());
   std::printf("MAE/bias/RMSE in passengers, from decoded wire summaries; CRB = rms Cramer-Rao sd of n (true car model);\n"
               "SB = the sd the Whittle fit can reach from a Welch PSD (CRB x sqrt(F), F from the correlation of neighbouring bins);\n"
+              "CBm = the Cramer-Rao sd with the bins' covariance of the model's own spectrum (its wheel-delay comb included);\n"
               "cover95 = rides whose 95%% interval holds the truth; dMAE_q = MAE(decoded) - MAE(full precision);\n"
               "dMAE_s = MAE(table search, shipped) - MAE(exact search, reference);\n"
               "targets = ok, or each target the row misses (RMSE/CRB <= 1.5, cover95 in 90-98%%, dMAE_q <= 0.3; MAE <= 3 in the target condition)\n");
@@ -263,16 +385,24 @@ void report(const char* heading, const std::vector<Row>& rows) {
   // The bound with the bins' correlation (crb_sd): what the 1.5 x CRB target asks against what
   // any estimator from these summaries can reach.
   if (!rows.empty()) {
-    double cb2 = 0, crb2 = 0, sq = 0, lo = 1e9, hi = 0;
+    double cb2 = 0, cbm2 = 0, crb2 = 0, sq = 0, lo = 1e9, hi = 0, z2 = 0, tail2 = 0;
+    int tail = 0;
     for (const auto& r : rows) {
-      cb2 += r.cb_sd * r.cb_sd, crb2 += r.crb_sd * r.crb_sd, sq += (r.est - r.n) * (r.est - r.n);
+      const double e = r.est - r.n, z = e / r.cbm_sd;
+      cb2 += r.cb_sd * r.cb_sd, cbm2 += r.cbm_sd * r.cbm_sd, crb2 += r.crb_sd * r.crb_sd, sq += e * e;
       lo = std::min(lo, r.sb_sd / r.cb_sd), hi = std::max(hi, r.sb_sd / r.cb_sd);
+      z2 += z * z;
+      if (std::fabs(z) > 3) ++tail, tail2 += z * z;
     }
     const double count = static_cast<double>(rows.size());
-    const double cb = std::sqrt(cb2 / count), crb = std::sqrt(crb2 / count), rmse = std::sqrt(sq / count);
-    std::printf("CB = the Cramer-Rao sd with the Welch bins' correlation (no unbiased estimator from these summaries beats it): "
-                "rms %.2f = %.2f x CRB; RMSE/CB %.2f; SB/CB per ride %.3f-%.3f\n",
+    const double cb = std::sqrt(cb2 / count), cbm = std::sqrt(cbm2 / count), crb = std::sqrt(crb2 / count), rmse = std::sqrt(sq / count);
+    std::printf("CB = the Cramer-Rao sd with the Welch bins' correlation for a smooth spectrum: rms %.2f = %.2f x CRB; RMSE/CB %.2f; "
+                "SB/CB per ride %.3f-%.3f\n",
                 cb, cb / crb, rmse / cb, lo, hi);
+    std::printf("CBm = the same with the covariance of the model's own spectrum (no unbiased estimator from these summaries beats it): "
+                "rms %.2f = %.2f x CRB; RMSE/CBm %.2f, so RMSE <= 1.5 x CRB asks for %.3f x CBm; errors beyond 3 CBm: %d rides, %.1f%% of "
+                "the squared errors in CBm units\n",
+                cbm, cbm / crb, rmse / cbm, 1.5 * crb / cbm, tail, z2 > 0 ? 100 * tail2 / z2 : 0.0);
   }
 }
 }  // namespace
@@ -344,6 +474,14 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "usage: estimator_accuracy ride CLASS PASSENGERS KMH LENGTH TRACK_CLASS SENSOR_X TRACK_SEED SIM_SEED "
                          "[TRUE_DM TRUE_ES CAL_DM CAL_ES CAL_MASS_SD CAL_LOG_EI_SD CAL_CORR]\n");
     return 2;
+  }
+  if (const char* spectra = std::getenv("PAXSENSE_ACCURACY_SPECTRA"); spectra && *spectra) {
+    if (std::string(spectra) != "drawn") {
+      std::fprintf(stderr, "estimator_accuracy: PAXSENSE_ACCURACY_SPECTRA must be 'drawn' or unset\n");
+      return 2;
+    }
+    g_drawn = true;
+    std::printf("spectra: each ride's band drawn from a Gaussian process with the model's spectrum (PAXSENSE_ACCURACY_SPECTRA=drawn)\n");
   }
   const int rides = argc > 1 ? std::atoi(argv[1]) : 960;
   const int cars = argc > 2 ? std::atoi(argv[2]) : 12;

@@ -1,6 +1,8 @@
 #include "common/dsp/welch_correlation.hpp"
 
+#include <algorithm>
 #include <cmath>
+#include <complex>
 #include <map>
 #include <mutex>
 #include <numbers>
@@ -73,6 +75,54 @@ std::vector<double> hann_welch_bin_covariance(std::size_t nperseg, std::size_t n
     last = &it->second, last_n = nperseg, last_lag = max_lag;
   }
   return sum_over_lags(*last, n_avg);
+}
+
+std::complex<double> hann_transform(double x, std::size_t nperseg) {
+  const double n = static_cast<double>(nperseg);
+  auto dirichlet = [n](double y) {  // Σ_t e^{−2πi y t/N}
+    const double s = std::sin(std::numbers::pi * y / n);
+    if (std::fabs(s) < 1e-12) return std::complex<double>(n, 0.0);  // y = 0
+    return std::polar(std::sin(std::numbers::pi * y) / s, -std::numbers::pi * y * (n - 1) / n);
+  };
+  return 0.5 * dirichlet(x) - 0.25 * dirichlet(x - 1) - 0.25 * dirichlet(x + 1);
+}
+
+WelchCovariance hann_welch_covariance_of(const std::vector<double>& fine_hz, const std::vector<double>& psd, double fs_hz,
+                                         std::size_t nperseg, std::size_t bin_lo, std::size_t bins, std::size_t n_avg,
+                                         std::size_t max_offset) {
+  if (fine_hz.size() != psd.size() || fine_hz.size() < 2 || nperseg < 2 || n_avg == 0 || bins == 0 || !(fs_hz > 0))
+    throw std::invalid_argument("hann_welch_covariance_of: bad grid, window or segment count");
+  const double df = fs_hz / static_cast<double>(nperseg);
+  const std::size_t step = nperseg - nperseg / 2, mf = fine_hz.size();
+  std::vector<std::complex<double>> w(bins * mf), shift(mf);
+  for (std::size_t k = 0; k < bins; ++k)
+    for (std::size_t j = 0; j < mf; ++j) w[k * mf + j] = hann_transform(static_cast<double>(bin_lo + k) - fine_hz[j] / df, nperseg);
+  for (std::size_t j = 0; j < mf; ++j) shift[j] = std::polar(1.0, -2 * std::numbers::pi * fine_hz[j] * static_cast<double>(step) / fs_hz);
+  // Segments share samples up to lag ⌈N/step⌉ − 1 (one lag at 50 % overlap).
+  const std::size_t lags = std::min<std::size_t>((nperseg + step - 1) / step, n_avg);
+  auto cov = [&](std::size_t k, std::size_t l, std::size_t lag) {
+    std::complex<double> acc = 0;
+    const std::complex<double>*wk = &w[k * mf], *wl = &w[l * mf];
+    for (std::size_t j = 0; j < mf; ++j) {
+      std::complex<double> t = psd[j] * wk[j] * std::conj(wl[j]);
+      for (std::size_t i = 0; i < lag; ++i) t *= shift[j];
+      acc += t;
+    }
+    return acc;
+  };
+  WelchCovariance out;
+  out.bins = bins;
+  out.expected.resize(bins);
+  out.matrix.assign(bins * bins, 0.0);
+  for (std::size_t k = 0; k < bins; ++k) out.expected[k] = cov(k, k, 0).real();
+  const double K = static_cast<double>(n_avg);
+  for (std::size_t k = 0; k < bins; ++k)
+    for (std::size_t l = k; l < bins && l <= k + max_offset; ++l) {
+      double v = std::norm(cov(k, l, 0));
+      for (std::size_t lag = 1; lag < lags; ++lag) v += (1 - static_cast<double>(lag) / K) * (std::norm(cov(k, l, lag)) + std::norm(cov(l, k, lag)));
+      out.matrix[k * bins + l] = out.matrix[l * bins + k] = v / (out.expected[k] * out.expected[l]);
+    }
+  return out;
 }
 
 }  // namespace paxsense::dsp

@@ -14,6 +14,7 @@
 // little, the window's leakage into the neighbouring bins most.
 // Bins near DC and Nyquist (where X and its conjugate correlate too) are not covered.
 
+#include <complex>
 #include <cstddef>
 #include <vector>
 
@@ -27,5 +28,31 @@ std::vector<double> welch_bin_covariance(const std::vector<double>& w, std::size
 // The same for the pipeline's Welch (periodic Hann, nperseg/2 overlap), cached per nperseg
 // (thread-safe; the cache holds the per-lag |ρ|², not the n_avg sums).
 std::vector<double> hann_welch_bin_covariance(std::size_t nperseg, std::size_t n_avg, std::size_t max_lag = 3);
+
+// The periodic Hann window's transform W(x) = Σ_t w[t] e^{−2πi x t/N} (N = nperseg) at x bins:
+// D(x)/2 − D(x − 1)/4 − D(x + 1)/4 with D the Dirichlet kernel; |x| < N.
+std::complex<double> hann_transform(double x, std::size_t nperseg);
+
+// The same without the locally white assumption, for the pipeline's Welch (periodic Hann,
+// nperseg/2 overlap, fs_hz) of a Gaussian process whose PSD is `psd` at the frequencies `fine_hz`
+// (a uniform grid, a few points per bin, reaching some bins beyond the bins asked for). The DFT
+// coefficients of segments `lag` steps apart then have
+//   C_lag(k, l) = Σ_j P_j W(k − f_j/Δf) W*(l − f_j/Δf) e^{−2πi f_j·lag·step/fs}
+// (W the window's transform in bins), the Welch values E_k = C_0(k, k) up to a common scale, and
+//   n_avg · Cov(P_k, P_l) / (E_k E_l) = Σ_lag (1 − |lag|/n_avg) |C_lag(k, l)|² / (E_k E_l).
+// Where the spectrum varies within the window's bandwidth (a wheel-delay comb as fine as a few
+// bins) neighbouring bins correlate otherwise than the 4/9 of a smooth one. Pairs further apart
+// than max_offset bins are left 0.
+struct WelchCovariance {
+  std::size_t bins = 0;
+  std::vector<double> expected;  // E_k, k = 0 … bins − 1 (bin_lo + k), in the units of psd × a common scale
+  std::vector<double> matrix;    // bins × bins, row-major: n_avg · Cov(P_k, P_l) / (E_k E_l)
+  double at(std::size_t k, std::size_t l) const { return matrix[k * bins + l]; }
+};
+// Throws std::invalid_argument for sizes that differ, fewer than two grid points, nperseg < 2,
+// n_avg 0 or no bins.
+WelchCovariance hann_welch_covariance_of(const std::vector<double>& fine_hz, const std::vector<double>& psd, double fs_hz,
+                                         std::size_t nperseg, std::size_t bin_lo, std::size_t bins, std::size_t n_avg,
+                                         std::size_t max_offset = 16);
 
 }  // namespace paxsense::dsp

@@ -51,6 +51,9 @@ class WelchModel {
   // speeds 8 apart (the table's ramp rows) and fitted 29 worse at the test ride's true speed.
   const std::vector<double>& ramp_mean(double n, double v);
   std::size_t bins() const { return m_.size(); }
+  // The model PSD on the bank's fine grid (bank.fine_f(j)) from the last at(), before the Hann
+  // kernel: |Σ_w H_w e^{−iωτ_w}|² S_shape (for the Welch bins' covariance of this spectrum).
+  const std::vector<double>& fine() const { return fine_; }
   const ModelBank& bank() const { return bank_; }
 
   static constexpr int kRampPoints = 24;
