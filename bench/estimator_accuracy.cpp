@@ -6,9 +6,9 @@
 // docs/accuracy.md.)
 //
 // Environment: PAXSENSE_ACCURACY_ROWS=FILE also writes every ride of both tables to FILE as CSV;
-// PAXSENSE_ACCURACY_SPECTRA=drawn replaces each ride's band by a Welch average of a Gaussian
-// process with exactly the model's spectrum (below, drawn_spectrum): the estimator's efficiency
-// apart from how the simulated rides differ from that.
+// PAXSENSE_ACCURACY_SPECTRA=gaussian replaces each cruise spectrum's band by the Welch average of
+// a Gaussian process with exactly the model's spectrum (below, gaussian_spectrum): the estimator
+// on data that differ from its model in nothing but their randomness.
 //
 // Rides: loads 0–250, cruise 30–90 km/h (not told to the estimator), FRA classes 3–6, lengths
 // 600–3000 m, sensor at the centre or above a bogie, steel or air springs, 150 µg/√Hz noise and
@@ -16,6 +16,7 @@
 // car is exactly its class). Each ride is estimated twice: from the decoded wire summary (what
 // the server sees) and from the full-precision PSD (the cost of compression).
 #include <Eigen/Dense>
+#include <fftw3.h>
 #include <nlohmann/json.hpp>
 #include <chrono>
 #include <cmath>
@@ -23,11 +24,14 @@
 #include <cstdio>
 #include <cstdlib>
 #include <map>
+#include <mutex>
 #include <memory>
 #include <random>
 #include <string>
 #include <vector>
 
+#include "common/dsp/fftw_planner.hpp"
+#include "common/dsp/welch.hpp"
 #include "common/dsp/welch_correlation.hpp"
 #include "common/estimate/calibration.hpp"
 #include "common/estimate/whittle_inflation.hpp"
@@ -85,7 +89,8 @@ std::shared_ptr<const estimate::ModelBank> fine_model_psd(const estimate::Estima
 // itself with that correlation, from the information K·Gᵀ C⁻¹ G of the bins taken as Gaussian
 // with covariance E_k E_l c_|k−l| / K (G: the gradients of ln E in n, V and ln a; C: the Welch
 // bins' correlation), which no unbiased estimator from the summary beats — the Whittle fit
-// included, whatever search finds its optimum. Into *model_sd: the same bound with the covariance
+// included, whatever search finds its optimum (to the extent the bins are Gaussian: they are
+// χ²-like). Into *model_sd: the same bound with the covariance
 // of the model's own spectrum (dsp::hann_welch_covariance_of), whose wheel-delay comb makes
 // neighbouring bins correlate otherwise than a smooth spectrum's; for a whole-ride spectrum, the
 // covariance of its cruise spectrum (an approximation: the ramps' spectra are smoother).
@@ -214,56 +219,56 @@ bool simulate(const CarClass& real, Row& r, PsdSummary* full, double* cruise_mps
   return true;
 }
 
-// PAXSENSE_ACCURACY_SPECTRA=drawn: each ride's band is replaced by a Welch average drawn from a
-// Gaussian process with exactly the model's spectrum, at the ride's true load and speed and the
-// level fitted there: per segment, independent complex normal lines x_j of variance P_j on the
-// bank's fine grid, each bin's coefficient X_k = Σ_j W(k − f_j/Δf) x_j (the periodic Hann
-// window's transform, dsp::hann_transform), so that the bins have the covariance CBm assumes;
-// |X_k|² averaged over the ride's n_avg segments and scaled to the model's E_k. The segments are
-// independent (overlapping ones share 1/36 of their power fluctuation, which CBm counts), so these
-// averages scatter a little less than real ones and an efficient estimator ends a little below CBm.
-// A whole-ride spectrum mixes speeds, and is drawn with the smooth spectrum's correlation instead
-// (X_k = x_k/2 − (x_{k−1} + x_{k+1})/4, x_k of variance 1). Outside the band the summary is left as
-// simulated. The draws use the bench's generator, so the rides after the first differ from those
-// of a run without it (drawn from the same conditions).
-bool g_drawn = false;
+// PAXSENSE_ACCURACY_SPECTRA=gaussian: each cruise spectrum's band is replaced by the Welch
+// average of a stationary Gaussian process with exactly the model's spectrum, at the ride's true
+// load and speed and the level fitted there: a series of the ride's (n_avg + 1)·nperseg/2 samples
+// synthesised in the frequency domain (complex normal coefficients of variance P(f)·fs/4M on a
+// grid M ≥ 4 × the series, P interpolated from the bank's fine grid, the noise floor beyond it)
+// and averaged by the pipeline's own Welch (dsp::WelchAccumulator, 50 % overlap). Whole-ride
+// spectra, which mix speeds, are left as simulated, and so is everything outside the band. The
+// draws use the bench's generator, so the rides after the first differ from those of a run
+// without it (drawn from the same conditions).
+bool g_gaussian = false;
 
-PsdSummary drawn_spectrum(const estimate::Estimator& truth, PsdSummary s, double n, double v, std::mt19937_64& rng) {
+PsdSummary gaussian_spectrum(const estimate::Estimator& truth, PsdSummary s, double n, double v, std::mt19937_64& rng) {
+  if (!s.cruise_only) return s;
   double a = 0;
   truth.neg_log_likelihood(s, n, v, &a);
-  const auto e = truth.model_psd(s, n, v, a);
-  const auto lo = static_cast<std::size_t>(std::ceil(truth.options().band_low_hz * s.nperseg / s.fs_hz));
-  std::normal_distribution<double> z(0.0, std::sqrt(0.5));
-  std::vector<double> acc(e.size(), 0.0);
-  if (s.cruise_only) {
-    std::vector<double> f, p;
-    const auto bank = fine_model_psd(truth, s, n, v, a, &f, &p);
-    const std::size_t mf = f.size(), nb = e.size();
-    const double df = s.fs_hz / s.nperseg;
-    std::vector<std::complex<double>> w(nb * mf), x(mf);
-    std::vector<double> sd(mf), norm(nb, 0.0);
-    for (std::size_t j = 0; j < mf; ++j) sd[j] = std::sqrt(p[j]);
-    for (std::size_t k = 0; k < nb; ++k)
-      for (std::size_t j = 0; j < mf; ++j) {
-        w[k * mf + j] = dsp::hann_transform(static_cast<double>(bank->bin_lo() + k) - f[j] / df, s.nperseg);
-        norm[k] += std::norm(w[k * mf + j]) * p[j];
-      }
-    for (std::uint32_t seg = 0; seg < s.n_avg; ++seg) {
-      for (std::size_t j = 0; j < mf; ++j) x[j] = sd[j] * std::complex<double>(z(rng), z(rng));
-      for (std::size_t k = 0; k < nb; ++k) {
-        std::complex<double> X = 0;
-        for (std::size_t j = 0; j < mf; ++j) X += w[k * mf + j] * x[j];
-        acc[k] += std::norm(X) / norm[k];
-      }
+  std::vector<double> f, p;
+  fine_model_psd(truth, s, n, v, a, &f, &p);
+  const double nd = truth.options().noise_ug_per_rthz * 1e-6 * kStandardGravity, fs = s.fs_hz;
+  const std::size_t N = s.nperseg, length = (s.n_avg + 1) * (N / 2);
+  std::size_t m = 1;
+  while (m < 4 * length) m <<= 1;
+  std::vector<std::complex<double>> X(m / 2 + 1, 0.0);
+  std::vector<double> x(m);
+  std::normal_distribution<double> z(0.0, 1.0);
+  const double step = f[1] - f[0];
+  for (std::size_t i = 1; i < m / 2; ++i) {
+    const double fi = static_cast<double>(i) * fs / static_cast<double>(m);
+    double P = nd * nd;
+    if (fi >= f.front() && fi <= f.back()) {
+      const double u = (fi - f.front()) / step;
+      const std::size_t j = std::min(static_cast<std::size_t>(u), f.size() - 2);
+      P = p[j] + (u - static_cast<double>(j)) * (p[j + 1] - p[j]);
     }
-  } else {
-    std::vector<std::complex<double>> x(e.size() + 2);
-    for (std::uint32_t seg = 0; seg < s.n_avg; ++seg) {
-      for (auto& c : x) c = {z(rng), z(rng)};
-      for (std::size_t k = 0; k < e.size(); ++k) acc[k] += std::norm(0.5 * x[k + 1] - 0.25 * (x[k] + x[k + 2])) / 0.375;
-    }
+    // x = Σ X e^{2πi t i/m} + conj.: each coefficient carries P·fs/m of variance.
+    const double sd = std::sqrt(P * fs / (4.0 * static_cast<double>(m)));
+    X[i] = {sd * z(rng), sd * z(rng)};
   }
-  for (std::size_t k = 0; k < e.size(); ++k) s.psd[lo + k - s.first_bin] = e[k] * acc[k] / s.n_avg;
+  {
+    std::lock_guard lock(dsp::fftw_planner_mutex());
+    fftw_plan plan = fftw_plan_dft_c2r_1d(static_cast<int>(m), reinterpret_cast<fftw_complex*>(X.data()), x.data(), FFTW_ESTIMATE);
+    fftw_execute(plan);
+    fftw_destroy_plan(plan);
+  }
+  dsp::WelchAccumulator w(dsp::WelchOptions{fs, N, -1});
+  w.push(x.data(), length);
+  const auto psd = w.psd();
+  const auto lo = static_cast<std::size_t>(std::ceil(truth.options().band_low_hz * N / fs));
+  const auto hi = static_cast<std::size_t>(std::floor(truth.options().band_high_hz * N / fs));
+  for (std::size_t k = lo; k <= hi; ++k) s.psd[k - s.first_bin] = psd[k];
+  s.n_avg = static_cast<std::uint32_t>(w.segments());
   return s;
 }
 
@@ -279,8 +284,8 @@ bool evaluate(const estimate::Estimator& used, const estimate::Estimator& refere
   r.sim_seed = rng();
   if (!simulate(real, r, &full, &vc)) return false;
   PsdSummary decoded = decode_summary(encode_summary(full));
-  if (g_drawn) {
-    decoded = drawn_spectrum(truth, decoded, r.n, vc, rng);
+  if (g_gaussian) {
+    decoded = gaussian_spectrum(truth, decoded, r.n, vc, rng);
     full = decoded;
   }
   try {
@@ -388,9 +393,11 @@ void report(const char* heading, const std::vector<Row>& rows) {
     double cb2 = 0, cbm2 = 0, crb2 = 0, sq = 0, lo = 1e9, hi = 0, z2 = 0, tail2 = 0;
     int tail = 0;
     for (const auto& r : rows) {
-      const double e = r.est - r.n, z = e / r.cbm_sd;
+      const double e = r.est - r.n;
       cb2 += r.cb_sd * r.cb_sd, cbm2 += r.cbm_sd * r.cbm_sd, crb2 += r.crb_sd * r.crb_sd, sq += e * e;
+      if (!(r.cbm_sd > 0)) continue;  // a ride too short to reach its speed can leave the bounds at 0
       lo = std::min(lo, r.sb_sd / r.cb_sd), hi = std::max(hi, r.sb_sd / r.cb_sd);
+      const double z = e / r.cbm_sd;
       z2 += z * z;
       if (std::fabs(z) > 3) ++tail, tail2 += z * z;
     }
@@ -399,7 +406,7 @@ void report(const char* heading, const std::vector<Row>& rows) {
     std::printf("CB = the Cramer-Rao sd with the Welch bins' correlation for a smooth spectrum: rms %.2f = %.2f x CRB; RMSE/CB %.2f; "
                 "SB/CB per ride %.3f-%.3f\n",
                 cb, cb / crb, rmse / cb, lo, hi);
-    std::printf("CBm = the same with the covariance of the model's own spectrum (no unbiased estimator from these summaries beats it): "
+    std::printf("CBm = the same with the covariance of the model's own spectrum (the bins taken as Gaussian with it): "
                 "rms %.2f = %.2f x CRB; RMSE/CBm %.2f, so RMSE <= 1.5 x CRB asks for %.3f x CBm; errors beyond 3 CBm: %d rides, %.1f%% of "
                 "the squared errors in CBm units\n",
                 cbm, cbm / crb, rmse / cbm, 1.5 * crb / cbm, tail, z2 > 0 ? 100 * tail2 / z2 : 0.0);
@@ -476,12 +483,12 @@ int main(int argc, char** argv) {
     return 2;
   }
   if (const char* spectra = std::getenv("PAXSENSE_ACCURACY_SPECTRA"); spectra && *spectra) {
-    if (std::string(spectra) != "drawn") {
-      std::fprintf(stderr, "estimator_accuracy: PAXSENSE_ACCURACY_SPECTRA must be 'drawn' or unset\n");
+    if (std::string(spectra) != "gaussian") {
+      std::fprintf(stderr, "estimator_accuracy: PAXSENSE_ACCURACY_SPECTRA must be 'gaussian' or unset\n");
       return 2;
     }
-    g_drawn = true;
-    std::printf("spectra: each ride's band drawn from a Gaussian process with the model's spectrum (PAXSENSE_ACCURACY_SPECTRA=drawn)\n");
+    g_gaussian = true;
+    std::printf("spectra: each cruise spectrum's band from a Gaussian process with the model's spectrum (PAXSENSE_ACCURACY_SPECTRA=gaussian)\n");
   }
   const int rides = argc > 1 ? std::atoi(argv[1]) : 960;
   const int cars = argc > 2 ? std::atoi(argv[2]) : 12;
