@@ -30,6 +30,30 @@ TEST_CASE("Hann Welch bin covariance: closed forms", "[dsp][welch]") {
   CHECK_THROWS_AS(hann_welch_bin_covariance(1024, 0), std::invalid_argument);
 }
 
+namespace {
+// `reps` Welch averages of n_avg segments, each over a series of nperseg/2 · (n_avg + 1) samples
+// from series(length), and their mean.
+struct Averages {
+  std::vector<std::vector<double>> psds;
+  std::vector<double> mean;
+};
+template <class Series>
+Averages welch_averages(std::size_t reps, std::size_t nperseg, std::size_t n_avg, double fs, Series series) {
+  Averages a;
+  for (std::size_t r = 0; r < reps; ++r) {
+    WelchAccumulator w(WelchOptions{fs, nperseg, -1});
+    const std::vector<double> x = series(nperseg / 2 * (n_avg + 1));
+    w.push(x.data(), x.size());
+    REQUIRE(w.segments() == n_avg);
+    a.psds.push_back(w.psd());
+  }
+  a.mean.assign(nperseg / 2 + 1, 0.0);
+  for (const auto& p : a.psds)
+    for (std::size_t k = 0; k < a.mean.size(); ++k) a.mean[k] += p[k] / static_cast<double>(reps);
+  return a;
+}
+}  // namespace
+
 TEST_CASE("Hann Welch bin covariance matches white noise's Welch averages", "[dsp][welch]") {
   // 400 Welch averages of 8 segments of white noise: the sample covariance of bins k and k + d,
   // over 60 mid-band bins, against c[d] / n_avg.
@@ -38,18 +62,11 @@ TEST_CASE("Hann Welch bin covariance matches white noise's Welch averages", "[ds
   std::mt19937_64 rng(5);
   std::normal_distribution<double> noise(0.0, 1.0);
   const std::size_t lo = 30, nb = 60;
-  std::vector<std::vector<double>> psds;
-  for (std::size_t r = 0; r < reps; ++r) {
-    WelchAccumulator w(WelchOptions{100.0, nperseg, -1});
-    std::vector<double> x(nperseg / 2 * (n_avg + 1));
+  const auto [psds, mean] = welch_averages(reps, nperseg, n_avg, 100.0, [&](std::size_t length) {
+    std::vector<double> x(length);
     for (double& v : x) v = noise(rng);
-    w.push(x.data(), x.size());
-    REQUIRE(w.segments() == n_avg);
-    psds.push_back(w.psd());
-  }
-  std::vector<double> mean(nperseg / 2 + 1, 0.0);
-  for (const auto& p : psds)
-    for (std::size_t k = 0; k < mean.size(); ++k) mean[k] += p[k] / reps;
+    return x;
+  });
   for (std::size_t d = 0; d < 4; ++d) {
     double cov = 0;
     for (const auto& p : psds)
@@ -116,19 +133,12 @@ TEST_CASE("Welch covariance of a given spectrum: a comb a few bins wide, against
   const auto pred = hann_welch_covariance_of(f, comb, fs, nperseg, lo, nb, n_avg);
   std::mt19937_64 rng(11);
   std::normal_distribution<double> noise(0.0, 1.0);
-  std::vector<std::vector<double>> psds;
-  for (std::size_t r = 0; r < reps; ++r) {
-    WelchAccumulator w(WelchOptions{fs, nperseg, -1});
-    std::vector<double> e(nperseg / 2 * (n_avg + 1) + D), x(nperseg / 2 * (n_avg + 1));
+  const auto [psds, mean] = welch_averages(reps, nperseg, n_avg, fs, [&](std::size_t length) {
+    std::vector<double> e(length + D), x(length);
     for (double& v : e) v = noise(rng);
     for (std::size_t t = 0; t < x.size(); ++t) x[t] = e[t + D] + e[t];
-    w.push(x.data(), x.size());
-    REQUIRE(w.segments() == n_avg);
-    psds.push_back(w.psd());
-  }
-  std::vector<double> mean(nperseg / 2 + 1, 0.0);
-  for (const auto& p : psds)
-    for (std::size_t k = 0; k < mean.size(); ++k) mean[k] += p[k] / reps;
+    return x;
+  });
   // The expected values follow the comb, smoothed by the window, as the averages do.
   double sum_e = 0, sum_m = 0, lo_e = 1e300, hi_e = 0;
   for (std::size_t k = 0; k < nb; ++k) sum_e += pred.expected[k], sum_m += mean[lo + k];
