@@ -62,8 +62,10 @@ TEST_CASE("kill -9 during ingest loses no acknowledged summary", "[integration][
   REQUIRE(srv.process().wait(10));
   REQUIRE(acked.size() >= 5);
 
-  // Restart on the same database and certificate: every acknowledged summary is there.
-  ServerFixture again("kill9-restart", {}, srv.dir());
+  // Restart on the same database and certificate: every acknowledged summary is there. (One read
+  // per summary, more than the admin key's burst of 100 when the uploader got that far: the
+  // restarted server does not limit the key's rate.)
+  ServerFixture again("kill9-restart", {"--rate-limit-per-token", "0"}, srv.dir());
   auto c = again.client();
   const std::map<std::string, std::string> admin{{"Authorization", "Bearer " + again.admin_key()}};
   std::size_t found = 0;
