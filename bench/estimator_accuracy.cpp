@@ -225,9 +225,9 @@ bool simulate(const CarClass& real, Row& r, PsdSummary* full, double* cruise_mps
 // synthesised in the frequency domain (complex normal coefficients of variance P(f)·fs/4M on a
 // grid M ≥ 4 × the series, P interpolated from the bank's fine grid, the noise floor beyond it)
 // and averaged by the pipeline's own Welch (dsp::WelchAccumulator, 50 % overlap). Whole-ride
-// spectra, which mix speeds, are left as simulated, and so is everything outside the band. The
-// draws use the bench's generator, so the rides after the first differ from those of a run
-// without it (drawn from the same conditions).
+// spectra, which mix speeds, are left as simulated, and so is everything outside the band. Each
+// ride draws from a generator of its own (seeded from its simulator seed), so that a run with
+// these spectra holds the same rides as one without: the two compare ride by ride.
 bool g_gaussian = false;
 
 PsdSummary gaussian_spectrum(const estimate::Estimator& truth, PsdSummary s, double n, double v, std::mt19937_64& rng) {
@@ -285,7 +285,8 @@ bool evaluate(const estimate::Estimator& used, const estimate::Estimator& refere
   if (!simulate(real, r, &full, &vc)) return false;
   PsdSummary decoded = decode_summary(encode_summary(full));
   if (g_gaussian) {
-    decoded = gaussian_spectrum(truth, decoded, r.n, vc, rng);
+    std::mt19937_64 own(r.sim_seed ^ 0x6a09e667f3bcc909ULL);  // the ride's own draws: the same rides as without them
+    decoded = gaussian_spectrum(truth, decoded, r.n, vc, own);
     full = decoded;
   }
   try {
