@@ -222,8 +222,9 @@ bool simulate(const CarClass& real, Row& r, PsdSummary* full, double* cruise_mps
 // PAXSENSE_ACCURACY_SPECTRA=gaussian: each cruise spectrum's band is replaced by the Welch
 // average of a stationary Gaussian process with exactly the model's spectrum, at the ride's true
 // load and speed and the level fitted there: a series of the ride's (n_avg + 1)·nperseg/2 samples
-// synthesised in the frequency domain (complex normal coefficients of variance P(f)·fs/4M on a
-// grid M ≥ 4 × the series, P interpolated from the bank's fine grid, the noise floor beyond it)
+// synthesised in the frequency domain (complex normal coefficients, real and imaginary parts each
+// of variance P(f)·fs/4M, on a grid of M ≥ 4 × the series' length; P interpolated from the bank's
+// fine grid, the noise floor beyond it)
 // and averaged by the pipeline's own Welch (dsp::WelchAccumulator, 50 % overlap). Whole-ride
 // spectra, which mix speeds, are left as simulated, and so is everything outside the band. Each
 // ride draws from a generator of its own (seeded from its simulator seed), so that a run with
