@@ -523,9 +523,15 @@ TEST_CASE("the table warm-up stops once the fleet's tables do not fit the cache"
 TEST_CASE("/metrics describes the server process and its version", "[integration][metrics]") {
   ServerFixture srv("process-metrics");
   auto c = srv.client();
-  for (int i = 0; i < 20; ++i) REQUIRE(c->get("/healthz").status == 200);  // some CPU time
-  const std::string m = c->get("/metrics").body;
+  // Some CPU time: the kernel counts it in clock ticks (10 ms), which a fast machine's start-up
+  // and 20 requests need not fill. Requests until the server has used a tick, bounded.
+  std::string m;
   auto value = [&](const std::string& series) { return metric_value(m, series); };
+  for (int round = 0; round < 200; ++round) {
+    for (int i = 0; i < 20; ++i) REQUIRE(c->get("/healthz").status == 200);
+    m = c->get("/metrics").body;
+    if (value("process_cpu_seconds_total") > 0) break;
+  }
   CHECK(m.find("\npaxsense_build_info{version=\"0.1.0\"} 1\n") != std::string::npos);
   CHECK(m.find("# TYPE process_cpu_seconds_total counter\n") != std::string::npos);
   CHECK(value("process_cpu_seconds_total") > 0);
