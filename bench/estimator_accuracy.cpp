@@ -17,7 +17,6 @@
 // the server sees) and from the full-precision PSD (the cost of compression).
 #include <Eigen/Dense>
 #include <fftw3.h>
-#include <nlohmann/json.hpp>
 #include <chrono>
 #include <cmath>
 #include <complex>
@@ -69,11 +68,7 @@ struct Row {
 // *f): the spectrum before the Hann window's smoothing, for the Welch bins' covariance and draws.
 std::shared_ptr<const estimate::ModelBank> fine_model_psd(const estimate::Estimator& est, const PsdSummary& s, double n, double v, double a,
                                                          std::vector<double>* f, std::vector<double>* p) {
-  estimate::BankKey key;
-  key.car_class_json = car_class_to_json(est.car()).dump();  // the estimator's own key: its cached bank
-  key.position_m = s.position_m, key.fs_hz = s.fs_hz, key.nperseg = s.nperseg;
-  key.band_low_hz = est.options().band_low_hz, key.band_high_hz = est.options().band_high_hz;
-  auto bank = estimate::get_model_bank(est.car(), key);
+  auto bank = estimate::get_model_bank(est.car(), estimate::bank_key(est.car(), s, est.options()));  // the estimator's own, cached
   estimate::WelchModel wm(*bank);
   wm.at(n, v);
   const double nd = est.options().noise_ug_per_rthz * 1e-6 * kStandardGravity;
@@ -130,9 +125,7 @@ double crb_sd(const estimate::Estimator& est, const PsdSummary& s, double n, dou
     std::vector<double> f, p;
     const auto bank = fine_model_psd(est, s, n, v, a, &f, &p);
     const auto cm = dsp::hann_welch_covariance_of(f, p, s.fs_hz, s.nperseg, bank->bin_lo(), static_cast<std::size_t>(nb), s.n_avg);
-    Eigen::MatrixXd M(nb, nb);
-    for (Eigen::Index k = 0; k < nb; ++k)
-      for (Eigen::Index l = 0; l < nb; ++l) M(k, l) = cm.at(static_cast<std::size_t>(k), static_cast<std::size_t>(l));
+    const Eigen::Map<const Eigen::MatrixXd> M(cm.matrix.data(), nb, nb);  // symmetric: row- or column-major alike
     const Eigen::Matrix3d info_m = static_cast<double>(s.n_avg) * (G.transpose() * M.ldlt().solve(G));
     *model_sd = std::sqrt(std::max(0.0, info_m.inverse()(0, 0)));
   }
@@ -236,7 +229,7 @@ PsdSummary gaussian_spectrum(const estimate::Estimator& truth, PsdSummary s, dou
   double a = 0;
   truth.neg_log_likelihood(s, n, v, &a);
   std::vector<double> f, p;
-  fine_model_psd(truth, s, n, v, a, &f, &p);
+  const auto bank = fine_model_psd(truth, s, n, v, a, &f, &p);
   const double nd = truth.options().noise_ug_per_rthz * 1e-6 * kStandardGravity, fs = s.fs_hz;
   const std::size_t N = s.nperseg, length = (s.n_avg + 1) * (N / 2);
   std::size_t m = 1;
@@ -266,9 +259,7 @@ PsdSummary gaussian_spectrum(const estimate::Estimator& truth, PsdSummary s, dou
   dsp::WelchAccumulator w(dsp::WelchOptions{fs, N, -1});
   w.push(x.data(), length);
   const auto psd = w.psd();
-  const auto lo = static_cast<std::size_t>(std::ceil(truth.options().band_low_hz * N / fs));
-  const auto hi = static_cast<std::size_t>(std::floor(truth.options().band_high_hz * N / fs));
-  for (std::size_t k = lo; k <= hi; ++k) s.psd[k - s.first_bin] = psd[k];
+  for (std::size_t k = bank->bin_lo(); k <= bank->bin_hi(); ++k) s.psd[k - s.first_bin] = psd[k];
   s.n_avg = static_cast<std::uint32_t>(w.segments());
   return s;
 }
