@@ -55,7 +55,7 @@ struct Row {
   double kmh, length, x, cruise_s;
   int track;
   bool air;
-  double est, lo, hi, est_full, est_exact, crb_sd, sb_sd, cb_sd, cbm_sd, speed_est;
+  double est, lo, hi, est_full, est_exact, crb_sd, sb_sd, cb_sd, cbm_sd, speed_est, sbm_sd;
   std::uint32_t k;
   std::uint64_t track_seed, sim_seed;  // to simulate the ride again
   // A calibrated car's row: the car's true mass offset and stiffness scale, and its calibration.
@@ -88,9 +88,12 @@ std::shared_ptr<const estimate::ModelBank> fine_model_psd(const estimate::Estima
 // χ²-like). Into *model_sd: the same bound with the covariance
 // of the model's own spectrum (dsp::hann_welch_covariance_of), whose wheel-delay comb makes
 // neighbouring bins correlate otherwise than a smooth spectrum's; for a whole-ride spectrum, the
-// covariance of its cruise spectrum (an approximation: the ramps' spectra are smoother).
+// covariance of its cruise spectrum (an approximation: the ramps' spectra are smoother). Into
+// *whittle_model_sd: the Whittle fit's own asymptotic sd under that covariance, the sandwich
+// J⁻¹VJ⁻¹ with J = K·GᵀG and V = K·GᵀMG (M that covariance): what the fit, which weighs every
+// bin alike, loses against the bound, which weighs them by M⁻¹.
 double crb_sd(const estimate::Estimator& est, const PsdSummary& s, double n, double v, double* sandwich_sd, double* correlated_sd,
-              double* model_sd) {
+              double* model_sd, double* whittle_model_sd) {
   double a = 0;
   est.neg_log_likelihood(s, n, v, &a);
   auto E = [&](double nn, double vv, double la) { return est.model_psd(s, nn, vv, std::exp(la)); };
@@ -128,6 +131,8 @@ double crb_sd(const estimate::Estimator& est, const PsdSummary& s, double n, dou
     const Eigen::Map<const Eigen::MatrixXd> M(cm.matrix.data(), nb, nb);  // symmetric: row- or column-major alike
     const Eigen::Matrix3d info_m = static_cast<double>(s.n_avg) * (G.transpose() * M.ldlt().solve(G));
     *model_sd = std::sqrt(std::max(0.0, info_m.inverse()(0, 0)));
+    const Eigen::Matrix3d J = G.transpose() * G, Ji = J.inverse(), V = G.transpose() * M * G;
+    *whittle_model_sd = std::sqrt(std::max(0.0, (Ji * V * Ji)(0, 0) / static_cast<double>(s.n_avg)));
   }
   // [I⁻¹]_00 by cofactors.
   const double det = I[0][0] * (I[1][1] * I[2][2] - I[1][2] * I[2][1]) - I[0][1] * (I[1][0] * I[2][2] - I[1][2] * I[2][0]) +
@@ -293,7 +298,7 @@ bool evaluate(const estimate::Estimator& used, const estimate::Estimator& refere
     r.est_exact = reference.estimate(decoded).passengers;
     r.speed_est = e.speed_kmh;
     r.k = e.n_avg;
-    r.crb_sd = crb_sd(truth, decoded, r.n, vc, &r.sb_sd, &r.cb_sd, &r.cbm_sd);
+    r.crb_sd = crb_sd(truth, decoded, r.n, vc, &r.sb_sd, &r.cb_sd, &r.cbm_sd, &r.sbm_sd);
     if (uncalibrated) *uncal_err = std::fabs(uncalibrated->estimate(decoded).passengers - r.n);
   } catch (const estimate::EstimateError& ex) {
     std::printf("ride: no estimate (%s)\n", ex.what());
@@ -327,12 +332,12 @@ void write_rows(const char* heading, const std::vector<Row>& rows) {
   }
   if (!started)
     std::fprintf(f, "table,truth,kmh,length_m,track_class,sensor_x_m,air,cruise_s,n_avg,est,low,high,est_full,est_exact,speed_est_kmh,"
-                    "crb_sd,sb_sd,cb_sd,cbm_sd\n");
+                    "crb_sd,sb_sd,cb_sd,cbm_sd,sbm_sd\n");
   started = true;
   for (const auto& r : rows)
-    std::fprintf(f, "\"%s\",%d,%.3f,%.0f,%d,%.2f,%d,%.1f,%u,%.3f,%.3f,%.3f,%.3f,%.3f,%.3f,%.4f,%.4f,%.4f,%.4f\n", heading, r.n, r.kmh, r.length,
+    std::fprintf(f, "\"%s\",%d,%.3f,%.0f,%d,%.2f,%d,%.1f,%u,%.3f,%.3f,%.3f,%.3f,%.3f,%.3f,%.4f,%.4f,%.4f,%.4f,%.4f\n", heading, r.n, r.kmh, r.length,
                  r.track, r.x, r.air ? 1 : 0, r.cruise_s, r.k, r.est, r.lo, r.hi, r.est_full, r.est_exact, r.speed_est, r.crb_sd, r.sb_sd, r.cb_sd,
-                 r.cbm_sd);
+                 r.cbm_sd, r.sbm_sd);
   std::fclose(f);
 }
 
@@ -383,12 +388,13 @@ void report(const char* heading, const std::vector<Row>& rows) {
   // The bound with the bins' correlation (crb_sd): what the 1.5 x CRB target asks against what
   // any estimator from these summaries can reach.
   if (!rows.empty()) {
-    double cb2 = 0, cbm2 = 0, crb2 = 0, sq = 0, lo = 1e9, hi = 0, z2 = 0, tail2 = 0;
+    double cb2 = 0, cbm2 = 0, cbm2_counted = 0, sbm2 = 0, crb2 = 0, sq = 0, lo = 1e9, hi = 0, z2 = 0, tail2 = 0;
     int tail = 0;
     for (const auto& r : rows) {
       const double e = r.est - r.n;
       cb2 += r.cb_sd * r.cb_sd, cbm2 += r.cbm_sd * r.cbm_sd, crb2 += r.crb_sd * r.crb_sd, sq += e * e;
       if (!(r.cbm_sd > 0)) continue;  // a ride too short to reach its speed can leave the bounds at 0
+      sbm2 += r.sbm_sd * r.sbm_sd, cbm2_counted += r.cbm_sd * r.cbm_sd;
       lo = std::min(lo, r.sb_sd / r.cb_sd), hi = std::max(hi, r.sb_sd / r.cb_sd);
       const double z = e / r.cbm_sd;
       z2 += z * z;
@@ -403,6 +409,9 @@ void report(const char* heading, const std::vector<Row>& rows) {
                 "rms %.2f = %.2f x CRB; RMSE/CBm %.2f, so RMSE <= 1.5 x CRB asks for %.3f x CBm; errors beyond 3 CBm: %d rides, %.1f%% of "
                 "the squared errors in CBm units\n",
                 cbm, cbm / crb, rmse / cbm, 1.5 * crb / cbm, tail, z2 > 0 ? 100 * tail2 / z2 : 0.0);
+    std::printf("SBm = the Whittle fit's own asymptotic sd under that covariance (it weighs the bins alike, the bound by the "
+                "inverse covariance): rms %.3f x CBm\n",
+                cbm2_counted > 0 ? std::sqrt(sbm2 / cbm2_counted) : 0.0);
   }
 }
 }  // namespace
