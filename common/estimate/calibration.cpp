@@ -48,7 +48,7 @@ double ride_objective(const CarClass& car, const LabelledRide& ride, double v0, 
   EstimatorOptions o;
   o.noise_ug_per_rthz = noise;
   const ModelBank bank(car, bank_key(car, ride.summary, o), ride.passengers, 1.0, 2);
-  auto nll = [&](double v) { return whittle_neg_log_likelihood(bank, ride.summary, ride.passengers, v, noise); };
+  auto nll = [&](double v) { return whittle_neg_log_likelihood(bank, ride.summary, ride.passengers, v, noise, o.ramp_accel_mps2); };
   const double r = 0.6180339887498949;
   double a = v0 * 0.996, b = v0 * 1.004, c = b - r * (b - a), d = a + r * (b - a);
   double fc = nll(c), fd = nll(d);
@@ -214,7 +214,7 @@ Calibration calibrate(const CarClass& car, const std::vector<LabelledRide>& ride
     o.noise_ug_per_rthz = noise;
     const ModelBank bank(calibrated, bank_key(calibrated, rides[i].summary, o), rides[i].passengers, 1.0, 2);
     double a = 0;
-    whittle_neg_log_likelihood(bank, rides[i].summary, rides[i].passengers, v_fit, noise, &a);
+    whittle_neg_log_likelihood(bank, rides[i].summary, rides[i].passengers, v_fit, noise, o.ramp_accel_mps2, &a);
     levels[rides[i].segment].push_back(std::log(a));
   }
   for (const auto& [id, ls_] : levels) {

@@ -160,7 +160,8 @@ class Estimator {
                     const std::optional<TrackPrior>& track = std::nullopt) const {
     return estimate(std::vector<PsdSummary>{s}, prior, track);
   }
-  // −ℓ at given (n, V) with the level profiled out (for tests, benchmarks, the CRB).
+  // −ℓ at given (n, V) with the level profiled out, as the search evaluates it (a whole ride's
+  // spectrum over the ramps of ramp_accel_mps2; for tests, benchmarks, the CRB, the fit endpoint).
   double neg_log_likelihood(const PsdSummary& s, double n, double speed_mps, double* level = nullptr) const;
   // Expected Welch PSD of the model at (n, V, a) for the summary's band bins (for plots).
   std::vector<double> model_psd(const PsdSummary& s, double n, double speed_mps, double level) const;
@@ -196,8 +197,10 @@ class Estimator {
 
 // The bank key for a summary (sensor position, Welch grid) under these options.
 BankKey bank_key(const CarClass& car, const PsdSummary& s, const EstimatorOptions& opt);
-// −ℓ of one summary at (n, V) against a given bank, level profiled out. Throws EstimateError.
+// −ℓ of one summary at (n, V) against a given bank, level profiled out: the estimator's own model,
+// so a spectrum of a whole ride (cruise_only false) is taken over ramps at ramp_accel_mps2 up to
+// the cruise speed V (WelchModel::over_ride; 0: as a cruise at V). Throws EstimateError.
 double whittle_neg_log_likelihood(const ModelBank& bank, const PsdSummary& s, double n, double speed_mps, double noise_ug_per_rthz,
-                                  double* level = nullptr);
+                                  double ramp_accel_mps2, double* level = nullptr);
 
 }  // namespace paxsense::estimate

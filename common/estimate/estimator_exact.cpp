@@ -116,14 +116,15 @@ double golden(F&& f, double lo, double hi, int iters, double* best_val) {
 }  // namespace
 
 double Estimator::neg_log_likelihood(const PsdSummary& s, double n, double v, double* level) const {
-  return whittle_neg_log_likelihood(*bank_for(s), s, n, v, opt_.noise_ug_per_rthz, level);
+  return whittle_neg_log_likelihood(*bank_for(s), s, n, v, opt_.noise_ug_per_rthz, opt_.ramp_accel_mps2, level);
 }
 
-double whittle_neg_log_likelihood(const ModelBank& bank, const PsdSummary& s, double n, double v, double noise_ug, double* level) {
+double whittle_neg_log_likelihood(const ModelBank& bank, const PsdSummary& s, double n, double v, double noise_ug, double ramp_accel,
+                                  double* level) {
   if (bank.bin_lo() < s.first_bin || bank.bin_hi() >= s.first_bin + s.psd.size() || s.n_avg == 0)
     throw EstimateError("summary spectrum does not cover the estimator band");
   const double nd = noise_ug * 1e-6 * kStandardGravity;
-  Fit fit(bank, s, nd * nd, std::nullopt);
+  Fit fit(bank, s, nd * nd, std::nullopt, ramp_accel);
   return fit.eval(n, v, level);
 }
 

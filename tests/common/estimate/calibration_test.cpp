@@ -63,6 +63,44 @@ TEST_CASE("calibration from labelled rides removes the bias of a car that differ
   CHECK(b.passengers_high - b.passengers_low > a.passengers_high - a.passengers_low);
 }
 
+TEST_CASE("calibration from short rides (spectra of the whole ride) removes the bias as well", "[calibration]") {
+  // The car of the first test, labelled on four rides of 480 m at 60-75 km/h: too short for a
+  // cruise spectrum, so each summary's PSD is of the whole ride, which the estimator models over
+  // the traction and braking ramps. The calibration's likelihood models them so too; when it took
+  // them as cruises at the ride's speed, this calibration ran into the physical bounds and threw.
+  // Measured: 1 120 kg and EI x0.944 (truth 1 500 kg, x0.96), mean error 6.4 against 40.8 as the
+  // class. Whole rides hold about a quarter of the Welch segments of the first test's 1 800 m
+  // rides, so the bound here is looser than its 6.
+  const CarClass cls = builtin_car_class("metro-zhou2009");
+  CarClass real = cls;
+  real.carbody_mass_kg += 1500;
+  real.carbody_pitch_inertia_kgm2 *= real.carbody_mass_kg / cls.carbody_mass_kg;
+  real.bending_stiffness_Nm2 *= 0.96;
+  auto short_ride = [&](int n, double kmh, std::uint64_t seed) {
+    return testing::simulated_ride_summary(real, {480, 4, seed, kmh, n}, 0.0, seed * 3 + 1);
+  };
+  std::vector<estimate::LabelledRide> labelled;
+  int k = 0;
+  for (int n : {0, 60, 150, 220}) {
+    labelled.push_back({short_ride(n, 60 + 5 * k, 31 + k), static_cast<double>(n), {}});
+    REQUIRE_FALSE(labelled.back().summary.cruise_only);
+    ++k;
+  }
+  const auto cal = estimate::calibrate(cls, labelled);
+  const estimate::Estimator raw(cls), fitted(estimate::apply_calibration(cls, cal));
+  double err_raw = 0, err_cal = 0;
+  for (int n : {30, 110, 200}) {
+    const PsdSummary s = ride(real, n, 60, static_cast<std::uint64_t>(100 + n));
+    err_raw += std::fabs(raw.estimate(s).passengers - n);
+    err_cal += std::fabs(fitted.estimate(s).passengers - n);
+  }
+  INFO("offset " << cal.carbody_mass_offset_kg << " kg, EI scale " << cal.bending_stiffness_scale << "; mean error raw " << err_raw / 3
+                 << ", calibrated " << err_cal / 3);
+  CHECK(err_raw / 3 > 15);
+  CHECK(err_cal / 3 < 10);
+  CHECK(err_cal < err_raw / 4);
+}
+
 TEST_CASE("a calibration's uncertainty maps to passengers through the bending mode", "[calibration]") {
   // δn = −δm/m_p + δ(ln EI)·(M + n·m_p)/m_p: 70 kg of mass sd alone is one passenger (m_p 70 kg).
   const CarClass cls = builtin_car_class("metro-zhou2009");

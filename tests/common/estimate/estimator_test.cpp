@@ -126,6 +126,35 @@ TEST_CASE("table search agrees with the exact search", "[estimate]") {
   }
 }
 
+TEST_CASE("whole rides: the likelihood and model PSD it exposes are the search's own model", "[estimate]") {
+  // A 420 m ride: its spectrum is of the whole ride, modelled over the traction and braking ramps.
+  // neg_log_likelihood (the fit endpoint refits the level with it, the accuracy bench its bound)
+  // gave the cruise model's −ℓ and level for such a spectrum, while model_psd and the search use
+  // the ramps: at the exact search's optimum (205.9 passengers, 60.1 km/h) it gave −3 977 against
+  // the search's −5 788, and a level 13 times the search's.
+  const CarClass car = builtin_car_class("metro-zhou2009");
+  const Searches searches(car);
+  const PsdSummary s = testing::simulated_ride_summary(car, {420, 3, 200, 60, 200}, 0.0, 250);
+  REQUIRE_FALSE(s.cruise_only);
+  const auto x = searches.exact.estimate(s);
+  double level = 0;
+  const double nll = searches.exact.neg_log_likelihood(s, x.passengers, x.speed_kmh / 3.6, &level);
+  INFO("exact search " << x.passengers << " at " << x.speed_kmh << " km/h, -l " << x.neg_log_likelihood << ", level " << x.track_level
+                       << "; neg_log_likelihood there " << nll << ", level " << level);
+  CHECK(nll == Approx(x.neg_log_likelihood).margin(0.5));
+  CHECK(level == Approx(x.track_level).epsilon(0.02));
+  // The Whittle −ℓ of model_psd at that level is the value neg_log_likelihood gives.
+  const auto m = searches.exact.model_psd(s, x.passengers, x.speed_kmh / 3.6, level);
+  const double df = s.fs_hz / static_cast<double>(s.nperseg);
+  const auto k_lo = static_cast<std::size_t>(std::ceil(searches.exact.options().band_low_hz / df - 1e-9));
+  double direct = 0;
+  for (std::size_t i = 0; i < m.size(); ++i) {
+    const double p = s.psd[k_lo + i - s.first_bin];
+    direct += std::log(m[i]) + p / m[i];
+  }
+  CHECK(static_cast<double>(s.n_avg) * direct == Approx(nll).margin(1e-6 * std::fabs(nll) + 1e-6));
+}
+
 TEST_CASE("whole rides: the table search finds a speed its first scans rank low", "[estimate]") {
   // Two rides of estimator_accuracy (a calibrated car's on the default seed, a model-known one on
   // seed 2), simulated again as their class, where the table search ended at another speed mode
