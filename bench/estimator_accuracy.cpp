@@ -55,6 +55,7 @@ struct Row {
   double kmh, length, x, cruise_s;
   int track;
   bool air;
+  bool cruise_only;  // the summary's spectrum is of the cruise (else of the whole ride, ramps included)
   double est, lo, hi, est_full, est_exact, crb_sd, sb_sd, cb_sd, cbm_sd, speed_est, sbm_sd;
   std::uint32_t k;
   std::uint64_t track_seed, sim_seed;  // to simulate the ride again
@@ -298,6 +299,7 @@ bool evaluate(const estimate::Estimator& used, const estimate::Estimator& refere
     r.est_exact = reference.estimate(decoded).passengers;
     r.speed_est = e.speed_kmh;
     r.k = e.n_avg;
+    r.cruise_only = decoded.cruise_only;
     r.crb_sd = crb_sd(truth, decoded, r.n, vc, &r.sb_sd, &r.cb_sd, &r.cbm_sd, &r.sbm_sd);
     if (uncalibrated) *uncal_err = std::fabs(uncalibrated->estimate(decoded).passengers - r.n);
   } catch (const estimate::EstimateError& ex) {
@@ -332,12 +334,12 @@ void write_rows(const char* heading, const std::vector<Row>& rows) {
   }
   if (!started)
     std::fprintf(f, "table,truth,kmh,length_m,track_class,sensor_x_m,air,cruise_s,n_avg,est,low,high,est_full,est_exact,speed_est_kmh,"
-                    "crb_sd,sb_sd,cb_sd,cbm_sd,sbm_sd\n");
+                    "crb_sd,sb_sd,cb_sd,cbm_sd,sbm_sd,cruise_only\n");
   started = true;
   for (const auto& r : rows)
-    std::fprintf(f, "\"%s\",%d,%.3f,%.0f,%d,%.2f,%d,%.1f,%u,%.3f,%.3f,%.3f,%.3f,%.3f,%.3f,%.4f,%.4f,%.4f,%.4f,%.4f\n", heading, r.n, r.kmh, r.length,
+    std::fprintf(f, "\"%s\",%d,%.3f,%.0f,%d,%.2f,%d,%.1f,%u,%.3f,%.3f,%.3f,%.3f,%.3f,%.3f,%.4f,%.4f,%.4f,%.4f,%.4f,%d\n", heading, r.n, r.kmh, r.length,
                  r.track, r.x, r.air ? 1 : 0, r.cruise_s, r.k, r.est, r.lo, r.hi, r.est_full, r.est_exact, r.speed_est, r.crb_sd, r.sb_sd, r.cb_sd,
-                 r.cbm_sd, r.sbm_sd);
+                 r.cbm_sd, r.sbm_sd, r.cruise_only ? 1 : 0);
   std::fclose(f);
 }
 
@@ -358,13 +360,14 @@ void report(const char* heading, const std::vector<Row>& rows) {
                   static_cast<unsigned long long>(r.track_seed), static_cast<unsigned long long>(r.sim_seed), r.true_dm, r.true_es,
                   r.cal.carbody_mass_offset_kg, r.cal.bending_stiffness_scale, r.cal.mass_offset_sd_kg, r.cal.log_stiffness_sd,
                   r.cal.mass_stiffness_correlation);
-  std::map<std::string, Stats> all, pos, spring, track, cruise, centre_long, speed;
+  std::map<std::string, Stats> all, pos, spring, track, cruise, spectrum, centre_long, speed;
   for (const auto& r : rows) {
     all["all rides"].add(r);
     pos[r.x == 0 ? "centre" : "above bogie"].add(r);
     spring[r.air ? "air springs" : "steel springs"].add(r);
     track["FRA class " + std::to_string(r.track)].add(r);
     cruise[r.cruise_s >= 60 ? "cruise >= 60 s" : "cruise < 60 s"].add(r);
+    spectrum[r.cruise_only ? "cruise spectrum" : "whole-ride spectrum"].add(r);
     speed[r.kmh < 50 ? "30-50 km/h" : r.kmh < 70 ? "50-70 km/h" : "70-90 km/h"].add(r);
     if (r.x == 0 && r.cruise_s >= 60) centre_long["centre, cruise >= 60 s"].add(r);
   }
@@ -381,6 +384,7 @@ void report(const char* heading, const std::vector<Row>& rows) {
   print_group("By secondary suspension", spring);
   print_group("By track class", track);
   print_group("By cruise length", cruise);
+  print_group("By spectrum (whole ride: the cruise too short for its own)", spectrum);
   print_group("By speed", speed);
   int speed_ok = 0;
   for (const auto& r : rows) speed_ok += std::fabs(r.speed_est - r.kmh) < 1.0;
