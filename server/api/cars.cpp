@@ -154,7 +154,8 @@ void add_car_routes(Router& r, ApiContext& ctx) {
       rides.push_back({s->summary, ride["passengers"].get<double>(), {}});  // uploads carry no segment id
     }
     // One fit at a time: it holds this request's I/O thread and a core for about half a second
-    // per labelled ride (docs/performance.md), and the same threads serve the fleet's uploads.
+    // per labelled ride, 0.7 s for a short ride's whole-ride spectrum (docs/performance.md), and
+    // the same threads serve the fleet's uploads.
     if (ctx.calibrations_running.fetch_add(1) > 0) {
       --ctx.calibrations_running;
       Response busy = error_response(429, "calibration_busy", "another calibration is being fitted; try again when it has finished");
