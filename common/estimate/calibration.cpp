@@ -44,11 +44,11 @@ namespace {
 // by little more than that (along the ridge of the fit the mapped objective, its loads
 // interpolated on the class bank's 2-passenger grid, was not even convex: the Hessian of the
 // first test in tests/common/estimate/calibration_test.cpp came out indefinite).
-double ride_objective(const CarClass& car, const LabelledRide& ride, double v0, double noise, double* v_out) {
-  EstimatorOptions o;
-  o.noise_ug_per_rthz = noise;
+double ride_objective(const CarClass& car, const LabelledRide& ride, double v0, const EstimatorOptions& o, double* v_out) {
   const ModelBank bank(car, bank_key(car, ride.summary, o), ride.passengers, 1.0, 2);
-  auto nll = [&](double v) { return whittle_neg_log_likelihood(bank, ride.summary, ride.passengers, v, noise, o.ramp_accel_mps2); };
+  auto nll = [&](double v) {
+    return whittle_neg_log_likelihood(bank, ride.summary, ride.passengers, v, o.noise_ug_per_rthz, o.ramp_accel_mps2);
+  };
   const double r = 0.6180339887498949;
   double a = v0 * 0.996, b = v0 * 1.004, c = b - r * (b - a), d = a + r * (b - a);
   double fc = nll(c), fd = nll(d);
@@ -66,9 +66,9 @@ double ride_objective(const CarClass& car, const LabelledRide& ride, double v0, 
 }
 
 // Σ over rides of ride_objective.
-double objective(const CarClass& car, const std::vector<LabelledRide>& rides, const std::vector<double>& v0, double noise) {
+double objective(const CarClass& car, const std::vector<LabelledRide>& rides, const std::vector<double>& v0, const EstimatorOptions& o) {
   double total = 0;
-  for (std::size_t i = 0; i < rides.size(); ++i) total += ride_objective(car, rides[i], v0[i], noise, nullptr);
+  for (std::size_t i = 0; i < rides.size(); ++i) total += ride_objective(car, rides[i], v0[i], o, nullptr);
   return total;
 }
 
@@ -79,10 +79,9 @@ double objective(const CarClass& car, const std::vector<LabelledRide>& rides, co
 // builds no speed table: an intermediate fit would otherwise put a table of its own (69 MB,
 // about 1 s) into the shared table cache, where the server keeps the tables of the cars it
 // estimates.
-void search_speeds(const CarClass& cls, const std::optional<Calibration>& cal, const std::vector<LabelledRide>& rides, double noise, double load_sd,
-                   std::vector<double>* v, std::vector<double>* inflation = nullptr) {
-  EstimatorOptions eo;
-  eo.noise_ug_per_rthz = noise;
+void search_speeds(const CarClass& cls, const std::optional<Calibration>& cal, const std::vector<LabelledRide>& rides, const EstimatorOptions& o,
+                   double load_sd, std::vector<double>* v, std::vector<double>* inflation = nullptr) {
+  EstimatorOptions eo = o;
   std::optional<Estimator> est;
   if (!cal)
     est.emplace(cls, eo);
@@ -94,7 +93,9 @@ void search_speeds(const CarClass& cls, const std::optional<Calibration>& cal, c
     try {
       const Estimate e = est->estimate(rides[i].summary, Prior{rides[i].passengers, load_sd});
       (*v)[i] = e.speed_kmh / 3.6;
-      if (inflation) (*inflation)[i] = e.variance_inflation;
+      // The fit's variance inflation, and for a whole ride's spectrum the estimator's factor for
+      // its unlike ramp and cruise segments (EstimatorOptions::interval_whole_ride_factor).
+      if (inflation) (*inflation)[i] = e.variance_inflation * (rides[i].summary.cruise_only ? 1.0 : eo.interval_whole_ride_factor);
     } catch (const EstimateError& e) {
       throw CalibrationError("ride " + std::to_string(i + 1) + ": " + e.what());
     }
@@ -108,7 +109,9 @@ EstimatorOptions calibrated_options(const Calibration& c, EstimatorOptions base)
   return base;
 }
 
-Calibration calibrate(const CarClass& car, const std::vector<LabelledRide>& rides, double noise) {
+Calibration calibrate(const CarClass& car, const std::vector<LabelledRide>& rides, double noise, const EstimatorOptions& options) {
+  EstimatorOptions opt = options;
+  opt.noise_ug_per_rthz = noise;
   if (rides.size() < 2) throw CalibrationError("calibration needs at least 2 labelled rides (an empty one and a counted one)");
   std::set<long> loads;
   for (const auto& r : rides) {
@@ -125,7 +128,7 @@ Calibration calibrate(const CarClass& car, const std::vector<LabelledRide>& ride
   // only where it fits that ride better, and the parameters fitted again while speeds change.
   constexpr double kClassLoadSd = 30, kFittedLoadSd = 5;
   std::vector<double> v(rides.size());
-  search_speeds(car, std::nullopt, rides, noise, kClassLoadSd, &v);
+  search_speeds(car, std::nullopt, rides, opt, kClassLoadSd, &v);
   Calibration c;
   c.car_class = car.name;
   c.noise_ug_per_rthz = noise;
@@ -138,7 +141,7 @@ Calibration calibrate(const CarClass& car, const std::vector<LabelledRide>& ride
   };
   auto eval = [&](double dm, double ls) {
     if (std::fabs(dm) > 0.3 * car.carbody_mass_kg || std::exp(ls) < 0.6 || std::exp(ls) > 1.6) return 1e300;
-    return objective(apply_calibration(car, cal_at(dm, ls)), rides, v, noise);
+    return objective(apply_calibration(car, cal_at(dm, ls)), rides, v, opt);
   };
   // Coordinate search over (mass offset, ln EI scale), shrinking steps.
   double dm = 0, ls = 0, best = 0;
@@ -163,11 +166,11 @@ Calibration calibrate(const CarClass& car, const std::vector<LabelledRide>& ride
     const Calibration fitted = cal_at(dm, ls);
     const CarClass fitted_car = apply_calibration(car, fitted);
     std::vector<double> w(rides.size());
-    search_speeds(car, fitted, rides, noise, kFittedLoadSd, &w, &inflation);
+    search_speeds(car, fitted, rides, opt, kFittedLoadSd, &w, &inflation);
     bool changed = false;
     for (std::size_t i = 0; i < rides.size(); ++i) {
       if (std::fabs(w[i] - v[i]) < 0.004 * v[i]) continue;  // within the local refinement's reach
-      if (ride_objective(fitted_car, rides[i], w[i], noise, nullptr) < ride_objective(fitted_car, rides[i], v[i], noise, nullptr))
+      if (ride_objective(fitted_car, rides[i], w[i], opt, nullptr) < ride_objective(fitted_car, rides[i], v[i], opt, nullptr))
         v[i] = w[i], changed = true;
     }
     if (!changed) break;
@@ -209,12 +212,10 @@ Calibration calibrate(const CarClass& car, const std::vector<LabelledRide>& ride
   for (std::size_t i = 0; i < rides.size(); ++i) {
     if (rides[i].segment.empty()) continue;
     double v_fit = 0;
-    ride_objective(calibrated, rides[i], v[i], noise, &v_fit);
-    EstimatorOptions o;
-    o.noise_ug_per_rthz = noise;
-    const ModelBank bank(calibrated, bank_key(calibrated, rides[i].summary, o), rides[i].passengers, 1.0, 2);
+    ride_objective(calibrated, rides[i], v[i], opt, &v_fit);
+    const ModelBank bank(calibrated, bank_key(calibrated, rides[i].summary, opt), rides[i].passengers, 1.0, 2);
     double a = 0;
-    whittle_neg_log_likelihood(bank, rides[i].summary, rides[i].passengers, v_fit, noise, o.ramp_accel_mps2, &a);
+    whittle_neg_log_likelihood(bank, rides[i].summary, rides[i].passengers, v_fit, noise, opt.ramp_accel_mps2, &a);
     levels[rides[i].segment].push_back(std::log(a));
   }
   for (const auto& [id, ls_] : levels) {

@@ -99,6 +99,18 @@ TEST_CASE("calibration from short rides (spectra of the whole ride) removes the 
   CHECK(err_raw / 3 > 15);
   CHECK(err_cal / 3 < 10);
   CHECK(err_cal < err_raw / 4);
+  // The fit's sds carry the estimator's whole-ride factor, as an estimate's interval does: the
+  // likelihood counts a whole ride's unlike segments as alike (docs/accuracy.md). Without it the
+  // same fit, with sds smaller by its square root.
+  estimate::EstimatorOptions alike;
+  alike.interval_whole_ride_factor = 1.0;
+  const auto narrow = estimate::calibrate(cls, labelled, 150, alike);
+  const double factor = estimate::EstimatorOptions{}.interval_whole_ride_factor;
+  CHECK(narrow.carbody_mass_offset_kg == Approx(cal.carbody_mass_offset_kg));
+  CHECK(narrow.bending_stiffness_scale == Approx(cal.bending_stiffness_scale));
+  CHECK(cal.mass_offset_sd_kg == Approx(narrow.mass_offset_sd_kg * std::sqrt(factor)).epsilon(1e-3));
+  CHECK(cal.log_stiffness_sd == Approx(narrow.log_stiffness_sd * std::sqrt(factor)).epsilon(1e-3));
+  CHECK(cal.mass_stiffness_correlation == Approx(narrow.mass_stiffness_correlation));
 }
 
 TEST_CASE("a calibration's uncertainty maps to passengers through the bending mode", "[calibration]") {
