@@ -3,6 +3,7 @@
 #include <catch2/catch.hpp>
 #include <cmath>
 #include <nlohmann/json.hpp>
+#include <utility>
 
 #include "common/estimate/estimator.hpp"
 #include "common/estimate/speed_table.hpp"
@@ -14,20 +15,19 @@ namespace {
 PsdSummary ride(const CarClass& real, int n, double kmh, std::uint64_t seed) {
   return testing::simulated_ride_summary(real, {1800, 4, seed, kmh, n}, 0.0, seed * 3 + 1);
 }
-}  // namespace
 
-TEST_CASE("calibration from labelled rides removes the bias of a car that differs from its class", "[calibration]") {
-  const CarClass cls = builtin_car_class("metro-zhou2009");
-  CarClass real = cls;  // this car is 1.5 t heavier and 4 % softer than its class
+// A car 1.5 t heavier and 4 % softer than its class.
+CarClass heavier_and_softer(const CarClass& cls) {
+  CarClass real = cls;
   real.carbody_mass_kg += 1500;
   real.carbody_pitch_inertia_kgm2 *= real.carbody_mass_kg / cls.carbody_mass_kg;
   real.bending_stiffness_Nm2 *= 0.96;
-  std::vector<estimate::LabelledRide> labelled;
-  int k = 0;
-  for (int n : {0, 60, 150}) labelled.push_back({ride(real, n, 45 + 10 * k, 11 + k), static_cast<double>(n), {}}), ++k;
-  const auto cal = estimate::calibrate(cls, labelled);
-  CHECK(cal.rides == 3);
-  CHECK(cal.car_class == cls.name);
+  return real;
+}
+
+// Mean absolute errors on three long test rides of `real` (30, 110 and 200 passengers at
+// 60 km/h), estimated as the class and with calibration `cal`.
+std::pair<double, double> mean_errors(const CarClass& cls, const CarClass& real, const estimate::Calibration& cal) {
   const estimate::Estimator raw(cls), fitted(estimate::apply_calibration(cls, cal));
   double err_raw = 0, err_cal = 0;
   for (int n : {30, 110, 200}) {
@@ -35,10 +35,24 @@ TEST_CASE("calibration from labelled rides removes the bias of a car that differ
     err_raw += std::fabs(raw.estimate(s).passengers - n);
     err_cal += std::fabs(fitted.estimate(s).passengers - n);
   }
-  INFO("offset " << cal.carbody_mass_offset_kg << " kg, EI scale " << cal.bending_stiffness_scale << "; mean error raw "
-                 << err_raw / 3 << ", calibrated " << err_cal / 3);
-  CHECK(err_raw / 3 > 15);
-  CHECK(err_cal / 3 < 6);
+  return {err_raw / 3, err_cal / 3};
+}
+}  // namespace
+
+TEST_CASE("calibration from labelled rides removes the bias of a car that differs from its class", "[calibration]") {
+  const CarClass cls = builtin_car_class("metro-zhou2009");
+  const CarClass real = heavier_and_softer(cls);
+  std::vector<estimate::LabelledRide> labelled;
+  int k = 0;
+  for (int n : {0, 60, 150}) labelled.push_back({ride(real, n, 45 + 10 * k, 11 + k), static_cast<double>(n), {}}), ++k;
+  const auto cal = estimate::calibrate(cls, labelled);
+  CHECK(cal.rides == 3);
+  CHECK(cal.car_class == cls.name);
+  const auto [err_raw, err_cal] = mean_errors(cls, real, cal);
+  INFO("offset " << cal.carbody_mass_offset_kg << " kg, EI scale " << cal.bending_stiffness_scale << "; mean error raw " << err_raw
+                 << ", calibrated " << err_cal);
+  CHECK(err_raw > 15);
+  CHECK(err_cal < 6);
   // JSON round trip.
   const auto back = estimate::calibration_from_json(estimate::calibration_to_json(cal));
   CHECK(back.bending_stiffness_scale == Approx(cal.bending_stiffness_scale));
@@ -54,6 +68,7 @@ TEST_CASE("calibration from labelled rides removes the bias of a car that differ
   CHECK(back.log_stiffness_sd == Approx(cal.log_stiffness_sd));
   CHECK(back.mass_stiffness_correlation == Approx(cal.mass_stiffness_correlation));
   // It widens the calibrated car's intervals.
+  const estimate::Estimator fitted(estimate::apply_calibration(cls, cal));
   const estimate::Estimator with_sd(estimate::apply_calibration(cls, cal), estimate::calibrated_options(cal));
   const PsdSummary s = ride(real, 110, 60, 210);
   const auto a = fitted.estimate(s), b = with_sd.estimate(s);
@@ -72,10 +87,7 @@ TEST_CASE("calibration from short rides (spectra of the whole ride) removes the 
   // class. Whole rides hold about a quarter of the Welch segments of the first test's 1 800 m
   // rides, so the bound here is looser than its 6.
   const CarClass cls = builtin_car_class("metro-zhou2009");
-  CarClass real = cls;
-  real.carbody_mass_kg += 1500;
-  real.carbody_pitch_inertia_kgm2 *= real.carbody_mass_kg / cls.carbody_mass_kg;
-  real.bending_stiffness_Nm2 *= 0.96;
+  const CarClass real = heavier_and_softer(cls);
   auto short_ride = [&](int n, double kmh, std::uint64_t seed) {
     return testing::simulated_ride_summary(real, {480, 4, seed, kmh, n}, 0.0, seed * 3 + 1);
   };
@@ -87,17 +99,11 @@ TEST_CASE("calibration from short rides (spectra of the whole ride) removes the 
     ++k;
   }
   const auto cal = estimate::calibrate(cls, labelled);
-  const estimate::Estimator raw(cls), fitted(estimate::apply_calibration(cls, cal));
-  double err_raw = 0, err_cal = 0;
-  for (int n : {30, 110, 200}) {
-    const PsdSummary s = ride(real, n, 60, static_cast<std::uint64_t>(100 + n));
-    err_raw += std::fabs(raw.estimate(s).passengers - n);
-    err_cal += std::fabs(fitted.estimate(s).passengers - n);
-  }
-  INFO("offset " << cal.carbody_mass_offset_kg << " kg, EI scale " << cal.bending_stiffness_scale << "; mean error raw " << err_raw / 3
-                 << ", calibrated " << err_cal / 3);
-  CHECK(err_raw / 3 > 15);
-  CHECK(err_cal / 3 < 10);
+  const auto [err_raw, err_cal] = mean_errors(cls, real, cal);
+  INFO("offset " << cal.carbody_mass_offset_kg << " kg, EI scale " << cal.bending_stiffness_scale << "; mean error raw " << err_raw
+                 << ", calibrated " << err_cal);
+  CHECK(err_raw > 15);
+  CHECK(err_cal < 10);
   CHECK(err_cal < err_raw / 4);
   // The fit's sds carry the estimator's whole-ride factor, as an estimate's interval does: the
   // likelihood counts a whole ride's unlike segments as alike (docs/accuracy.md). Without it the
