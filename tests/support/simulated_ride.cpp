@@ -8,9 +8,11 @@
 
 namespace paxsense::testing {
 
-PsdSummary simulated_ride_summary(const CarClass& car, const sim::Segment& segment, double x_m, std::uint64_t seed, double dwell_s) {
+PsdSummary simulated_ride_summary(const CarClass& car, const sim::Segment& segment, double x_m, std::uint64_t seed, double dwell_s,
+                                  double accel_mps2) {
   sim::Line line;
   line.dwell_s = dwell_s;
+  line.accel_mps2 = accel_mps2;
   line.segments.push_back(segment);
   sim::SimOptions o;
   o.sensor_x_m = x_m;

@@ -10,9 +10,9 @@
 
 namespace paxsense::testing {
 
-// Simulates dwell, the ride `segment`, dwell, with the sensor at x_m; REQUIREs exactly one ride
-// and returns its decoded final summary.
+// Simulates dwell, the ride `segment`, dwell, with the sensor at x_m and traction and braking at
+// accel_mps2; REQUIREs exactly one ride and returns its decoded final summary.
 PsdSummary simulated_ride_summary(const CarClass& car, const sim::Segment& segment, double x_m, std::uint64_t seed,
-                                  double dwell_s = 15);
+                                  double dwell_s = 15, double accel_mps2 = 1.0);
 
 }  // namespace paxsense::testing

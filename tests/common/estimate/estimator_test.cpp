@@ -155,6 +155,35 @@ TEST_CASE("whole rides: the likelihood and model PSD it exposes are the search's
   CHECK(static_cast<double>(s.n_avg) * direct == Approx(nll).margin(1e-6 * std::fabs(nll) + 1e-6));
 }
 
+TEST_CASE("whole rides: the ramps are modelled at the fleet's service acceleration", "[estimate]") {
+  // Four short rides (520 m at 64-76 km/h: whole-ride spectra) of a fleet that accelerates and
+  // brakes at 0.8 m/s², estimated with the default 1.0 and with ramp_accel_mps2 set to the
+  // fleet's 0.8. Measured: with 1.0 the two heavier rides were fitted at 91.5 and 91.9 km/h (they
+  // peak at about 71) and the mean error was 6.0 passengers; with 0.8, 3.4, and −ℓ lower by 95
+  // summed over the four (by 19-49 on three rides; 1 higher on the fourth).
+  const CarClass car = builtin_car_class("metro-zhou2009");
+  estimate::EstimatorOptions fleet;
+  fleet.ramp_accel_mps2 = 0.8;
+  const estimate::Estimator assumed(car), right(car, fleet);
+  double err_assumed = 0, err_right = 0, nll_assumed = 0, nll_right = 0;
+  const int loads[] = {40, 100, 160, 220};
+  for (int i = 0; i < 4; ++i) {
+    const int n = loads[i];
+    const PsdSummary s = testing::simulated_ride_summary(car, {520, 4, static_cast<std::uint64_t>(300 + i), 64.0 + 4 * i, n}, 0.0,
+                                                         static_cast<std::uint64_t>(400 + i), 15, 0.8);
+    REQUIRE_FALSE(s.cruise_only);
+    const auto a = assumed.estimate(s), b = right.estimate(s);
+    INFO("truth " << n << ": at 1.0 m/s2 " << a.passengers << " at " << a.speed_kmh << " km/h, -l " << a.neg_log_likelihood << "; at 0.8 "
+                  << b.passengers << " at " << b.speed_kmh << " km/h, -l " << b.neg_log_likelihood);
+    err_assumed += std::fabs(a.passengers - n), err_right += std::fabs(b.passengers - n);
+    nll_assumed += a.neg_log_likelihood, nll_right += b.neg_log_likelihood;
+    CHECK(b.speed_kmh < 75);  // none beyond what the ride reaches
+  }
+  INFO("mean error at 1.0 m/s2 " << err_assumed / 4 << ", at 0.8 " << err_right / 4 << "; summed -l " << nll_assumed << " and " << nll_right);
+  CHECK(nll_right < nll_assumed - 10);  // a likelihood ratio of e^10 for the fleet's ramps
+  CHECK(err_right < err_assumed);
+}
+
 TEST_CASE("whole rides: the table search finds a speed its first scans rank low", "[estimate]") {
   // Two rides of estimator_accuracy (a calibrated car's on the default seed, a model-known one on
   // seed 2), simulated again as their class, where the table search ended at another speed mode
