@@ -8,7 +8,13 @@
 // Environment: PAXSENSE_ACCURACY_ROWS=FILE also writes every ride of both tables to FILE as CSV;
 // PAXSENSE_ACCURACY_SPECTRA=gaussian replaces each cruise spectrum's band by the Welch average of
 // a Gaussian process with exactly the model's spectrum (below, gaussian_spectrum): the estimator
-// on data that differ from its model in nothing but their randomness.
+// on data that differ from its model in nothing but their randomness;
+// PAXSENSE_ACCURACY_FLEET_ACCEL=A simulates every ride with traction and braking at A m/s² (the
+// simulator's default 1.0 otherwise), and PAXSENSE_ACCURACY_SERVICE_ACCEL=B tells the estimators
+// B (EstimatorOptions::ramp_accel_mps2, paxsense-server --service-accel; 1.0 otherwise): a fleet
+// that brakes otherwise than the estimator assumes; the bounds stay those of the true ramps;
+// PAXSENSE_ACCURACY_MIN_CRUISE_SEGMENTS=N summarises with N (SummarizerOptions::
+// min_cruise_segments, 3 otherwise): the shortest cruise that gets a spectrum of its own.
 //
 // Rides: loads 0–250, cruise 30–90 km/h (not told to the estimator), FRA classes 3–6, lengths
 // 600–3000 m, sensor at the centre or above a bogie, steel or air springs, 150 µg/√Hz noise and
@@ -44,11 +50,22 @@
 using namespace paxsense;
 
 namespace {
-const estimate::EstimatorOptions kExact = [] {
-  estimate::EstimatorOptions o;
+// The environment's settings (above): the simulated fleet's ramps, the estimators' options (the
+// ramps they assume), the summariser's shortest cruise spectrum (0: its default).
+double g_fleet_accel = 1.0;
+estimate::EstimatorOptions g_options;
+std::size_t g_min_cruise_segments = 0;
+estimate::EstimatorOptions exact_options() {
+  estimate::EstimatorOptions o = g_options;
   o.search = estimate::EstimatorOptions::Search::kExact;
   return o;
-}();
+}
+// The bounds' estimator: the true car with the fleet's own ramps.
+estimate::EstimatorOptions truth_options() {
+  estimate::EstimatorOptions o = g_options;
+  o.ramp_accel_mps2 = g_fleet_accel;
+  return o;
+}
 
 struct Row {
   int n;
@@ -193,6 +210,7 @@ void print_group(const char* title, const std::map<std::string, Stats>& g, bool 
 bool simulate(const CarClass& real, Row& r, PsdSummary* full, double* cruise_mps) {
   sim::Line line;
   line.dwell_s = 15;
+  line.accel_mps2 = g_fleet_accel;
   line.segments.push_back({r.length, r.track, r.track_seed, r.kmh, r.n});
   sim::SimOptions o;
   o.sensor_x_m = r.x;
@@ -204,6 +222,7 @@ bool simulate(const CarClass& real, Row& r, PsdSummary* full, double* cruise_mps
   SummarizerOptions so;
   so.position_m = r.x;
   so.epoch_ms = 1796000000000;
+  if (g_min_cruise_segments > 0) so.min_cruise_segments = g_min_cruise_segments;
   std::vector<PsdSummary> out;
   RideSummarizer rs(so, [&](const RideOutput& ro) { out.push_back(ro.summary); });
   ImuSample x;
@@ -455,8 +474,8 @@ int one_ride(char** a, bool calibrated) {
   const PsdSummary d = decode_summary(encode_summary(full));
   if (calibrated) {
     const CarClass used = estimate::apply_calibration(cls, cal);
-    const estimate::Estimator shared(cls, cal, estimate::calibrated_options(cal)), own(used, estimate::calibrated_options(cal)),
-        exact(used, estimate::calibrated_options(cal, kExact));
+    const estimate::Estimator shared(cls, cal, estimate::calibrated_options(cal, g_options)),
+        own(used, estimate::calibrated_options(cal, g_options)), exact(used, estimate::calibrated_options(cal, exact_options()));
     for (const auto* est : {&shared, &own, &exact}) {
       const auto e = est->estimate(d);
       std::printf("%s: %.1f [%.1f, %.1f] passengers at %.1f km/h, -l %.2f (K %u, %s spectrum)\n",
@@ -465,7 +484,7 @@ int one_ride(char** a, bool calibrated) {
     }
     return 0;
   }
-  const estimate::Estimator table(car), exact(car, kExact);
+  const estimate::Estimator table(car, g_options), exact(car, exact_options());
   for (const auto* est : {&table, &exact}) {
     const auto e = est->estimate(d);
     std::printf("%s search: %.1f [%.1f, %.1f] passengers at %.1f km/h, -l %.2f (K %u, %s spectrum)\n", est == &table ? "table" : "exact", e.passengers,
@@ -475,6 +494,24 @@ int one_ride(char** a, bool calibrated) {
 }
 
 int main(int argc, char** argv) {
+  for (const auto& [name, value] : {std::pair{"PAXSENSE_ACCURACY_FLEET_ACCEL", &g_fleet_accel}, std::pair{"PAXSENSE_ACCURACY_SERVICE_ACCEL", &g_options.ramp_accel_mps2}})
+    if (const char* v = std::getenv(name); v && *v) {
+      char* end = nullptr;
+      *value = std::strtod(v, &end);
+      if (*end || !(*value >= 0.3 && *value <= 2.0)) {
+        std::fprintf(stderr, "estimator_accuracy: %s must be 0.3-2.0 (m/s^2)\n", name);
+        return 2;
+      }
+    }
+  if (const char* v = std::getenv("PAXSENSE_ACCURACY_MIN_CRUISE_SEGMENTS"); v && *v) {
+    char* end = nullptr;
+    const long n = std::strtol(v, &end, 10);
+    if (*end || n < 1 || n > 1000) {
+      std::fprintf(stderr, "estimator_accuracy: PAXSENSE_ACCURACY_MIN_CRUISE_SEGMENTS must be 1-1000\n");
+      return 2;
+    }
+    g_min_cruise_segments = static_cast<std::size_t>(n);
+  }
   if ((argc == 10 || argc == 17) && std::string(argv[1]) == "ride") {
     try {
       return one_ride(argv + 2, argc == 17);
@@ -496,6 +533,8 @@ int main(int argc, char** argv) {
     g_gaussian = true;
     std::printf("spectra: each cruise spectrum's band from a Gaussian process with the model's spectrum (PAXSENSE_ACCURACY_SPECTRA=gaussian)\n");
   }
+  std::printf("fleet's traction and braking %.2f m/s^2, the estimators assume %.2f; cruise spectra from %zu segments\n", g_fleet_accel,
+              g_options.ramp_accel_mps2, g_min_cruise_segments ? g_min_cruise_segments : SummarizerOptions{}.min_cruise_segments);
   const int rides = argc > 1 ? std::atoi(argv[1]) : 960;
   const int cars = argc > 2 ? std::atoi(argv[2]) : 12;
   const int labels = argc > 3 ? std::atoi(argv[3]) : 10;
@@ -510,13 +549,15 @@ int main(int argc, char** argv) {
 
   // 1. Model known: every simulated car is exactly its class.
   {
-    const estimate::Estimator est_steel(steel), est_air(air);
-  const estimate::Estimator ref_steel(steel, kExact), ref_air(air, kExact);
+    const estimate::Estimator est_steel(steel, g_options), est_air(air, g_options);
+    const estimate::Estimator ref_steel(steel, exact_options()), ref_air(air, exact_options());
+    const estimate::Estimator truth_steel(steel, truth_options()), truth_air(air, truth_options());
     std::vector<Row> rows;
     for (int i = 0; i < rides; ++i) {
       Row r = random_row(rng, i, steel.bogie_half_distance_m);
       const auto& est = r.air ? est_air : est_steel;
-      if (evaluate(est, r.air ? ref_air : ref_steel, est, r.air ? air : steel, r, rng, nullptr, nullptr)) rows.push_back(r);
+      if (evaluate(est, r.air ? ref_air : ref_steel, r.air ? truth_air : truth_steel, r.air ? air : steel, r, rng, nullptr, nullptr))
+        rows.push_back(r);
     }
     report("Model known (car = its class)", rows);
   }
@@ -553,7 +594,7 @@ int main(int argc, char** argv) {
       }
       estimate::Calibration cal;
       try {
-        cal = estimate::calibrate(cls, labelled);
+        cal = estimate::calibrate(cls, labelled, g_options.noise_ug_per_rthz, g_options);
       } catch (const estimate::CalibrationError& e) {
         std::printf("car %d: calibration failed: %s\n", c, e.what());
         continue;
@@ -561,9 +602,9 @@ int main(int argc, char** argv) {
       std::printf("car %d (%s): true mass offset %+.0f kg, EI x%.3f; calibrated %+.0f +- %.0f kg, EI x%.3f +- %.3f (corr %+.2f) on %zu rides\n", c,
                   cls.name.c_str(), dm, es, cal.carbody_mass_offset_kg, cal.mass_offset_sd_kg, cal.bending_stiffness_scale,
                   cal.bending_stiffness_scale * cal.log_stiffness_sd, cal.mass_stiffness_correlation, labelled.size());
-      const estimate::Estimator used(cls, cal, estimate::calibrated_options(cal)),
-          used_exact(estimate::apply_calibration(cls, cal), estimate::calibrated_options(cal, kExact)),
-          truth(real), raw(cls);
+      const estimate::Estimator used(cls, cal, estimate::calibrated_options(cal, g_options)),
+          used_exact(estimate::apply_calibration(cls, cal), estimate::calibrated_options(cal, exact_options())), truth(real, truth_options()),
+          raw(cls, g_options);
       for (int i = 0; i < per_car; ++i) {
         Row r = random_row(rng, i, cls.bogie_half_distance_m);
         r.air = c % 2;

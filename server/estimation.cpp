@@ -22,12 +22,12 @@ std::shared_ptr<const estimate::Estimator> EstimationService::estimator_for(cons
     // On the class's table through the calibration's load map (estimator.hpp): calibrated cars
     // share their class's tables.
     const auto cal = estimate::calibration_from_json(nlohmann::json::parse(*car.calibration));
-    e = std::make_shared<const estimate::Estimator>(cls, cal, estimate::calibrated_options(cal));
+    e = std::make_shared<const estimate::Estimator>(cls, cal, estimate::calibrated_options(cal, options_));
     if (!e->on_class_table())
       LogLine() << "paxsense-server: car " << car.car_id << "'s calibration (" << cal.carbody_mass_offset_kg << " kg, stiffness x"
                 << cal.bending_stiffness_scale << ") lies beyond its class's table; it gets an estimator table of its own (about 69 MB)";
   } else {
-    e = std::make_shared<const estimate::Estimator>(cls);
+    e = std::make_shared<const estimate::Estimator>(cls, options_);
   }
   // One per car class and calibration: a calibrated fleet has one per car, each about 3 kB and
   // 40 µs to make (measured), so that a fleet of up to kMaxEstimators calibrated cars keeps all of

@@ -24,9 +24,12 @@ namespace paxsense::server {
 
 class EstimationService {
  public:
-  // threads: how many uploads' estimates run at once (0: one per core; a WorkPool of 0 has 1).
-  EstimationService(Store& store, Metrics& metrics, unsigned threads = 0)
-      : store_(store), metrics_(metrics), pool_(threads > 0 ? threads : std::thread::hardware_concurrency()) {}
+  // options: the estimator's for every car (a calibrated car's with its calibration's noise and
+  // uncertainty on top: calibrated_options). threads: how many uploads' estimates run at once
+  // (0: one per core; a WorkPool of 0 has 1).
+  EstimationService(Store& store, Metrics& metrics, const estimate::EstimatorOptions& options = {}, unsigned threads = 0)
+      : store_(store), metrics_(metrics), options_(options), pool_(threads > 0 ? threads : std::thread::hardware_concurrency()) {}
+  const estimate::EstimatorOptions& options() const { return options_; }
   // The summaries of one upload (of one car, in order), estimated in turn: each ride's prior
   // from the estimate before it, the first's from `previous`, the car's latest stored estimate
   // (Store::latest_estimate, which the upload route reads with its other lookups in one
@@ -54,6 +57,7 @@ class EstimationService {
   Metrics& metrics_;
   std::mutex mu_;
   std::map<std::string, std::shared_ptr<const estimate::Estimator>> estimators_;  // by class + calibration
+  const estimate::EstimatorOptions options_;
 
  private:
   std::vector<EstimateRow> estimate_batch_here(const std::vector<PsdSummary>& batch, const CarRow& car, const std::set<std::uint64_t>& skip,

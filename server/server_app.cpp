@@ -68,6 +68,11 @@ std::unique_ptr<ServerConfig> parse_server_flags(int argc, char** argv) {
              "memory for the estimator's precomputed tables, about 69 MB per car class and sensor position (shared by the "
              "class's calibrated cars); tables beyond it are rebuilt when needed (about 1-3 s each)",
              "1024")
+      .value("service-accel", "M/S2",
+             "the fleet's traction and service braking rate: a ride too short for a cruise spectrum of its own is estimated "
+             "from its whole ride, modelled as ramps at this acceleration up to the cruise speed and down again "
+             "(docs/accuracy.md: a fleet at 0.8 estimated as at 1.0: such rides' RMSE 6.9 passengers, against 5.1 told 0.8)",
+             "1.0")
       .value("backup-to", "FILE", "copy the database (--db) to FILE with SQLite's online backup and exit")
       .toggle("version", "print the version and exit")
       .toggle("help", "show this help");
@@ -107,6 +112,8 @@ std::unique_ptr<ServerConfig> parse_server_flags(int argc, char** argv) {
   if (!(c->device_silent_after_s >= 1 && c->device_silent_after_s <= 30 * 86400)) throw FlagError("--device-silent-after must be 1-2592000 seconds");
   c->estimator_cache_mb = static_cast<int>(f.integer("estimator-cache-mb", 1024));
   if (c->estimator_cache_mb < 100 || c->estimator_cache_mb > 1 << 20) throw FlagError("--estimator-cache-mb must be 100-1048576");
+  c->service_accel_mps2 = f.number("service-accel", 1.0);
+  if (!(c->service_accel_mps2 >= 0.3 && c->service_accel_mps2 <= 2.0)) throw FlagError("--service-accel must be 0.3-2.0 m/s^2");
   c->backup_to = f.get("backup-to");
   if (!c->backup_to.empty()) return c;  // a backup needs no listener
   const int modes = (!c->tls_cert.empty() || !c->tls_key.empty()) + !c->self_signed_dir.empty() + c->insecure_http;
@@ -269,7 +276,9 @@ ServerApp::ServerApp(const ServerConfig& cfg) : impl_(std::make_unique<Impl>()) 
     else if (fs::is_directory("web")) api.web_root = "web";
   }
   if (!api.web_root.empty() && !fs::is_directory(api.web_root)) throw std::runtime_error("--web-root '" + api.web_root + "' is not a directory");
-  impl_->estimation = std::make_unique<EstimationService>(*impl_->store, impl_->metrics);
+  estimate::EstimatorOptions estimator_options;
+  estimator_options.ramp_accel_mps2 = cfg.service_accel_mps2;
+  impl_->estimation = std::make_unique<EstimationService>(*impl_->store, impl_->metrics, estimator_options);
   impl_->ctx = std::make_unique<ApiContext>(*impl_->store, impl_->metrics, api, *impl_->estimation);
   impl_->ctx->device_silent_after_ms = static_cast<std::int64_t>(cfg.device_silent_after_s * 1000.0);
   impl_->ctx->http_threads = h.threads;

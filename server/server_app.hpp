@@ -26,6 +26,7 @@ struct ServerConfig {
   int estimator_cache_mb = 1024;   // estimator speed tables kept (~69 MB per car class and sensor position)
   std::int64_t max_db_mb = 0;      // cap on the database's size (0: none); beyond it writes fail as on a full disk
   double device_silent_after_s = 900;  // a device not heard from for this long is "silent" (/metrics, the pages)
+  double service_accel_mps2 = 1.0;     // the fleet's traction and braking rate: the ramps of a whole ride's spectrum
   std::string backup_to;           // when set: copy the database there online and exit
 };
 

@@ -23,10 +23,12 @@ int run_calibrate(int argc, char** argv) {
       .value("out", "FILE", "calibration JSON to write")
       .value("position-m", "X", "sensor position from the body centre (m)", "0")
       .value("noise-ug", "D", "sensor noise density, ug/sqrt(Hz)", "150");
+  add_service_accel_flag(f);
   if (!parse_or_help(f, argc, argv)) return 0;
   if (!f.has("labels") || !f.has("out")) throw UsageError("--labels and --out are required");
   CarClass car;
   double pos = 0, noise = 150;
+  estimate::EstimatorOptions eo;
   try {
     car = resolve_car_class(f.get("car-class"));
     pos = f.number("position-m", 0);
@@ -34,6 +36,7 @@ int run_calibrate(int argc, char** argv) {
   } catch (const std::exception& e) {
     throw UsageError(e.what());
   }
+  eo.ramp_accel_mps2 = service_accel(f);
   const std::filesystem::path labels = f.get("labels");
   std::ifstream in(labels);
   if (!in) throw UsageError("cannot open labels file '" + labels.string() + "'");
@@ -68,7 +71,7 @@ int run_calibrate(int argc, char** argv) {
     rides.push_back({found[0].summary, n, segment});
   }
   try {
-    const auto cal = estimate::calibrate(car, rides, noise);
+    const auto cal = estimate::calibrate(car, rides, noise, eo);
     std::ofstream out(f.get("out"));
     if (!out) throw UsageError("cannot write '" + f.get("out") + "'");
     out << estimate::calibration_to_json(cal).dump(2) << "\n";

@@ -8,6 +8,22 @@
 
 namespace paxsense::cli {
 
+void add_service_accel_flag(Flags& f) {
+  f.value("service-accel", "M/S2",
+          "the fleet's traction and service braking rate; rides too short for a cruise spectrum are modelled over ramps at it", "1.0");
+}
+
+double service_accel(const Flags& f) {
+  double a = 0;
+  try {
+    a = f.number("service-accel", 1.0);
+  } catch (const std::exception& e) {
+    throw UsageError(e.what());
+  }
+  if (!(a >= 0.3 && a <= 2.0)) throw UsageError("--service-accel must be 0.3-2.0 m/s^2");
+  return a;
+}
+
 bool parse_or_help(Flags& f, int argc, char** argv) {
   f.toggle("help", "show this help");
   try {

@@ -25,6 +25,11 @@ std::string input_path(const Flags& f);
 std::vector<ImuSample> read_log(const std::string& path);
 // Sample rate from the median time step.
 double estimate_fs(const std::vector<ImuSample>& s);
+// --service-accel M/S2 (declares it on f): the fleet's traction and braking rate, which a ride
+// too short for a cruise spectrum is modelled with (EstimatorOptions::ramp_accel_mps2).
+void add_service_accel_flag(Flags& f);
+// Its value after parsing, checked (0.3-2.0; UsageError otherwise).
+double service_accel(const Flags& f);
 
 int run_simulate(int argc, char** argv);
 int run_psd(int argc, char** argv);

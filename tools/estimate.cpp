@@ -28,6 +28,7 @@ int run_estimate(int argc, char** argv) {
       .value("position-m", "X", "sensor position from the body centre (m)", "0")
       .value("noise-ug", "D", "sensor noise density, ug/sqrt(Hz)", "150")
       .value("nperseg", "N", "Welch segment length", "1024");
+  add_service_accel_flag(f);
   if (!parse_or_help(f, argc, argv)) return 0;
   const auto samples = read_log(input_path(f));
   CarClass car;
@@ -36,6 +37,7 @@ int run_estimate(int argc, char** argv) {
   try {
     car = resolve_car_class(f.get("car-class"));
     eo.noise_ug_per_rthz = f.number("noise-ug", 150);
+    eo.ramp_accel_mps2 = service_accel(f);
     so.position_m = f.number("position-m", 0);
     so.nperseg = static_cast<std::size_t>(f.integer("nperseg", 1024));
   } catch (const std::exception& e) {

@@ -167,7 +167,8 @@ void add_car_routes(Router& r, ApiContext& ctx) {
       ~Done() { --running; }
     } done{ctx.calibrations_running};
     try {
-      return store_calibration(ctx, *car, estimate::calibrate(builtin_car_class(car->car_class), rides));
+      const auto& options = ctx.estimation.options();
+      return store_calibration(ctx, *car, estimate::calibrate(builtin_car_class(car->car_class), rides, options.noise_ug_per_rthz, options));
     } catch (const estimate::CalibrationError& e) {
       return error_response(422, "calibration_failed", e.what());
     }

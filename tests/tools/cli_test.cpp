@@ -153,6 +153,37 @@ TEST_CASE("CLI: calibrate writes a calibration that estimate accepts; bad labels
   std::filesystem::remove_all(dir);
 }
 
+TEST_CASE("CLI: estimate and calibrate take the fleet's service acceleration", "[cli]") {
+  // Two short rides (whole-ride spectra) of a line braking and accelerating at 0.8 m/s².
+  const std::string line = tmp("line08.json"), csv = tmp("line08.csv");
+  write_text(line, R"({"dwell_s": 20, "accel_mps2": 0.8, "segments": [
+    {"length_m": 520, "track_class": 4, "segment_seed": 3, "cruise_kmh": 72, "passengers": 160},
+    {"length_m": 520, "track_class": 4, "segment_seed": 4, "cruise_kmh": 76, "passengers": 220}]})");
+  REQUIRE(run({"simulate", "--line", line, "--out", csv}).rc == 0);
+  const auto assumed = run({"estimate", csv}), fleet = run({"estimate", "--service-accel", "0.8", csv});
+  REQUIRE(assumed.rc == 0);
+  REQUIRE(fleet.rc == 0);
+  const auto a = nlohmann::json::parse(assumed.out).at("rides"), b = nlohmann::json::parse(fleet.out).at("rides");
+  REQUIRE(a.size() == 2);
+  REQUIRE(b.size() == 2);
+  INFO("1.0 m/s2: " << a.dump() << "\n0.8 m/s2: " << b.dump());
+  for (std::size_t i = 0; i < 2; ++i) {
+    CHECK_FALSE(b[i].at("cruise_only").get<bool>());
+    // The ramps at 0.8 m/s² reach about 71 and 73 km/h in 520 m.
+    CHECK(b[i].at("speed_kmh").get<double>() < 75);
+    CHECK(a[i].at("passengers").get<double>() != b[i].at("passengers").get<double>());
+  }
+  for (const auto& args : {std::vector<std::string>{"estimate", "--service-accel", "5", csv},
+                           std::vector<std::string>{"calibrate", "--service-accel", "0.1", "--labels", line, "--out", tmp("x.json")}}) {
+    auto r = run(args);
+    INFO(args[0] << ": " << r.out);
+    CHECK(r.rc == 2);
+    CHECK(r.out.find("--service-accel must be 0.3-2.0") != std::string::npos);
+  }
+  std::filesystem::remove(line);
+  std::filesystem::remove(csv);
+}
+
 TEST_CASE("CLI: bad input exits 2 with one line", "[cli]") {
   const std::string bad = tmp("bad.csv");
   for (const std::string& text : {std::string(""), std::string("a,b,c\n1,2,3\n"), std::string("time_s,accel_x_g,accel_y_g,accel_z_g\n0,0,0,x\n"),
