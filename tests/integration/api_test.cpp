@@ -354,6 +354,9 @@ TEST_CASE("server start-up refuses bad flags with one line and a non-zero exit",
   auto [rc7, log7] = run({"--insecure-http", "--device-silent-after", "0", "--db", (dir / "c.db").string(), "--admin-key-file", (dir / "k3").string()});
   CHECK(rc7 == 2);
   CHECK(log7.find("--device-silent-after must be 1-2592000 seconds") != std::string::npos);
+  auto [rc8, log8] = run({"--insecure-http", "--service-accel", "3", "--db", (dir / "d.db").string(), "--admin-key-file", (dir / "k4").string()});
+  CHECK(rc8 == 2);
+  CHECK(log8.find("--service-accel must be 0.3-2.0 m/s^2") != std::string::npos);
   auto [rc5, log5] = run({"--help"});
   CHECK(rc5 == 0);
   for (const char* flag : {"--listen", "--db", "--tls-cert", "--tls-key", "--self-signed", "--insecure-http", "--admin-key-file", "--web-root"})
