@@ -594,7 +594,7 @@ int main(int argc, char** argv) {
       }
       estimate::Calibration cal;
       try {
-        cal = estimate::calibrate(cls, labelled, g_options.noise_ug_per_rthz, g_options);
+        cal = estimate::calibrate(cls, labelled, g_options);
       } catch (const estimate::CalibrationError& e) {
         std::printf("car %d: calibration failed: %s\n", c, e.what());
         continue;

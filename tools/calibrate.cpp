@@ -27,12 +27,12 @@ int run_calibrate(int argc, char** argv) {
   if (!parse_or_help(f, argc, argv)) return 0;
   if (!f.has("labels") || !f.has("out")) throw UsageError("--labels and --out are required");
   CarClass car;
-  double pos = 0, noise = 150;
+  double pos = 0;
   estimate::EstimatorOptions eo;
   try {
     car = resolve_car_class(f.get("car-class"));
     pos = f.number("position-m", 0);
-    noise = f.number("noise-ug", 150);
+    eo.noise_ug_per_rthz = f.number("noise-ug", 150);
   } catch (const std::exception& e) {
     throw UsageError(e.what());
   }
@@ -71,7 +71,7 @@ int run_calibrate(int argc, char** argv) {
     rides.push_back({found[0].summary, n, segment});
   }
   try {
-    const auto cal = estimate::calibrate(car, rides, noise, eo);
+    const auto cal = estimate::calibrate(car, rides, eo);
     std::ofstream out(f.get("out"));
     if (!out) throw UsageError("cannot write '" + f.get("out") + "'");
     out << estimate::calibration_to_json(cal).dump(2) << "\n";

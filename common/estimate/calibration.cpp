@@ -109,9 +109,8 @@ EstimatorOptions calibrated_options(const Calibration& c, EstimatorOptions base)
   return base;
 }
 
-Calibration calibrate(const CarClass& car, const std::vector<LabelledRide>& rides, double noise, const EstimatorOptions& options) {
-  EstimatorOptions opt = options;
-  opt.noise_ug_per_rthz = noise;
+Calibration calibrate(const CarClass& car, const std::vector<LabelledRide>& rides, const EstimatorOptions& opt) {
+  const double noise = opt.noise_ug_per_rthz;
   if (rides.size() < 2) throw CalibrationError("calibration needs at least 2 labelled rides (an empty one and a counted one)");
   std::set<long> loads;
   for (const auto& r : rides) {

@@ -74,11 +74,10 @@ void validate(const Calibration& c, const CarClass& car);
 // The class with the calibration applied (name gets "+cal").
 CarClass apply_calibration(const CarClass& car, const Calibration& c);
 // Fits a calibration. Throws CalibrationError for too few or unusable rides or a non-physical fit.
-// options: the estimator's (its band, the ramps a whole ride's spectrum is modelled over, the
-// whole-ride factor of the fit's variance, the searches' speed range); its noise density is
-// replaced by noise_ug_per_rthz.
-Calibration calibrate(const CarClass& car, const std::vector<LabelledRide>& rides, double noise_ug_per_rthz = 150,
-                      const EstimatorOptions& options = {});
+// options: the estimator's (the sensor's noise density, its band, the ramps a whole ride's
+// spectrum is modelled over, the whole-ride factor of the fit's variance, the searches' speed
+// range).
+Calibration calibrate(const CarClass& car, const std::vector<LabelledRide>& rides, const EstimatorOptions& options = {});
 
 nlohmann::json calibration_to_json(const Calibration& c);
 Calibration calibration_from_json(const nlohmann::json& j);

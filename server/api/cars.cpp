@@ -167,8 +167,7 @@ void add_car_routes(Router& r, ApiContext& ctx) {
       ~Done() { --running; }
     } done{ctx.calibrations_running};
     try {
-      const auto& options = ctx.estimation.options();
-      return store_calibration(ctx, *car, estimate::calibrate(builtin_car_class(car->car_class), rides, options.noise_ug_per_rthz, options));
+      return store_calibration(ctx, *car, estimate::calibrate(builtin_car_class(car->car_class), rides, ctx.estimation.options()));
     } catch (const estimate::CalibrationError& e) {
       return error_response(422, "calibration_failed", e.what());
     }

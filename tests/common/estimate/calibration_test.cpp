@@ -110,7 +110,7 @@ TEST_CASE("calibration from short rides (spectra of the whole ride) removes the 
   // same fit, with sds smaller by its square root.
   estimate::EstimatorOptions alike;
   alike.interval_whole_ride_factor = 1.0;
-  const auto narrow = estimate::calibrate(cls, labelled, 150, alike);
+  const auto narrow = estimate::calibrate(cls, labelled, alike);
   const double factor = estimate::EstimatorOptions{}.interval_whole_ride_factor;
   CHECK(narrow.carbody_mass_offset_kg == Approx(cal.carbody_mass_offset_kg));
   CHECK(narrow.bending_stiffness_scale == Approx(cal.bending_stiffness_scale));
