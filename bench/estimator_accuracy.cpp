@@ -498,8 +498,9 @@ int main(int argc, char** argv) {
     if (const char* v = std::getenv(name); v && *v) {
       char* end = nullptr;
       *value = std::strtod(v, &end);
-      if (*end || !(*value >= 0.3 && *value <= 2.0)) {
-        std::fprintf(stderr, "estimator_accuracy: %s must be 0.3-2.0 (m/s^2)\n", name);
+      const auto problem = estimate::service_accel_problem(*value);
+      if (*end || problem) {
+        std::fprintf(stderr, "estimator_accuracy: %s %s\n", name, problem ? problem->c_str() : "must be a number (m/s^2)");
         return 2;
       }
     }

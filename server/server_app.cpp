@@ -10,6 +10,7 @@
 #include <memory>
 #include <mutex>
 
+#include "common/estimate/estimator.hpp"
 #include "common/estimate/speed_table.hpp"
 #include "common/net/tls.hpp"
 #include "common/util/flags.hpp"
@@ -113,7 +114,7 @@ std::unique_ptr<ServerConfig> parse_server_flags(int argc, char** argv) {
   c->estimator_cache_mb = static_cast<int>(f.integer("estimator-cache-mb", 1024));
   if (c->estimator_cache_mb < 100 || c->estimator_cache_mb > 1 << 20) throw FlagError("--estimator-cache-mb must be 100-1048576");
   c->service_accel_mps2 = f.number("service-accel", 1.0);
-  if (!(c->service_accel_mps2 >= 0.3 && c->service_accel_mps2 <= 2.0)) throw FlagError("--service-accel must be 0.3-2.0 m/s^2");
+  if (const auto problem = estimate::service_accel_problem(c->service_accel_mps2)) throw FlagError("--service-accel " + *problem);
   c->backup_to = f.get("backup-to");
   if (!c->backup_to.empty()) return c;  // a backup needs no listener
   const int modes = (!c->tls_cert.empty() || !c->tls_key.empty()) + !c->self_signed_dir.empty() + c->insecure_http;

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <iostream>
 
+#include "common/estimate/estimator.hpp"
 #include "common/io/csv_log.hpp"
 
 namespace paxsense::cli {
@@ -20,7 +21,7 @@ double service_accel(const Flags& f) {
   } catch (const std::exception& e) {
     throw UsageError(e.what());
   }
-  if (!(a >= 0.3 && a <= 2.0)) throw UsageError("--service-accel must be 0.3-2.0 m/s^2");
+  if (const auto problem = estimate::service_accel_problem(a)) throw UsageError("--service-accel " + *problem);
   return a;
 }
 

@@ -101,6 +101,11 @@ std::shared_ptr<const SpeedTable> Estimator::table_for(const PsdSummary& s) cons
   return table;
 }
 
+std::optional<std::string> service_accel_problem(double mps2) {
+  if (mps2 >= 0.3 && mps2 <= 2.0) return std::nullopt;
+  return "must be 0.3-2.0 m/s^2";
+}
+
 BankKey bank_key(const CarClass& car, const PsdSummary& s, const EstimatorOptions& opt) {
   return make_key(car_class_to_json(car).dump(), s, opt);
 }

@@ -195,6 +195,11 @@ class Estimator {
   mutable std::vector<std::pair<BankKey, std::weak_ptr<const SpeedTable>>> tables_;
 };
 
+// A fleet's service acceleration as an operator gives it (paxsense-server and the CLI's
+// --service-accel, for EstimatorOptions::ramp_accel_mps2): none when it lies in 0.3-2.0 m/s²,
+// else what is wrong with it ("must be 0.3-2.0 m/s^2"), for the caller to prefix with its name.
+std::optional<std::string> service_accel_problem(double mps2);
+
 // The bank key for a summary (sensor position, Welch grid) under these options.
 BankKey bank_key(const CarClass& car, const PsdSummary& s, const EstimatorOptions& opt);
 // −ℓ of one summary at (n, V) against a given bank, level profiled out: the estimator's own model,
