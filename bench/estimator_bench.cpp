@@ -57,7 +57,7 @@ double seconds(Clock::time_point a, Clock::time_point b) { return std::chrono::d
 void time_search(const char* name, const std::vector<Ride>& rides, const estimate::Estimator& steel, const estimate::Estimator& air,
                  int repeats, bool cruise) {
   std::vector<double> us;
-  double fine = 0, coarse = 0;  // kernel rows (Estimate::work), summed
+  double fine = 0, coarse = 0, wide = 0;  // kernel rows and wide searches (Estimate::work), summed
   for (int r = 0; r < repeats; ++r)
     for (const auto& ride : rides) {
       if (ride.summary.cruise_only != cruise) continue;
@@ -66,7 +66,7 @@ void time_search(const char* name, const std::vector<Ride>& rides, const estimat
       const auto t1 = Clock::now();
       if (e.n_avg == 0) std::abort();
       us.push_back(1e6 * seconds(t0, t1));
-      fine += e.work.fine_rows, coarse += e.work.coarse_rows;
+      fine += e.work.fine_rows, coarse += e.work.coarse_rows, wide += e.work.wide_searches;
     }
   if (us.empty()) return;
   std::sort(us.begin(), us.end());
@@ -76,6 +76,7 @@ void time_search(const char* name, const std::vector<Ride>& rides, const estimat
   std::printf("%-8s %-12s %6zu estimates: mean %9.1f us  p50 %9.1f us  p99 %9.1f us", name, cruise ? "cruise" : "whole ride", us.size(), sum / n,
               us[us.size() / 2], us[std::min(us.size() - 1, us.size() * 99 / 100)]);
   if (fine + coarse > 0) std::printf("  kernel rows: %.1f fine + %.1f coarse", fine / n, coarse / n);
+  if (wide > 0) std::printf("  wide searches: %.0f", wide);
   std::printf("\n");
 }
 

@@ -76,6 +76,11 @@ struct EstimatorOptions {
   // A spectrum of the whole ride (cruise_only false: the cruise was too short) is modelled as
   // the time average over traction and braking ramps of this acceleration; 0 disables that.
   double ramp_accel_mps2 = 1.0;
+  // The table search's check of its own result: when the best point's deviance (2(−ℓ − −ℓ of
+  // the saturated model), about one per bin where the model holds) exceeds this many per bin of
+  // the band, its scans missed the optimum and it scans nine loads more (estimator_table.cpp,
+  // step 2c). 0 disables the check.
+  double wide_search_deviance = 3.0;
   enum class Search { kTable, kExact };
   Search search = Search::kTable;
   // Table search: the largest wheel-delay phase step between neighbouring table speeds (rad, at
@@ -103,6 +108,7 @@ struct TrackPrior {
 // depend on the machine's speed, for benchmarks; zero for the exact search.
 struct SearchWork {
   std::uint32_t fine_rows = 0, coarse_rows = 0;
+  std::uint32_t wide_searches = 0;  // 1 when the fit's deviance called for the wide search (EstimatorOptions)
 };
 
 struct Estimate {

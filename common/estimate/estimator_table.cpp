@@ -154,11 +154,23 @@ class TableFit {
     for (std::uintptr_t a = begin & ~std::uintptr_t{63}; a < end; a += 64) __builtin_prefetch(reinterpret_cast<const void*>(a));
   }
 
+  // The deviance of a fit: 2 (−ℓ − −ℓ of the saturated model E = P) over the band, from the
+  // value −ℓ at load grid index j and ln level (its priors taken off again): K·Σ 2(P/E − ln(P/E) − 1),
+  // about the number of bins when the model holds (χ² with 2K degrees of freedom per bin).
+  double deviance(double value, std::size_t j, double log_level) const {
+    if (!saturated_) {
+      double sum = 0;
+      for (std::size_t b = 0; b < nb_; ++b) sum += std::log(std::max(static_cast<double>(pf_[b]), 1e-300)) + 1;
+      saturated_ = k_ * sum;
+    }
+    return 2 * (value - prior_at_[j] - lp_.value(log_level) - *saturated_);
+  }
   // ln of the level the last call ended at, and the level the next call starts from.
   double log_level() const { return la_; }
   void start_from(double log_level) { la_ = log_level; }
   // The kernel rows evaluated so far (Estimate::work).
   const SearchWork& work() const { return work_; }
+  SearchWork& work() { return work_; }
 
   // The coarse scans at three loads at once: −ℓ at coarse speed c and loads j[0..2] into
   // out[0..2], as approx(c, j[r], true) would give with each load's level carried from that
@@ -406,6 +418,7 @@ class TableFit {
   std::size_t nb_, ns_, cnb_, cns_;
   double k_, n0_;
   LevelPrior lp_;
+  mutable std::optional<double> saturated_;  // K·Σ (ln P + 1), deviance()'s, once asked for
   std::vector<double>&pc_ = t_scratch.pc, &pc2_ = t_scratch.pc2, &prior_at_ = t_scratch.prior_at;
   std::vector<float>&pf_ = t_scratch.pf, &x_ = t_scratch.x, &pf2_ = t_scratch.pf2, &xc_ = t_scratch.xc;
   double ride_s_ = 0, ramp_accel_ = 0, la_ = 0, sum_ln_m_ = 0;  // la_: ln of the current level
@@ -471,14 +484,16 @@ Estimate Estimator::estimate_table(const PsdSummary& s, const std::optional<Prio
   // (The coarse speeds up to the first at or above the last speed searched.)
   const std::size_t C = SpeedTable::kCoarse, nc = std::min(t.coarse_speeds(), (nv - 1 + C - 1) / C + 1);
   const std::size_t scan_j[3] = {jlo + span / 6, jlo + span / 2, jlo + 5 * span / 6};
-  std::vector<double>& scans = t_scratch.scans;  // scans[r * nc + c]: load scan_j[r], coarse speed c
-  scans.resize(3 * nc);  // (every entry written below before it is read)
-  fit.restart_coarse3(scan_j);
-  for (std::size_t c = 0; c < nc; ++c) {
-    double e[3];
-    fit.approx_coarse3(c, scan_j, e);
-    for (std::size_t r = 0; r < 3; ++r) scans[r * nc + c] = e[r];
-  }
+  std::vector<double>& scans = t_scratch.scans;  // scans[r * nc + c]: load loads[r], coarse speed c
+  scans.resize(3 * nc);  // (every entry written by coarse_scans before it is read)
+  auto coarse_scans = [&](const std::size_t (&loads)[3]) {
+    fit.restart_coarse3(loads);
+    for (std::size_t c = 0; c < nc; ++c) {
+      double e[3];
+      fit.approx_coarse3(c, loads, e);
+      for (std::size_t r = 0; r < 3; ++r) scans[r * nc + c] = e[r];
+    }
+  };
   // A cell of the coarse grid refined on its fine speeds at load j: every fourth fine speed of
   // the cell (every eighth over ±2 cells for whole rides, unless `own_cell`), then steps of 2 and
   // 1 around the best; the result joins the candidates (the same speed found again at another
@@ -541,13 +556,18 @@ Estimate Estimator::estimate_table(const PsdSummary& s, const std::optional<Prio
       minima.insert(std::upper_bound(minima.begin(), minima.end(), m), m);  // (kept in order: at most kMinimaUsed)
     }
   };
-  for (std::size_t r = 0; r < 3; ++r) {
-    find_minima(&scans[r * nc]);
-    for (std::size_t m = 0; m < minima.size() && m < (s.cruise_only ? kMinimaPerScan : kMinimaPerScanWholeRide); ++m) {
-      if (m >= kMinimaPerScan && minima[m].first > minima[0].first + kExtraMinimumWithin) break;
-      refine_cell(minima[m].second, scan_j[r]);
+  // Three coarse scans (coarse_scans) and their best minima refined into candidates.
+  auto scan_and_refine = [&](const std::size_t (&loads)[3]) {
+    coarse_scans(loads);
+    for (std::size_t r = 0; r < 3; ++r) {
+      find_minima(&scans[r * nc]);
+      for (std::size_t m = 0; m < minima.size() && m < (s.cruise_only ? kMinimaPerScan : kMinimaPerScanWholeRide); ++m) {
+        if (m >= kMinimaPerScan && minima[m].first > minima[0].first + kExtraMinimumWithin) break;
+        refine_cell(minima[m].second, loads[r]);
+      }
     }
-  }
+  };
+  scan_and_refine(scan_j);
 
   // 2. For each candidate: a load scan every ~40 passengers, then alternate refinements of the
   //    speed and the load on the fine grid; the candidates are compared by the exact likelihood.
@@ -633,6 +653,26 @@ Estimate Estimator::estimate_table(const PsdSummary& s, const std::optional<Prio
       if (covered) continue;
       std::erase_if(refined, [&](const auto& r) { return r.first == c; });
       refine_cell(c, scan_load, true);
+    }
+    for (std::size_t k = before; k < cands.size(); ++k) refine_candidate(cands[k]);
+  }
+
+  // 2c. A fit far worse than the model's own scatter means the scans missed the optimum: the
+  //     deviance of the best point, 2(−ℓ − −ℓ of the saturated model P = E), is about one per
+  //     bin when the model holds (cruise spectra of estimator_accuracy: median 1.05 per bin, at
+  //     most 1.78 over 1 776 estimates; whole-ride spectra median 1.65, at most 4.05 of 144).
+  //     Above EstimatorOptions::wide_search_deviance per bin, coarse scans at nine loads from 0
+  //     to the bound (every eighth of the span) refine their minima as the first scans' were,
+  //     and the candidates are compared again. The misses it finds: near-empty cars whose true
+  //     speed none of the three first scans ranked among its best minima (on seed 4242's 3 840
+  //     rides, 5 passengers at 89 km/h estimated as 63.6 at 38 km/h, −ℓ 1 117 above the
+  //     optimum; deviance 23 per bin).
+  if (opt_.wide_search_deviance > 0 && !cands.empty() && fit.deviance(best, bj, std::log(best_level)) > opt_.wide_search_deviance * static_cast<double>(t.bins())) {
+    ++fit.work().wide_searches;
+    const std::size_t before = cands.size();
+    for (std::size_t g = 0; g < 3; ++g) {
+      const std::size_t loads[3] = {jlo + span * g / 8, jlo + span * (g + 3) / 8, jlo + std::min(span - 1, span * (g + 6) / 8)};
+      scan_and_refine(loads);
     }
     for (std::size_t k = before; k < cands.size(); ++k) refine_candidate(cands[k]);
   }

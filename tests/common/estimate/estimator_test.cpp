@@ -212,6 +212,59 @@ TEST_CASE("whole rides: the table search finds a speed its first scans rank low"
   }
 }
 
+TEST_CASE("a fit far worse than the model's scatter sends the table search wider", "[estimate]") {
+  // Rides of estimator_accuracy 3840 0 10 4242 (model known), simulated again as their class,
+  // where the three first coarse scans ranked the true speed low and the table search ended far
+  // from the exact search's optimum: two near-empty cars (a cruise at 89 km/h estimated as 63.6
+  // passengers at 38 km/h, −ℓ 1 117 above the optimum; one at 35 km/h as 18.3) and a whole ride
+  // of 116 passengers at 67 km/h (84.7 at 77 km/h, −ℓ 68 above). Their deviance, 23, 29 and 3.6
+  // per bin, calls for the wide search, which finds the optimum; without it they miss.
+  struct Case {
+    const char* car;
+    int n;
+    double kmh, length;
+    int track;
+    std::uint64_t track_seed, sim_seed;
+  };
+  for (const Case c : {Case{"metro-zhou2009-air", 5, 89.143084126444464, 2724, 6, 896022587383271757ULL, 4079854122575973429ULL},
+                       Case{"metro-zhou2009", 3, 34.895989271792118, 2542, 6, 12175545330664335115ULL, 16318658200275817280ULL},
+                       Case{"metro-zhou2009", 116, 67.071014520256711, 683, 4, 13203973618536815058ULL, 1535375215207171545ULL}}) {
+    const CarClass car = builtin_car_class(c.car);
+    const Searches searches(car);
+    estimate::EstimatorOptions narrow_options;
+    narrow_options.wide_search_deviance = 0;
+    const estimate::Estimator narrow(car, narrow_options);
+    const PsdSummary s = testing::simulated_ride_summary(car, {c.length, c.track, c.track_seed, c.kmh, c.n}, 0.0, c.sim_seed);
+    const auto t = searches.table.estimate(s), x = searches.exact.estimate(s), w = narrow.estimate(s);
+    INFO(c.car << " truth " << c.n << " at " << c.kmh << " km/h, cruise_only " << s.cruise_only << ": table " << t.passengers << " at "
+               << t.speed_kmh << " km/h, -l " << t.neg_log_likelihood << "; exact " << x.passengers << " at " << x.speed_kmh << " km/h, -l "
+               << x.neg_log_likelihood << "; without the wide search " << w.passengers << " at " << w.speed_kmh << " km/h, -l "
+               << w.neg_log_likelihood);
+    CHECK(s.cruise_only == (c.length > 1000));
+    CHECK(t.work.wide_searches == 1);
+    CHECK(std::fabs(t.speed_kmh - x.speed_kmh) <= 0.5);
+    CHECK(std::fabs(t.passengers - x.passengers) <= 2.0);
+    CHECK(t.neg_log_likelihood <= x.neg_log_likelihood + 3.0);
+    // The rides still need it (else this case tests nothing of it).
+    CHECK(w.work.wide_searches == 0);
+    CHECK(w.neg_log_likelihood > x.neg_log_likelihood + 50.0);
+  }
+}
+
+TEST_CASE("rides the model fits do not take the wide search", "[estimate]") {
+  const CarClass car = builtin_car_class("metro-zhou2009");
+  const estimate::Estimator est(car);
+  for (const int n : {0, 60, 150, 240}) {
+    for (const double length : {1800.0, 450.0}) {
+      const PsdSummary s = testing::simulated_ride_summary(car, {length, 4, static_cast<std::uint64_t>(n + 3), 60, n}, 0.0, static_cast<std::uint64_t>(n + 90));
+      const auto e = est.estimate(s);
+      INFO("truth " << n << ", " << length << " m: " << e.passengers << " at " << e.speed_kmh << " km/h");
+      CHECK(std::fabs(e.passengers - n) <= 12);
+      CHECK(e.work.wide_searches == 0);
+    }
+  }
+}
+
 TEST_CASE("whole rides: cruise speeds beyond the ride's reach are not searched", "[estimate]") {
   // A ride of 527 m set to cruise at 73 km/h (46.5 s in all, 6 s of it at cruise). Every cruise
   // speed above a·T/2 = 84 km/h (ramps at 1 m/s²) gives the model of the same triangular profile,
