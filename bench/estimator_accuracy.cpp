@@ -14,7 +14,9 @@
 // B (EstimatorOptions::ramp_accel_mps2, paxsense-server --service-accel; 1.0 otherwise): a fleet
 // that brakes otherwise than the estimator assumes; the bounds stay those of the true ramps;
 // PAXSENSE_ACCURACY_MIN_CRUISE_SEGMENTS=N summarises with N (SummarizerOptions::
-// min_cruise_segments, 3 otherwise): the shortest cruise that gets a spectrum of its own.
+// min_cruise_segments, 3 otherwise): the shortest cruise that gets a spectrum of its own;
+// PAXSENSE_ACCURACY_WIDE_SEARCH_DEVIANCE=D sets EstimatorOptions::wide_search_deviance (3.0
+// otherwise; 0: the table search never searches wider).
 //
 // Rides: loads 0–250, cruise 30–90 km/h (not told to the estimator), FRA classes 3–6, lengths
 // 600–3000 m, sensor at the centre or above a bogie, steel or air springs, 150 µg/√Hz noise and
@@ -506,6 +508,15 @@ int main(int argc, char** argv) {
         return 2;
       }
     }
+  if (const char* v = std::getenv("PAXSENSE_ACCURACY_WIDE_SEARCH_DEVIANCE"); v && *v) {
+    char* end = nullptr;
+    const double d = std::strtod(v, &end);
+    if (*end || !(d >= 0 && d <= 1000)) {
+      std::fprintf(stderr, "estimator_accuracy: PAXSENSE_ACCURACY_WIDE_SEARCH_DEVIANCE must be 0-1000 (per bin; 0: no wide search)\n");
+      return 2;
+    }
+    g_options.wide_search_deviance = d;
+  }
   if (const char* v = std::getenv("PAXSENSE_ACCURACY_MIN_CRUISE_SEGMENTS"); v && *v) {
     char* end = nullptr;
     const long n = std::strtol(v, &end, 10);

@@ -58,11 +58,14 @@ struct EstimatorOptions {
   // variance inflation of the Whittle fit (whittle_inflation.hpp), computed per estimate from
   // the model's gradients at the fit and the Welch bins' correlation (Hann, 50 % overlap:
   // dsp/welch_correlation.hpp) — the likelihood treats the bins as independent, and a Hann
-  // window's neighbouring bins are not (F ≈ 2 for this band and car) — times, for whole-ride spectra, a factor
-  // for the approximate speed-profile model, set from bench/estimator_accuracy
-  // (docs/accuracy.md); check coverage against counted rides before relying on it.
+  // window's neighbouring bins are not (F ≈ 2 for this band and car) — times, for whole-ride
+  // spectra, a factor for their unlike ramp and cruise segments (about 1.6 of it, the residuals'
+  // dispersion) and the approximate speed-profile model: 2.25, what took the 95 % intervals of
+  // 289 whole-ride spectra of estimator_accuracy 3840 0 10 4242 (rides none of the tables in
+  // docs/accuracy.md use) to 94.8 % from 87.5 % with 1.5. Check coverage against counted rides
+  // before relying on it.
   double interval_threshold = 1.920729;
-  double interval_whole_ride_factor = 1.5;
+  double interval_whole_ride_factor = 2.25;
   bool interval_bin_correlation = true;  // false: F = 1 (the independent-bin interval)
   // A calibrated car's own uncertainty (Calibration's sds, calibration.hpp): the error of its
   // fitted mass and stiffness moves every estimate of the car alike, by δn = −δm/m_p +
