@@ -17,7 +17,9 @@ int run_estimate(int argc, char** argv) {
           "Estimates the passengers of every ride in a CSV log: JSON {\"rides\":[{start_s, end_s, passengers,\n"
           "passengers_low, passengers_high (95 %), load_percent, occupancy_status, speed_kmh, n_avg, cruise_only,\n"
           "variance_inflation (F: how much the Welch bins' correlation widens the interval), calibration_sd (the\n"
-          "calibration's own uncertainty at this load, passengers; 0 without one)}]}.\n"
+          "calibration's own uncertainty at this load, passengers; 0 without one), deviance_per_bin (how well the\n"
+          "model explains the ride's spectrum: about 1 where it holds) and poor_fit (true far above that: a warning\n"
+          "goes to stderr, and the estimate is not to be trusted)}]}.\n"
           "The estimate is made from the decoded wire-format summary, exactly as the server makes it; each ride\n"
           "after the first takes the previous ride's estimate as a broad prior (sd = half the rated capacity).\n"
           "--segment ID: the log's rides ran on track segment ID, whose track level the calibration learned from\n"
@@ -86,7 +88,13 @@ int run_estimate(int argc, char** argv) {
                        {"passengers_high", r1(e.passengers_high)}, {"load_percent", r1(e.load_percent)},
                        {"occupancy_status", estimate::to_string(e.status)}, {"speed_kmh", r1(e.speed_kmh)}, {"n_avg", e.n_avg},
                        {"cruise_only", r.summary.cruise_only}, {"variance_inflation", std::round(e.variance_inflation * 100) / 100},
-                       {"calibration_sd", r1(e.calibration_sd)}});
+                       {"calibration_sd", r1(e.calibration_sd)}, {"deviance_per_bin", std::round(e.deviance_per_bin * 100) / 100},
+                       {"poor_fit", e.poor_fit}});
+      if (e.poor_fit)
+        std::cerr << "paxsense estimate: the ride at " << r.start_s << "-" << r.end_s << " s fits the model poorly (deviance "
+                  << std::round(e.deviance_per_bin * 10) / 10
+                  << " per bin, about 1 where the model holds): check --position-m, --noise-ug and --car-class or --calibration; "
+                     "its estimate is not to be trusted\n";
     } catch (const estimate::EstimateError& e) {
       failure = e.what();
     }

@@ -115,6 +115,7 @@ Estimate Estimator::estimate(const std::vector<PsdSummary>& ride, const std::opt
   const PsdSummary& s = pick(ride);
   Estimate e = opt_.search == EstimatorOptions::Search::kTable ? estimate_table(s, prior, track) : estimate_exact(s, prior, track);
   e.n_avg = s.n_avg;
+  e.poor_fit = e.deviance_per_bin > (s.cruise_only ? opt_.poor_fit_deviance : opt_.poor_fit_deviance_whole_ride);
   e.load_percent = load_percent(e.passengers, car_.seated_capacity, car_.standing_capacity);
   e.status = occupancy_status(e.passengers, car_.seated_capacity, car_.standing_capacity);
   return e;

@@ -84,6 +84,13 @@ struct EstimatorOptions {
   // the band, its scans missed the optimum and it scans nine loads more (estimator_table.cpp,
   // step 2c). 0 disables the check.
   double wide_search_deviance = 3.0;
+  // An estimate is flagged poor_fit above these deviances per bin (Estimate::deviance_per_bin),
+  // after any wide search: for cruise spectra 3.0 (simulated rides of the model at most 1.78 of
+  // 1 776; a bogie sensor told it is at the centre 31–34, sensor noise four times the model's
+  // 7–19, a tone at 13 Hz six times the spectrum 4.6–5.3), for whole-ride spectra, whose ramp
+  // model is approximate, 5.0 (simulated at most 4.05 of 144; the same faults 3.2–11.9).
+  double poor_fit_deviance = 3.0;
+  double poor_fit_deviance_whole_ride = 5.0;
   enum class Search { kTable, kExact };
   Search search = Search::kTable;
   // Table search: the largest wheel-delay phase step between neighbouring table speeds (rad, at
@@ -123,6 +130,13 @@ struct Estimate {
   double speed_kmh = 0;        // fitted nuisance
   double track_level = 0;      // fitted nuisance a (relative A_v of the FRA shape)
   double neg_log_likelihood = 0;
+  // How well the model explains the spectrum: the fit's deviance over the band, 2(−ℓ − −ℓ of
+  // the saturated model E = P) without the priors, per bin. About 1 where the model holds
+  // (simulated cruise spectra 0.8–1.8, whole-ride spectra, whose ramp model is approximate, up
+  // to about 4: docs/accuracy.md); far above, the car is not what its class or calibration says,
+  // or its sensor sees vibration the model does not hold, and the interval is too narrow.
+  double deviance_per_bin = 0;
+  bool poor_fit = false;  // deviance_per_bin above EstimatorOptions::poor_fit_deviance
   double variance_inflation = 1;  // F of the interval (EstimatorOptions::interval_threshold)
   double calibration_sd = 0;       // sd in passengers from the calibration's uncertainty, at this estimate
   std::uint32_t n_avg = 0;

@@ -77,6 +77,14 @@ class Fit {
     if (prior_) nll += prior_term(*prior_, n);
     return nll;
   }
+  // The deviance over the band (Estimate::deviance_per_bin, summed) of eval()'s value at n and the
+  // level it fitted: K·Σ 2(P/E − ln(P/E) − 1), the priors taken off.
+  double deviance(double value, double n, double level) const {
+    double sat = 0;
+    for (double p : p_) sat += std::log(std::max(p, 1e-300)) + 1;
+    return 2 * (value - (prior_ ? prior_term(*prior_, n) : 0.0) - level_prior_.value(std::log(level)) - k_ * sat);
+  }
+  std::size_t bins() const { return p_.size(); }
 
  private:
   WelchModel model_;
@@ -228,7 +236,8 @@ Estimate Estimator::estimate_exact(const PsdSummary& s, const std::optional<Prio
   e.passengers_high = bound(+1);
   widen_to_modes(modes, best + threshold, &e);
   e.speed_kmh = best_v * 3.6;
-  fit.eval(best_n, best_v, &e.track_level);
+  const double at_estimate = fit.eval(best_n, best_v, &e.track_level);
+  e.deviance_per_bin = fit.deviance(at_estimate, best_n, e.track_level) / static_cast<double>(fit.bins());
   e.neg_log_likelihood = best;
   e.variance_inflation = inflation.f;
   e.calibration_sd = cal_sd;

@@ -791,7 +791,8 @@ Estimate Estimator::estimate_table(const PsdSummary& s, const std::optional<Prio
   e.passengers_high = std::max(in_range(crossing(+1)), e.passengers);
   widen_to_modes(modes, level_at, &e);
   e.speed_kmh = t.speed_at(speed_index) * 3.6;
-  fit.exact(static_cast<std::size_t>(std::lround(prof[jm].speed_index)), jm, &e.track_level);
+  const double at_estimate = fit.exact(static_cast<std::size_t>(std::lround(prof[jm].speed_index)), jm, &e.track_level);
+  e.deviance_per_bin = fit.deviance(at_estimate, jm, fit.log_level()) / static_cast<double>(t.bins());
   e.track_level /= scale * scale;
   e.neg_log_likelihood = vertex;
   e.variance_inflation = inflation.f;

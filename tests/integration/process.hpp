@@ -24,14 +24,18 @@ namespace paxsense::testing {
 
 class Process {
  public:
-  Process(const std::vector<std::string>& argv, const std::string& log_path) : log_(log_path) {
+  // Standard error goes to the same log, or to err_path when one is given.
+  Process(const std::vector<std::string>& argv, const std::string& log_path, const std::string& err_path = {}) : log_(log_path) {
     std::vector<char*> args;
     for (const auto& a : argv) args.push_back(const_cast<char*>(a.c_str()));
     args.push_back(nullptr);
     posix_spawn_file_actions_t fa;
     posix_spawn_file_actions_init(&fa);
     posix_spawn_file_actions_addopen(&fa, 1, log_path.c_str(), O_WRONLY | O_CREAT | O_APPEND, 0644);
-    posix_spawn_file_actions_adddup2(&fa, 1, 2);
+    if (err_path.empty())
+      posix_spawn_file_actions_adddup2(&fa, 1, 2);
+    else
+      posix_spawn_file_actions_addopen(&fa, 2, err_path.c_str(), O_WRONLY | O_CREAT | O_APPEND, 0644);
     const int rc = posix_spawn(&pid_, args[0], &fa, nullptr, args.data(), environ);
     posix_spawn_file_actions_destroy(&fa);
     if (rc != 0) throw std::runtime_error("cannot spawn " + argv[0]);

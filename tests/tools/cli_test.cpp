@@ -27,6 +27,27 @@ Result run(std::vector<std::string> args) {
   std::filesystem::remove(log);
   return r;
 }
+// run() with standard error apart from standard output.
+struct SplitResult {
+  int rc;
+  std::string out, err;
+};
+SplitResult run_split(std::vector<std::string> args) {
+  static int n = 0;
+  const auto base = std::filesystem::temp_directory_path() / ("paxsense-cli-split-" + std::to_string(::getpid()) + "-" + std::to_string(n++));
+  const std::string out = base.string() + ".out", err = base.string() + ".err";
+  args.insert(args.begin(), PAXSENSE_CLI_BIN);
+  Process p(args, out, err);
+  const auto rc = p.wait(120);
+  REQUIRE(rc);
+  std::ifstream e(err);
+  std::stringstream es;
+  es << e.rdbuf();
+  SplitResult r{*rc, p.log(), es.str()};
+  std::filesystem::remove(out);
+  std::filesystem::remove(err);
+  return r;
+}
 std::string tmp(const std::string& name) { return (std::filesystem::temp_directory_path() / ("paxsense-cli-" + std::to_string(::getpid()) + "-" + name)).string(); }
 void write_text(const std::string& path, const std::string& text) {
   std::ofstream f(path);
@@ -99,6 +120,31 @@ TEST_CASE("CLI: estimate reports each ride of a log", "[cli]") {
     CHECK(ride.at("variance_inflation").get<double>() < 4);
     CHECK(ride.at("calibration_sd").get<double>() == 0);  // no calibration
   }
+  std::filesystem::remove(csv);
+}
+
+TEST_CASE("CLI: estimate flags a ride the model does not explain", "[cli]") {
+  // A log from a sensor above the bogie, estimated as if the sensor were at the centre (the
+  // default --position-m): the model of a centre mount fits it poorly, and the CLI says so.
+  const std::string csv = tmp("bogie.csv");
+  REQUIRE(run({"simulate", "--passengers", "150", "--speed-kmh", "60", "--length-m", "2000", "--position", "bogie", "--out", csv}).rc == 0);
+  const auto wrong = run_split({"estimate", csv});
+  REQUIRE(wrong.rc == 0);
+  const auto right = run_split({"estimate", "--position-m", "8.75", csv});
+  REQUIRE(right.rc == 0);
+  const auto jw = nlohmann::json::parse(wrong.out), jr = nlohmann::json::parse(right.out);
+  REQUIRE(jw.at("rides").size() == 1);
+  REQUIRE(jr.at("rides").size() == 1);
+  const auto &w = jw.at("rides")[0], &r = jr.at("rides")[0];
+  INFO("told centre: " << w.dump() << "\nat the bogie: " << r.dump() << "\nstderr: " << wrong.err);
+  CHECK(w.at("poor_fit").get<bool>());
+  CHECK(w.at("deviance_per_bin").get<double>() > 5);
+  CHECK(wrong.err.find("fits the model poorly") != std::string::npos);
+  CHECK(wrong.err.find("--position-m") != std::string::npos);
+  CHECK_FALSE(r.at("poor_fit").get<bool>());
+  CHECK(r.at("deviance_per_bin").get<double>() < 2);
+  CHECK(right.err.find("poorly") == std::string::npos);
+  CHECK(std::fabs(r.at("passengers").get<double>() - 150) <= 10);
   std::filesystem::remove(csv);
 }
 

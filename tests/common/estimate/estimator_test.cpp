@@ -261,7 +261,39 @@ TEST_CASE("rides the model fits do not take the wide search", "[estimate]") {
       INFO("truth " << n << ", " << length << " m: " << e.passengers << " at " << e.speed_kmh << " km/h");
       CHECK(std::fabs(e.passengers - n) <= 12);
       CHECK(e.work.wide_searches == 0);
+      CHECK(e.deviance_per_bin > 0.5);
+      CHECK(e.deviance_per_bin < (s.cruise_only ? 2.0 : 3.0));
+      CHECK_FALSE(e.poor_fit);
     }
+  }
+}
+
+TEST_CASE("a spectrum the model does not hold is flagged as a poor fit", "[estimate]") {
+  const CarClass car = builtin_car_class("metro-zhou2009");
+  const Searches searches(car);
+  for (const double length : {1800.0, 500.0}) {
+    const PsdSummary bogie = testing::simulated_ride_summary(car, {length, 4, 21, 65, 160}, 8.75, 26);
+    // The same ride as the exact search sees it: both searches give the deviance of their own fit.
+    const auto t = searches.table.estimate(bogie), x = searches.exact.estimate(bogie);
+    INFO(length << " m: table " << t.passengers << " deviance " << t.deviance_per_bin << "; exact " << x.passengers << " deviance "
+                << x.deviance_per_bin);
+    CHECK_FALSE(t.poor_fit);
+    CHECK(t.deviance_per_bin == Approx(x.deviance_per_bin).margin(0.1));
+    // A sensor above the bogie that the summary says is at the centre: the bogie's motion is
+    // in its spectrum, and no load of a centre mount's model explains it.
+    PsdSummary told_centre = bogie;
+    told_centre.position_m = 0.0;
+    const auto c = searches.table.estimate(told_centre);
+    INFO("told centre: " << c.passengers << " deviance " << c.deviance_per_bin);
+    CHECK(c.poor_fit);
+    CHECK(c.deviance_per_bin > 5.0);
+    // A sensor four times as noisy as the model's (600 µg/√Hz for 150).
+    PsdSummary noisy = testing::simulated_ride_summary(car, {length, 4, 21, 65, 160}, 0.0, 26);
+    const double nd = 600e-6 * 9.80665;
+    for (double& p : noisy.psd) p += nd * nd;
+    const auto n = searches.table.estimate(noisy);
+    INFO("noisy: " << n.passengers << " deviance " << n.deviance_per_bin);
+    CHECK(n.poor_fit);
   }
 }
 
