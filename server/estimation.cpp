@@ -1,6 +1,7 @@
 #include "server/estimation.hpp"
 
 #include <chrono>
+#include <cmath>
 
 #include <nlohmann/json.hpp>
 
@@ -92,13 +93,34 @@ std::optional<EstimateRow> EstimationService::estimate_one(const estimate::Estim
     r.occupancy_status = estimate::to_string(e.status);
     r.speed_kmh = e.speed_kmh;
     r.n_avg = e.n_avg;
-    metrics_.record_estimate(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), true);
+    r.deviance_per_bin = e.deviance_per_bin;
+    r.poor_fit = e.poor_fit;
+    metrics_.record_estimate(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), true, e.poor_fit);
+    if (e.poor_fit) note_poor_fit(s, e);
     return r;
   } catch (const std::exception& ex) {
     metrics_.record_estimate(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), false);
     LogLine() << "paxsense-server: no estimate for car " << s.car_id << " seq " << s.seq << ": " << ex.what();
     return std::nullopt;
   }
+}
+
+void EstimationService::note_poor_fit(const PsdSummary& s, const estimate::Estimate& e) {
+  std::uint64_t count = 0;
+  {
+    std::lock_guard l(poor_fit_mu_);
+    PoorFits& p = poor_fits_[s.car_id];
+    ++p.since;
+    const std::int64_t now = utc_now_ms();
+    if (p.logged_ms != 0 && now - p.logged_ms < kPoorFitLogInterval) return;
+    p.logged_ms = now;
+    count = p.since;
+    p.since = 0;
+  }
+  LogLine() << "paxsense-server: car " << s.car_id << " seq " << s.seq << ": its spectrum fits the model poorly (deviance "
+            << std::round(e.deviance_per_bin * 10) / 10 << " per bin, about 1 where the model holds; " << count
+            << (count == 1 ? " such estimate" : " such estimates") << " of this car since the last line like this): check its sensor's "
+            << "position and noise and the car's class or calibration; these estimates are flagged poor_fit in the API";
 }
 
 std::size_t EstimationService::warm_up(const std::function<bool()>& stop) {

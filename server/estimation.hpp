@@ -67,6 +67,17 @@ class EstimationService {
   // latest estimate so far (the prior). Records the estimate's time and failure in the metrics.
   std::optional<EstimateRow> estimate_one(const estimate::Estimator* est, const PsdSummary& s, const CarRow& car,
                                           const std::optional<EstimateRow>& previous);
+  // An estimate flagged poor_fit: logged with the car, at most once per car in
+  // kPoorFitLogInterval (a car whose sensor is off uploads a ride every minute or two), the
+  // line counting the car's poor fits since its last one.
+  void note_poor_fit(const PsdSummary& s, const estimate::Estimate& e);
+  static constexpr std::int64_t kPoorFitLogInterval = 3600 * 1000;  // ms
+  struct PoorFits {
+    std::int64_t logged_ms = 0;
+    std::uint64_t since = 0;
+  };
+  std::mutex poor_fit_mu_;
+  std::map<std::string, PoorFits> poor_fits_;  // by car
   WorkPool pool_;  // last: its threads stop before the rest goes
 };
 

@@ -53,9 +53,10 @@ std::string esc(const std::string& s) {
 
 }  // namespace
 
-void Metrics::record_estimate(double seconds, bool ok) {
+void Metrics::record_estimate(double seconds, bool ok, bool poor_fit) {
   std::lock_guard l(mu_);
   (ok ? estimates_ok_ : estimates_failed_)++;
+  if (poor_fit) ++estimates_poor_fit_;
   estimate_seconds_ += seconds;
 }
 
@@ -94,6 +95,9 @@ std::string Metrics::render(const std::map<std::string, double>& gauges) const {
   o << "# HELP paxsense_estimates_total Estimates computed on ingest, by outcome.\n# TYPE paxsense_estimates_total counter\n"
     << "paxsense_estimates_total{outcome=\"ok\"} " << estimates_ok_ << "\n"
     << "paxsense_estimates_total{outcome=\"failed\"} " << estimates_failed_ << "\n"
+    << "# HELP paxsense_estimates_poor_fit_total Estimates (among the ok ones) whose spectrum the model explains poorly (poor_fit).\n"
+       "# TYPE paxsense_estimates_poor_fit_total counter\n"
+    << "paxsense_estimates_poor_fit_total " << estimates_poor_fit_ << "\n"
     << "# HELP paxsense_estimator_seconds_total CPU time spent in the estimator.\n# TYPE paxsense_estimator_seconds_total counter\n"
     << "paxsense_estimator_seconds_total " << format_sample(estimate_seconds_) << "\n";
   o << "# HELP paxsense_db_ingest_seconds Time in the database for one ingest batch (transaction included).\n"

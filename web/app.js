@@ -65,7 +65,8 @@ function render() {
     a.textContent = c.label && c.label !== c.car_id ? `${c.car_id} (${c.label})` : c.car_id;
     link.append(a);
     tr.append(link, cell(c.train_id || "—"), cell(c.position ?? "—"),
-      cell(e ? `${Math.round(e.passengers)} (${Math.round(e.passengers_low)}–${Math.round(e.passengers_high)})` : c.estimate_status || "no estimate yet", e ? "num" : "none"),
+      cell(e ? `${Math.round(e.passengers)} (${Math.round(e.passengers_low)}–${Math.round(e.passengers_high)})` + (e.poor_fit ? " · poor fit" : "") : c.estimate_status || "no estimate yet",
+        e ? (e.poor_fit ? "num warn" : "num") : "none"),
       cell(e ? `${e.load_percent.toFixed(0)} %` : "—", "num"),
       cell(e ? STATUS_WORDS[e.occupancy_status] || e.occupancy_status : "no data", e ? "st-" + e.occupancy_status : "none"),
       cell(ago(c.last_upload), c.last_upload ? "" : "none"),

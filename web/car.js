@@ -76,7 +76,10 @@ async function loadFit() {
   const e = j.estimate;
   document.getElementById("fit-sub").textContent =
     `Summary ${j.seq}${e.final ? "" : " (interim, the ride goes on)"}: ${Math.round(e.passengers)} passengers (${Math.round(e.passengers_low)}–${Math.round(e.passengers_high)}), ` +
-    `${e.speed_kmh.toFixed(0)} km/h fitted; model band ${j.band_hz[0]}–${j.band_hz[1]} Hz; ${j.units}.`;
+    `${e.speed_kmh.toFixed(0)} km/h fitted; model band ${j.band_hz[0]}–${j.band_hz[1]} Hz; ${j.units}.` +
+    (e.poor_fit ? ` The model fits this ride poorly (deviance ${e.deviance_per_bin.toFixed(1)} per bin, about 1 where it holds): the sensor's position or noise, ` +
+      "or the car's class or calibration, is not what the model assumes, and this estimate is not to be trusted." : "");
+  document.getElementById("fit-sub").classList.toggle("warn", !!e.poor_fit);
   const opts = {
     width: width(el), height: 320,
     scales: { x: { time: false }, y: { distr: 3 } },

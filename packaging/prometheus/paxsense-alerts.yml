@@ -58,6 +58,16 @@ groups:
           summary: "{{ $value | humanizePercentage }} of uploads get no passenger estimate"
           description: "The server logs 'no estimate for car … seq …' with the reason (a summary the model cannot use: a wrong car class or calibration, or a sensor mounted other than configured)."
 
+      - alert: PaxsenseEstimatesFitPoorly
+        expr: |
+          sum by (instance) (rate(paxsense_estimates_poor_fit_total[1h]))
+            / sum by (instance) (rate(paxsense_estimates_total{outcome="ok"}[1h])) > 0.01
+        for: 30m
+        labels: {severity: warning}
+        annotations:
+          summary: "{{ $value | humanizePercentage }} of passenger estimates fit the model poorly"
+          description: "Their spectra are not what the car's model gives (poor_fit in the API): a sensor mounted other than its agent says, a noisy sensor, or a wrong car class or calibration, and those estimates are not to be trusted. The server logs 'car … seq …: its spectrum fits the model poorly' once an hour per car."
+
       - alert: PaxsenseEstimatorTablesRebuilt
         expr: increase(paxsense_estimator_table_builds_total[1h]) > 6
         labels: {severity: warning}

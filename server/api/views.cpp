@@ -78,7 +78,9 @@ json estimate_view(const EstimateRow& e) {
           {"final", e.final},                    {"seq", e.seq},
           {"ride_seq", e.ride_seq},              {"n_avg", e.n_avg},
           {"ride_start", format_iso8601_ms(e.ride_start_ms)}, {"ride_end", format_iso8601_ms(e.ride_end_ms)},
-          {"computed", format_iso8601_ms(e.computed_ms)}};
+          {"computed", format_iso8601_ms(e.computed_ms)},
+          {"deviance_per_bin", e.deviance_per_bin ? json(std::round(*e.deviance_per_bin * 100) / 100) : json(nullptr)},
+          {"poor_fit", e.poor_fit}};
 }
 
 }  // namespace paxsense::server

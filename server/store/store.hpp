@@ -98,6 +98,10 @@ struct EstimateRow {
   double passengers = 0, passengers_low = 0, passengers_high = 0, load_percent = 0, speed_kmh = 0;
   std::string occupancy_status;
   std::uint32_t n_avg = 0;
+  // How well the model explained the spectrum (Estimate::deviance_per_bin; nullopt for estimates
+  // stored before schema 13) and whether the estimator flagged it (Estimate::poor_fit).
+  std::optional<double> deviance_per_bin;
+  bool poor_fit = false;
 };
 
 // From an upload's headers; empty / negative / nullopt: not sent (the stored value stays).

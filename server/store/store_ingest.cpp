@@ -116,8 +116,8 @@ void Store::insert_estimates(const std::vector<EstimateRow>& rows) {
 void Store::insert_estimates_locked(const std::vector<EstimateRow>& rows, const std::set<std::uint64_t>* only_seqs) {
   db::Statement s(*writer_,
                   "INSERT INTO estimates(car_id, device_id, seq, ride_seq, final, ride_start_ms, ride_end_ms, computed_ms, passengers,"
-                  " passengers_low, passengers_high, load_percent, occupancy_status, speed_kmh, n_avg)"
-                  " VALUES (?,?,?,?,?,?,?,?,?,?,?,?,?,?,?) ON CONFLICT(device_id, seq) DO NOTHING");
+                  " passengers_low, passengers_high, load_percent, occupancy_status, speed_kmh, n_avg, deviance_per_bin, poor_fit)"
+                  " VALUES (?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?) ON CONFLICT(device_id, seq) DO NOTHING");
   LatestIds latest;
   for (const EstimateRow& e : rows) {
     if (only_seqs && !only_seqs->count(e.seq)) continue;
@@ -126,7 +126,12 @@ void Store::insert_estimates_locked(const std::vector<EstimateRow>& rows, const 
     s.bind_static(1, e.car_id).bind_static(2, e.device_id).bind(3, static_cast<std::int64_t>(e.seq)).bind(4, static_cast<std::int64_t>(e.ride_seq));
     s.bind(5, e.final ? 1 : 0).bind(6, e.ride_start_ms).bind(7, e.ride_end_ms).bind(8, e.computed_ms).bind(9, e.passengers);
     s.bind(10, e.passengers_low).bind(11, e.passengers_high).bind(12, e.load_percent).bind_static(13, e.occupancy_status);
-    s.bind(14, e.speed_kmh).bind(15, static_cast<std::int64_t>(e.n_avg)).run();
+    s.bind(14, e.speed_kmh).bind(15, static_cast<std::int64_t>(e.n_avg));
+    if (e.deviance_per_bin)
+      s.bind(16, *e.deviance_per_bin);
+    else
+      s.bind_null(16);
+    s.bind(17, e.poor_fit ? 1 : 0).run();
     if (writer_->changes() == 1) latest.note(e.car_id, writer_->last_insert_rowid());
   }
   latest.write(*this, "estimate_id");
@@ -155,7 +160,7 @@ void Store::LatestIds::write(Store& st, const char* column) const {
 namespace {
 const char* kEstimateSelect =
     "SELECT car_id, device_id, seq, ride_seq, final, ride_start_ms, ride_end_ms, computed_ms, passengers, passengers_low,"
-    " passengers_high, load_percent, occupancy_status, speed_kmh, n_avg FROM estimates";
+    " passengers_high, load_percent, occupancy_status, speed_kmh, n_avg, deviance_per_bin, poor_fit FROM estimates";
 EstimateRow estimate_from(db::Statement& s) {
   EstimateRow e;
   e.car_id = s.text(0);
@@ -173,6 +178,8 @@ EstimateRow estimate_from(db::Statement& s) {
   e.occupancy_status = s.text(12);
   e.speed_kmh = s.real(13);
   e.n_avg = static_cast<std::uint32_t>(s.int64(14));
+  if (!s.is_null(15)) e.deviance_per_bin = s.real(15);
+  e.poor_fit = s.int64(16) != 0;
   return e;
 }
 }  // namespace

@@ -123,6 +123,10 @@ TEST_CASE("a car calibrated through the API is estimated with its calibration", 
   const json car = json::parse(r.body);
   INFO(car.dump());
   CHECK(car["estimate"]["passengers"].get<double>() == Approx(120).margin(8));
+  // The model explains the ride (a real agent's summary, the sensor where it says).
+  CHECK(car["estimate"]["deviance_per_bin"].get<double>() > 0.3);
+  CHECK(car["estimate"]["deviance_per_bin"].get<double>() < 3);
+  CHECK(car["estimate"]["poor_fit"] == false);
   // Estimated on the class's table, which the uncalibrated estimates built: one table in all.
   const std::string m = c->get("/metrics").body;
   INFO(m);

@@ -3,12 +3,13 @@
 //   node tests/js/browser_test.mjs BUILD_DIR
 // Checks: the signage shows the train's cars in order, changes when a new estimate arrives,
 // turns visibly stale when the feed stops, fits 1920x1080 and 1080x1920 without scrollbars;
-// the dashboard lists the fleet, sorts, registers a car, and the car page draws its charts; no
-// console errors anywhere. Screenshots go to BUILD_DIR/screenshots/ (look at them).
+// the dashboard lists the fleet, sorts, registers a car, and the car page draws its charts; an
+// estimate the model explains poorly is flagged on both; no console errors anywhere. Screenshots go to BUILD_DIR/screenshots/ (look at them).
 import assert from "node:assert/strict";
 import fs from "node:fs";
 import path from "node:path";
 import { chromium } from "playwright-core";
+import { execFileSync } from "node:child_process";
 import { Fleet, until } from "./fleet.mjs";
 
 const build = path.resolve(process.argv[2] || "build");
@@ -19,6 +20,7 @@ const ORDER = ["car-103", "car-101", "car-104", "car-102"];
 
 const fleet = new Fleet(build, "browser");
 let browser;
+let car201Token;  // car-201's device token, once the dashboard has issued and replaced it
 const problems = [];
 let failed = false;
 
@@ -189,6 +191,7 @@ try {
     assert.equal((await fleet.request("POST", "/api/v1/heartbeat", undefined, replaced)).status, 200, "the new token");
     assert.equal((await fleet.admin("GET", "/api/v1/cars/car-201")).device.device_id, dev201);
     token201 = replaced;
+    car201Token = replaced;
     await dash.fill('#f-train input[name="train_id"]', "T2");
     await dash.fill('#f-train input[name="cars"]', "car-201");
     await dash.click("#f-train button");
@@ -243,6 +246,35 @@ try {
     });
     assert.deepEqual(silent, ["silent for 20 min", "silent for 3 days", null, null, null]);
     await dash.screenshot({ path: path.join(shots, "dashboard.png"), fullPage: true });
+  });
+
+  await step("an estimate the model explains poorly is flagged on the dashboard and the car page", async () => {
+    // A ride of a sensor above the bogie, summarised as if it were at the centre (an agent
+    // configured with the wrong position_m), uploaded as car-201's device.
+    const dev201 = (await fleet.admin("GET", "/api/v1/cars/car-201")).device.device_id;
+    const csv = path.join(fleet.dir, "bogie.csv"), bin = path.join(fleet.dir, "bogie.bin");
+    const cli = path.join(build, "tools/paxsense");
+    execFileSync(cli, ["simulate", "--passengers", "120", "--speed-kmh", "60", "--length-m", "1800", "--position", "bogie", "--out", csv]);
+    execFileSync(cli, ["summarize", csv, "--car-id", "car-201", "--device-id", dev201, "--position-m", "0", "--start-utc", new Date(Date.now() - 300000).toISOString(), "--binary", bin]);
+    const up = await fleet.request("POST", "/api/v1/summaries", fs.readFileSync(bin), car201Token, { "Content-Type": "application/vnd.paxsense.summary" });
+    assert.ok(up.status >= 200 && up.status < 300, `upload: ${up.status} ${up.body}`);
+    const est = (await fleet.admin("GET", "/api/v1/cars/car-201")).estimate;
+    assert.ok(est && est.poor_fit === true && est.deviance_per_bin > 5, JSON.stringify(est));
+    await dash.goto(`${fleet.url}/?key=${fleet.adminKey}`);
+    const cell201 = '#cars tbody tr[data-car="car-201"] td:nth-child(4)';
+    await until("the poor fit on the dashboard", async () => /poor fit/.test(await dash.textContent(cell201)), 15000);
+    assert.ok((await dash.getAttribute(cell201, "class")).split(" ").includes("warn"));
+    // Cars whose rides the model explains are not flagged.
+    const others = await dash.$$eval("#cars tbody tr:not([data-car=\"car-201\"]) td:nth-child(4)", (t) => t.map((x) => x.textContent));
+    assert.ok(others.every((t) => !/poor fit/.test(t)), others.join(" | "));
+    await dash.screenshot({ path: path.join(shots, "dashboard-poor-fit.png"), fullPage: true });
+    const car = await ctx.newPage();
+    watch(car, "car-201");
+    await car.goto(`${fleet.url}/car?id=car-201`);
+    await until("the car page's warning", async () => /fits this ride poorly/.test(await car.textContent("#fit-sub")), 15000);
+    assert.ok((await car.getAttribute("#fit-sub", "class")).split(" ").includes("warn"));
+    await car.screenshot({ path: path.join(shots, "car-poor-fit.png"), fullPage: true });
+    await car.close();
   });
 
   await step("car page draws the estimate history and the PSD against the model", async () => {

@@ -52,9 +52,11 @@ export class Fleet {
 
   request(method, p, body, key, extraHeaders = {}) {
     return new Promise((resolve, reject) => {
-      const data = body === undefined ? undefined : JSON.stringify(body);
+      // A Buffer goes as it is (with its Content-Type in extraHeaders); anything else as JSON.
+      const raw = Buffer.isBuffer(body);
+      const data = body === undefined ? undefined : raw ? body : JSON.stringify(body);
       const headers = { ...extraHeaders };
-      if (data) headers["Content-Type"] = "application/json";
+      if (data && !raw) headers["Content-Type"] = "application/json";
       if (key) headers["Authorization"] = "Bearer " + key;
       const req = https.request(this.url + p, { method, ca: this.ca, headers, timeout: 10000 }, (res) => {
         let buf = "";

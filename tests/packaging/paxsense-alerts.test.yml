@@ -94,6 +94,29 @@ tests:
               summary: "20% of uploads get no passenger estimate"
               description: "The server logs 'no estimate for car … seq …' with the reason (a summary the model cannot use: a wrong car class or calibration, or a sensor mounted other than configured)."
 
+  # Poor fits: one estimate in twenty on one server, one in a thousand on another.
+  - interval: 1m
+    input_series:
+      - series: 'paxsense_estimates_total{instance="a", outcome="ok"}'
+        values: '0+100x80'
+      - series: 'paxsense_estimates_poor_fit_total{instance="a"}'
+        values: '0+5x80'
+      - series: 'paxsense_estimates_total{instance="b", outcome="ok"}'
+        values: '0+1000x80'
+      - series: 'paxsense_estimates_poor_fit_total{instance="b"}'
+        values: '0+1x80'
+    alert_rule_test:
+      - eval_time: 20m
+        alertname: PaxsenseEstimatesFitPoorly
+        exp_alerts: []
+      - eval_time: 40m
+        alertname: PaxsenseEstimatesFitPoorly
+        exp_alerts:
+          - exp_labels: {severity: warning, instance: a}
+            exp_annotations:
+              summary: "5% of passenger estimates fit the model poorly"
+              description: "Their spectra are not what the car's model gives (poor_fit in the API): a sensor mounted other than its agent says, a noisy sensor, or a wrong car class or calibration, and those estimates are not to be trusted. The server logs 'car … seq …: its spectrum fits the model poorly' once an hour per car."
+
   # Uploads holding 90 % of the I/O threads (7.2 s of upload time a second on 8 threads), against
   # a server at 25 % whose other routes are busy (they do not count).
   - interval: 1m

@@ -1,9 +1,17 @@
 #include "server/estimation.hpp"
 
 #include <catch2/catch.hpp>
+#include <filesystem>
+#include <fstream>
+#include <iterator>
+#include <limits>
 #include <nlohmann/json.hpp>
+#include <unistd.h>
 
 #include "common/estimate/calibration.hpp"
+#include "common/summary/codec.hpp"
+#include "support/simulated_ride.hpp"
+#include "support/stderr_to_file.hpp"
 
 using namespace paxsense;
 using namespace paxsense::server;
@@ -34,4 +42,74 @@ TEST_CASE("the estimation service's estimators carry its options, a calibrated c
   // The default service: the estimator's default.
   EstimationService defaults(store, metrics);
   CHECK(defaults.estimator_for(plain)->options().ramp_accel_mps2 == estimate::EstimatorOptions{}.ramp_accel_mps2);
+}
+
+TEST_CASE("an estimate the model explains poorly is flagged, counted, logged once and stored with its deviance", "[estimation]") {
+  Store store(":memory:");
+  store.create_car("car-1", "Car 1", "metro-zhou2009");
+  auto [dev, token] = store.create_device("car-1");
+  Metrics metrics;
+  EstimationService service(store, metrics);
+  CarRow car;
+  car.car_id = "car-1";
+  car.car_class = "metro-zhou2009";
+  // Three rides of a sensor above the bogie: the first as it is, the other two with the summary
+  // saying the sensor is at the centre (an agent configured with the wrong position).
+  const CarClass cls = builtin_car_class("metro-zhou2009");
+  std::vector<PsdSummary> batch;
+  for (int i = 0; i < 3; ++i) {
+    PsdSummary s = testing::simulated_ride_summary(cls, {1800, 4, static_cast<std::uint64_t>(40 + i), 60, 120}, 8.75, static_cast<std::uint64_t>(50 + i));
+    s.car_id = "car-1";
+    s.device_id = dev.device_id;
+    s.seq = static_cast<std::uint64_t>(i + 1);
+    s.ride_seq = static_cast<std::uint32_t>(i + 1);
+    if (i > 0) s.position_m = 0.0;
+    batch.push_back(s);
+  }
+  const std::string log = (std::filesystem::temp_directory_path() / ("paxsense-poor-fit-" + std::to_string(::getpid()) + ".log")).string();
+  std::vector<EstimateRow> rows;
+  {
+    testing::StderrToFile capture(log);
+    rows = service.estimate_batch(batch, car, {}, std::nullopt);
+  }
+  REQUIRE(rows.size() == 3);
+  CHECK_FALSE(rows[0].poor_fit);
+  REQUIRE(rows[0].deviance_per_bin);
+  CHECK(*rows[0].deviance_per_bin < 2);
+  for (int i = 1; i < 3; ++i) {
+    CHECK(rows[i].poor_fit);
+    REQUIRE(rows[i].deviance_per_bin);
+    CHECK(*rows[i].deviance_per_bin > 5);
+  }
+  std::ifstream f(log);
+  const std::string text((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
+  std::filesystem::remove(log);
+  INFO(text);
+  // One line for the car, not one per estimate: the second poor fit within the hour is counted
+  // in the next line.
+  std::size_t lines = 0;
+  for (std::size_t at = text.find("fits the model poorly"); at != std::string::npos; at = text.find("fits the model poorly", at + 1)) ++lines;
+  CHECK(lines == 1);
+  CHECK(text.find("car car-1 seq 2") != std::string::npos);
+  CHECK(metrics.render({}).find("paxsense_estimates_poor_fit_total 2\n") != std::string::npos);
+  // Stored and read back; an estimate stored without a deviance reads back as none.
+  std::vector<std::vector<std::uint8_t>> wire;
+  for (const auto& s : batch) wire.push_back(encode_summary(s));
+  store.insert_summaries(dev.device_id, batch, wire, 1);
+  store.insert_estimates(rows);
+  const auto back = store.estimates("car-1", 0, std::numeric_limits<std::int64_t>::max(), 10);
+  REQUIRE(back.size() == 3);
+  for (const auto& b : back) {
+    const auto& r = rows[b.seq - 1];
+    CHECK(b.poor_fit == r.poor_fit);
+    REQUIRE(b.deviance_per_bin);
+    CHECK(*b.deviance_per_bin == Approx(*r.deviance_per_bin));
+  }
+  EstimateRow old = rows[0];
+  old.seq = 9;
+  old.deviance_per_bin.reset();
+  old.poor_fit = false;
+  store.insert_estimate(old);
+  REQUIRE(store.estimate("car-1", 9));
+  CHECK_FALSE(store.estimate("car-1", 9)->deviance_per_bin);
 }

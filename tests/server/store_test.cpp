@@ -172,7 +172,7 @@ TEST_CASE("store: a car's latest summary and estimate, with cars interleaved", "
   CHECK(st.latest_estimate("c2")->passengers == 11);
 }
 
-TEST_CASE("store: migrations 8 to 12 from a version 7 database; car_latest filled", "[store]") {
+TEST_CASE("store: migrations 8 to 13 from a version 7 database; car_latest filled", "[store]") {
   const auto dir = std::filesystem::temp_directory_path() / ("paxsense-store-v7-" + std::to_string(::getpid()));
   std::filesystem::create_directories(dir);
   const std::string path = (dir / "fleet.db").string();
@@ -200,13 +200,14 @@ TEST_CASE("store: migrations 8 to 12 from a version 7 database; car_latest fille
   }
   {
     // Back to version 7 as that schema left it: no car_latest or devices_car, the (car_id, id)
-    // indexes, no device clock or previous-token columns, no keys' last use.
+    // indexes, no device clock or previous-token columns, no keys' last use, no estimates' fit.
     db::Database d(path);
     d.exec("DROP TABLE car_latest; DROP INDEX devices_car; CREATE INDEX summaries_car_latest ON summaries(car_id, id);"
            "CREATE INDEX estimates_car_latest ON estimates(car_id, id); ALTER TABLE devices DROP COLUMN clock_offset_ms;"
            "ALTER TABLE devices DROP COLUMN clock_synced; DROP INDEX devices_previous_token;"
            "ALTER TABLE devices DROP COLUMN previous_token_sha256; ALTER TABLE devices DROP COLUMN previous_token_until_ms;"
            "ALTER TABLE api_keys DROP COLUMN last_used_ms;"
+           "ALTER TABLE estimates DROP COLUMN deviance_per_bin; ALTER TABLE estimates DROP COLUMN poor_fit;"
            "PRAGMA user_version=7");
   }
   Store st(path);
@@ -215,6 +216,9 @@ TEST_CASE("store: migrations 8 to 12 from a version 7 database; car_latest fille
   CHECK(st.latest_summary("c2")->summary.seq == 5);
   CHECK_FALSE(st.latest_summary("c3"));
   CHECK(st.latest_estimate("c1")->passengers == 42);
+  // Version 13's fit: none recorded for an estimate made before it.
+  CHECK_FALSE(st.latest_estimate("c1")->deviance_per_bin);
+  CHECK_FALSE(st.latest_estimate("c1")->poor_fit);
   CHECK_FALSE(st.latest_estimate("c2"));
   CHECK(st.summary("c1", 2)->summary.seq == 2);
   // Version 10's device clock: none reported yet, then what an upload said.
