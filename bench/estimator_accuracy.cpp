@@ -294,6 +294,7 @@ PsdSummary gaussian_spectrum(const estimate::Estimator& truth, PsdSummary s, dou
 double g_est_seconds = 0;
 int g_est_calls = 0;
 int g_wide_searches = 0;  // estimates whose deviance called for the table search's wide search
+int g_poor_fits = 0;      // estimates flagged poor_fit (Estimate::deviance_per_bin above the options' limits)
 
 // Estimates a simulated ride with `used` (decoded and full precision) and its CRB under `truth`.
 bool evaluate(const estimate::Estimator& used, const estimate::Estimator& reference, const estimate::Estimator& truth, const CarClass& real, Row& r, std::mt19937_64& rng,
@@ -315,6 +316,7 @@ bool evaluate(const estimate::Estimator& used, const estimate::Estimator& refere
     g_est_seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     ++g_est_calls;
     g_wide_searches += static_cast<int>(e.work.wide_searches);
+    g_poor_fits += e.poor_fit ? 1 : 0;
     r.est = e.passengers;
     r.lo = e.passengers_low;
     r.hi = e.passengers_high;
@@ -640,5 +642,6 @@ int main(int argc, char** argv) {
               1e3 * g_est_seconds / g_est_calls, g_est_calls);
   std::printf("wide searches (the table search's fit far worse than the model's scatter, EstimatorOptions::wide_search_deviance): %d of %d estimates\n",
               g_wide_searches, g_est_calls);
+  std::printf("poor fits (Estimate::poor_fit, EstimatorOptions::poor_fit_deviance): %d of %d estimates\n", g_poor_fits, g_est_calls);
   return 0;
 }
