@@ -133,8 +133,10 @@ struct Estimate {
   // How well the model explains the spectrum: the fit's deviance over the band, 2(−ℓ − −ℓ of
   // the saturated model E = P) without the priors, per bin. About 1 where the model holds
   // (simulated cruise spectra 0.8–1.8, whole-ride spectra, whose ramp model is approximate, up
-  // to about 4: docs/accuracy.md); far above, the car is not what its class or calibration says,
-  // or its sensor sees vibration the model does not hold, and the interval is too narrow.
+  // to about 4: docs/accuracy.md); far above, the sensor is not where or what the summary and
+  // the options say (position, noise), or it sees vibration the model does not hold, and the
+  // estimate means little. (A car heavier or softer than its class does not show: its mass looks
+  // like passengers, which is what calibration is for.)
   double deviance_per_bin = 0;
   bool poor_fit = false;  // deviance_per_bin above EstimatorOptions::poor_fit_deviance
   double variance_inflation = 1;  // F of the interval (EstimatorOptions::interval_threshold)
