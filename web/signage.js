@@ -1,7 +1,8 @@
 // Platform display for one train (?train=ID) or a line's next train(s) (?line=ID&next=1).
 // Shows each car in order of travel with colour, word and icon; "updated N s ago"; a stale or
 // lost feed greys the cars and says so. ?key=KEY when the server is not in public signage mode;
-// ?stale=S: a car's estimate older than S seconds (default 600) counts as no data.
+// ?stale=S: a car's estimate older than S seconds (default 600) counts as no data, and so does
+// one flagged poor_fit (the model does not explain its spectrum).
 "use strict";
 
 const LEVELS = {
@@ -39,6 +40,8 @@ function level(car) {
   const e = car.estimate;
   if (!e || !e.computed) return NODATA;
   if ((Date.now() - Date.parse(e.computed)) / 1000 > staleAfterS) return NODATA;
+  // An estimate the model explains poorly (a sensor fault or misconfiguration) is not shown.
+  if (e.poor_fit) return NODATA;
   return LEVELS[e.occupancy_status] || NODATA;
 }
 

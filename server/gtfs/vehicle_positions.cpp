@@ -53,7 +53,9 @@ VehiclePositionsFeed vehicle_positions(Store& store, std::int64_t now_ms, std::i
       auto e = store.latest_estimate(car->car_id);
       const bool fresh = e && now_ms - e->computed_ms <= stale_after_ms;
       if (e) last = std::max(last, fresh ? e->computed_ms : e->computed_ms + stale_after_ms);
-      if (!fresh) {
+      // An estimate whose spectrum the model explains poorly (poor_fit) is not passed on to
+      // riders as an occupancy: the car has no data until its estimates fit again.
+      if (!fresh || e->poor_fit) {
         cd->set_occupancy_status(rt::VehiclePosition::NO_DATA_AVAILABLE);
         cd->set_occupancy_percentage(-1);
         continue;

@@ -2,8 +2,9 @@
 // GTFS-realtime VehiclePositions from the fleet's latest estimates: one entity per train with
 // vehicle-level occupancy and one CarriageDetails per car in the direction of travel.
 //
-// - A car's estimate counts while it is younger than stale_after_ms; an older one (or none)
-//   is NO_DATA_AVAILABLE with occupancy_percentage -1.
+// - A car's estimate counts while it is younger than stale_after_ms and its spectrum fits the
+//   model (not poor_fit); an older one, a poor fit (or none) is NO_DATA_AVAILABLE with
+//   occupancy_percentage -1.
 // - The train's occupancy is that of all its cars with data together: passengers and capacity
 //   summed, status by the same thresholds as a car (common/estimate/occupancy.hpp). A train
 //   with no car with data is NO_DATA_AVAILABLE without a percentage.

@@ -275,6 +275,19 @@ try {
     assert.ok((await car.getAttribute("#fit-sub", "class")).split(" ").includes("warn"));
     await car.screenshot({ path: path.join(shots, "car-poor-fit.png"), fullPage: true });
     await car.close();
+    // Riders are not shown it: the signage says 'No data' for the car (train T2 holds car-201),
+    // and GTFS-realtime has no occupancy for it.
+    const t2 = await ctx.newPage();
+    watch(t2, "signage T2");
+    await t2.goto(`${fleet.url}/signage?train=T2`);
+    await t2.waitForSelector('.car[data-car="car-201"]', { timeout: 15000 });
+    await until("the signage's seq of the estimate", async () => (await t2.getAttribute('.car[data-car="car-201"]', "data-seq")) === String(est.seq), 15000);
+    assert.equal(await t2.getAttribute('.car[data-car="car-201"]', "data-level"), "nodata");
+    assert.equal(await t2.textContent('.car[data-car="car-201"] .word'), "No data");
+    await t2.close();
+    const rt = JSON.parse((await fleet.request("GET", "/gtfs-rt/vehicle-positions.pb?format=json")).body);
+    const cd = rt.entity.find((x) => x.id === "T2").vehicle.multi_carriage_details.find((x) => x.id === "car-201");
+    assert.equal(cd.occupancy_status, "NO_DATA_AVAILABLE", JSON.stringify(cd));
   });
 
   await step("car page draws the estimate history and the PSD against the model", async () => {
