@@ -58,6 +58,7 @@ class Fit {
     if (!s.cruise_only && ramp_accel > 0) {
       ride_s_ = static_cast<double>(s.ride_end_ms - s.ride_start_ms) / 1000.0;
       ramp_accel_ = ramp_accel;
+      ramps_ = ride_ramps(s.final);
     }
     const std::size_t nb = bank.bin_hi() - bank.bin_lo() + 1;
     p_.resize(nb);
@@ -67,7 +68,7 @@ class Fit {
   // Expected Welch values for a cruise speed v, averaged over the ride's speed profile when the
   // spectrum is of the whole ride.
   const std::vector<double>& profile_model(double n, double v) {
-    return ride_s_ > 0 ? model_.over_ride(n, v, ride_s_, ramp_accel_) : model_.at(n, v);
+    return ride_s_ > 0 ? model_.over_ride(n, v, ride_s_, ramp_accel_, ramps_) : model_.at(n, v);
   }
 
   // −ℓ with the level a profiled out (Newton in ln a).
@@ -93,6 +94,7 @@ class Fit {
   LevelPrior level_prior_;
   std::vector<double> p_;
   double ride_s_ = 0, ramp_accel_ = 0;
+  int ramps_ = 2;
 };
 
 // Golden-section minimisation of f on [lo, hi].

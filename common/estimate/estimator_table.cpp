@@ -94,6 +94,7 @@ class TableFit {
     if (!s.cruise_only && ramp_accel > 0) {
       ride_s_ = static_cast<double>(s.ride_end_ms - s.ride_start_ms) / 1000.0;
       ramp_accel_ = ramp_accel;
+      ramps_ = ride_ramps(s.final);
     }
     if (t.speeds() * t.loads() > 0x7fffffffu) throw std::length_error("table search: more grid points than its record's keys hold");
     prior_at_.assign(t.loads(), 0.0);
@@ -329,7 +330,7 @@ class TableFit {
     RideSlot& slot = ride_slots_[(i + i / SpeedTable::kCoarse) % kRideSlots];
     if (slot.i == i) return slot.at;
     const double v = t_.speed(i);
-    const RideProfile prof = ride_profile(v, ride_s_, ramp_accel_);
+    const RideProfile prof = ride_profile(v, ride_s_, ramp_accel_, ramps_);
     // A ride that reaches its cruise speed peaks at grid speed i itself.
     const auto ic = prof.peak_mps == v ? i : static_cast<std::size_t>(std::lround(t_.speed_index(prof.peak_mps)));
     const std::size_t cc = std::min(t_.coarse_speeds() - 1, (ic + SpeedTable::kCoarse / 2) / SpeedTable::kCoarse);
@@ -422,6 +423,7 @@ class TableFit {
   std::vector<double>&pc_ = t_scratch.pc, &pc2_ = t_scratch.pc2, &prior_at_ = t_scratch.prior_at;
   std::vector<float>&pf_ = t_scratch.pf, &x_ = t_scratch.x, &pf2_ = t_scratch.pf2, &xc_ = t_scratch.xc;
   double ride_s_ = 0, ramp_accel_ = 0, la_ = 0, sum_ln_m_ = 0;  // la_: ln of the current level
+  int ramps_ = 2;                                               // ride_ramps(s.final)
   double la3_[3] = {0, 0, 0};  // the coarse scans' levels
   mutable SearchWork work_;  // kernel rows evaluated so far
 };
@@ -469,7 +471,8 @@ Estimate Estimator::estimate_table(const PsdSummary& s, const std::optional<Prio
   std::size_t nv = t.speeds();
   const std::size_t nn = t.loads();
   if (!s.cruise_only && opt_.ramp_accel_mps2 > 0) {
-    const double v_peak = opt_.ramp_accel_mps2 * 0.5e-3 * static_cast<double>(s.ride_end_ms - s.ride_start_ms);
+    // (An interim summary's ride is still accelerating at the end of a short spectrum: a·T.)
+    const double v_peak = opt_.ramp_accel_mps2 * 1e-3 * static_cast<double>(s.ride_end_ms - s.ride_start_ms) / ride_ramps(s.final);
     if (v_peak < t.speed(nv - 1)) nv = std::max<std::size_t>(3, static_cast<std::size_t>(std::ceil(t.speed_index(v_peak) - 1e-9)) + 1);
   }
   auto clamp_i = [&](long i) { return static_cast<std::size_t>(std::clamp<long>(i, 0, static_cast<long>(nv) - 1)); };

@@ -82,8 +82,8 @@ const std::vector<double>& WelchModel::ramp_mean(double n, double v) {
   return m_;
 }
 
-const std::vector<double>& WelchModel::over_ride(double n, double v, double ride_s, double ramp_accel) {
-  const RideProfile p = ride_profile(v, ride_s, ramp_accel);
+const std::vector<double>& WelchModel::over_ride(double n, double v, double ride_s, double ramp_accel, int ramps) {
+  const RideProfile p = ride_profile(v, ride_s, ramp_accel, ramps);
   ramp_mean(n, p.peak_mps);
   if (p.cruise_share <= 0) return m_;
   ramp_ = m_;

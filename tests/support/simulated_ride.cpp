@@ -8,8 +8,9 @@
 
 namespace paxsense::testing {
 
-PsdSummary simulated_ride_summary(const CarClass& car, const sim::Segment& segment, double x_m, std::uint64_t seed, double dwell_s,
-                                  double accel_mps2) {
+namespace {
+std::vector<PsdSummary> simulate(const CarClass& car, const sim::Segment& segment, double x_m, std::uint64_t seed, double dwell_s, double accel_mps2,
+                                 double interim_s) {
   sim::Line line;
   line.dwell_s = dwell_s;
   line.accel_mps2 = accel_mps2;
@@ -21,13 +22,28 @@ PsdSummary simulated_ride_summary(const CarClass& car, const sim::Segment& segme
   SummarizerOptions so;
   so.position_m = x_m;
   so.epoch_ms = 1796000000000;
+  so.interim_every_s = interim_s;
   std::vector<PsdSummary> out;
-  RideSummarizer rs(so, [&](const RideOutput& r) { out.push_back(r.summary); });
+  RideSummarizer rs(so, [&](const RideOutput& r) { out.push_back(decode_summary(encode_summary(r.summary))); });
   ImuSample x;
   while (s.next(&x)) rs.push(x);
   rs.finish();
+  return out;
+}
+}  // namespace
+
+PsdSummary simulated_ride_summary(const CarClass& car, const sim::Segment& segment, double x_m, std::uint64_t seed, double dwell_s,
+                                  double accel_mps2) {
+  const auto out = simulate(car, segment, x_m, seed, dwell_s, accel_mps2, 0);
   REQUIRE(out.size() == 1);
-  return decode_summary(encode_summary(out[0]));
+  return out[0];
+}
+
+std::vector<PsdSummary> simulated_ride_summaries(const CarClass& car, const sim::Segment& segment, double x_m, std::uint64_t seed, double interim_s) {
+  auto out = simulate(car, segment, x_m, seed, 15, 1.0, interim_s);
+  REQUIRE(!out.empty());
+  REQUIRE(out.back().final);
+  return out;
 }
 
 }  // namespace paxsense::testing

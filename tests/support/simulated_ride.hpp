@@ -3,6 +3,7 @@
 // as the server would decode it. Shared by the estimator and calibration tests.
 
 #include <cstdint>
+#include <vector>
 
 #include "common/sim/line.hpp"
 #include "common/summary/summary.hpp"
@@ -14,5 +15,8 @@ namespace paxsense::testing {
 // accel_mps2; REQUIREs exactly one ride and returns its decoded final summary.
 PsdSummary simulated_ride_summary(const CarClass& car, const sim::Segment& segment, double x_m, std::uint64_t seed,
                                   double dwell_s = 15, double accel_mps2 = 1.0);
+// The same ride's summaries with an interim summary every interim_s seconds as it goes (as an
+// agent sends them), the final one last; each through the wire codec.
+std::vector<PsdSummary> simulated_ride_summaries(const CarClass& car, const sim::Segment& segment, double x_m, std::uint64_t seed, double interim_s);
 
 }  // namespace paxsense::testing

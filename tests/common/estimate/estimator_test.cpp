@@ -1,5 +1,6 @@
 #include "common/estimate/estimator.hpp"
 
+#include <algorithm>
 #include <catch2/catch.hpp>
 #include <cmath>
 #include <thread>
@@ -295,6 +296,39 @@ TEST_CASE("a spectrum the model does not hold is flagged as a poor fit", "[estim
     INFO("noisy: " << n.passengers << " deviance " << n.deviance_per_bin);
     CHECK(n.poor_fit);
   }
+}
+
+TEST_CASE("an interim summary is modelled as the ride so far: the traction ramp and the cruise", "[estimate]") {
+  // An agent sends the ride so far every interim_s; 40 s into a ride the cruise is too short for
+  // a spectrum of its own, so the spectrum is of the whole ride so far, with no braking ramp in it.
+  // Modelled as a whole ride (both ramps) the speed could not pass a·T/2 = 72 km/h: on these five
+  // rides the loads erred by 20.8 passengers on average (up to 37), deviances 2.95–3.91 per bin,
+  // against 4.1 and 1.21–2.05 modelled as the ride so far.
+  const CarClass car = builtin_car_class("metro-zhou2009");
+  const estimate::Estimator est(car);
+  double err_one = 0, err_two = 0;
+  int rides = 0;
+  for (const int n : {10, 40, 90, 150, 220}) {
+    const auto all = testing::simulated_ride_summaries(car, {1800, 4, static_cast<std::uint64_t>(n + 80), 80, n}, 0.0, static_cast<std::uint64_t>(n + 7), 20);
+    const auto at40 = std::find_if(all.begin(), all.end(), [](const PsdSummary& s) { return !s.final && s.ride_end_ms - s.ride_start_ms == 40000; });
+    REQUIRE(at40 != all.end());
+    REQUIRE_FALSE(at40->cruise_only);
+    PsdSummary as_whole = *at40;
+    as_whole.final = true;  // the same spectrum taken as a whole ride's
+    const auto one = est.estimate(*at40), two = est.estimate(as_whole);
+    INFO("truth " << n << " at 80 km/h: as the ride so far " << one.passengers << " at " << one.speed_kmh << " km/h, deviance "
+                  << one.deviance_per_bin << "; as a whole ride " << two.passengers << " at " << two.speed_kmh << " km/h, deviance "
+                  << two.deviance_per_bin);
+    CHECK(one.speed_kmh == Approx(80).margin(2));
+    CHECK(std::fabs(one.passengers - n) <= 12);
+    CHECK(one.deviance_per_bin < 2.5);
+    CHECK_FALSE(one.poor_fit);
+    CHECK(two.speed_kmh < 75);
+    CHECK(one.deviance_per_bin < two.deviance_per_bin);
+    err_one += std::fabs(one.passengers - n), err_two += std::fabs(two.passengers - n), ++rides;
+  }
+  INFO("mean errors: as the ride so far " << err_one / rides << ", as a whole ride " << err_two / rides);
+  CHECK(err_one < 0.5 * err_two);
 }
 
 TEST_CASE("whole rides: cruise speeds beyond the ride's reach are not searched", "[estimate]") {
