@@ -16,7 +16,9 @@
 // PAXSENSE_ACCURACY_MIN_CRUISE_SEGMENTS=N summarises with N (SummarizerOptions::
 // min_cruise_segments, 3 otherwise): the shortest cruise that gets a spectrum of its own;
 // PAXSENSE_ACCURACY_WIDE_SEARCH_DEVIANCE=D sets EstimatorOptions::wide_search_deviance (3.0
-// otherwise; 0: the table search never searches wider).
+// otherwise; 0: the table search never searches wider); PAXSENSE_ACCURACY_INTERIM=S estimates
+// each ride from the ride so far S seconds after it started (its first interim summary), and
+// PAXSENSE_ACCURACY_INTERIM_AS_FINAL=1 with it models those as finished rides (the earlier model).
 //
 // Rides: loads 0–250, cruise 30–90 km/h (not told to the estimator), FRA classes 3–6, lengths
 // 600–3000 m, sensor at the centre or above a bogie, steel or air springs, 150 µg/√Hz noise and
@@ -57,6 +59,13 @@ namespace {
 double g_fleet_accel = 1.0;
 estimate::EstimatorOptions g_options;
 std::size_t g_min_cruise_segments = 0;
+// PAXSENSE_ACCURACY_INTERIM=S: each ride is estimated from its first interim summary, the ride
+// so far S seconds after it started (SummarizerOptions::interim_every_s), as the signage shows it
+// during the ride, instead of its final summary; the conditions are still the whole ride's.
+double g_interim_s = 0;
+// PAXSENSE_ACCURACY_INTERIM_AS_FINAL=1 with it: those summaries marked final, so that the
+// estimator models them as finished rides (both ramps), as it did before 2026-12-24 (last).
+bool g_interim_as_final = false;
 estimate::EstimatorOptions exact_options() {
   estimate::EstimatorOptions o = g_options;
   o.search = estimate::EstimatorOptions::Search::kExact;
@@ -225,17 +234,29 @@ bool simulate(const CarClass& real, Row& r, PsdSummary* full, double* cruise_mps
   so.position_m = r.x;
   so.epoch_ms = 1796000000000;
   if (g_min_cruise_segments > 0) so.min_cruise_segments = g_min_cruise_segments;
+  so.interim_every_s = g_interim_s;
   std::vector<PsdSummary> out;
   RideSummarizer rs(so, [&](const RideOutput& ro) { out.push_back(ro.summary); });
   ImuSample x;
   while (s.next(&x)) rs.push(x);
   rs.finish();
-  if (out.size() != 1) {
+  const auto finals = std::count_if(out.begin(), out.end(), [](const PsdSummary& p) { return p.final; });
+  if (finals != 1) {
     std::printf("ride (%d pax, %.0f km/h, class %d, %.0f m, x %.2f): segmenter found %zu rides, skipped\n", r.n, r.kmh, r.track, r.length, r.x,
-                out.size());
+                static_cast<std::size_t>(finals));
     return false;
   }
-  *full = out[0];
+  if (g_interim_s > 0) {  // the ride so far at g_interim_s: its first interim summary
+    const auto first = std::find_if(out.begin(), out.end(), [](const PsdSummary& p) { return !p.final; });
+    if (first == out.end()) {
+      std::printf("ride (%d pax, %.0f km/h, %.0f m): over before its first interim summary, skipped\n", r.n, r.kmh, r.length);
+      return false;
+    }
+    *full = *first;
+    if (g_interim_as_final) full->final = true;
+    return true;
+  }
+  *full = out.back();
   return true;
 }
 
@@ -510,6 +531,20 @@ int main(int argc, char** argv) {
         return 2;
       }
     }
+  if (const char* v = std::getenv("PAXSENSE_ACCURACY_INTERIM"); v && *v) {
+    char* end = nullptr;
+    const double t = std::strtod(v, &end);
+    if (*end || !(t >= 10 && t <= 600)) {
+      std::fprintf(stderr, "estimator_accuracy: PAXSENSE_ACCURACY_INTERIM must be 10-600 (seconds into the ride)\n");
+      return 2;
+    }
+    g_interim_s = t;
+    if (const char* f = std::getenv("PAXSENSE_ACCURACY_INTERIM_AS_FINAL"); f && std::string(f) == "1") {
+      g_interim_as_final = true;
+      std::printf("  each marked final: modelled as a finished ride, both ramps (PAXSENSE_ACCURACY_INTERIM_AS_FINAL)\n");
+    }
+    std::printf("interim summaries: each ride estimated from the ride so far %.0f s after it started (PAXSENSE_ACCURACY_INTERIM)\n", t);
+  }
   if (const char* v = std::getenv("PAXSENSE_ACCURACY_WIDE_SEARCH_DEVIANCE"); v && *v) {
     char* end = nullptr;
     const double d = std::strtod(v, &end);
