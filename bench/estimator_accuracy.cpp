@@ -531,28 +531,28 @@ int main(int argc, char** argv) {
         return 2;
       }
     }
-  if (const char* v = std::getenv("PAXSENSE_ACCURACY_INTERIM"); v && *v) {
+  // A number from the environment within [lo, hi]; false (after saying so) when it is not one.
+  auto env_number = [](const char* name, double lo, double hi, const char* range, double* out) {
+    const char* v = std::getenv(name);
+    if (!v || !*v) return true;
     char* end = nullptr;
-    const double t = std::strtod(v, &end);
-    if (*end || !(t >= 10 && t <= 600)) {
-      std::fprintf(stderr, "estimator_accuracy: PAXSENSE_ACCURACY_INTERIM must be 10-600 (seconds into the ride)\n");
-      return 2;
+    const double d = std::strtod(v, &end);
+    if (*end || !(d >= lo && d <= hi)) {
+      std::fprintf(stderr, "estimator_accuracy: %s must be %s\n", name, range);
+      return false;
     }
-    g_interim_s = t;
+    *out = d;
+    return true;
+  };
+  if (!env_number("PAXSENSE_ACCURACY_INTERIM", 10, 600, "10-600 (seconds into the ride)", &g_interim_s) ||
+      !env_number("PAXSENSE_ACCURACY_WIDE_SEARCH_DEVIANCE", 0, 1000, "0-1000 (per bin; 0: no wide search)", &g_options.wide_search_deviance))
+    return 2;
+  if (g_interim_s > 0) {
+    std::printf("interim summaries: each ride estimated from the ride so far %.0f s after it started (PAXSENSE_ACCURACY_INTERIM)\n", g_interim_s);
     if (const char* f = std::getenv("PAXSENSE_ACCURACY_INTERIM_AS_FINAL"); f && std::string(f) == "1") {
       g_interim_as_final = true;
       std::printf("  each marked final: modelled as a finished ride, both ramps (PAXSENSE_ACCURACY_INTERIM_AS_FINAL)\n");
     }
-    std::printf("interim summaries: each ride estimated from the ride so far %.0f s after it started (PAXSENSE_ACCURACY_INTERIM)\n", t);
-  }
-  if (const char* v = std::getenv("PAXSENSE_ACCURACY_WIDE_SEARCH_DEVIANCE"); v && *v) {
-    char* end = nullptr;
-    const double d = std::strtod(v, &end);
-    if (*end || !(d >= 0 && d <= 1000)) {
-      std::fprintf(stderr, "estimator_accuracy: PAXSENSE_ACCURACY_WIDE_SEARCH_DEVIANCE must be 0-1000 (per bin; 0: no wide search)\n");
-      return 2;
-    }
-    g_options.wide_search_deviance = d;
   }
   if (const char* v = std::getenv("PAXSENSE_ACCURACY_MIN_CRUISE_SEGMENTS"); v && *v) {
     char* end = nullptr;
