@@ -78,12 +78,10 @@ class Fit {
     if (prior_) nll += prior_term(*prior_, n);
     return nll;
   }
-  // The deviance over the band (Estimate::deviance_per_bin, summed) of eval()'s value at n and the
-  // level it fitted: K·Σ 2(P/E − ln(P/E) − 1), the priors taken off.
+  // The deviance over the band (Estimate::deviance_per_bin, summed; saturated_neg_log_likelihood)
+  // of eval()'s value at n and the level it fitted, the priors taken off.
   double deviance(double value, double n, double level) const {
-    double sat = 0;
-    for (double p : p_) sat += std::log(std::max(p, 1e-300)) + 1;
-    return 2 * (value - (prior_ ? prior_term(*prior_, n) : 0.0) - level_prior_.value(std::log(level)) - k_ * sat);
+    return 2 * (value - (prior_ ? prior_term(*prior_, n) : 0.0) - level_prior_.value(std::log(level)) - saturated_neg_log_likelihood(p_.data(), p_.size(), k_));
   }
   std::size_t bins() const { return p_.size(); }
 

@@ -155,15 +155,11 @@ class TableFit {
     for (std::uintptr_t a = begin & ~std::uintptr_t{63}; a < end; a += 64) __builtin_prefetch(reinterpret_cast<const void*>(a));
   }
 
-  // The deviance of a fit: 2 (−ℓ − −ℓ of the saturated model E = P) over the band, from the
-  // value −ℓ at load grid index j and ln level (its priors taken off again): K·Σ 2(P/E − ln(P/E) − 1),
-  // about the number of bins when the model holds (χ² with 2K degrees of freedom per bin).
+  // The deviance of a fit over the band (saturated_neg_log_likelihood), from the value −ℓ at
+  // load grid index j and ln level (its priors taken off again): about the number of bins when
+  // the model holds (χ² with 2K degrees of freedom per bin).
   double deviance(double value, std::size_t j, double log_level) const {
-    if (!saturated_) {
-      double sum = 0;
-      for (std::size_t b = 0; b < nb_; ++b) sum += std::log(std::max(static_cast<double>(pf_[b]), 1e-300)) + 1;
-      saturated_ = k_ * sum;
-    }
+    if (!saturated_) saturated_ = saturated_neg_log_likelihood(pf_.data(), nb_, k_);
     return 2 * (value - prior_at_[j] - lp_.value(log_level) - *saturated_);
   }
   // ln of the level the last call ended at, and the level the next call starts from.

@@ -1,9 +1,10 @@
 #pragma once
 // What the estimator's two searches (estimator_exact.cpp, estimator_table.cpp) share: the load
-// prior's term, the level prior, the widening of an interval to other speed modes, and the Whittle
+// prior's term, the level prior, the saturated model of a fit's deviance, the widening of an interval to other speed modes, and the Whittle
 // fit's variance inflation for the load. Internal to common/estimate; not an interface for callers.
 
 #include <algorithm>
+#include <cmath>
 #include <cstddef>
 #include <limits>
 #include <optional>
@@ -17,6 +18,17 @@ namespace paxsense::estimate::detail {
 inline constexpr double kInf = std::numeric_limits<double>::infinity();
 
 inline double prior_term(const Prior& p, double n) { return 0.5 * (n - p.mean) * (n - p.mean) / (p.sd * p.sd); }
+
+// −ℓ of the saturated model E = P over nb band values p with K Welch averages: K·Σ (ln P + 1).
+// A fit's deviance is 2 (its −ℓ without priors − this): K·Σ 2(P/E − ln(P/E) − 1), about nb when
+// the model holds (Estimate::deviance_per_bin). Both searches use it (the table search on its
+// float spectrum, the exact one on its double one).
+template <class T>
+double saturated_neg_log_likelihood(const T* p, std::size_t nb, double k) {
+  double sum = 0;
+  for (std::size_t b = 0; b < nb; ++b) sum += std::log(std::max(static_cast<double>(p[b]), 1e-300)) + 1;
+  return k * sum;
+}
 
 // A likelihood with more than one speed mode (a short ride's whole-ride spectrum can fit two
 // speeds about equally): the interval is where the profile over speed stays below `level`, so it
