@@ -12,42 +12,41 @@
 using namespace paxsense::testing;
 
 namespace {
-struct Result {
-  int rc;
-  std::string out;
-};
-Result run(std::vector<std::string> args) {
-  static int n = 0;
-  const auto log = std::filesystem::temp_directory_path() / ("paxsense-cli-" + std::to_string(::getpid()) + "-" + std::to_string(n++) + ".log");
-  args.insert(args.begin(), PAXSENSE_CLI_BIN);
-  Process p(args, log.string());
-  const auto rc = p.wait(120);
-  REQUIRE(rc);
-  Result r{*rc, p.log()};
-  std::filesystem::remove(log);
-  return r;
-}
-// run() with standard error apart from standard output.
+// The CLI run once: exit code, standard output and standard error (err empty unless split: then
+// out holds standard output alone, else both).
 struct SplitResult {
   int rc;
   std::string out, err;
 };
-SplitResult run_split(std::vector<std::string> args) {
+SplitResult run_cli(std::vector<std::string> args, bool split) {
   static int n = 0;
-  const auto base = std::filesystem::temp_directory_path() / ("paxsense-cli-split-" + std::to_string(::getpid()) + "-" + std::to_string(n++));
-  const std::string out = base.string() + ".out", err = base.string() + ".err";
+  const auto base = std::filesystem::temp_directory_path() / ("paxsense-cli-" + std::to_string(::getpid()) + "-" + std::to_string(n++));
+  const std::string log = base.string() + ".log", err = split ? base.string() + ".err" : std::string();
   args.insert(args.begin(), PAXSENSE_CLI_BIN);
-  Process p(args, out, err);
+  Process p(args, log, err);
   const auto rc = p.wait(120);
   REQUIRE(rc);
-  std::ifstream e(err);
-  std::stringstream es;
-  es << e.rdbuf();
-  SplitResult r{*rc, p.log(), es.str()};
-  std::filesystem::remove(out);
-  std::filesystem::remove(err);
+  SplitResult r{*rc, p.log(), {}};
+  if (split) {
+    std::ifstream e(err);
+    std::stringstream es;
+    es << e.rdbuf();
+    r.err = es.str();
+    std::filesystem::remove(err);
+  }
+  std::filesystem::remove(log);
   return r;
 }
+struct Result {
+  int rc;
+  std::string out;  // standard output and standard error together
+};
+Result run(std::vector<std::string> args) {
+  auto r = run_cli(std::move(args), false);
+  return {r.rc, std::move(r.out)};
+}
+// run() with standard error apart from standard output.
+SplitResult run_split(std::vector<std::string> args) { return run_cli(std::move(args), true); }
 std::string tmp(const std::string& name) { return (std::filesystem::temp_directory_path() / ("paxsense-cli-" + std::to_string(::getpid()) + "-" + name)).string(); }
 void write_text(const std::string& path, const std::string& text) {
   std::ofstream f(path);
