@@ -18,7 +18,9 @@
 // PAXSENSE_ACCURACY_WIDE_SEARCH_DEVIANCE=D sets EstimatorOptions::wide_search_deviance (3.0
 // otherwise; 0: the table search never searches wider); PAXSENSE_ACCURACY_INTERIM=S estimates
 // each ride from the ride so far S seconds after it started (its first interim summary), and
-// PAXSENSE_ACCURACY_INTERIM_AS_FINAL=1 with it models those as finished rides (the earlier model).
+// PAXSENSE_ACCURACY_INTERIM_AS_FINAL=1 with it models those as finished rides (the earlier model),
+// PAXSENSE_ACCURACY_INTERIM_ONE_MODEL=1 as the ride so far only (EstimatorOptions::
+// interim_braking_model false).
 //
 // Rides: loads 0–250, cruise 30–90 km/h (not told to the estimator), FRA classes 3–6, lengths
 // 600–3000 m, sensor at the centre or above a bogie, steel or air springs, 150 µg/√Hz noise and
@@ -85,6 +87,7 @@ struct Row {
   bool air;
   bool cruise_only;  // the summary's spectrum is of the cruise (else of the whole ride, ramps included)
   double est, lo, hi, est_full, est_exact, crb_sd, sb_sd, cb_sd, cbm_sd, speed_est, sbm_sd;
+  double deviance_per_bin;  // Estimate::deviance_per_bin of the estimate from the decoded summary
   std::uint32_t k;
   std::uint64_t track_seed, sim_seed;  // to simulate the ride again
   // A calibrated car's row: the car's true mass offset and stiffness scale, and its calibration.
@@ -315,6 +318,8 @@ PsdSummary gaussian_spectrum(const estimate::Estimator& truth, PsdSummary s, dou
 double g_est_seconds = 0;
 int g_est_calls = 0;
 int g_wide_searches = 0;  // estimates whose deviance called for the table search's wide search
+int g_braking_searches = 0;  // interim whole-ride spectra fitted as braking rides too (EstimatorOptions::interim_braking_model)
+int g_braking_kept = 0;      // … of which the braking ride's fit was the likelier
 int g_poor_fits = 0;      // estimates flagged poor_fit (Estimate::deviance_per_bin above the options' limits)
 
 // Estimates a simulated ride with `used` (decoded and full precision) and its CRB under `truth`.
@@ -338,12 +343,15 @@ bool evaluate(const estimate::Estimator& used, const estimate::Estimator& refere
     ++g_est_calls;
     g_wide_searches += static_cast<int>(e.work.wide_searches);
     g_poor_fits += e.poor_fit ? 1 : 0;
+    g_braking_searches += static_cast<int>(e.work.braking_searches);
+    g_braking_kept += e.work.braking_searches > 0 && e.ramps == 2 ? 1 : 0;
     r.est = e.passengers;
     r.lo = e.passengers_low;
     r.hi = e.passengers_high;
     r.est_full = used.estimate(full).passengers;
     r.est_exact = reference.estimate(decoded).passengers;
     r.speed_est = e.speed_kmh;
+    r.deviance_per_bin = e.deviance_per_bin;
     r.k = e.n_avg;
     r.cruise_only = decoded.cruise_only;
     r.crb_sd = crb_sd(truth, decoded, r.n, vc, &r.sb_sd, &r.cb_sd, &r.cbm_sd, &r.sbm_sd);
@@ -380,12 +388,12 @@ void write_rows(const char* heading, const std::vector<Row>& rows) {
   }
   if (!started)
     std::fprintf(f, "table,truth,kmh,length_m,track_class,sensor_x_m,air,cruise_s,n_avg,est,low,high,est_full,est_exact,speed_est_kmh,"
-                    "crb_sd,sb_sd,cb_sd,cbm_sd,sbm_sd,cruise_only\n");
+                    "crb_sd,sb_sd,cb_sd,cbm_sd,sbm_sd,cruise_only,deviance_per_bin\n");
   started = true;
   for (const auto& r : rows)
-    std::fprintf(f, "\"%s\",%d,%.3f,%.0f,%d,%.2f,%d,%.1f,%u,%.3f,%.3f,%.3f,%.3f,%.3f,%.3f,%.4f,%.4f,%.4f,%.4f,%.4f,%d\n", heading, r.n, r.kmh, r.length,
+    std::fprintf(f, "\"%s\",%d,%.3f,%.0f,%d,%.2f,%d,%.1f,%u,%.3f,%.3f,%.3f,%.3f,%.3f,%.3f,%.4f,%.4f,%.4f,%.4f,%.4f,%d,%.3f\n", heading, r.n, r.kmh, r.length,
                  r.track, r.x, r.air ? 1 : 0, r.cruise_s, r.k, r.est, r.lo, r.hi, r.est_full, r.est_exact, r.speed_est, r.crb_sd, r.sb_sd, r.cb_sd,
-                 r.cbm_sd, r.sbm_sd, r.cruise_only ? 1 : 0);
+                 r.cbm_sd, r.sbm_sd, r.cruise_only ? 1 : 0, r.deviance_per_bin);
   std::fclose(f);
 }
 
@@ -553,6 +561,10 @@ int main(int argc, char** argv) {
       g_interim_as_final = true;
       std::printf("  each marked final: modelled as a finished ride, both ramps (PAXSENSE_ACCURACY_INTERIM_AS_FINAL)\n");
     }
+    if (const char* f = std::getenv("PAXSENSE_ACCURACY_INTERIM_ONE_MODEL"); f && std::string(f) == "1") {
+      g_options.interim_braking_model = false;
+      std::printf("  whole-ride spectra modelled as the ride so far only, not as a braking ride too (PAXSENSE_ACCURACY_INTERIM_ONE_MODEL)\n");
+    }
   }
   if (const char* v = std::getenv("PAXSENSE_ACCURACY_MIN_CRUISE_SEGMENTS"); v && *v) {
     char* end = nullptr;
@@ -677,6 +689,9 @@ int main(int argc, char** argv) {
               1e3 * g_est_seconds / g_est_calls, g_est_calls);
   std::printf("wide searches (the table search's fit far worse than the model's scatter, EstimatorOptions::wide_search_deviance): %d of %d estimates\n",
               g_wide_searches, g_est_calls);
+  std::printf("interim whole-ride spectra fitted as braking rides too (EstimatorOptions::interim_braking_model): %d of %d estimates, the braking "
+              "fit kept in %d\n",
+              g_braking_searches, g_est_calls, g_braking_kept);
   std::printf("poor fits (Estimate::poor_fit, EstimatorOptions::poor_fit_deviance): %d of %d estimates\n", g_poor_fits, g_est_calls);
   return 0;
 }

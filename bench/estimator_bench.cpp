@@ -4,6 +4,8 @@
 // The table search's kernel rows per estimate (Estimate::work) count its work independently of
 // the machine's speed: compare those when this machine's timings are noisy.
 //   build/bench/estimator_bench [rides=24] [repeats=50] [table]   (table: without the exact search)
+// "table-1": interim spectra fitted as the ride so far only (EstimatorOptions::interim_braking_model
+// false), for the cost of fitting them as braking rides too.
 #include <algorithm>
 #include <cmath>
 #include <chrono>
@@ -31,7 +33,10 @@ struct Ride {
   bool air;
 };
 
-bool simulate(const CarClass& car, int n, double kmh, double length, int track, double x, std::uint64_t seed, PsdSummary* out) {
+// One ride's final summary; with interim_s > 0 its first interim summary instead (the ride so far
+// interim_s seconds in), when that is of the whole ride so far (no cruise spectrum yet).
+bool simulate(const CarClass& car, int n, double kmh, double length, int track, double x, std::uint64_t seed, PsdSummary* out,
+              double interim_s = 0) {
   sim::Line line;
   line.dwell_s = 15;
   line.segments.push_back({length, track, seed, kmh, n});
@@ -42,41 +47,52 @@ bool simulate(const CarClass& car, int n, double kmh, double length, int track, 
   SummarizerOptions so;
   so.position_m = x;
   so.epoch_ms = 1796000000000;
+  so.interim_every_s = interim_s;
   std::vector<PsdSummary> got;
   RideSummarizer rs(so, [&](const RideOutput& ro) { got.push_back(ro.summary); });
   ImuSample smp;
   while (s.next(&smp)) rs.push(smp);
   rs.finish();
-  if (got.size() != 1) return false;
+  if (interim_s > 0) {
+    if (got.empty() || got[0].final || got[0].cruise_only) return false;
+  } else if (got.size() != 1) {
+    return false;
+  }
   *out = decode_summary(encode_summary(got[0]));
   return true;
 }
 
 double seconds(Clock::time_point a, Clock::time_point b) { return std::chrono::duration<double>(b - a).count(); }
 
+// The spectra a figure is of: cruise spectra, final whole-ride spectra, interim whole-ride ones.
+enum class Kind { kCruise, kWholeRide, kInterim };
+Kind kind_of(const PsdSummary& s) { return s.cruise_only ? Kind::kCruise : s.final ? Kind::kWholeRide : Kind::kInterim; }
+const char* kind_name(Kind k) { return k == Kind::kCruise ? "cruise" : k == Kind::kWholeRide ? "whole ride" : "interim"; }
+
 void time_search(const char* name, const std::vector<Ride>& rides, const estimate::Estimator& steel, const estimate::Estimator& air,
-                 int repeats, bool cruise) {
+                 int repeats, Kind kind) {
   std::vector<double> us;
-  double fine = 0, coarse = 0, wide = 0;  // kernel rows and wide searches (Estimate::work), summed
+  double fine = 0, coarse = 0, wide = 0, braking = 0;  // kernel rows, wide and braking searches (Estimate::work), summed
   for (int r = 0; r < repeats; ++r)
     for (const auto& ride : rides) {
-      if (ride.summary.cruise_only != cruise) continue;
+      if (kind_of(ride.summary) != kind) continue;
       const auto t0 = Clock::now();
       const auto e = (ride.air ? air : steel).estimate(ride.summary);
       const auto t1 = Clock::now();
       if (e.n_avg == 0) std::abort();
       us.push_back(1e6 * seconds(t0, t1));
-      fine += e.work.fine_rows, coarse += e.work.coarse_rows, wide += e.work.wide_searches;
+      fine += e.work.fine_rows, coarse += e.work.coarse_rows, wide += e.work.wide_searches, braking += e.ramps == 2 && e.work.braking_searches;
     }
   if (us.empty()) return;
   std::sort(us.begin(), us.end());
   double sum = 0;
   for (double u : us) sum += u;
   const double n = static_cast<double>(us.size());
-  std::printf("%-8s %-12s %6zu estimates: mean %9.1f us  p50 %9.1f us  p99 %9.1f us", name, cruise ? "cruise" : "whole ride", us.size(), sum / n,
+  std::printf("%-8s %-12s %6zu estimates: mean %9.1f us  p50 %9.1f us  p99 %9.1f us", name, kind_name(kind), us.size(), sum / n,
               us[us.size() / 2], us[std::min(us.size() - 1, us.size() * 99 / 100)]);
   if (fine + coarse > 0) std::printf("  kernel rows: %.1f fine + %.1f coarse", fine / n, coarse / n);
   if (wide > 0) std::printf("  wide searches: %.0f", wide);
+  if (kind == Kind::kInterim) std::printf("  braking fit kept: %.0f", braking);
   std::printf("\n");
 }
 
@@ -112,10 +128,22 @@ int main(int argc, char** argv) {
         !r.summary.cruise_only)
       rides.push_back(r), ++i;
   }
+  // Interim summaries whose spectrum is of the whole ride so far (the first one, 40 s into rides
+  // of 500-1500 m), as agents send them every interim_every_s while a car moves.
+  int interims = 0;
+  for (int i = 0, tries = 0; i < n_rides && tries < 4 * n_rides; ++tries) {
+    const bool is_air = (i / 2) % 2;
+    const double x = (i % 2) ? steel.bogie_half_distance_m : 0.0;
+    Ride r{{}, is_air};
+    if (simulate(is_air ? air : steel, static_cast<int>(std::lround(250 * U(rng))), 30 + 60 * U(rng), 500 + 1000 * U(rng), 3 + i % 4, x, rng(),
+                 &r.summary, 40))
+      rides.push_back(r), ++i, ++interims;
+  }
   int whole = 0;
-  for (const auto& r : rides) whole += !r.summary.cruise_only;
-  std::printf("%zu simulated rides (%d whole-ride spectra: every sixth of %d rides of 600-3000 m, and %d of 300-600 m), both classes, centre and bogie mounts\n",
-              rides.size(), whole, n_rides, n_short);
+  for (const auto& r : rides) whole += kind_of(r.summary) == Kind::kWholeRide;
+  std::printf("%zu simulated rides (%d whole-ride spectra: every sixth of %d rides of 600-3000 m, and %d of 300-600 m; %d interim "
+              "whole-ride spectra, 40 s into rides of 500-1500 m), both classes, centre and bogie mounts\n",
+              rides.size(), whole, n_rides, n_short, interims);
 
   estimate::EstimatorOptions table_opt, exact_opt;
   exact_opt.search = estimate::EstimatorOptions::Search::kExact;
@@ -139,8 +167,16 @@ int main(int argc, char** argv) {
     (r.air ? air_t : steel_t).estimate(r.summary);
     if (with_exact) (r.air ? air_x : steel_x).estimate(r.summary);
   }
-  for (bool cruise : {true, false}) time_search("table", rides, steel_t, air_t, repeats, cruise);
+  for (Kind k : {Kind::kCruise, Kind::kWholeRide, Kind::kInterim}) time_search("table", rides, steel_t, air_t, repeats, k);
+  {  // What fitting interim spectra as braking rides too costs (EstimatorOptions::interim_braking_model).
+    estimate::EstimatorOptions one = table_opt;
+    one.interim_braking_model = false;
+    const estimate::Estimator steel_1(steel, one), air_1(air, one);
+    for (const auto& r : rides)
+      if (kind_of(r.summary) == Kind::kInterim) (r.air ? air_1 : steel_1).estimate(r.summary);
+    time_search("table-1", rides, steel_1, air_1, repeats, Kind::kInterim);
+  }
   if (with_exact)
-    for (bool cruise : {true, false}) time_search("exact", rides, steel_x, air_x, 1, cruise);
+    for (Kind k : {Kind::kCruise, Kind::kWholeRide, Kind::kInterim}) time_search("exact", rides, steel_x, air_x, 1, k);
   return 0;
 }

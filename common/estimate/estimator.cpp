@@ -9,6 +9,7 @@
 
 #include "common/estimate/calibration.hpp"
 #include "common/estimate/speed_table.hpp"
+#include "common/estimate/welch_model.hpp"
 
 namespace paxsense::estimate {
 namespace {
@@ -113,7 +114,24 @@ BankKey bank_key(const CarClass& car, const PsdSummary& s, const EstimatorOption
 Estimate Estimator::estimate(const std::vector<PsdSummary>& ride, const std::optional<Prior>& prior,
                              const std::optional<TrackPrior>& track) const {
   const PsdSummary& s = pick(ride);
-  Estimate e = opt_.search == EstimatorOptions::Search::kTable ? estimate_table(s, prior, track) : estimate_exact(s, prior, track);
+  if (opt_.search == EstimatorOptions::Search::kTable) return finish(s, estimate_table(s, prior, track));  // (fits both models itself: step 2c)
+  Estimate e = estimate_exact(s, prior, track);
+  e.ramps = s.cruise_only || opt_.ramp_accel_mps2 <= 0 ? 0 : ride_ramps(s.final);
+  // The exact search: the ride so far, or a short ride already braking, by two whole searches;
+  // the likelier fit is kept (both have the same parameters, bins and priors, so their −ℓ
+  // compare directly).
+  if (opt_.interim_braking_model && e.ramps == 1) {
+    PsdSummary braking = s;
+    braking.final = true;  // (ride_ramps: both ramps)
+    Estimate b = estimate_exact(braking, prior, track);
+    b.ramps = 2;
+    if (b.neg_log_likelihood < e.neg_log_likelihood) e = std::move(b);
+    e.work.braking_searches = 1;
+  }
+  return finish(s, std::move(e));
+}
+
+Estimate Estimator::finish(const PsdSummary& s, Estimate e) const {
   e.n_avg = s.n_avg;
   e.poor_fit = e.deviance_per_bin > (s.cruise_only ? opt_.poor_fit_deviance : opt_.poor_fit_deviance_whole_ride);
   e.load_percent = load_percent(e.passengers, car_.seated_capacity, car_.standing_capacity);

@@ -79,10 +79,16 @@ struct EstimatorOptions {
   // A spectrum of the whole ride (cruise_only false: the cruise was too short) is modelled as
   // the time average over traction and braking ramps of this acceleration; 0 disables that.
   double ramp_accel_mps2 = 1.0;
+  // An interim summary's whole-ride spectrum (PsdSummary::final false, cruise_only false) is of
+  // the ride so far: the traction ramp and the cruise (ride_ramps). A short ride may already be
+  // braking when it is sent. With this set, such a spectrum is fitted both ways, as the ride so
+  // far and as a ride with its braking ramp, and the likelier fit is kept (two searches for
+  // those estimates; docs/accuracy.md, "Interim summaries").
+  bool interim_braking_model = true;
   // The table search's check of its own result: when the best point's deviance (2(−ℓ − −ℓ of
   // the saturated model), about one per bin where the model holds) exceeds this many per bin of
   // the band, its scans missed the optimum and it scans nine loads more (estimator_table.cpp,
-  // step 2c). 0 disables the check.
+  // step 2d). 0 disables the check.
   double wide_search_deviance = 3.0;
   // An estimate is flagged poor_fit above these deviances per bin (Estimate::deviance_per_bin),
   // after any wide search: for cruise spectra 3.0 (simulated rides of the model at most 1.78 of
@@ -119,6 +125,9 @@ struct TrackPrior {
 struct SearchWork {
   std::uint32_t fine_rows = 0, coarse_rows = 0;
   std::uint32_t wide_searches = 0;  // 1 when the fit's deviance called for the wide search (EstimatorOptions)
+  // 1 when an interim whole-ride spectrum was fitted as a braking ride too
+  // (EstimatorOptions::interim_braking_model); the rows above count both fits.
+  std::uint32_t braking_searches = 0;
 };
 
 struct Estimate {
@@ -142,6 +151,9 @@ struct Estimate {
   double variance_inflation = 1;  // F of the interval (EstimatorOptions::interval_threshold)
   double calibration_sd = 0;       // sd in passengers from the calibration's uncertainty, at this estimate
   std::uint32_t n_avg = 0;
+  // The speed profile of the kept fit: 0 a cruise spectrum, 2 a whole ride (traction, cruise,
+  // braking), 1 the ride so far (traction and cruise; an interim summary).
+  int ramps = 0;
   bool at_bound = false;       // the optimum lies on the 0 or max passenger bound
   SearchWork work;
 };
@@ -206,6 +218,8 @@ class Estimator {
   double interval_threshold(const PsdSummary& s, double inflation, double information, double n, double* cal_sd) const;
   Estimate estimate_exact(const PsdSummary& s, const std::optional<Prior>& prior, const std::optional<TrackPrior>& track) const;
   Estimate estimate_table(const PsdSummary& s, const std::optional<Prior>& prior, const std::optional<TrackPrior>& track) const;
+  // A search's estimate of s completed: n_avg, poor_fit, load and occupancy status.
+  Estimate finish(const PsdSummary& s, Estimate e) const;
   CarClass car_;
   EstimatorOptions opt_;
   std::string car_json_;  // the class as BankKey wants it, serialised once

@@ -162,6 +162,16 @@ class TableFit {
     if (!saturated_) saturated_ = saturated_neg_log_likelihood(pf_.data(), nb_, k_);
     return 2 * (value - prior_at_[j] - lp_.value(log_level) - *saturated_);
   }
+  // A whole ride's spectrum modelled with `ramps` ramps from here on (ride_ramps: 1 the ride so
+  // far, 2 with its braking ramp); the values kept of the other model are forgotten.
+  void use_ramps(int ramps) {
+    ramps_ = ramps;
+    for (RideSlot& slot : ride_slots_) slot = RideSlot{};
+    generation_ = next_generation();
+    evaluated_count_ = 0;
+  }
+  // The ramps of the speed profile fitted: 0 for a cruise spectrum (Estimate::ramps).
+  int ramps() const { return ride_s_ > 0 ? ramps_ : 0; }
   // ln of the level the last call ended at, and the level the next call starts from.
   double log_level() const { return la_; }
   void start_from(double log_level) { la_ = log_level; }
@@ -656,13 +666,35 @@ Estimate Estimator::estimate_table(const PsdSummary& s, const std::optional<Prio
     for (std::size_t k = before; k < cands.size(); ++k) refine_candidate(cands[k]);
   }
 
-  // 2c. A fit far worse than the model's own scatter means the scans missed the optimum: the
+  // 2c. An interim summary's whole-ride spectrum is of the ride so far, modelled with its traction
+  //     ramp only; a short ride may already be braking when it is sent (60 s into the
+  //     benchmark's rides, 21 of 902 interim spectra were of the whole ride so far, all of rides
+  //     of at most 1 214 m, braking by then: MAE 7.2 passengers and 71 % coverage as the ride so
+  //     far, 4.4 and 91 % as finished rides). With EstimatorOptions::interim_braking_model the
+  //     braking ride is fitted too: a candidate's load scan and descents from the best point,
+  //     whose speed the comb has pinned for either model, and the likelier model is kept.
+  //     The other model's mode stays among the modes, so that the interval takes in both when
+  //     they fit alike (widen_to_modes).
+  if (opt_.interim_braking_model && fit.ramps() == 1 && !cands.empty()) {
+    ++fit.work().braking_searches;
+    const double one_best = best, one_level = best_level;
+    const std::size_t one_i = bi, one_j = bj;
+    fit.use_ramps(2);
+    best = kInf;
+    refine_candidate(Cand{0.0, bi, bj});
+    if (!(best < one_best)) {
+      fit.use_ramps(1);
+      best = one_best, best_level = one_level, bi = one_i, bj = one_j;
+    }
+  }
+
+  // 2d. A fit far worse than the model's own scatter means the scans missed the optimum: the
   //     deviance of the best point, 2(−ℓ − −ℓ of the saturated model P = E), is about one per
   //     bin when the model holds (cruise spectra of estimator_accuracy: median 1.05 per bin, at
   //     most 1.78 over 1 776 estimates; whole-ride spectra median 1.65, at most 4.05 of 144).
   //     Above EstimatorOptions::wide_search_deviance per bin, coarse scans at nine loads from 0
   //     to the bound (every eighth of the span) refine their minima as the first scans' were,
-  //     and the candidates are compared again. The misses it finds: near-empty cars whose true
+  //     and the candidates are compared again (in the model 2c kept). The misses it finds: near-empty cars whose true
   //     speed none of the three first scans ranked among its best minima (on seed 4242's 3 840
   //     rides, 5 passengers at 89 km/h estimated as 63.6 at 38 km/h, −ℓ 1 117 above the
   //     optimum; deviance 23 per bin).
@@ -798,6 +830,7 @@ Estimate Estimator::estimate_table(const PsdSummary& s, const std::optional<Prio
   e.calibration_sd = cal_sd;
   e.at_bound = e.passengers < 0.5 || e.passengers > kMaxPassengers - 0.5;
   e.work = fit.work();
+  e.ramps = fit.ramps();
   return e;
 }
 

@@ -325,10 +325,49 @@ TEST_CASE("an interim summary is modelled as the ride so far: the traction ramp 
     CHECK_FALSE(one.poor_fit);
     CHECK(two.speed_kmh < 75);
     CHECK(one.deviance_per_bin < two.deviance_per_bin);
+    CHECK(one.ramps == 1);  // (fitted as a braking ride too, EstimatorOptions::interim_braking_model, and not kept)
+    CHECK(one.work.braking_searches == 1);
     err_one += std::fabs(one.passengers - n), err_two += std::fabs(two.passengers - n), ++rides;
   }
   INFO("mean errors: as the ride so far " << err_one / rides << ", as a whole ride " << err_two / rides);
   CHECK(err_one < 0.5 * err_two);
+}
+
+TEST_CASE("an interim summary of a short ride already braking is fitted as a braking ride", "[estimate]") {
+  // 960 m at 80 km/h with ramps at 1 m/s²: 22 s of traction, 21 s of cruise, braking from 43 s.
+  // The interim summary 60 s in is of the whole ride so far (its cruise too short for a spectrum
+  // of its own) and holds most of the braking ramp, which the model of the ride so far does not.
+  // On these five rides: mean error 3.3 passengers with both models, 5.5 as the ride so far only;
+  // on the 21 such spectra of estimator_accuracy 960 0 at 60 s, 4.5 against 7.2 (docs/accuracy.md).
+  const CarClass car = builtin_car_class("metro-zhou2009");
+  const estimate::Estimator both(car);
+  estimate::EstimatorOptions one_model;
+  one_model.interim_braking_model = false;
+  const estimate::Estimator so_far(car, one_model);
+  double err_both = 0, err_so_far = 0;
+  int rides = 0, braking_kept = 0, covered = 0;
+  for (const int n : {15, 60, 110, 160, 210}) {
+    const auto all = testing::simulated_ride_summaries(car, {960, 4, static_cast<std::uint64_t>(n + 300), 80, n}, 0.0, static_cast<std::uint64_t>(n + 301), 20);
+    const auto at60 = std::find_if(all.begin(), all.end(), [](const PsdSummary& s) { return !s.final && s.ride_end_ms - s.ride_start_ms == 60000; });
+    REQUIRE(at60 != all.end());
+    REQUIRE_FALSE(at60->cruise_only);
+    const auto b = both.estimate(*at60), o = so_far.estimate(*at60);
+    INFO("truth " << n << ": both models " << b.passengers << " [" << b.passengers_low << ", " << b.passengers_high << "] ramps " << b.ramps
+                  << " deviance " << b.deviance_per_bin << "; the ride so far only " << o.passengers << " [" << o.passengers_low << ", "
+                  << o.passengers_high << "] deviance " << o.deviance_per_bin);
+    CHECK(b.work.braking_searches == 1);
+    CHECK(o.work.braking_searches == 0);
+    CHECK(o.ramps == 1);
+    CHECK(b.neg_log_likelihood <= o.neg_log_likelihood + 1e-6);  // the likelier of the two fits
+    braking_kept += b.ramps == 2;
+    covered += b.passengers_low <= n && n <= b.passengers_high;
+    err_both += std::fabs(b.passengers - n), err_so_far += std::fabs(o.passengers - n), ++rides;
+  }
+  INFO("mean errors: both models " << err_both / rides << ", the ride so far only " << err_so_far / rides << "; braking kept " << braking_kept
+                                   << ", intervals covering " << covered);
+  CHECK(braking_kept >= 4);
+  CHECK(covered >= 4);
+  CHECK(err_both < 0.8 * err_so_far);
 }
 
 TEST_CASE("whole rides: cruise speeds beyond the ride's reach are not searched", "[estimate]") {
