@@ -163,18 +163,30 @@ int parse_flags(int argc, char** argv, const char* usage, const std::function<bo
 RideClock::RideClock(const std::vector<PsdSummary>& pool) {
   if (!pool.empty()) first_ms = pool.front().ride_start_ms;
   for (const PsdSummary& p : pool) every_ms = std::max(every_ms, p.ride_end_ms - p.ride_start_ms + 30000);
+  for (const PsdSummary& p : pool) rides = std::max<std::uint64_t>(rides, std::uint64_t{p.ride_seq} + 1);
 }
 
-std::vector<PsdSummary> simulated_summaries(std::size_t n, std::uint64_t seed) {
+std::vector<PsdSummary> simulated_summaries(std::size_t n, std::uint64_t seed) { return simulated_stream(n, seed, 0); }
+
+std::vector<PsdSummary> simulated_stream(std::size_t n, std::uint64_t seed, double interim_s) {
   const CarClass car = builtin_car_class("metro-zhou2009");
-  std::vector<PsdSummary> out;
+  std::vector<PsdSummary> out, ride;  // ride: the interim summaries of the ride going on
+  std::uint32_t rides = 0;
   for (std::uint64_t k = 0; out.size() < n && k < 20; ++k) {
     const sim::Line line = sim::random_line(seed + k, static_cast<int>(n), car.rated_capacity());
     sim::LineSimulator s(car, line, sim::SimOptions{});
     SummarizerOptions o;
     o.epoch_ms = 1796000000000;
+    o.interim_every_s = interim_s;
+    ride.clear();
     RideSummarizer rs(o, [&](const RideOutput& r) {
-      if (r.summary.final && out.size() < n) out.push_back(r.summary);
+      ride.push_back(r.summary);
+      if (!r.summary.final) return;
+      if (out.size() + ride.size() <= n) {
+        for (PsdSummary& p : ride) p.ride_seq = rides, out.push_back(std::move(p));
+        ++rides;
+      }
+      ride.clear();
     });
     ImuSample x;
     while (s.next(&x)) rs.push(x);

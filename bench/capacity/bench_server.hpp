@@ -43,14 +43,24 @@ class BenchServer {
 
 // n final summaries of simulated rides of one car (metro-zhou2009), as the agent makes them.
 std::vector<PsdSummary> simulated_summaries(std::size_t n, std::uint64_t seed);
+// With interim_s > 0: up to n summaries as an agent with that interim period sends them, each
+// ride's interim summaries (the ride so far every interim_s) and then its final one, whole rides
+// only; every summary's ride_seq is its ride's index in the stream (0, 1, …).
+std::vector<PsdSummary> simulated_stream(std::size_t n, std::uint64_t seed, double interim_s);
 
 // When a device's ride `seq` starts: one ride every every_ms (the pool's longest ride and a
 // stop), counted from the pool's first ride, so that each seq's ride is later than the one
 // before it, as a real car's rides are.
 struct RideClock {
   std::int64_t first_ms = 0, every_ms = 0;
+  std::uint64_t rides = 0;  // the pool's rides (its ride_seqs 0 … rides − 1, simulated_stream)
   explicit RideClock(const std::vector<PsdSummary>& pool);
   std::int64_t start(std::uint64_t seq) const { return first_ms + static_cast<std::int64_t>(seq) * every_ms; }
+  // The ride of the g-th summary a device sends from the pool, which it sends over and over in
+  // order (pool[g % size]): the rides of the times through it before, and that summary's own.
+  std::uint64_t ride(const std::vector<PsdSummary>& pool, std::uint64_t g) const {
+    return g / pool.size() * rides + pool[g % pool.size()].ride_seq;
+  }
 };
 
 // A free loopback TCP port.

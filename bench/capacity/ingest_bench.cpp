@@ -14,8 +14,11 @@
 // this virtual machine's speed falls on both alike; the ratio is then also printed per round.
 // --server-threads T: the server's --threads (its I/O threads; by default 4 x the cores). Each
 // upload holds one of them until its commit, so T bounds the uploads in flight.
+// --interim S: the agents' interim period (SummarizerOptions::interim_every_s; the agent's default
+// 20): each ride's summaries as an agent sends them, the ride so far every S seconds and then the
+// final one; 0 sends final summaries only.
 //   ingest_bench [--server build/server/paxsense-server] [--clients 8] [--batch 10] [--seconds 10] [--calibrated 0|1] [--rounds 1]
-//                [--server-threads T]
+//                [--server-threads T] [--interim 20]
 #include <algorithm>
 #include <atomic>
 #include <chrono>
@@ -80,10 +83,12 @@ Result run_clients(const net::HttpClientOptions& o, const std::vector<std::pair<
           const std::size_t k = (seq + c) % pool.size();
           std::vector<std::uint8_t>& w = wires[c][k];
           // The car's rides one after another, as a real car's are (the pool's own times repeat
-          // every pool.size() rides, which put each car's rows at that many places of the
-          // time indexes instead of their ends).
-          const std::int64_t start = clock.start(seq);
-          restamp_summary(w, {seq, static_cast<std::uint32_t>(seq), start, start + (pool[k].ride_end_ms - pool[k].ride_start_ms)});
+          // every time through it, which put each car's rows at that many places of the time
+          // indexes instead of their ends); a ride's interim summaries and its final one share
+          // its ride_seq and start.
+          const std::uint64_t ride = clock.ride(pool, seq + c);
+          const std::int64_t start = clock.start(ride);
+          restamp_summary(w, {seq, static_cast<std::uint32_t>(ride), start, start + (pool[k].ride_end_ms - pool[k].ride_start_ms)});
           ++seq;
           body.append(reinterpret_cast<const char*>(w.data()), w.size());
         }
@@ -122,11 +127,11 @@ void print(const char* what, const Result& r, double cpu_s) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  const char* kUsage = "usage: ingest_bench [--server BIN] [--clients N] [--batch B] [--seconds S] [--calibrated 0|1] [--rounds R] [--server-threads T]";
+  const char* kUsage = "usage: ingest_bench [--server BIN] [--clients N] [--batch B] [--seconds S] [--calibrated 0|1] [--rounds R] [--server-threads T] [--interim S]";
   bool calibrated = false;
   std::string bin = "build/server/paxsense-server";
   int clients = 8, batch = 10, rounds = 1, server_threads = 0;
-  double seconds = 10;
+  double seconds = 10, interim_s = 20;
   if (const int rc = bench::parse_flags(argc, argv, kUsage, [&](const std::string& n, const char* v) {
     if (n == "--server") bin = v;
     else if (n == "--clients") clients = std::atoi(v);
@@ -135,21 +140,28 @@ int main(int argc, char** argv) {
     else if (n == "--calibrated") calibrated = std::atoi(v) != 0;
     else if (n == "--rounds") rounds = std::atoi(v);
     else if (n == "--server-threads") server_threads = std::atoi(v);
+    else if (n == "--interim") interim_s = std::atof(v);
     else return false;
     return true;
   }); rc >= 0)
     return rc;
-  if (clients < 1 || batch < 1 || !(seconds > 0) || rounds < 1 || server_threads < 0 || server_threads > 256) {
-    std::fprintf(stderr, "%s\n--clients, --batch and --rounds must be at least 1, --seconds above 0, --server-threads 0-256\n", kUsage);
+  if (clients < 1 || batch < 1 || !(seconds > 0) || rounds < 1 || server_threads < 0 || server_threads > 256 || !(interim_s == 0 || (interim_s >= 10 && interim_s <= 3600))) {
+    std::fprintf(stderr, "%s\n--clients, --batch and --rounds must be at least 1, --seconds above 0, --server-threads 0-256, --interim 0 or 10-3600\n", kUsage);
     return 2;
   }
-  const auto pool = bench::simulated_summaries(40, 7);
+  // What agents send: with interim_s (the agent's default, 20 s) each ride's interim summaries and
+  // then its final one; --interim 0, final summaries only (the figures before 2026-12-24, later still).
+  const auto pool = interim_s > 0 ? bench::simulated_stream(160, 7, interim_s) : bench::simulated_summaries(40, 7);
+  std::size_t interims = 0, interim_whole = 0;
+  for (const auto& p : pool) interims += !p.final, interim_whole += !p.final && !p.cruise_only;
   const bench::RideClock clock(pool);
   const std::string threads_note = server_threads > 0 ? ", server --threads " + std::to_string(server_threads) : "";
   std::printf("ingest: %d clients%s, batches of %d real summaries (%zu distinct, %zu B each on the wire), %.0f s per endpoint%s, %u cores%s\n", clients,
               calibrated ? " (cars calibrated, one calibration each)" : "", batch, pool.size(), encode_summary(pool[0]).size(), seconds,
               rounds > 1 ? (" in " + std::to_string(rounds) + " alternating rounds").c_str() : "", std::thread::hardware_concurrency(),
               threads_note.c_str());
+  std::printf("  the summaries: %zu of %zu interim (the ride so far every %.0f s, --interim), %zu of them of the whole ride so far; %llu rides\n",
+              interims, pool.size(), interim_s, interim_whole, static_cast<unsigned long long>(clock.rides));
 
   // The bare endpoint: same TLS front end, a handler that does nothing.
   const auto dir = std::filesystem::temp_directory_path() / ("paxsense-bare-" + std::to_string(::getpid()));
