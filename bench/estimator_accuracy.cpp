@@ -553,7 +553,8 @@ int main(int argc, char** argv) {
     return true;
   };
   if (!env_number("PAXSENSE_ACCURACY_INTERIM", 10, 600, "10-600 (seconds into the ride)", &g_interim_s) ||
-      !env_number("PAXSENSE_ACCURACY_WIDE_SEARCH_DEVIANCE", 0, 1000, "0-1000 (per bin; 0: no wide search)", &g_options.wide_search_deviance))
+      !env_number("PAXSENSE_ACCURACY_WIDE_SEARCH_DEVIANCE", 0, 1000, "0-1000 (per bin; 0: no wide search)", &g_options.wide_search_deviance) ||
+      !env_number("PAXSENSE_ACCURACY_FEW_SEGMENTS_FACTOR", 0.1, 100, "0.1-100", &g_options.interval_few_segments_factor))
     return 2;
   if (g_interim_s > 0) {
     std::printf("interim summaries: each ride estimated from the ride so far %.0f s after it started (PAXSENSE_ACCURACY_INTERIM)\n", g_interim_s);

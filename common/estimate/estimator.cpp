@@ -140,7 +140,8 @@ Estimate Estimator::finish(const PsdSummary& s, Estimate e) const {
 }
 
 double Estimator::interval_threshold(const PsdSummary& s, double inflation, double information, double n, double* cal_sd) const {
-  const double f = (opt_.interval_bin_correlation ? inflation : 1.0) * (s.cruise_only ? 1.0 : opt_.interval_whole_ride_factor);
+  const double f = (opt_.interval_bin_correlation ? inflation : 1.0) * (s.cruise_only ? 1.0 : opt_.interval_whole_ride_factor) *
+                   (s.n_avg <= opt_.few_segments ? opt_.interval_few_segments_factor : 1.0);
   // The calibration's variance at n, against the fit's own (F / information).
   const auto& u = opt_.calibration_uncertainty;
   const double mp = car_.passenger_mass_kg, jm = -1.0 / mp, js = (car_.carbody_mass_kg + n * mp) / mp;

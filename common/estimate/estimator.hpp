@@ -66,6 +66,13 @@ struct EstimatorOptions {
   // before relying on it.
   double interval_threshold = 1.920729;
   double interval_whole_ride_factor = 2.25;
+  // Spectra of at most few_segments Welch averages (every ride's first interim summary, 20 s in:
+  // two) take this factor on their threshold as well: with two segments the comb pins no speed
+  // and the profile is far from its large-sample shape. 1.6 is what took the 95 % intervals of
+  // the 960 such spectra of estimator_accuracy 960 0 10 4242 at 20 s (rides none of the tables
+  // in docs/accuracy.md use) to 94.9 % from 85.8 % (docs/accuracy.md, "Interim summaries").
+  double interval_few_segments_factor = 1.6;
+  std::uint32_t few_segments = 2;
   bool interval_bin_correlation = true;  // false: F = 1 (the independent-bin interval)
   // A calibrated car's own uncertainty (Calibration's sds, calibration.hpp): the error of its
   // fitted mass and stiffness moves every estimate of the car alike, by δn = −δm/m_p +

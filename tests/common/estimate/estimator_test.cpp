@@ -370,6 +370,34 @@ TEST_CASE("an interim summary of a short ride already braking is fitted as a bra
   CHECK(err_both < 0.8 * err_so_far);
 }
 
+TEST_CASE("a spectrum of two Welch averages gets the wider interval of few segments", "[estimate]") {
+  // Every ride's first interim summary, 20 s in, holds two Welch segments; its interval takes
+  // EstimatorOptions::interval_few_segments_factor. The 40 s one (six segments) does not.
+  const CarClass car = builtin_car_class("metro-zhou2009");
+  estimate::EstimatorOptions plain;
+  plain.interval_few_segments_factor = 1.0;
+  const estimate::Estimator shipped(car), without(car, plain);
+  REQUIRE(shipped.options().interval_few_segments_factor > 1.0);
+  const auto all = testing::simulated_ride_summaries(car, {1800, 4, 170, 70, 120}, 0.0, 171, 20);
+  auto at = [&](std::int64_t ms) { return std::find_if(all.begin(), all.end(), [&](const PsdSummary& s) { return !s.final && s.ride_end_ms - s.ride_start_ms == ms; }); };
+  const auto at20 = at(20000), at40 = at(40000);
+  REQUIRE(at20 != all.end());
+  REQUIRE(at40 != all.end());
+  REQUIRE(at20->n_avg <= shipped.options().few_segments);
+  REQUIRE(at40->n_avg > shipped.options().few_segments);
+  const auto wide = shipped.estimate(*at20), narrow = without.estimate(*at20);
+  INFO("20 s: " << wide.passengers << " [" << wide.passengers_low << ", " << wide.passengers_high << "] against [" << narrow.passengers_low << ", "
+                << narrow.passengers_high << "]");
+  CHECK(wide.passengers == Approx(narrow.passengers));
+  // (An end may lie at another mode's load, widen_to_modes, the same for both.)
+  CHECK(wide.passengers_low <= narrow.passengers_low);
+  CHECK(wide.passengers_high >= narrow.passengers_high);
+  CHECK(wide.passengers_high - wide.passengers_low > narrow.passengers_high - narrow.passengers_low + 1.0);
+  const auto a = shipped.estimate(*at40), b = without.estimate(*at40);
+  CHECK(a.passengers_low == Approx(b.passengers_low));
+  CHECK(a.passengers_high == Approx(b.passengers_high));
+}
+
 TEST_CASE("whole rides: cruise speeds beyond the ride's reach are not searched", "[estimate]") {
   // A ride of 527 m set to cruise at 73 km/h (46.5 s in all, 6 s of it at cruise). Every cruise
   // speed above a·T/2 = 84 km/h (ramps at 1 m/s²) gives the model of the same triangular profile,
