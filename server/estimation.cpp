@@ -2,6 +2,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <map>
 
 #include <nlohmann/json.hpp>
 
@@ -56,13 +57,25 @@ std::vector<EstimateRow> EstimationService::estimate_batch_here(const std::vecto
     est = estimator_for(car);
   } catch (const std::exception&) {
   }
+  // Each ride's latest seq in the batch: its interim summaries before that are superseded.
+  std::map<std::uint32_t, std::uint64_t> latest;
+  for (const PsdSummary& s : batch) {
+    auto [it, added] = latest.emplace(s.ride_seq, s.seq);
+    if (!added) it->second = std::max(it->second, s.seq);
+  }
+  std::int64_t superseded = 0;
   for (const PsdSummary& s : batch) {
     if (skip.count(s.seq)) continue;
+    if (!s.final && latest[s.ride_seq] > s.seq) {
+      ++superseded;
+      continue;
+    }
     if (auto r = estimate_one(est.get(), s, car, previous)) {
       previous = r;
       out.push_back(std::move(*r));
     }
   }
+  if (superseded > 0) metrics_.add_superseded(superseded);
   return out;
 }
 

@@ -38,7 +38,11 @@ class EstimationService {
   // the first time a class and sensor position is needed, holds one of them meanwhile, which is
   // why warm_up builds them at start). Stores nothing: the caller commits them with the
   // summaries (Store::insert_summaries). Returns those that got one. Summaries whose seq is in
-  // `skip` (the device's duplicates) are left out.
+  // `skip` (the device's duplicates) are left out, and so is an interim summary superseded in
+  // its batch (a later summary of the same ride in it, as in an agent's backlog after a spell
+  // offline): signage, feeds and the car's latest show a ride's latest estimate, and the later
+  // summary holds the ride so far and more. Those are counted (paxsense_estimates_superseded_total)
+  // and stay stored, without an estimate of their own.
   std::vector<EstimateRow> estimate_batch(const std::vector<PsdSummary>& batch, const CarRow& car, const std::set<std::uint64_t>& skip,
                                           std::optional<EstimateRow> previous);
   // The estimator for a car (class, plus calibration when it has one). Throws on a bad class.

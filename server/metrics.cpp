@@ -60,6 +60,11 @@ void Metrics::record_estimate(double seconds, bool ok, bool poor_fit) {
   estimate_seconds_ += seconds;
 }
 
+void Metrics::add_superseded(std::int64_t n) {
+  std::lock_guard l(mu_);
+  estimates_superseded_ += n;
+}
+
 void Metrics::record_db(double seconds) {
   std::lock_guard l(mu_);
   if (db_.counts.empty()) db_.counts.assign(buckets_.size(), 0);
@@ -98,6 +103,10 @@ std::string Metrics::render(const std::map<std::string, double>& gauges) const {
     << "# HELP paxsense_estimates_poor_fit_total Estimates (among the ok ones) whose spectrum the model explains poorly (poor_fit).\n"
        "# TYPE paxsense_estimates_poor_fit_total counter\n"
     << "paxsense_estimates_poor_fit_total " << estimates_poor_fit_ << "\n"
+    << "# HELP paxsense_estimates_superseded_total Interim summaries stored without an estimate: a later summary of their ride came in "
+       "the same upload.\n"
+       "# TYPE paxsense_estimates_superseded_total counter\n"
+    << "paxsense_estimates_superseded_total " << estimates_superseded_ << "\n"
     << "# HELP paxsense_estimator_seconds_total CPU time spent in the estimator.\n# TYPE paxsense_estimator_seconds_total counter\n"
     << "paxsense_estimator_seconds_total " << format_sample(estimate_seconds_) << "\n";
   o << "# HELP paxsense_db_ingest_seconds Time in the database for one ingest batch (transaction included).\n"

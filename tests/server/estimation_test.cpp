@@ -113,3 +113,50 @@ TEST_CASE("an estimate the model explains poorly is flagged, counted, logged onc
   REQUIRE(store.estimate("car-1", 9));
   CHECK_FALSE(store.estimate("car-1", 9)->deviance_per_bin);
 }
+
+TEST_CASE("an interim summary superseded within its upload gets no estimate of its own", "[estimation]") {
+  // An agent's backlog after a spell offline: ride 7's interim summaries (20 s and 40 s) and its
+  // final one, then ride 8's first interim. Estimated: ride 7's final and ride 8's interim, the
+  // latest of each ride; ride 7's interims are counted as superseded.
+  Store store(":memory:");
+  Metrics metrics;
+  EstimationService service(store, metrics);
+  CarRow car;
+  car.car_id = "car-1";
+  car.car_class = "metro-zhou2009";
+  const CarClass cls = builtin_car_class("metro-zhou2009");
+  auto ride = testing::simulated_ride_summaries(cls, {1500, 4, 61, 70, 90}, 0.0, 62, 20);
+  REQUIRE(ride.size() >= 3);
+  REQUIRE(ride.back().final);
+  std::vector<PsdSummary> batch;
+  std::uint64_t seq = 1;
+  for (int i : {0, 1}) {
+    REQUIRE_FALSE(ride[static_cast<std::size_t>(i)].final);
+    batch.push_back(ride[static_cast<std::size_t>(i)]);
+  }
+  batch.push_back(ride.back());
+  auto next = testing::simulated_ride_summaries(cls, {1500, 4, 63, 70, 40}, 0.0, 64, 20);
+  REQUIRE_FALSE(next.front().final);
+  batch.push_back(next.front());
+  for (std::size_t i = 0; i < batch.size(); ++i) {
+    batch[i].car_id = "car-1";
+    batch[i].seq = seq++;
+    batch[i].ride_seq = i < 3 ? 7 : 8;
+  }
+  const auto rows = service.estimate_batch(batch, car, {}, std::nullopt);
+  REQUIRE(rows.size() == 2);
+  CHECK(rows[0].seq == 3);
+  CHECK(rows[0].final);
+  CHECK(rows[1].seq == 4);
+  CHECK_FALSE(rows[1].final);
+  const std::string text = metrics.render({});
+  CHECK(text.find("paxsense_estimates_superseded_total 2\n") != std::string::npos);
+  CHECK(text.find("paxsense_estimates_total{outcome=\"ok\"} 2\n") != std::string::npos);
+  // An interim in an upload of its own is estimated. One whose later summary is a duplicate
+  // (skip: stored, and estimated, before) is superseded by it all the same.
+  const auto alone = service.estimate_batch({batch[0]}, car, {}, std::nullopt);
+  REQUIRE(alone.size() == 1);
+  CHECK(alone[0].seq == 1);
+  CHECK(service.estimate_batch({batch[0], batch[1]}, car, {2}, std::nullopt).empty());
+  CHECK(metrics.render({}).find("paxsense_estimates_superseded_total 3\n") != std::string::npos);
+}
