@@ -81,7 +81,7 @@ TEST_CASE("a simulated ride travels from the agent to the REST API and the web p
   CHECK(car["estimate"]["occupancy_status"] == "STANDING_ROOM_ONLY");
   r = c->get("/api/v1/cars/car-101/estimates?limit=100", auth);
   REQUIRE(r.status == 200);
-  CHECK(json::parse(r.body)["estimates"].size() == made_before_count(agent.log()));
+  const std::size_t estimated = json::parse(r.body)["estimates"].size();
   CHECK(c->get("/api/v1/cars/car-101/estimates?since=yesterday", auth).status == 400);
   CHECK(car["device"]["agent_version"] == "0.1.0");
   CHECK(car["device"]["spool_depth"].is_number());
@@ -101,6 +101,15 @@ TEST_CASE("a simulated ride travels from the agent to the REST API and the web p
   r = c->get("/metrics");
   REQUIRE(r.status == 200);
   CHECK(r.body.find("paxsense_summaries_stored " + std::to_string(made)) != std::string::npos);
+  // Each summary got an estimate, but for interim ones a later summary of their ride superseded
+  // in the same upload (the replay makes the ride faster than real time, so uploads carry several).
+  const std::string superseded_metric = "\npaxsense_estimates_superseded_total ";
+  const auto at = r.body.find(superseded_metric);
+  REQUIRE(at != std::string::npos);
+  const std::size_t superseded = std::stoul(r.body.substr(at + superseded_metric.size()));
+  INFO("estimated " << estimated << ", superseded " << superseded << ", made " << made);
+  CHECK(estimated >= 1);
+  CHECK(estimated + superseded == made);
   CHECK(r.body.find("\npaxsense_wal_checkpoint_failures_total 0\n") != std::string::npos);
 
   // The PSD of one summary, for plotting.
