@@ -16,6 +16,16 @@
 using namespace paxsense;
 using namespace paxsense::server;
 
+namespace {
+// car-1 of the default class, as the store holds it for the service.
+CarRow metro_car() {
+  CarRow car;
+  car.car_id = "car-1";
+  car.car_class = "metro-zhou2009";
+  return car;
+}
+}  // namespace
+
 TEST_CASE("the estimation service's estimators carry its options, a calibrated car's too", "[estimation]") {
   // paxsense-server --service-accel sets the ramps of whole-ride spectra for the fleet.
   Store store(":memory:");
@@ -50,9 +60,7 @@ TEST_CASE("an estimate the model explains poorly is flagged, counted, logged onc
   auto [dev, token] = store.create_device("car-1");
   Metrics metrics;
   EstimationService service(store, metrics);
-  CarRow car;
-  car.car_id = "car-1";
-  car.car_class = "metro-zhou2009";
+  const CarRow car = metro_car();
   // Three rides of a sensor above the bogie: the first as it is, the other two with the summary
   // saying the sensor is at the centre (an agent configured with the wrong position).
   const CarClass cls = builtin_car_class("metro-zhou2009");
@@ -121,9 +129,7 @@ TEST_CASE("an interim summary superseded within its upload gets no estimate of i
   Store store(":memory:");
   Metrics metrics;
   EstimationService service(store, metrics);
-  CarRow car;
-  car.car_id = "car-1";
-  car.car_class = "metro-zhou2009";
+  const CarRow car = metro_car();
   const CarClass cls = builtin_car_class("metro-zhou2009");
   auto ride = testing::simulated_ride_summaries(cls, {1500, 4, 61, 70, 90}, 0.0, 62, 20);
   REQUIRE(ride.size() >= 3);
