@@ -474,13 +474,14 @@ Estimate Estimator::estimate_table(const PsdSummary& s, const std::optional<Prio
   // beyond, a scan only repeats that row (18 % of a short ride's rows on 24 rides of 300–600 m),
   // and its plateau of near-equal values, which the level's warm start varies in the last digits,
   // made local minima that took refinements from real ones.
-  std::size_t nv = t.speeds();
   const std::size_t nn = t.loads();
-  if (!s.cruise_only && opt_.ramp_accel_mps2 > 0) {
-    // (An interim summary's ride is still accelerating at the end of a short spectrum: a·T.)
-    const double v_peak = opt_.ramp_accel_mps2 * 1e-3 * static_cast<double>(s.ride_end_ms - s.ride_start_ms) / ride_ramps(s.final);
-    if (v_peak < t.speed(nv - 1)) nv = std::max<std::size_t>(3, static_cast<std::size_t>(std::ceil(t.speed_index(v_peak) - 1e-9)) + 1);
-  }
+  // (An interim summary's ride is still accelerating at the end of a short spectrum: a·T.)
+  auto speeds_searched = [&](int ramps) {
+    const double v_peak = opt_.ramp_accel_mps2 * 1e-3 * static_cast<double>(s.ride_end_ms - s.ride_start_ms) / ramps;
+    if (s.cruise_only || !(opt_.ramp_accel_mps2 > 0) || !(v_peak < t.speed(t.speeds() - 1))) return t.speeds();
+    return std::max<std::size_t>(3, static_cast<std::size_t>(std::ceil(t.speed_index(v_peak) - 1e-9)) + 1);
+  };
+  std::size_t nv = speeds_searched(ride_ramps(s.final));
   auto clamp_i = [&](long i) { return static_cast<std::size_t>(std::clamp<long>(i, 0, static_cast<long>(nv) - 1)); };
   auto clamp_j = [&](long j) { return static_cast<std::size_t>(std::clamp<long>(j, static_cast<long>(jlo), static_cast<long>(jhi))); };
 
@@ -685,6 +686,11 @@ Estimate Estimator::estimate_table(const PsdSummary& s, const std::optional<Prio
     if (!(best < one_best)) {
       fit.use_ramps(1);
       best = one_best, best_level = one_level, bi = one_i, bj = one_j;
+    } else {
+      // The braking ride's speeds end at its triangular peak a·T/2 (those above give its rows
+      // again), so that the profile and the speed reported stay within it.
+      nv = std::min(nv, speeds_searched(2));
+      bi = std::min(bi, nv - 1);
     }
   }
 

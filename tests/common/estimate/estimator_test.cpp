@@ -398,6 +398,33 @@ TEST_CASE("a spectrum of two Welch averages gets the wider interval of few segme
   CHECK(a.passengers_high == Approx(b.passengers_high));
 }
 
+TEST_CASE("an interim estimate's speed lies within the reach of the model kept", "[estimate]") {
+  // 20 s into a ride, the ride so far reaches at most a·T = 72 km/h, and a braking ride a·T/2 =
+  // 36 km/h (speeds above give the same triangular profile). With two segments the braking fit
+  // is kept for about one in five of the benchmark's rides (docs/accuracy.md).
+  const CarClass car = builtin_car_class("metro-zhou2009");
+  const estimate::Estimator est(car);
+  const double a_kmh = 3.6 * est.options().ramp_accel_mps2;
+  int braking = 0, rides = 0;
+  for (const int n : {20, 90, 160, 230})
+    for (const double kmh : {35.0, 50.0, 65.0, 80.0}) {
+    const auto seed = static_cast<std::uint64_t>(n * 100 + kmh);
+    const auto all = testing::simulated_ride_summaries(car, {1800, 3 + n % 4, seed, kmh, n}, n > 100 ? car.bogie_half_distance_m : 0.0, seed + 1, 20);
+    REQUIRE_FALSE(all.empty());
+    const PsdSummary& s = all.front();
+    REQUIRE_FALSE(s.final);
+    REQUIRE_FALSE(s.cruise_only);
+    const double t_s = 1e-3 * static_cast<double>(s.ride_end_ms - s.ride_start_ms);
+    const auto e = est.estimate(s);
+    INFO("truth " << n << ": " << e.passengers << " at " << e.speed_kmh << " km/h, ramps " << e.ramps);
+    REQUIRE((e.ramps == 1 || e.ramps == 2));
+    CHECK(e.speed_kmh <= a_kmh * t_s / e.ramps + 1.0);
+    braking += e.ramps == 2, ++rides;
+    }
+  INFO("braking fit kept for " << braking << " of " << rides);
+  CHECK(braking >= 1);
+}
+
 TEST_CASE("whole rides: cruise speeds beyond the ride's reach are not searched", "[estimate]") {
   // A ride of 527 m set to cruise at 73 km/h (46.5 s in all, 6 s of it at cruise). Every cruise
   // speed above a·T/2 = 84 km/h (ramps at 1 m/s²) gives the model of the same triangular profile,
