@@ -9,7 +9,6 @@
 
 #include "common/estimate/calibration.hpp"
 #include "common/estimate/speed_table.hpp"
-#include "common/estimate/welch_model.hpp"
 
 namespace paxsense::estimate {
 namespace {
@@ -116,7 +115,6 @@ Estimate Estimator::estimate(const std::vector<PsdSummary>& ride, const std::opt
   const PsdSummary& s = pick(ride);
   if (opt_.search == EstimatorOptions::Search::kTable) return finish(s, estimate_table(s, prior, track));  // (fits both models itself: step 2c)
   Estimate e = estimate_exact(s, prior, track);
-  e.ramps = s.cruise_only || opt_.ramp_accel_mps2 <= 0 ? 0 : ride_ramps(s.final);
   // The exact search: the ride so far, or a short ride already braking, by two whole searches;
   // the likelier fit is kept (both have the same parameters, bins and priors, so their −ℓ
   // compare directly).
@@ -124,7 +122,6 @@ Estimate Estimator::estimate(const std::vector<PsdSummary>& ride, const std::opt
     PsdSummary braking = s;
     braking.final = true;  // (ride_ramps: both ramps)
     Estimate b = estimate_exact(braking, prior, track);
-    b.ramps = 2;
     if (b.neg_log_likelihood < e.neg_log_likelihood) e = std::move(b);
     e.work.braking_searches = 1;
   }

@@ -84,6 +84,8 @@ class Fit {
     return 2 * (value - (prior_ ? prior_term(*prior_, n) : 0.0) - level_prior_.value(std::log(level)) - saturated_neg_log_likelihood(p_.data(), p_.size(), k_));
   }
   std::size_t bins() const { return p_.size(); }
+  // The ramps of the speed profile fitted: 0 for a cruise spectrum (Estimate::ramps).
+  int ramps() const { return ride_s_ > 0 ? ramps_ : 0; }
 
  private:
   WelchModel model_;
@@ -242,6 +244,7 @@ Estimate Estimator::estimate_exact(const PsdSummary& s, const std::optional<Prio
   e.variance_inflation = inflation.f;
   e.calibration_sd = cal_sd;
   e.at_bound = best_n < 0.5 || best_n > nmax - 0.5;
+  e.ramps = fit.ramps();
   return e;
 }
 
