@@ -65,6 +65,11 @@ void Metrics::add_superseded(std::int64_t n) {
   estimates_superseded_ += n;
 }
 
+void Metrics::add_interims_deleted(std::int64_t n) {
+  std::lock_guard l(mu_);
+  interims_deleted_ += n;
+}
+
 void Metrics::record_db(double seconds) {
   std::lock_guard l(mu_);
   if (db_.counts.empty()) db_.counts.assign(buckets_.size(), 0);
@@ -107,6 +112,10 @@ std::string Metrics::render(const std::map<std::string, double>& gauges) const {
        "the same upload.\n"
        "# TYPE paxsense_estimates_superseded_total counter\n"
     << "paxsense_estimates_superseded_total " << estimates_superseded_ << "\n"
+    << "# HELP paxsense_interim_summaries_deleted_total Interim summaries deleted once their ride's final summary was stored "
+       "(their estimates kept; --keep-interim-summaries keeps them).\n"
+       "# TYPE paxsense_interim_summaries_deleted_total counter\n"
+    << "paxsense_interim_summaries_deleted_total " << interims_deleted_ << "\n"
     << "# HELP paxsense_estimator_seconds_total CPU time spent in the estimator.\n# TYPE paxsense_estimator_seconds_total counter\n"
     << "paxsense_estimator_seconds_total " << format_sample(estimate_seconds_) << "\n";
   o << "# HELP paxsense_db_ingest_seconds Time in the database for one ingest batch (transaction included).\n"

@@ -25,6 +25,9 @@ class Metrics {
   void record_estimate(double seconds, bool ok, bool poor_fit = false);  // poor_fit: Estimate::poor_fit
   // Interim summaries not estimated: a later summary of their ride came in the same upload.
   void add_superseded(std::int64_t n);
+  // Interim summaries deleted once their ride's final summary was stored
+  // (Store::delete_superseded_interims).
+  void add_interims_deleted(std::int64_t n);
   void record_db(double seconds);  // time spent in ingest transactions
   // Text for GET /metrics; `gauges` adds name → value lines (e.g. database rows).
   std::string render(const std::map<std::string, double>& gauges) const;
@@ -41,6 +44,7 @@ class Metrics {
   std::map<std::string, Hist> latency_;
   std::int64_t stored_ = 0, duplicates_ = 0, rejected_ = 0;
   std::int64_t estimates_ok_ = 0, estimates_failed_ = 0, estimates_poor_fit_ = 0, estimates_superseded_ = 0;
+  std::int64_t interims_deleted_ = 0;
   double estimate_seconds_ = 0;
   Hist db_;
 };

@@ -57,6 +57,9 @@ std::unique_ptr<ServerConfig> parse_server_flags(int argc, char** argv) {
       .value("rate-limit-per-address", "R", "requests per second per client address, burst 2R; 0 = off", "1000")
       .value("rate-limit-per-token", "R", "requests per second per API key or device token, burst 2R; 0 = off", "50")
       .value("retention-days", "N", "delete raw summaries older than N days (estimates are kept)", "90")
+      .toggle("keep-interim-summaries",
+              "keep every interim summary (the ride so far, sent while the car moves); by default one is deleted within a "
+              "minute of its ride's final summary being stored, which holds the whole ride (its estimate stays)")
       .value("max-db-mb", "MB",
              "largest size the database may grow to; beyond it uploads get 503 storage_full (agents keep them in their spools) "
              "until retention frees room, as on a full disk; 0 = no cap",
@@ -107,6 +110,7 @@ std::unique_ptr<ServerConfig> parse_server_flags(int argc, char** argv) {
   if (c->rate_per_address < 0 || c->rate_per_token < 0) throw FlagError("rate limits must be >= 0");
   c->retention_days = static_cast<int>(f.integer("retention-days", 90));
   if (c->retention_days < 1 || c->retention_days > 36500) throw FlagError("--retention-days must be 1-36500");
+  c->keep_interim_summaries = f.has("keep-interim-summaries");
   c->max_db_mb = f.integer("max-db-mb", 0);
   if (c->max_db_mb < 0 || c->max_db_mb > (std::int64_t{1} << 30)) throw FlagError("--max-db-mb must be 0-1073741824");
   c->device_silent_after_s = f.number("device-silent-after", 900);
@@ -214,6 +218,7 @@ struct ServerApp::Impl {
     background.clear();
   }
   std::int64_t retention_ms = 0;
+  bool keep_interim_summaries = false;
   Metrics metrics;
   Router router;
   std::unique_ptr<EstimationService> estimation;
@@ -298,6 +303,7 @@ ServerApp::ServerApp(const ServerConfig& cfg) : impl_(std::make_unique<Impl>()) 
   impl_->per_address = std::make_unique<RateLimiter>(cfg.rate_per_address, 2 * cfg.rate_per_address);
   impl_->per_token = std::make_unique<RateLimiter>(cfg.rate_per_token, 2 * cfg.rate_per_token);
   impl_->retention_ms = static_cast<std::int64_t>(cfg.retention_days) * 86400000LL;
+  impl_->keep_interim_summaries = cfg.keep_interim_summaries;
   estimate::set_speed_table_budget(static_cast<std::size_t>(cfg.estimator_cache_mb) << 20);
   Impl* m = impl_.get();
   auto limited = [m](Request& req) -> std::optional<Response> {
@@ -387,6 +393,16 @@ void ServerApp::run() {
       LogLine() << "paxsense-server: retention failed: " << e.what();
     }
   });
+  // Interim summaries whose ride's final summary is stored, deleted every minute (the first pass
+  // at start takes those a stop left).
+  if (!m->keep_interim_summaries)
+    m->every(std::chrono::minutes(1), true, [m] {
+      try {
+        m->metrics.add_interims_deleted(m->store->delete_superseded_interims());
+      } catch (const std::exception& e) {
+        LogLine() << "paxsense-server: deleting superseded interim summaries failed: " << e.what();
+      }
+    });
   // Failed WAL checkpoints (the data stays in the log; a full disk or an I/O error shows here),
   // once a minute.
   m->every(std::chrono::minutes(1), false, [m, seen = std::make_shared<std::int64_t>(0)] {

@@ -33,7 +33,7 @@ paxsense_test(common_tests
 target_compile_definitions(common_tests PRIVATE PAXSENSE_PROJECT_VERSION="${PROJECT_VERSION}")
 
 paxsense_test(server_tests
-  SOURCES server/store_test.cpp server/store/commit_group_test.cpp server/work_pool_test.cpp server/router_test.cpp server/openapi_test.cpp server/feed/outbox_test.cpp
+  SOURCES server/store_test.cpp server/store/commit_group_test.cpp server/store/interim_summaries_test.cpp server/work_pool_test.cpp server/router_test.cpp server/openapi_test.cpp server/feed/outbox_test.cpp
           server/feed/feed_hub_test.cpp server/tls_status_test.cpp server/metrics_test.cpp server/estimation_test.cpp support/flat_summary.cpp
           support/simulated_ride.cpp
   LIBS paxsense_server)
@@ -71,7 +71,7 @@ endif()
 # Tests that run the real executables.
 paxsense_test(integration_tests
   SOURCES integration/process.cpp integration/server_fixture.cpp integration/walking_skeleton_test.cpp integration/api_test.cpp integration/device_health_test.cpp integration/token_rotation_test.cpp
-          integration/calibration_api_test.cpp integration/durability_test.cpp integration/feed_test.cpp integration/gtfs_rt_test.cpp integration/agent_daemon_test.cpp integration/agent_faults_test.cpp integration/shutdown_test.cpp integration/tls_reload_test.cpp integration/server_daemon_test.cpp integration/notify_socket.cpp tools/cli_test.cpp support/flat_summary.cpp support/simulated_ride.cpp
+          integration/calibration_api_test.cpp integration/durability_test.cpp integration/feed_test.cpp integration/gtfs_rt_test.cpp integration/interim_summaries_test.cpp integration/agent_daemon_test.cpp integration/agent_faults_test.cpp integration/shutdown_test.cpp integration/tls_reload_test.cpp integration/server_daemon_test.cpp integration/notify_socket.cpp tools/cli_test.cpp support/flat_summary.cpp support/simulated_ride.cpp
   LIBS paxsense_server)
 add_dependencies(integration_tests paxsense-server paxsense-agent paxsense paxsense_web)
 

@@ -150,7 +150,7 @@ void add_car_routes(Router& r, ApiContext& ctx) {
         return error_response(400, "bad_field", "each ride needs an unsigned 'seq' and a numeric 'passengers'");
       const auto seq = ride["seq"].get<std::uint64_t>();
       auto s = ctx.store.summary(car->car_id, seq);
-      if (!s) return error_response(400, "bad_field", "no summary " + std::to_string(seq) + " for this car");
+      if (!s) return error_response(400, "bad_field", missing_summary_reason(ctx, car->car_id, seq));
       rides.push_back({s->summary, ride["passengers"].get<double>(), {}});  // uploads carry no segment id
     }
     // One fit at a time: it holds this request's I/O thread and a core for about half a second
@@ -235,7 +235,7 @@ void add_car_routes(Router& r, ApiContext& ctx) {
     if (s.empty() || s.size() > 19 || s.find_first_not_of("0123456789") != std::string::npos)
       return error_response(400, "bad_parameter", "'seq' must be a non-negative integer");
     auto sum = ctx.store.summary(req.params["car_id"], std::stoull(s));
-    if (!sum) return error_response(404, "not_found", "no summary " + s + " for car '" + req.params["car_id"] + "'");
+    if (!sum) return error_response(404, "not_found", missing_summary_reason(ctx, req.params["car_id"], std::stoull(s)));
     json j = sum->summary;
     j["received"] = format_iso8601_ms(sum->received_ms);
     return json_response(200, j);

@@ -30,7 +30,7 @@ void add_fit_routes(Router& r, ApiContext& ctx) {
     }
     if (!e) return error_response(404, "not_found", "no estimate" + std::string(req.query.count("seq") ? " for that summary" : " yet") + " for car '" + id + "'");
     auto sum = ctx.store.summary(id, e->seq);
-    if (!sum) return error_response(404, "not_found", "the summary of that estimate is no longer stored (retention)");
+    if (!sum) return error_response(404, "not_found", missing_summary_reason(ctx, id, e->seq));
     const PsdSummary& s = sum->summary;
     auto est = ctx.estimation.estimator_for(*car);
     const double v = e->speed_kmh / 3.6;

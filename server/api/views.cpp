@@ -83,4 +83,14 @@ json estimate_view(const EstimateRow& e) {
           {"poor_fit", e.poor_fit}};
 }
 
+std::string missing_summary_reason(ApiContext& ctx, const std::string& car_id, std::uint64_t seq) {
+  const auto e = ctx.store.estimate(car_id, seq);
+  if (e && !e->final)
+    return "summary " + std::to_string(seq) + " of car '" + car_id + "' was an interim summary of ride " + std::to_string(e->ride_seq) +
+           ", deleted once the ride's final summary was stored (its estimate is kept; the server's --keep-interim-summaries keeps "
+           "them), or by retention";
+  if (e) return "summary " + std::to_string(seq) + " of car '" + car_id + "' is no longer stored (retention; its estimate is kept)";
+  return "no summary " + std::to_string(seq) + " for car '" + car_id + "'";
+}
+
 }  // namespace paxsense::server

@@ -20,5 +20,9 @@ bool device_silent(const ApiContext& ctx, const DeviceRow& d, std::int64_t now_m
 // Whether the device's last word on its sensor says it is not working: anything but "ok",
 // "starting" (the agent's first seconds) and "ended" (a replayed log has run out).
 bool sensor_fault(const DeviceRow& d);
+// Why the car's summary seq is not stored, for an error message: an interim summary deleted once
+// its ride's final summary was stored, one deleted by retention (its estimate tells which), or
+// none with that seq.
+std::string missing_summary_reason(ApiContext& ctx, const std::string& car_id, std::uint64_t seq);
 
 }  // namespace paxsense::server

@@ -111,12 +111,10 @@ std::optional<db::WalCheckpointStats> Store::wal_checkpoints() const {
 
 std::int64_t Store::summary_count() {
   auto lease = read();
-  // Rows are only ever deleted from the oldest end (retention deletes ids below a bound), and a
-  // new row's id is the largest plus one, so the ids stored are one contiguous range: two index
-  // lookups instead of COUNT(*), which reads every row (/metrics and /readyz call this).
-  db::Statement s(*lease, "SELECT COALESCE((SELECT MAX(id) FROM summaries) - (SELECT MIN(id) FROM summaries) + 1, 0)");
-  s.step();
-  return s.int64(0);
+  // Kept by the writes that add and delete summaries (migration 14); COUNT(*) would read every row
+  // (/metrics and /readyz call this).
+  db::Statement s(*lease, "SELECT n FROM row_counts WHERE name = 'summaries'");
+  return s.step() ? s.int64(0) : 0;
 }
 
 }  // namespace paxsense::server

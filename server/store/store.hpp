@@ -208,7 +208,8 @@ class Store {
   // The line a train runs on, if any.
   std::optional<std::string> line_of_train(const std::string& train_id);
 
-  // Summaries: all of a batch in one transaction, deduplicated by (device, seq). With health,
+  // Summaries: all of a batch in one transaction, deduplicated by (device, seq), an interim summary
+  // also when its ride's final summary is stored (delete_superseded_interims). With health,
   // the device's last-seen time and health (touch_device), and with estimates, the estimates of
   // the summaries this call stored (by seq; those of duplicates are dropped), go in the same
   // transaction. Concurrent uploads share a commit (CommitGroup): one fsync for all of them;
@@ -224,7 +225,7 @@ class Store {
   std::set<std::uint64_t> stored_seqs(const std::string& device_id, const std::vector<std::uint64_t>& seqs);
   // The car's summary seq (the newest, if a replaced device used the same seq).
   std::optional<StoredSummary> summary(const std::string& car_id, std::uint64_t seq);
-  // Summaries stored (reads two index entries, not the table).
+  // Summaries stored (one row of row_counts, not the table).
   std::int64_t summary_count();
   // The writer's WAL checkpoints (common/db/wal_checkpointer.hpp); none for ":memory:".
   std::optional<db::WalCheckpointStats> wal_checkpoints() const;
@@ -249,12 +250,23 @@ class Store {
   // deletes, in transactions of at most kRetentionChunk rows.
   std::int64_t delete_summaries_received_before(std::int64_t cutoff_ms);
   static constexpr std::size_t kRetentionChunk = 5000;
+  // Interim summaries superseded by their ride's final summary, which holds the whole ride: deleted
+  // (their estimates stay). An interim summary is superseded when the device's next summaries in
+  // seq order, up to the first of another ride (at most kRideProbe of them), include the final one
+  // of its ride; a ride whose final summary never came keeps its interims. One pass over the
+  // interims stored (the index summaries_interim), read on a reader connection and deleted in
+  // transactions of at most kRetentionChunk rows, the writer lock released between them; returns
+  // how many it deleted. insert_summaries() takes a superseded interim sent again (a retry of an
+  // upload whose response was lost) for the duplicate it is.
+  std::int64_t delete_superseded_interims();
+  static constexpr int kRideProbe = 256;
   // Online backup of the database file at db_path into out_path (SQLite backup API).
   static void backup(const std::string& db_path, const std::string& out_path);
 
  private:
   void touch_device_locked(const std::string& device_id, std::int64_t now_ms, const DeviceHealth& h);  // write_mu_ held
   void insert_estimates_locked(const std::vector<EstimateRow>& rows, const std::set<std::uint64_t>* only_seqs);  // write_mu_ held
+  void add_summary_rows(std::int64_t n);  // row_counts' count of summaries, in the writer's transaction (write_mu_ held)
   // The last row id inserted per car in one write, then stored as car_latest.<column>
   // (summary_id or estimate_id) with write_mu_ held.
   struct LatestIds {

@@ -1,5 +1,6 @@
 // Ingest in the store: summaries (with the device's health and the estimates in one group
-// commit), the lookups of stored summaries and estimates, and retention.
+// commit), the lookups of stored summaries and estimates, retention, and the deletion of interim
+// summaries their ride's final summary superseded.
 #include <algorithm>
 #include <limits>
 #include <set>
@@ -12,6 +13,20 @@
 namespace paxsense::server {
 
 namespace {
+
+// Whether the device stores, among its next summaries after seq (in seq order, up to the first of
+// another ride, at most Store::kRideProbe), the final summary of ride_seq; `next` prepared from
+// kNextOfDevice.
+constexpr const char* kNextOfDevice = "SELECT ride_seq, final FROM summaries WHERE device_id = ? AND seq > ? ORDER BY seq LIMIT ?";
+bool final_stored_after(db::Statement& next, std::string_view device_id, std::int64_t seq, std::int64_t ride_seq) {
+  next.reset();
+  next.bind(1, device_id).bind(2, seq).bind(3, Store::kRideProbe);
+  while (next.step()) {
+    if (next.int64(0) != ride_seq) return false;  // another ride: this one's final summary never came
+    if (next.int64(1) != 0) return true;
+  }
+  return false;
+}
 
 std::optional<StoredSummary> summary_from(db::Statement& s) {
   if (!s.step()) return std::nullopt;
@@ -35,8 +50,16 @@ std::vector<IngestResult> Store::insert_summaries(const std::string& device_id, 
     db::Statement ins(*writer_,
                       "INSERT INTO summaries(device_id, seq, car_id, ride_seq, final, ride_start_ms, ride_end_ms, received_ms, "
                       "n_avg, rms_mps2, wire) VALUES (?,?,?,?,?,?,?,?,?,?,?) ON CONFLICT(device_id, seq) DO NOTHING");
+    db::Statement next(*writer_, kNextOfDevice);
     for (std::size_t i = 0; i < batch.size(); ++i) {
       const PsdSummary& s = batch[i];
+      // An interim summary sent again after its ride's final summary (and the interim's deletion,
+      // delete_superseded_interims) is a duplicate, as it was before that deletion. For one sent
+      // the first time there is no later summary: one index seek.
+      if (!s.final && final_stored_after(next, device_id, static_cast<std::int64_t>(s.seq), s.ride_seq)) {
+        out.push_back(IngestResult::kDuplicate);
+        continue;
+      }
       // (Strings and the wire bytes bound in place: the batch outlives the step and reset below.)
       ins.bind_static(1, device_id).bind(2, static_cast<std::int64_t>(s.seq)).bind_static(3, s.car_id).bind(4, static_cast<std::int64_t>(s.ride_seq));
       ins.bind(5, s.final ? 1 : 0).bind(6, s.ride_start_ms).bind(7, s.ride_end_ms).bind(8, now);
@@ -48,6 +71,7 @@ std::vector<IngestResult> Store::insert_summaries(const std::string& device_id, 
       ins.reset();
     }
     latest.write(*this, "summary_id");
+    add_summary_rows(static_cast<std::int64_t>(std::count(out.begin(), out.end(), IngestResult::kStored)));
     if (health) touch_device_locked(device_id, now, *health);
     if (estimates) {
       std::set<std::uint64_t> stored;
@@ -137,6 +161,12 @@ void Store::insert_estimates_locked(const std::vector<EstimateRow>& rows, const 
   latest.write(*this, "estimate_id");
 }
 
+void Store::add_summary_rows(std::int64_t n) {
+  if (n == 0) return;
+  db::Statement s(*writer_, "UPDATE row_counts SET n = n + ? WHERE name = 'summaries'");
+  s.bind(1, n).run();
+}
+
 void Store::LatestIds::note(const std::string& car_id, std::int64_t id) {
   // Rows are inserted in id order, so the last one inserted for a car is its latest.
   for (auto& [c, i] : ids)
@@ -219,9 +249,10 @@ std::int64_t Store::delete_summaries_received_before(std::int64_t cutoff_ms) {
   // on a reader connection (the writer goes on meanwhile) by reading the table in id order from
   // its oldest row (only what is deleted, plus one), then deleted by id range in chunks, the
   // writer lock released between chunks so that ingest waits for one chunk at most, never for a
-  // scan of the table. Only this deletes summaries, so the bound stays right while the writer
-  // adds rows. A row received a millisecond out of order behind a newer one is deleted with the
-  // next pass that reaches it.
+  // scan of the table. The bound stays right while the writer adds rows, and rows that
+  // delete_superseded_interims deletes meanwhile only leave holes, which a chunk steps over. A row
+  // received a millisecond out of order behind a newer one is deleted with the next pass that
+  // reaches it.
   std::int64_t end = 0;
   {
     auto lease = read();
@@ -238,13 +269,59 @@ std::int64_t Store::delete_summaries_received_before(std::int64_t cutoff_ms) {
   std::int64_t deleted = 0;
   for (;;) {
     std::lock_guard l(write_mu_);
+    db::Transaction tx(*writer_);
     // received_ms too: once the table has emptied, a new summary may take a low id again.
     db::Statement s(*writer_,
                     "DELETE FROM summaries WHERE id < ?1 AND id < (SELECT MIN(id) FROM summaries) + ?2 AND received_ms < ?3");
     s.bind(1, end).bind(2, static_cast<std::int64_t>(kRetentionChunk)).bind(3, cutoff_ms).run();
     const int n = writer_->changes();
+    add_summary_rows(-n);
+    tx.commit();
     deleted += n;
     if (n == 0) return deleted;
+  }
+}
+
+std::int64_t Store::delete_superseded_interims() {
+  // Which rows to delete is read on a reader connection (ingest goes on meanwhile), a chunk at a
+  // time in id order from the index of interim summaries, each interim's ride looked up in the
+  // device's next summaries through (device_id, seq). A final summary, once stored, is deleted
+  // only by retention, which deletes the older interims too, so what a chunk read stays true
+  // until it is deleted; and the row with the highest id is never one of them (its final summary
+  // came after it), so no row id is taken again.
+  std::int64_t deleted = 0, after = 0;
+  std::vector<std::int64_t> ids;
+  for (;;) {
+    ids.clear();
+    std::size_t seen = 0;
+    {
+      auto lease = read();
+      db::Statement list(*lease,
+                         "SELECT id, device_id, seq, ride_seq FROM summaries INDEXED BY summaries_interim "
+                         "WHERE final = 0 AND id > ? ORDER BY id LIMIT ?");
+      db::Statement next(*lease, kNextOfDevice);
+      list.bind(1, after).bind(2, static_cast<std::int64_t>(kRetentionChunk));
+      while (list.step()) {
+        ++seen;
+        after = list.int64(0);
+        if (final_stored_after(next, list.text(1), list.int64(2), list.int64(3))) ids.push_back(after);
+      }
+    }
+    if (!ids.empty()) {
+      std::lock_guard l(write_mu_);
+      db::Transaction tx(*writer_);
+      db::Statement del(*writer_, "DELETE FROM summaries WHERE id = ? AND final = 0");
+      std::int64_t n = 0;
+      for (const std::int64_t id : ids) {
+        del.reset();
+        del.bind(1, id).run();
+        n += writer_->changes();
+      }
+      add_summary_rows(-n);
+      tx.commit();
+      deleted += n;
+    }
+    if (seen < kRetentionChunk) return deleted;
   }
 }
 

@@ -172,7 +172,7 @@ TEST_CASE("store: a car's latest summary and estimate, with cars interleaved", "
   CHECK(st.latest_estimate("c2")->passengers == 11);
 }
 
-TEST_CASE("store: migrations 8 to 13 from a version 7 database; car_latest filled", "[store]") {
+TEST_CASE("store: migrations 8 to 14 from a version 7 database; car_latest and the row count filled", "[store]") {
   const auto dir = std::filesystem::temp_directory_path() / ("paxsense-store-v7-" + std::to_string(::getpid()));
   std::filesystem::create_directories(dir);
   const std::string path = (dir / "fleet.db").string();
@@ -200,7 +200,8 @@ TEST_CASE("store: migrations 8 to 13 from a version 7 database; car_latest fille
   }
   {
     // Back to version 7 as that schema left it: no car_latest or devices_car, the (car_id, id)
-    // indexes, no device clock or previous-token columns, no keys' last use, no estimates' fit.
+    // indexes, no device clock or previous-token columns, no keys' last use, no estimates' fit, no
+    // index of interim summaries or count of rows.
     db::Database d(path);
     d.exec("DROP TABLE car_latest; DROP INDEX devices_car; CREATE INDEX summaries_car_latest ON summaries(car_id, id);"
            "CREATE INDEX estimates_car_latest ON estimates(car_id, id); ALTER TABLE devices DROP COLUMN clock_offset_ms;"
@@ -208,7 +209,7 @@ TEST_CASE("store: migrations 8 to 13 from a version 7 database; car_latest fille
            "ALTER TABLE devices DROP COLUMN previous_token_sha256; ALTER TABLE devices DROP COLUMN previous_token_until_ms;"
            "ALTER TABLE api_keys DROP COLUMN last_used_ms;"
            "ALTER TABLE estimates DROP COLUMN deviance_per_bin; ALTER TABLE estimates DROP COLUMN poor_fit;"
-           "PRAGMA user_version=7");
+           "DROP INDEX summaries_interim; DROP TABLE row_counts; PRAGMA user_version=7");
   }
   Store st(path);
   CHECK(st.schema_version() == latest_schema_version());
@@ -221,6 +222,8 @@ TEST_CASE("store: migrations 8 to 13 from a version 7 database; car_latest fille
   CHECK_FALSE(st.latest_estimate("c1")->poor_fit);
   CHECK_FALSE(st.latest_estimate("c2"));
   CHECK(st.summary("c1", 2)->summary.seq == 2);
+  // Version 14's count of rows.
+  CHECK(st.summary_count() == 4);
   // Version 10's device clock: none reported yet, then what an upload said.
   CHECK_FALSE(st.devices_of_car("c1").at(0).clock_offset_ms);
   DeviceHealth h;

@@ -1,0 +1,14 @@
+-- paxsense fleet database, version 14: interim summaries deleted once their ride's final summary
+-- is stored (Store::delete_superseded_interims; an interim summary is the ride so far, and the
+-- final one holds the whole ride). Building the index and the count reads the table once.
+--
+-- The interim summaries by id: the rows that sweep has still to look at, so that it reads neither
+-- the whole table nor a mark of its own.
+CREATE INDEX summaries_interim ON summaries(id) WHERE final = 0;
+-- Rows stored, kept by every write that adds or deletes summaries: with rows deleted from the
+-- middle of the table its id range no longer tells, and COUNT(*) reads every row.
+CREATE TABLE row_counts (
+  name  TEXT PRIMARY KEY,
+  n     INTEGER NOT NULL
+) STRICT, WITHOUT ROWID;
+INSERT INTO row_counts(name, n) SELECT 'summaries', COUNT(*) FROM summaries;

@@ -1,0 +1,128 @@
+// Store::delete_superseded_interims: an interim summary is deleted once its ride's final summary
+// is stored; its estimate stays.
+#include <catch2/catch.hpp>
+
+#include "common/summary/codec.hpp"
+#include "server/store/store.hpp"
+#include "support/flat_summary.hpp"
+#include "support/temp_db.hpp"
+
+using namespace paxsense;
+using namespace paxsense::server;
+
+namespace {
+
+struct Car {
+  Store& st;
+  DeviceRow dev;
+  // One upload of the device's summaries {seq, ride_seq, final}, each with an estimate.
+  std::vector<IngestResult> put(std::initializer_list<std::tuple<std::uint64_t, std::uint32_t, bool>> rows, std::int64_t now = 1000) {
+    std::vector<PsdSummary> b;
+    std::vector<std::vector<std::uint8_t>> wire;
+    std::vector<EstimateRow> est;
+    for (const auto& [seq, ride, final] : rows) {
+      PsdSummary s = testing::flat_summary(dev.device_id, dev.car_id, seq);
+      s.ride_seq = ride;
+      s.final = final;
+      wire.push_back(encode_summary(s));
+      EstimateRow e;
+      e.car_id = dev.car_id;
+      e.device_id = dev.device_id;
+      e.seq = seq;
+      e.ride_seq = ride;
+      e.final = final;
+      e.passengers = static_cast<double>(seq);
+      e.occupancy_status = "EMPTY";
+      est.push_back(e);
+      b.push_back(std::move(s));
+    }
+    return st.insert_summaries(dev.device_id, b, wire, now, nullptr, &est);
+  }
+};
+
+}  // namespace
+
+TEST_CASE("store: an interim summary is deleted once its ride's final summary is stored; its estimate stays", "[store][interim]") {
+  testing::TempDb tmp("interims");
+  Store st(tmp.path.string());
+  st.create_car("c1", "Car 1", "metro-zhou2009");
+  st.create_car("c2", "Car 2", "metro-zhou2009");
+  Car a{st, st.create_device("c1").first}, b{st, st.create_device("c2").first};
+  // Car 1: ride 1 (two interims, then final), ride 2 (an interim; its final never came), ride 3
+  // (final only), ride 4 (under way). Car 2, interleaved, shares the ride numbers: ride 1 under way.
+  a.put({{1, 1, false}, {2, 1, false}});
+  b.put({{1, 1, false}});
+  a.put({{3, 1, true}, {4, 2, false}});
+  a.put({{5, 3, true}, {6, 4, false}});
+  REQUIRE(st.summary_count() == 7);
+
+  CHECK(st.delete_superseded_interims() == 2);
+  CHECK(st.summary_count() == 5);
+  for (std::uint64_t seq : {1, 2}) {
+    CHECK_FALSE(st.summary("c1", seq));
+    REQUIRE(st.estimate("c1", seq));
+    CHECK(st.estimate("c1", seq)->passengers == static_cast<double>(seq));
+  }
+  for (std::uint64_t seq : {3, 4, 5, 6}) CHECK(st.summary("c1", seq));
+  CHECK(st.summary("c2", 1));
+  // A retried upload of a deleted interim is still a duplicate, beside a new summary.
+  CHECK(a.put({{2, 1, false}, {7, 4, false}}) == std::vector<IngestResult>{IngestResult::kDuplicate, IngestResult::kStored});
+  CHECK_FALSE(st.summary("c1", 2));
+  CHECK(st.estimate("c1", 2)->passengers == 2);
+  CHECK(st.summary_count() == 6);
+  // Nothing new to delete; then ride 4's final and car 2's ride 1 final.
+  CHECK(st.delete_superseded_interims() == 0);
+  a.put({{8, 4, true}});
+  b.put({{2, 1, false}, {3, 1, true}});
+  CHECK(st.delete_superseded_interims() == 4);
+  for (std::uint64_t seq : {6, 7}) CHECK_FALSE(st.summary("c1", seq));
+  for (std::uint64_t seq : {1, 2}) CHECK_FALSE(st.summary("c2", seq));
+  CHECK(st.summary("c1", 4));  // ride 2's interim: its ride has no final summary
+  CHECK(st.latest_summary("c1")->summary.seq == 8);
+  CHECK(st.latest_summary("c2")->summary.seq == 3);
+  CHECK(st.latest_estimate("c1")->passengers == 8);
+  CHECK(st.summary_count() == 5);
+  CHECK(st.delete_summaries_received_before(2000) == 5);
+  CHECK(st.summary_count() == 0);
+}
+TEST_CASE("store: superseded interims are deleted in chunks; their pages hold new rows", "[store][interim]") {
+  testing::TempDb tmp("interim-chunks");
+  Store st(tmp.path.string());
+  st.create_car("c1", "Car 1", "metro-zhou2009");
+  Car a{st, st.create_device("c1").first};
+  // 3 000 rides of four interims and a final: 12 000 interims, more than two chunks.
+  const std::uint32_t rides = 3000;
+  std::uint64_t seq = 1;
+  for (std::uint32_t r = 0; r < rides; ++r) {
+    std::vector<PsdSummary> batch;
+    std::vector<std::vector<std::uint8_t>> wire;
+    for (int k = 0; k < 5; ++k) {
+      PsdSummary s = testing::flat_summary(a.dev.device_id, "c1", seq++);
+      s.ride_seq = r;
+      s.final = k == 4;
+      wire.push_back(encode_summary(s));
+      batch.push_back(std::move(s));
+    }
+    st.insert_summaries(a.dev.device_id, batch, wire, 1000);
+  }
+  REQUIRE(4 * rides > 2 * Store::kRetentionChunk);
+  const auto before = st.database_bytes();
+  CHECK(st.delete_superseded_interims() == 4 * rides);
+  CHECK(st.delete_superseded_interims() == 0);
+  CHECK(st.summary_count() == rides);
+  for (std::uint64_t q : {1, 4, 5996, 14999}) CHECK_FALSE(st.summary("c1", q));
+  for (std::uint64_t q : {5, 10, 15000}) CHECK(st.summary("c1", q));
+  // The pages the interims held are free for new rows: the next 3 000 rides' final summaries
+  // (without them, 1.2 times the room) need none.
+  for (std::uint32_t r = rides; r < 2 * rides; ++r) {
+    std::vector<PsdSummary> batch;
+    std::vector<std::vector<std::uint8_t>> wire;
+    PsdSummary s = testing::flat_summary(a.dev.device_id, "c1", seq++);
+    s.ride_seq = r;
+    s.final = true;
+    wire.push_back(encode_summary(s));
+    batch.push_back(std::move(s));
+    st.insert_summaries(a.dev.device_id, batch, wire, 1000);
+  }
+  CHECK(st.database_bytes() == before);
+}
