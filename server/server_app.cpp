@@ -56,7 +56,9 @@ std::unique_ptr<ServerConfig> parse_server_flags(int argc, char** argv) {
              "flight: set it near the number of agents uploading at once (docs/performance.md)")
       .value("rate-limit-per-address", "R", "requests per second per client address, burst 2R; 0 = off", "1000")
       .value("rate-limit-per-token", "R", "requests per second per API key or device token, burst 2R; 0 = off", "50")
-      .value("retention-days", "N", "delete raw summaries older than N days (estimates are kept)", "90")
+      .value("retention-days", "N",
+             "delete raw summaries, and the estimates of interim summaries, older than N days (final summaries' estimates are kept)",
+             "90")
       .toggle("keep-interim-summaries",
               "keep every interim summary (the ride so far, sent while the car moves); by default one is deleted within a "
               "minute of its ride's final summary being stored, which holds the whole ride (its estimate stays)")
@@ -384,11 +386,15 @@ unsigned short ServerApp::port() const { return impl_->http->port(); }
 void ServerApp::run() {
   Impl* m = impl_.get();
   const std::int64_t keep_ms = m->retention_ms;
-  // Retention: delete raw summaries past their age, at start and every 10 minutes.
+  // Retention: delete raw summaries and interim summaries' estimates past their age, at start and
+  // every 10 minutes.
   m->every(std::chrono::minutes(10), true, [m, keep_ms] {
     try {
-      const auto n = m->store->delete_summaries_received_before(utc_now_ms() - keep_ms);
-      if (n > 0) LogLine() << "paxsense-server: retention deleted " << n << " summaries";
+      const std::int64_t cutoff = utc_now_ms() - keep_ms;
+      const auto n = m->store->delete_summaries_received_before(cutoff);
+      const auto ne = m->store->delete_interim_estimates_computed_before(cutoff);
+      if (n > 0 || ne > 0)
+        LogLine() << "paxsense-server: retention deleted " << n << " summaries and " << ne << " estimates of interim summaries";
     } catch (const std::exception& e) {
       LogLine() << "paxsense-server: retention failed: " << e.what();
     }

@@ -260,6 +260,11 @@ class Store {
   // upload whose response was lost) for the duplicate it is.
   std::int64_t delete_superseded_interims();
   static constexpr int kRideProbe = 256;
+  // Retention of interim summaries' estimates (what signage showed while a car moved; the final
+  // summary's estimate, kept, holds the ride): deletes those computed before cutoff, in id order
+  // from the oldest (the index estimates_interim; only what is deleted is read, plus one), in
+  // transactions of at most kRetentionChunk rows; returns how many.
+  std::int64_t delete_interim_estimates_computed_before(std::int64_t cutoff_ms);
   // Online backup of the database file at db_path into out_path (SQLite backup API).
   static void backup(const std::string& db_path, const std::string& out_path);
 

@@ -216,7 +216,9 @@ EstimateRow estimate_from(db::Statement& s) {
 
 std::optional<EstimateRow> Store::latest_estimate(const std::string& car_id) {
   auto lease = read();
-  db::Statement s(*lease, std::string(kEstimateSelect) + " WHERE id = (SELECT estimate_id FROM car_latest WHERE car_id = ?)");
+  // The car_id test: retention may have deleted the row car_latest names (an interim summary's
+  // estimate) and a later estimate of another car taken its id.
+  db::Statement s(*lease, std::string(kEstimateSelect) + " WHERE id = (SELECT estimate_id FROM car_latest WHERE car_id = ?1) AND car_id = ?1");
   s.bind(1, car_id);
   if (!s.step()) return std::nullopt;
   return estimate_from(s);
@@ -322,6 +324,43 @@ std::int64_t Store::delete_superseded_interims() {
       deleted += n;
     }
     if (seen < kRetentionChunk) return deleted;
+  }
+}
+
+std::int64_t Store::delete_interim_estimates_computed_before(std::int64_t cutoff_ms) {
+  // Estimates are inserted as they are computed, so in id order their computed_ms rises (a row a
+  // little out of order is deleted by a later pass). Read on a reader connection, deleted under
+  // the writer lock a chunk at a time.
+  std::int64_t deleted = 0;
+  std::vector<std::int64_t> ids;
+  for (;;) {
+    ids.clear();
+    bool more = false;
+    {
+      auto lease = read();
+      db::Statement s(*lease, "SELECT id, computed_ms FROM estimates INDEXED BY estimates_interim WHERE final = 0 ORDER BY id");
+      while (s.step()) {
+        if (s.int64(1) >= cutoff_ms) break;
+        if (ids.size() == kRetentionChunk) {
+          more = true;
+          break;
+        }
+        ids.push_back(s.int64(0));
+      }
+    }
+    if (ids.empty()) return deleted;
+    {
+      std::lock_guard l(write_mu_);
+      db::Transaction tx(*writer_);
+      db::Statement del(*writer_, "DELETE FROM estimates WHERE id = ? AND final = 0");
+      for (const std::int64_t id : ids) {
+        del.reset();
+        del.bind(1, id).run();
+        deleted += writer_->changes();
+      }
+      tx.commit();
+    }
+    if (!more) return deleted;
   }
 }
 

@@ -209,7 +209,7 @@ TEST_CASE("store: migrations 8 to 14 from a version 7 database; car_latest and t
            "ALTER TABLE devices DROP COLUMN previous_token_sha256; ALTER TABLE devices DROP COLUMN previous_token_until_ms;"
            "ALTER TABLE api_keys DROP COLUMN last_used_ms;"
            "ALTER TABLE estimates DROP COLUMN deviance_per_bin; ALTER TABLE estimates DROP COLUMN poor_fit;"
-           "DROP INDEX summaries_interim; DROP TABLE row_counts; PRAGMA user_version=7");
+           "DROP INDEX summaries_interim; DROP INDEX estimates_interim; DROP TABLE row_counts; PRAGMA user_version=7");
   }
   Store st(path);
   CHECK(st.schema_version() == latest_schema_version());

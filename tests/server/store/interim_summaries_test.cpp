@@ -126,3 +126,42 @@ TEST_CASE("store: superseded interims are deleted in chunks; their pages hold ne
   }
   CHECK(st.database_bytes() == before);
 }
+
+TEST_CASE("store: retention deletes interim summaries' estimates past their age and keeps final ones", "[store][interim]") {
+  testing::TempDb tmp("interim-estimates");
+  Store st(tmp.path.string());
+  st.create_car("c1", "Car 1", "metro-zhou2009");
+  st.create_car("c2", "Car 2", "metro-zhou2009");
+  const auto d1 = st.create_device("c1").first, d2 = st.create_device("c2").first;
+  auto row = [](const DeviceRow& d, std::uint64_t seq, bool final, std::int64_t computed) {
+    EstimateRow e;
+    e.car_id = d.car_id;
+    e.device_id = d.device_id;
+    e.seq = seq;
+    e.final = final;
+    e.computed_ms = computed;
+    e.passengers = static_cast<double>(seq);
+    e.occupancy_status = "EMPTY";
+    return e;
+  };
+  // 6 000 interim estimates of car 1 (more than a chunk) and one final, computed at 1 000-6 999;
+  // car 2's last estimate an interim one at 3 000; then car 1's newer ones.
+  std::vector<EstimateRow> rows;
+  for (std::uint64_t k = 0; k < 6000; ++k) rows.push_back(row(d1, k + 1, false, 1000 + static_cast<std::int64_t>(k)));
+  rows.push_back(row(d1, 6001, true, 7000));
+  st.insert_estimates(rows);
+  st.insert_estimates({row(d2, 1, false, 3000)});
+  st.insert_estimates({row(d1, 6002, false, 9000), row(d1, 6003, true, 9001)});
+  REQUIRE(st.latest_estimate("c2"));
+
+  CHECK(st.delete_interim_estimates_computed_before(1000) == 0);
+  CHECK(st.delete_interim_estimates_computed_before(8000) == 6001);
+  CHECK_FALSE(st.estimate("c1", 1));
+  CHECK_FALSE(st.estimate("c1", 6000));
+  CHECK(st.estimate("c1", 6001)->final);
+  CHECK(st.estimate("c1", 6002));
+  CHECK_FALSE(st.latest_estimate("c2"));  // its only estimate was past retention
+  CHECK(st.latest_estimate("c1")->seq == 6003);
+  CHECK(st.delete_interim_estimates_computed_before(8000) == 0);
+  CHECK(st.estimates("c1", 0, 100000, 100).size() == 3);
+}
