@@ -113,7 +113,7 @@ std::string Metrics::render(const std::map<std::string, double>& gauges) const {
        "# TYPE paxsense_estimates_superseded_total counter\n"
     << "paxsense_estimates_superseded_total " << estimates_superseded_ << "\n"
     << "# HELP paxsense_interim_summaries_deleted_total Interim summaries deleted once their ride's final summary was stored "
-       "(their estimates kept; --keep-interim-summaries keeps them).\n"
+       "(their estimates kept until retention; --keep-interim-summaries keeps them).\n"
        "# TYPE paxsense_interim_summaries_deleted_total counter\n"
     << "paxsense_interim_summaries_deleted_total " << interims_deleted_ << "\n"
     << "# HELP paxsense_estimator_seconds_total CPU time spent in the estimator.\n# TYPE paxsense_estimator_seconds_total counter\n"

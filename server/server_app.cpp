@@ -61,7 +61,7 @@ std::unique_ptr<ServerConfig> parse_server_flags(int argc, char** argv) {
              "90")
       .toggle("keep-interim-summaries",
               "keep every interim summary (the ride so far, sent while the car moves); by default one is deleted within a "
-              "minute of its ride's final summary being stored, which holds the whole ride (its estimate stays)")
+              "minute of its ride's final summary being stored, which holds the whole ride (its estimate stays until retention)")
       .value("max-db-mb", "MB",
              "largest size the database may grow to; beyond it uploads get 503 storage_full (agents keep them in their spools) "
              "until retention frees room, as on a full disk; 0 = no cap",

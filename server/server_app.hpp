@@ -23,7 +23,7 @@ struct ServerConfig {
   double rate_per_address = 1000;  // requests/s per client address (burst 2×); 0 = off
   double rate_per_token = 50;      // requests/s per credential (burst 2×); 0 = off
   int retention_days = 90;         // raw summaries and interim summaries' estimates older than this are deleted
-  bool keep_interim_summaries = false;  // else an interim summary's PSD goes once its ride's final summary is stored
+  bool keep_interim_summaries = false;  // else an interim summary is deleted once its ride's final summary is stored
   int estimator_cache_mb = 1024;   // estimator speed tables kept (~69 MB per car class and sensor position)
   std::int64_t max_db_mb = 0;      // cap on the database's size (0: none); beyond it writes fail as on a full disk
   double device_silent_after_s = 900;  // a device not heard from for this long is "silent" (/metrics, the pages)

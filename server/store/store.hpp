@@ -252,8 +252,9 @@ class Store {
   static constexpr std::size_t kRetentionChunk = 5000;
   // Interim summaries superseded by their ride's final summary, which holds the whole ride: deleted
   // (their estimates stay). An interim summary is superseded when the device's next summaries in
-  // seq order, up to the first of another ride (at most kRideProbe of them), include the final one
-  // of its ride; a ride whose final summary never came keeps its interims. One pass over the
+  // seq order, up to the first of another ride (another ride_seq or ride start; at most
+  // kRideProbe of them), include the final one of its ride; a ride whose final summary never came
+  // (an agent restarted during it) keeps its interims. One pass over the
   // interims stored (the index summaries_interim), read on a reader connection and deleted in
   // transactions of at most kRetentionChunk rows, the writer lock released between them; returns
   // how many it deleted. insert_summaries() takes a superseded interim sent again (a retry of an

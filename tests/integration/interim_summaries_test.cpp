@@ -21,6 +21,8 @@ std::string wire(const std::string& dev, const std::string& car, std::uint64_t s
   PsdSummary s = flat_summary(dev, car, seq, 2e-4);
   s.ride_seq = ride;
   s.final = final;
+  s.ride_start_ms = 1796000000000 + ride * 1000000LL;  // shared by the ride's summaries
+  s.ride_end_ms = s.ride_start_ms + 60000;
   const auto w = encode_summary(s);
   return {w.begin(), w.end()};
 }

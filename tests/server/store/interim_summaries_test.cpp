@@ -12,6 +12,24 @@ using namespace paxsense::server;
 
 namespace {
 
+// The estimate of the device's summary seq: passengers = seq.
+EstimateRow estimate_of(const DeviceRow& d, std::uint64_t seq, std::uint32_t ride, bool final, std::int64_t computed_ms = 0) {
+  EstimateRow e;
+  e.car_id = d.car_id;
+  e.device_id = d.device_id;
+  e.seq = seq;
+  e.ride_seq = ride;
+  e.final = final;
+  e.computed_ms = computed_ms;
+  e.passengers = static_cast<double>(seq);
+  e.occupancy_status = "EMPTY";
+  return e;
+}
+
+// A ride's start, which its interim summaries and its final summary share; restarted_rides start
+// again (an agent restarted during a ride numbers its next ride as the one cut short).
+std::int64_t ride_start(std::uint32_t ride, bool restarted = false) { return 1796000000000 + ride * 1000000LL + (restarted ? 500000 : 0); }
+
 struct Car {
   Store& st;
   DeviceRow dev;
@@ -24,16 +42,10 @@ struct Car {
       PsdSummary s = testing::flat_summary(dev.device_id, dev.car_id, seq);
       s.ride_seq = ride;
       s.final = final;
+      s.ride_start_ms = ride_start(ride);
+      s.ride_end_ms = s.ride_start_ms + 60000;
       wire.push_back(encode_summary(s));
-      EstimateRow e;
-      e.car_id = dev.car_id;
-      e.device_id = dev.device_id;
-      e.seq = seq;
-      e.ride_seq = ride;
-      e.final = final;
-      e.passengers = static_cast<double>(seq);
-      e.occupancy_status = "EMPTY";
-      est.push_back(e);
+      est.push_back(estimate_of(dev, seq, ride, final));
       b.push_back(std::move(s));
     }
     return st.insert_summaries(dev.device_id, b, wire, now, nullptr, &est);
@@ -82,7 +94,26 @@ TEST_CASE("store: an interim summary is deleted once its ride's final summary is
   CHECK(st.latest_summary("c2")->summary.seq == 3);
   CHECK(st.latest_estimate("c1")->passengers == 8);
   CHECK(st.summary_count() == 5);
-  CHECK(st.delete_summaries_received_before(2000) == 5);
+  // Car 2's agent restarted during ride 2: the ride after the restart is numbered 2 as well, and
+  // its final summary does not supersede the interims of the ride cut short.
+  b.put({{4, 2, false}, {5, 2, false}});
+  std::vector<PsdSummary> after;
+  std::vector<std::vector<std::uint8_t>> after_wire;
+  for (std::uint64_t q : {6, 7}) {
+    PsdSummary s = testing::flat_summary(b.dev.device_id, "c2", q);
+    s.ride_seq = 2;
+    s.final = q == 7;
+    s.ride_start_ms = ride_start(2, true);
+    s.ride_end_ms = s.ride_start_ms + 60000;
+    after_wire.push_back(encode_summary(s));
+    after.push_back(std::move(s));
+  }
+  st.insert_summaries(b.dev.device_id, after, after_wire, 1000);
+  CHECK(st.delete_superseded_interims() == 1);  // seq 6, of the ride after the restart
+  for (std::uint64_t q : {4, 5, 7}) CHECK(st.summary("c2", q));
+  CHECK_FALSE(st.summary("c2", 6));
+  CHECK(st.summary_count() == 8);
+  CHECK(st.delete_summaries_received_before(2000) == 8);
   CHECK(st.summary_count() == 0);
 }
 TEST_CASE("store: superseded interims are deleted in chunks; their pages hold new rows", "[store][interim]") {
@@ -100,6 +131,8 @@ TEST_CASE("store: superseded interims are deleted in chunks; their pages hold ne
       PsdSummary s = testing::flat_summary(a.dev.device_id, "c1", seq++);
       s.ride_seq = r;
       s.final = k == 4;
+      s.ride_start_ms = ride_start(r);
+      s.ride_end_ms = s.ride_start_ms + 60000;
       wire.push_back(encode_summary(s));
       batch.push_back(std::move(s));
     }
@@ -133,17 +166,7 @@ TEST_CASE("store: retention deletes interim summaries' estimates past their age 
   st.create_car("c1", "Car 1", "metro-zhou2009");
   st.create_car("c2", "Car 2", "metro-zhou2009");
   const auto d1 = st.create_device("c1").first, d2 = st.create_device("c2").first;
-  auto row = [](const DeviceRow& d, std::uint64_t seq, bool final, std::int64_t computed) {
-    EstimateRow e;
-    e.car_id = d.car_id;
-    e.device_id = d.device_id;
-    e.seq = seq;
-    e.final = final;
-    e.computed_ms = computed;
-    e.passengers = static_cast<double>(seq);
-    e.occupancy_status = "EMPTY";
-    return e;
-  };
+  auto row = [](const DeviceRow& d, std::uint64_t seq, bool final, std::int64_t computed) { return estimate_of(d, seq, 0, final, computed); };
   // 6 000 interim estimates of car 1 (more than a chunk) and one final, computed at 1 000-6 999;
   // car 2's last estimate an interim one at 3 000; then car 1's newer ones.
   std::vector<EstimateRow> rows;
