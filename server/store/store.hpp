@@ -256,11 +256,13 @@ class Store {
   // kRideProbe of them), include the final one of its ride; a ride whose final summary never came
   // (an agent restarted during it) keeps its interims. One pass over the
   // interims stored (the index summaries_interim), read on a reader connection and deleted in
-  // transactions of at most kRetentionChunk rows, the writer lock released between them; returns
-  // how many it deleted. insert_summaries() takes a superseded interim sent again (a retry of an
+  // transactions of at most kInterimChunk rows, the writer lock released between them (each
+  // deletion touches an index page of the device's and the car's: smaller chunks than
+  // retention's, whose rows lie together); returns how many it deleted. insert_summaries() takes a superseded interim sent again (a retry of an
   // upload whose response was lost) for the duplicate it is.
   std::int64_t delete_superseded_interims();
   static constexpr int kRideProbe = 256;
+  static constexpr std::size_t kInterimChunk = 1000;
   // Retention of interim summaries' estimates (what signage showed while a car moved; the final
   // summary's estimate, kept, holds the ride): deletes those computed before cutoff, in id order
   // from the oldest (the index estimates_interim; only what is deleted is read, plus one), in

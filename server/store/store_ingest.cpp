@@ -304,7 +304,7 @@ std::int64_t Store::delete_superseded_interims() {
                          "SELECT id, device_id, seq, ride_seq, ride_start_ms FROM summaries INDEXED BY summaries_interim "
                          "WHERE final = 0 AND id > ? ORDER BY id LIMIT ?");
       db::Statement next(*lease, kNextOfDevice);
-      list.bind(1, after).bind(2, static_cast<std::int64_t>(kRetentionChunk));
+      list.bind(1, after).bind(2, static_cast<std::int64_t>(kInterimChunk));
       while (list.step()) {
         ++seen;
         after = list.int64(0);
@@ -325,7 +325,7 @@ std::int64_t Store::delete_superseded_interims() {
       tx.commit();
       deleted += n;
     }
-    if (seen < kRetentionChunk) return deleted;
+    if (seen < kInterimChunk) return deleted;
   }
 }
 

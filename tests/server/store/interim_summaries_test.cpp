@@ -138,7 +138,7 @@ TEST_CASE("store: superseded interims are deleted in chunks; their pages hold ne
     }
     st.insert_summaries(a.dev.device_id, batch, wire, 1000);
   }
-  REQUIRE(4 * rides > 2 * Store::kRetentionChunk);
+  REQUIRE(4 * rides > 2 * Store::kInterimChunk);
   const auto before = st.database_bytes();
   CHECK(st.delete_superseded_interims() == 4 * rides);
   CHECK(st.delete_superseded_interims() == 0);
