@@ -23,8 +23,10 @@ function width(el) { return Math.max(320, el.clientWidth || 800); }
 async function loadHistory() {
   const hours = Number(document.querySelector("#period select").value);
   const since = new Date(Date.now() - hours * 3600e3).toISOString();
-  const j = await getJson(`/api/v1/cars/${encodeURIComponent(carId)}/estimates?since=${encodeURIComponent(since)}&limit=10000`);
-  const est = j.estimates.filter((e) => e.final).reverse();  // oldest first, one per ride
+  // Final summaries' estimates only (one a ride; with the interim ones, 5-6 a ride, a busy car's
+  // week would pass the limit).
+  const j = await getJson(`/api/v1/cars/${encodeURIComponent(carId)}/estimates?since=${encodeURIComponent(since)}&final=true&limit=10000`);
+  const est = j.estimates.reverse();  // oldest first
   // Plotted at the time each was computed (server clock), up to now, over the chosen period —
   // or from a little before the first estimate when the car's history is shorter than that (a
   // new car's minutes would otherwise be a sliver at the right edge).

@@ -224,8 +224,13 @@ void add_car_routes(Router& r, ApiContext& ctx) {
         return error_response(400, "bad_parameter", "'limit' must be 1-10000");
       limit = std::stoi(v);
     }
+    bool final_only = false;
+    if (auto it = req.query.find("final"); it != req.query.end()) {
+      if (it->second != "true" && it->second != "false") return error_response(400, "bad_parameter", "'final' must be true or false");
+      final_only = it->second == "true";
+    }
     json arr = json::array();
-    for (const auto& e : ctx.store.estimates(req.params["car_id"], since, until, limit)) arr.push_back(estimate_view(e));
+    for (const auto& e : ctx.store.estimates(req.params["car_id"], since, until, limit, final_only)) arr.push_back(estimate_view(e));
     return json_response(200, {{"car_id", req.params["car_id"]}, {"estimates", arr}});
   });
 

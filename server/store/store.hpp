@@ -238,7 +238,9 @@ class Store {
   // The estimate of the car's summary seq (the newest, if a replaced device used the same seq).
   std::optional<EstimateRow> estimate(const std::string& car_id, std::uint64_t seq);
   // Newest first, ride_end in [since_ms, until_ms], at most limit.
-  std::vector<EstimateRow> estimates(const std::string& car_id, std::int64_t since_ms, std::int64_t until_ms, int limit);
+  // final_only: the estimates of final summaries alone, one a ride.
+  std::vector<EstimateRow> estimates(const std::string& car_id, std::int64_t since_ms, std::int64_t until_ms, int limit,
+                                     bool final_only = false);
   int schema_version();
   // The database's size (pages in use × page size; the WAL not counted), and a cap on it: writes
   // that would grow it past max_bytes fail with db::SqliteError::is_full(), as on a full disk,

@@ -237,10 +237,10 @@ std::optional<EstimateRow> Store::estimate(const std::string& car_id, std::uint6
   return estimate_from(s);
 }
 
-std::vector<EstimateRow> Store::estimates(const std::string& car_id, std::int64_t since, std::int64_t until, int limit) {
+std::vector<EstimateRow> Store::estimates(const std::string& car_id, std::int64_t since, std::int64_t until, int limit, bool final_only) {
   auto lease = read();
-  db::Statement s(*lease, std::string(kEstimateSelect) +
-                              " WHERE car_id = ? AND ride_end_ms >= ? AND ride_end_ms <= ? ORDER BY ride_end_ms DESC, id DESC LIMIT ?");
+  db::Statement s(*lease, std::string(kEstimateSelect) + " WHERE car_id = ? AND ride_end_ms >= ? AND ride_end_ms <= ?" +
+                              (final_only ? " AND final = 1" : "") + " ORDER BY ride_end_ms DESC, id DESC LIMIT ?");
   s.bind(1, car_id).bind(2, since).bind(3, until).bind(4, limit);
   std::vector<EstimateRow> out;
   while (s.step()) out.push_back(estimate_from(s));

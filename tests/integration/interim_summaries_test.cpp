@@ -66,6 +66,12 @@ TEST_CASE("interim summaries are deleted once their ride's final summary is stor
   // The interims' estimates stay, and so does their fit's 404 reason.
   const json est = json::parse(c->get("/api/v1/cars/car-i/estimates?limit=10", admin).body)["estimates"];
   CHECK(est.size() == 4);
+  // One a ride with final=true: ride 1's.
+  const json finals = json::parse(c->get("/api/v1/cars/car-i/estimates?final=true&limit=10", admin).body)["estimates"];
+  REQUIRE(finals.size() == 1);
+  CHECK(finals[0]["seq"] == 3);
+  CHECK(json::parse(c->get("/api/v1/cars/car-i/estimates?final=false", admin).body)["estimates"].size() == 4);
+  CHECK(c->get("/api/v1/cars/car-i/estimates?final=yes", admin).status == 400);
   r = c->get("/api/v1/cars/car-i/fit?seq=2", admin);
   CHECK(r.status == 404);
   CHECK(json::parse(r.body)["error"]["message"].get<std::string>().find("interim summary of ride 1") != std::string::npos);

@@ -299,7 +299,11 @@ try {
     await car.goto(`${fleet.url}/car?id=${withEst.car_id}`);
     await car.waitForSelector("#history canvas", { timeout: 15000 });
     await car.waitForSelector("#psd canvas", { timeout: 15000 });
-    assert.ok(Number(await car.getAttribute("#history", "data-points")) >= 1);
+    const points = Number(await car.getAttribute("#history", "data-points"));
+    assert.ok(points >= 1);
+    // One point a ride: no more than the car's final estimates (read after the page, so there may be more).
+    const finals = (await fleet.admin("GET", `/api/v1/cars/${withEst.car_id}/estimates?final=true&limit=10000`)).estimates;
+    assert.ok(finals.every((e) => e.final) && points <= finals.length, `${points} points, ${finals.length} final estimates`);
     // This car's history is minutes old: the chart starts shortly before it, not 6 hours back.
     const xmin = Number(await car.getAttribute("#history", "data-xmin"));
     const firstEst = (await fleet.admin("GET", `/api/v1/cars/${withEst.car_id}/estimates?limit=10000`)).estimates.filter((e) => e.final).at(-1);
