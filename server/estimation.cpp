@@ -57,16 +57,18 @@ std::vector<EstimateRow> EstimationService::estimate_batch_here(const std::vecto
     est = estimator_for(car);
   } catch (const std::exception&) {
   }
-  // Each ride's latest seq in the batch: its interim summaries before that are superseded.
-  std::map<std::uint32_t, std::uint64_t> latest;
+  // Each ride's latest seq in the batch: its interim summaries before that are superseded. A ride
+  // is its ride_seq and its start: an agent restarted during a ride numbers its next ride as the
+  // one cut short, whose last interim summary is then all there is of it.
+  std::map<std::pair<std::uint32_t, std::int64_t>, std::uint64_t> latest;
   for (const PsdSummary& s : batch) {
-    auto [it, added] = latest.emplace(s.ride_seq, s.seq);
+    auto [it, added] = latest.emplace(std::pair{s.ride_seq, s.ride_start_ms}, s.seq);
     if (!added) it->second = std::max(it->second, s.seq);
   }
   std::int64_t superseded = 0;
   for (const PsdSummary& s : batch) {
     if (skip.count(s.seq)) continue;
-    if (!s.final && latest[s.ride_seq] > s.seq) {
+    if (!s.final && latest[{s.ride_seq, s.ride_start_ms}] > s.seq) {
       ++superseded;
       continue;
     }

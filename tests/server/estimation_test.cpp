@@ -165,4 +165,15 @@ TEST_CASE("an interim summary superseded within its upload gets no estimate of i
   CHECK(alone[0].seq == 1);
   CHECK(service.estimate_batch({batch[0], batch[1]}, car, {2}, std::nullopt).empty());
   CHECK(metrics.render({}).find("paxsense_estimates_superseded_total 3\n") != std::string::npos);
+  // An agent restarted during ride 7: its next ride is numbered 7 too but starts later. The
+  // interim of the ride cut short is all there is of that ride: it is estimated.
+  PsdSummary restarted = batch[3];
+  restarted.ride_seq = 7;
+  restarted.ride_start_ms = batch[0].ride_start_ms + 600000;
+  restarted.ride_end_ms = restarted.ride_start_ms + (batch[3].ride_end_ms - batch[3].ride_start_ms);
+  const auto cut = service.estimate_batch({batch[0], restarted}, car, {}, std::nullopt);
+  REQUIRE(cut.size() == 2);
+  CHECK(cut[0].seq == 1);
+  CHECK(cut[1].seq == 4);
+  CHECK(metrics.render({}).find("paxsense_estimates_superseded_total 3\n") != std::string::npos);
 }
