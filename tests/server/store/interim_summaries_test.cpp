@@ -30,25 +30,31 @@ EstimateRow estimate_of(const DeviceRow& d, std::uint64_t seq, std::uint32_t rid
 // again (an agent restarted during a ride numbers its next ride as the one cut short).
 std::int64_t ride_start(std::uint32_t ride, bool restarted = false) { return 1796000000000 + ride * 1000000LL + (restarted ? 500000 : 0); }
 
+// Summary seq of the device, of ride `ride` (a flat spectrum; the ride's summaries share its start).
+PsdSummary summary_of(const DeviceRow& d, std::uint64_t seq, std::uint32_t ride, bool final, bool restarted = false) {
+  PsdSummary s = testing::flat_summary(d.device_id, d.car_id, seq);
+  s.ride_seq = ride;
+  s.final = final;
+  s.ride_start_ms = ride_start(ride, restarted);
+  s.ride_end_ms = s.ride_start_ms + 60000;
+  return s;
+}
+
 struct Car {
   Store& st;
   DeviceRow dev;
-  // One upload of the device's summaries {seq, ride_seq, final}, each with an estimate.
-  std::vector<IngestResult> put(std::initializer_list<std::tuple<std::uint64_t, std::uint32_t, bool>> rows, std::int64_t now = 1000) {
+  using Row = std::tuple<std::uint64_t, std::uint32_t, bool>;  // {seq, ride_seq, final}
+  // One upload of the device's summaries, each with an estimate unless told otherwise.
+  std::vector<IngestResult> put(const std::vector<Row>& rows, bool with_estimates = true, bool restarted = false) {
     std::vector<PsdSummary> b;
     std::vector<std::vector<std::uint8_t>> wire;
     std::vector<EstimateRow> est;
     for (const auto& [seq, ride, final] : rows) {
-      PsdSummary s = testing::flat_summary(dev.device_id, dev.car_id, seq);
-      s.ride_seq = ride;
-      s.final = final;
-      s.ride_start_ms = ride_start(ride);
-      s.ride_end_ms = s.ride_start_ms + 60000;
-      wire.push_back(encode_summary(s));
+      b.push_back(summary_of(dev, seq, ride, final, restarted));
+      wire.push_back(encode_summary(b.back()));
       est.push_back(estimate_of(dev, seq, ride, final));
-      b.push_back(std::move(s));
     }
-    return st.insert_summaries(dev.device_id, b, wire, now, nullptr, &est);
+    return st.insert_summaries(dev.device_id, b, wire, 1000, nullptr, with_estimates ? &est : nullptr);
   }
 };
 
@@ -97,18 +103,7 @@ TEST_CASE("store: an interim summary is deleted once its ride's final summary is
   // Car 2's agent restarted during ride 2: the ride after the restart is numbered 2 as well, and
   // its final summary does not supersede the interims of the ride cut short.
   b.put({{4, 2, false}, {5, 2, false}});
-  std::vector<PsdSummary> after;
-  std::vector<std::vector<std::uint8_t>> after_wire;
-  for (std::uint64_t q : {6, 7}) {
-    PsdSummary s = testing::flat_summary(b.dev.device_id, "c2", q);
-    s.ride_seq = 2;
-    s.final = q == 7;
-    s.ride_start_ms = ride_start(2, true);
-    s.ride_end_ms = s.ride_start_ms + 60000;
-    after_wire.push_back(encode_summary(s));
-    after.push_back(std::move(s));
-  }
-  st.insert_summaries(b.dev.device_id, after, after_wire, 1000);
+  b.put({{6, 2, false}, {7, 2, true}}, false, true);
   CHECK(st.delete_superseded_interims() == 1);  // seq 6, of the ride after the restart
   for (std::uint64_t q : {4, 5, 7}) CHECK(st.summary("c2", q));
   CHECK_FALSE(st.summary("c2", 6));
@@ -124,20 +119,8 @@ TEST_CASE("store: superseded interims are deleted in chunks; their pages hold ne
   // 3 000 rides of four interims and a final: 12 000 interims, more than two chunks.
   const std::uint32_t rides = 3000;
   std::uint64_t seq = 1;
-  for (std::uint32_t r = 0; r < rides; ++r) {
-    std::vector<PsdSummary> batch;
-    std::vector<std::vector<std::uint8_t>> wire;
-    for (int k = 0; k < 5; ++k) {
-      PsdSummary s = testing::flat_summary(a.dev.device_id, "c1", seq++);
-      s.ride_seq = r;
-      s.final = k == 4;
-      s.ride_start_ms = ride_start(r);
-      s.ride_end_ms = s.ride_start_ms + 60000;
-      wire.push_back(encode_summary(s));
-      batch.push_back(std::move(s));
-    }
-    st.insert_summaries(a.dev.device_id, batch, wire, 1000);
-  }
+  for (std::uint32_t r = 0; r < rides; ++r, seq += 5)
+    a.put({{seq, r, false}, {seq + 1, r, false}, {seq + 2, r, false}, {seq + 3, r, false}, {seq + 4, r, true}}, false);
   REQUIRE(4 * rides > 2 * Store::kInterimChunk);
   const auto before = st.database_bytes();
   CHECK(st.delete_superseded_interims() == 4 * rides);
@@ -147,16 +130,7 @@ TEST_CASE("store: superseded interims are deleted in chunks; their pages hold ne
   for (std::uint64_t q : {5, 10, 15000}) CHECK(st.summary("c1", q));
   // The pages the interims held are free for new rows: the next 3 000 rides' final summaries
   // (without them, 1.2 times the room) need none.
-  for (std::uint32_t r = rides; r < 2 * rides; ++r) {
-    std::vector<PsdSummary> batch;
-    std::vector<std::vector<std::uint8_t>> wire;
-    PsdSummary s = testing::flat_summary(a.dev.device_id, "c1", seq++);
-    s.ride_seq = r;
-    s.final = true;
-    wire.push_back(encode_summary(s));
-    batch.push_back(std::move(s));
-    st.insert_summaries(a.dev.device_id, batch, wire, 1000);
-  }
+  for (std::uint32_t r = rides; r < 2 * rides; ++r) a.put({{seq++, r, true}}, false);
   CHECK(st.database_bytes() == before);
 }
 
