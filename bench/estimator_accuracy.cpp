@@ -20,7 +20,11 @@
 // each ride from the ride so far S seconds after it started (its first interim summary), and
 // PAXSENSE_ACCURACY_INTERIM_AS_FINAL=1 with it models those as finished rides (the earlier model),
 // PAXSENSE_ACCURACY_INTERIM_ONE_MODEL=1 as the ride so far only (EstimatorOptions::
-// interim_braking_model false).
+// interim_braking_model false); PAXSENSE_ACCURACY_HINT=1 estimates each ride as the server does
+// its uploads: its interim summaries every 20 s in turn, each with the hint of the estimate
+// before it (estimate::search_hint), and the final summary with the last one's (the tables are
+// the final summaries' as without it; the hints' cost in kernel rows is printed at the end); with
+// PAXSENSE_ACCURACY_INTERIM=S (a multiple of 20) the interim summary at S s so, after those before it.
 //
 // Rides: loads 0–250, cruise 30–90 km/h (not told to the estimator), FRA classes 3–6, lengths
 // 600–3000 m, sensor at the centre or above a bogie, steel or air springs, 150 µg/√Hz noise and
@@ -36,6 +40,7 @@
 #include <cstdlib>
 #include <map>
 #include <mutex>
+#include <optional>
 #include <memory>
 #include <random>
 #include <string>
@@ -68,6 +73,9 @@ double g_interim_s = 0;
 // PAXSENSE_ACCURACY_INTERIM_AS_FINAL=1 with it: those summaries marked final, so that the
 // estimator models them as finished rides (both ramps), as it did before 2026-12-24 (last).
 bool g_interim_as_final = false;
+// PAXSENSE_ACCURACY_HINT=1: the final summary estimated with the hint its interim summaries'
+// estimates give, in turn (SearchHint), as EstimationService does.
+bool g_hint = false;
 estimate::EstimatorOptions exact_options() {
   estimate::EstimatorOptions o = g_options;
   o.search = estimate::EstimatorOptions::Search::kExact;
@@ -221,7 +229,11 @@ void print_group(const char* title, const std::map<std::string, Stats>& g, bool 
 
 // Simulates one ride of `car` (its track and simulator seeds in r) and returns its summary (full precision) and truth, or false when
 // the segmenter did not find exactly one ride.
-bool simulate(const CarClass& real, Row& r, PsdSummary* full, double* cruise_mps) {
+// With interims, the ride's interim summaries too (PAXSENSE_ACCURACY_HINT), simulated every
+// kHintInterimS: those before its final summary, or with PAXSENSE_ACCURACY_INTERIM those before
+// the one estimated.
+constexpr double kHintInterimS = 20;
+bool simulate(const CarClass& real, Row& r, PsdSummary* full, double* cruise_mps, std::vector<PsdSummary>* interims = nullptr) {
   sim::Line line;
   line.dwell_s = 15;
   line.accel_mps2 = g_fleet_accel;
@@ -237,7 +249,7 @@ bool simulate(const CarClass& real, Row& r, PsdSummary* full, double* cruise_mps
   so.position_m = r.x;
   so.epoch_ms = 1796000000000;
   if (g_min_cruise_segments > 0) so.min_cruise_segments = g_min_cruise_segments;
-  so.interim_every_s = g_interim_s;
+  so.interim_every_s = interims ? kHintInterimS : g_interim_s;
   std::vector<PsdSummary> out;
   RideSummarizer rs(so, [&](const RideOutput& ro) { out.push_back(ro.summary); });
   ImuSample x;
@@ -249,8 +261,13 @@ bool simulate(const CarClass& real, Row& r, PsdSummary* full, double* cruise_mps
                 static_cast<std::size_t>(finals));
     return false;
   }
-  if (g_interim_s > 0) {  // the ride so far at g_interim_s: its first interim summary
-    const auto first = std::find_if(out.begin(), out.end(), [](const PsdSummary& p) { return !p.final; });
+  if (g_interim_s > 0) {  // the ride so far at g_interim_s: its first interim summary (with hints: the one at g_interim_s)
+    auto first = std::find_if(out.begin(), out.end(), [](const PsdSummary& p) { return !p.final; });
+    if (interims) {
+      const auto k = static_cast<std::ptrdiff_t>(std::lround(g_interim_s / kHintInterimS)) - 1;
+      first = std::count_if(out.begin(), out.end(), [](const PsdSummary& p) { return !p.final; }) > k ? out.begin() + k : out.end();
+      if (first != out.end()) interims->assign(out.begin(), first);
+    }
     if (first == out.end()) {
       std::printf("ride (%d pax, %.0f km/h, %.0f m): over before its first interim summary, skipped\n", r.n, r.kmh, r.length);
       return false;
@@ -260,6 +277,9 @@ bool simulate(const CarClass& real, Row& r, PsdSummary* full, double* cruise_mps
     return true;
   }
   *full = out.back();
+  if (interims)
+    for (const PsdSummary& p : out)
+      if (!p.final) interims->push_back(p);
   return true;
 }
 
@@ -321,6 +341,10 @@ int g_wide_searches = 0;  // estimates whose deviance called for the table searc
 int g_braking_searches = 0;  // interim whole-ride spectra fitted as braking rides too (EstimatorOptions::interim_braking_model)
 int g_braking_kept = 0;      // … of which the braking ride's fit was the likelier
 int g_poor_fits = 0;      // estimates flagged poor_fit (Estimate::deviance_per_bin above the options' limits)
+// PAXSENSE_ACCURACY_HINT: the final summaries estimated with a hint, and the kernel rows of the
+// final summaries' table estimates (fine + coarse / 2, a coarse row holding half the bins).
+int g_hinted = 0;
+double g_final_rows = 0;
 
 // Estimates a simulated ride with `used` (decoded and full precision) and its CRB under `truth`.
 bool evaluate(const estimate::Estimator& used, const estimate::Estimator& reference, const estimate::Estimator& truth, const CarClass& real, Row& r, std::mt19937_64& rng,
@@ -329,7 +353,8 @@ bool evaluate(const estimate::Estimator& used, const estimate::Estimator& refere
   double vc = 0;
   r.track_seed = rng();
   r.sim_seed = rng();
-  if (!simulate(real, r, &full, &vc)) return false;
+  std::vector<PsdSummary> interims;
+  if (!simulate(real, r, &full, &vc, g_hint ? &interims : nullptr)) return false;
   PsdSummary decoded = decode_summary(encode_summary(full));
   if (g_gaussian) {
     std::mt19937_64 own(r.sim_seed ^ 0x6a09e667f3bcc909ULL);  // the ride's own draws: the same rides as without them
@@ -337,8 +362,18 @@ bool evaluate(const estimate::Estimator& used, const estimate::Estimator& refere
     full = decoded;
   }
   try {
+    // (PAXSENSE_ACCURACY_HINT: the interim summaries' estimates in turn, as the server makes them.)
+    std::optional<estimate::SearchHint> hint;
+    for (const PsdSummary& p : interims) {
+      try {
+        const auto ie = used.estimate(decode_summary(encode_summary(p)), std::nullopt, std::nullopt, hint);
+        hint = estimate::search_hint(ie.speed_kmh, ie.n_avg, ie.poor_fit);
+      } catch (const estimate::EstimateError&) {
+        hint.reset();  // (the server stores no estimate for it: the next is estimated without)
+      }
+    }
     const auto t0 = std::chrono::steady_clock::now();
-    const auto e = used.estimate(decoded);
+    const auto e = used.estimate(decoded, std::nullopt, std::nullopt, hint);
     g_est_seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     ++g_est_calls;
     g_wide_searches += static_cast<int>(e.work.wide_searches);
@@ -348,7 +383,9 @@ bool evaluate(const estimate::Estimator& used, const estimate::Estimator& refere
     r.est = e.passengers;
     r.lo = e.passengers_low;
     r.hi = e.passengers_high;
-    r.est_full = used.estimate(full).passengers;
+    g_hinted += static_cast<int>(e.work.hinted);
+    g_final_rows += e.work.fine_rows + 0.5 * e.work.coarse_rows;
+    r.est_full = used.estimate(full, std::nullopt, std::nullopt, hint).passengers;
     r.est_exact = reference.estimate(decoded).passengers;
     r.speed_est = e.speed_kmh;
     r.deviance_per_bin = e.deviance_per_bin;
@@ -567,6 +604,14 @@ int main(int argc, char** argv) {
       std::printf("  whole-ride spectra modelled as the ride so far only, not as a braking ride too (PAXSENSE_ACCURACY_INTERIM_ONE_MODEL)\n");
     }
   }
+  if (const char* f = std::getenv("PAXSENSE_ACCURACY_HINT"); f && std::string(f) == "1") {
+    if (g_interim_s > 0 && std::fmod(g_interim_s, kHintInterimS) != 0) {
+      std::fprintf(stderr, "estimator_accuracy: with PAXSENSE_ACCURACY_HINT, PAXSENSE_ACCURACY_INTERIM must be a multiple of 20 s\n");
+      return 2;
+    }
+    g_hint = true;
+    std::printf("hints: each final summary estimated after its interim summaries (every 20 s), each with the hint of the one before (PAXSENSE_ACCURACY_HINT)\n");
+  }
   if (const char* v = std::getenv("PAXSENSE_ACCURACY_MIN_CRUISE_SEGMENTS"); v && *v) {
     char* end = nullptr;
     const long n = std::strtol(v, &end, 10);
@@ -693,6 +738,8 @@ int main(int argc, char** argv) {
   std::printf("interim whole-ride spectra fitted as braking rides too (EstimatorOptions::interim_braking_model): %d of %d estimates, the braking "
               "fit kept in %d\n",
               g_braking_searches, g_est_calls, g_braking_kept);
+  std::printf("final summaries' kernel rows (fine + coarse/2): %.1f a table estimate; with a hint (PAXSENSE_ACCURACY_HINT): %d of %d\n",
+              g_final_rows / std::max(1, g_est_calls), g_hinted, g_est_calls);
   std::printf("poor fits (Estimate::poor_fit, EstimatorOptions::poor_fit_deviance): %d of %d estimates\n", g_poor_fits, g_est_calls);
   return 0;
 }

@@ -4,13 +4,15 @@
 // The table search's kernel rows per estimate (Estimate::work) count its work independently of
 // the machine's speed: compare those when this machine's timings are noisy.
 //   build/bench/estimator_bench [rides=24] [repeats=50] [table]   (table: without the exact search)
-// "table-1": interim spectra fitted as the ride so far only (EstimatorOptions::interim_braking_model
+// "table+h": the final summaries that have a hint from their interim summaries' estimates, searched
+// with it (SearchHint), as the server does; "same-h" the same summaries without it. "table-1": interim spectra fitted as the ride so far only (EstimatorOptions::interim_braking_model
 // false), for the cost of fitting them as braking rides too.
 #include <algorithm>
 #include <cmath>
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
+#include <optional>
 #include <random>
 #include <string>
 #include <vector>
@@ -31,12 +33,17 @@ namespace {
 struct Ride {
   PsdSummary summary;
   bool air;
+  // A final summary's interim summaries (every 20 s before it), and the hint their estimates give
+  // it in turn, as on the server (SearchHint; none for the interim spectra timed here, whose
+  // first interim summary holds too few averages to give one).
+  std::vector<PsdSummary> earlier;
+  std::optional<estimate::SearchHint> hint;
 };
 
 // One ride's final summary; with interim_s > 0 its first interim summary instead (the ride so far
 // interim_s seconds in), when that is of the whole ride so far (no cruise spectrum yet).
 bool simulate(const CarClass& car, int n, double kmh, double length, int track, double x, std::uint64_t seed, PsdSummary* out,
-              double interim_s = 0) {
+              double interim_s = 0, std::vector<PsdSummary>* earlier = nullptr) {
   sim::Line line;
   line.dwell_s = 15;
   line.segments.push_back({length, track, seed, kmh, n});
@@ -47,7 +54,7 @@ bool simulate(const CarClass& car, int n, double kmh, double length, int track, 
   SummarizerOptions so;
   so.position_m = x;
   so.epoch_ms = 1796000000000;
-  so.interim_every_s = interim_s;
+  so.interim_every_s = earlier ? 20.0 : interim_s;
   std::vector<PsdSummary> got;
   RideSummarizer rs(so, [&](const RideOutput& ro) { got.push_back(ro.summary); });
   ImuSample smp;
@@ -55,10 +62,13 @@ bool simulate(const CarClass& car, int n, double kmh, double length, int track, 
   rs.finish();
   if (interim_s > 0) {
     if (got.empty() || got[0].final || got[0].cruise_only) return false;
-  } else if (got.size() != 1) {
+  } else if (std::count_if(got.begin(), got.end(), [](const PsdSummary& p) { return p.final; }) != 1 || !got.back().final) {
     return false;
   }
-  *out = decode_summary(encode_summary(got[0]));
+  *out = decode_summary(encode_summary(interim_s > 0 ? got[0] : got.back()));
+  if (earlier)
+    for (const PsdSummary& p : got)
+      if (!p.final) earlier->push_back(decode_summary(encode_summary(p)));
   return true;
 }
 
@@ -69,15 +79,18 @@ enum class Kind { kCruise, kWholeRide, kInterim };
 Kind kind_of(const PsdSummary& s) { return s.cruise_only ? Kind::kCruise : s.final ? Kind::kWholeRide : Kind::kInterim; }
 const char* kind_name(Kind k) { return k == Kind::kCruise ? "cruise" : k == Kind::kWholeRide ? "whole ride" : "interim"; }
 
+// Hints: kAll, every ride of the kind without its hint; kHinted, the rides that have a hint
+// (Ride::hint) with it; kHintedAlone, the same rides without it.
+enum class Hints { kAll, kHinted, kHintedAlone };
 void time_search(const char* name, const std::vector<Ride>& rides, const estimate::Estimator& steel, const estimate::Estimator& air,
-                 int repeats, Kind kind) {
+                 int repeats, Kind kind, Hints hints = Hints::kAll) {
   std::vector<double> us;
   double fine = 0, coarse = 0, wide = 0, braking = 0;  // kernel rows, wide and braking searches (Estimate::work), summed
   for (int r = 0; r < repeats; ++r)
     for (const auto& ride : rides) {
-      if (kind_of(ride.summary) != kind) continue;
+      if (kind_of(ride.summary) != kind || (hints != Hints::kAll && !ride.hint)) continue;
       const auto t0 = Clock::now();
-      const auto e = (ride.air ? air : steel).estimate(ride.summary);
+      const auto e = (ride.air ? air : steel).estimate(ride.summary, std::nullopt, std::nullopt, hints == Hints::kHinted ? ride.hint : std::nullopt);
       const auto t1 = Clock::now();
       if (e.n_avg == 0) std::abort();
       us.push_back(1e6 * seconds(t0, t1));
@@ -112,8 +125,9 @@ int main(int argc, char** argv) {
     const double x = (i % 2) ? steel.bogie_half_distance_m : 0.0;
     // Every sixth ride short (whole-ride spectrum), the others 600–3000 m.
     const double length = i % 6 == 5 ? 500 : 600 + 2400 * U(rng);
-    Ride r{{}, is_air};
-    if (simulate(is_air ? air : steel, static_cast<int>(std::lround(250 * U(rng))), 30 + 60 * U(rng), length, 3 + i % 4, x, rng(), &r.summary))
+    Ride r{{}, is_air, {}, {}};
+    if (simulate(is_air ? air : steel, static_cast<int>(std::lround(250 * U(rng))), 30 + 60 * U(rng), length, 3 + i % 4, x, rng(), &r.summary, 0,
+                 &r.earlier))
       rides.push_back(r);
   }
   // Short rides (300–600 m, whole-ride spectra) beside them, so that the whole-ride figure is of
@@ -122,9 +136,9 @@ int main(int argc, char** argv) {
   for (int i = 0, tries = 0; i < n_short && tries < 4 * n_short; ++tries) {
     const bool is_air = (i / 2) % 2;
     const double x = (i % 2) ? steel.bogie_half_distance_m : 0.0;
-    Ride r{{}, is_air};
+    Ride r{{}, is_air, {}, {}};
     if (simulate(is_air ? air : steel, static_cast<int>(std::lround(250 * U(rng))), 30 + 60 * U(rng), 300 + 300 * U(rng), 3 + i % 4, x, rng(),
-                 &r.summary) &&
+                 &r.summary, 0, &r.earlier) &&
         !r.summary.cruise_only)
       rides.push_back(r), ++i;
   }
@@ -134,7 +148,7 @@ int main(int argc, char** argv) {
   for (int i = 0, tries = 0; i < n_rides && tries < 4 * n_rides; ++tries) {
     const bool is_air = (i / 2) % 2;
     const double x = (i % 2) ? steel.bogie_half_distance_m : 0.0;
-    Ride r{{}, is_air};
+    Ride r{{}, is_air, {}, {}};
     if (simulate(is_air ? air : steel, static_cast<int>(std::lround(250 * U(rng))), 30 + 60 * U(rng), 500 + 1000 * U(rng), 3 + i % 4, x, rng(),
                  &r.summary, 40))
       rides.push_back(r), ++i, ++interims;
@@ -167,7 +181,23 @@ int main(int argc, char** argv) {
     (r.air ? air_t : steel_t).estimate(r.summary);
     if (with_exact) (r.air ? air_x : steel_x).estimate(r.summary);
   }
+  // Each final summary's hint from its interim summaries' estimates in turn (as EstimationService).
+  int hinted = 0;
+  for (auto& r : rides) {
+    for (const PsdSummary& p : r.earlier) {
+      const auto e = (r.air ? air_t : steel_t).estimate(p, std::nullopt, std::nullopt, r.hint);
+      r.hint = estimate::search_hint(e.speed_kmh, e.n_avg, e.poor_fit);
+    }
+    hinted += r.hint.has_value();
+  }
   for (Kind k : {Kind::kCruise, Kind::kWholeRide, Kind::kInterim}) time_search("table", rides, steel_t, air_t, repeats, k);
+  // The same final summaries with their hints, as the server estimates them after their rides'
+  // interim summaries (only those with a hint: rides of a few Welch averages have none).
+  std::printf("hints (SearchHint from the ride's interim summaries, every 20 s): %d of %zu rides\n", hinted, rides.size());
+  for (Kind k : {Kind::kCruise, Kind::kWholeRide}) {
+    time_search("table+h", rides, steel_t, air_t, repeats, k, Hints::kHinted);
+    time_search("same-h", rides, steel_t, air_t, repeats, k, Hints::kHintedAlone);
+  }
   {  // What fitting interim spectra as braking rides too costs (EstimatorOptions::interim_braking_model).
     estimate::EstimatorOptions one = table_opt;
     one.interim_braking_model = false;

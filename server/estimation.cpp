@@ -91,7 +91,11 @@ std::optional<EstimateRow> EstimationService::estimate_one(const estimate::Estim
     std::optional<estimate::Prior> prior;
     if (prev && prev->final && prev->ride_seq != s.ride_seq && s.ride_start_ms - prev->ride_end_ms < 30 * 60 * 1000)
       prior = estimate::Prior{prev->passengers, 0.5 * est->car().rated_capacity()};
-    const estimate::Estimate e = est->estimate(s, prior);
+    // An earlier estimate of this ride (its interim summary) gives the search its speed.
+    std::optional<estimate::SearchHint> hint;
+    if (prev && prev->device_id == s.device_id && prev->ride_seq == s.ride_seq && prev->ride_start_ms == s.ride_start_ms)
+      hint = estimate::search_hint(prev->speed_kmh, prev->n_avg, prev->poor_fit);
+    const estimate::Estimate e = est->estimate(s, prior, std::nullopt, hint);
     EstimateRow r;
     r.car_id = s.car_id;
     r.device_id = s.device_id;
@@ -110,7 +114,7 @@ std::optional<EstimateRow> EstimationService::estimate_one(const estimate::Estim
     r.n_avg = e.n_avg;
     r.deviance_per_bin = e.deviance_per_bin;
     r.poor_fit = e.poor_fit;
-    metrics_.record_estimate(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), true, e.poor_fit);
+    metrics_.record_estimate(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), true, e.poor_fit, e.work.hinted > 0);
     if (e.poor_fit) note_poor_fit(s, e);
     return r;
   } catch (const std::exception& ex) {

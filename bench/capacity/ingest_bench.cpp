@@ -8,7 +8,8 @@
 // device's rides follow one another in time, as a real car's do.
 // --calibrated 1: each client's car gets a calibration of its own first (PUT, mass offsets
 // spread over ±1.2 t and stiffness scales over 0.97–1.03), as a calibrated fleet's cars have.
-// After the run: the server's estimator table cache (builds, evictions) from /metrics.
+// After the run: the server's estimator table cache (builds, evictions) and its estimates (how many,
+// how many hinted, the mean time of one) from /metrics.
 // --rounds R > 1: both endpoints stay up and the clients alternate between them, R rounds of
 // seconds/R on each (shipped first in even rounds, bare first in odd ones), so that a spell of
 // this virtual machine's speed falls on both alike; the ratio is then also printed per round.
@@ -241,6 +242,12 @@ int main(int argc, char** argv) {
     std::printf("  estimator tables: %s built, %s evicted, %s held (%.0f MB)\n", metric("paxsense_estimator_table_builds_total").c_str(),
                 metric("paxsense_estimator_table_evictions_total").c_str(), metric("paxsense_estimator_tables").c_str(),
                 bytes == "?" ? 0.0 : std::stod(bytes) / 1e6);
+    // Estimates on ingest (warm-up included): how many, how many searched from their ride's earlier
+    // estimate's speed (SearchHint), the summaries superseded in their upload, and the CPU in them.
+    const std::string ok = metric("paxsense_estimates_total{outcome=\"ok\"}"), seconds_in = metric("paxsense_estimator_seconds_total");
+    std::printf("  estimates: %s (%s of them hinted), %s summaries superseded in their upload; %.1f us each in the estimator\n", ok.c_str(),
+                metric("paxsense_estimates_hinted_total").c_str(), metric("paxsense_estimates_superseded_total").c_str(),
+                ok == "?" || seconds_in == "?" || std::stod(ok) == 0 ? 0.0 : 1e6 * std::stod(seconds_in) / std::stod(ok));
     std::printf("  database after the run: %.1f MiB in %s\n",
                 static_cast<double>(std::filesystem::file_size(srv.dir() / "fleet.db")) / 1048576.0, "fleet.db (WAL not counted)");
   }

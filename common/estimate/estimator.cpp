@@ -106,14 +106,19 @@ std::optional<std::string> service_accel_problem(double mps2) {
   return "must be 0.3-2.0 m/s^2";
 }
 
+std::optional<SearchHint> search_hint(double speed_kmh, std::uint32_t n_avg, bool poor_fit) {
+  if (n_avg < kHintMinAverages || poor_fit || !(speed_kmh > 0)) return std::nullopt;
+  return SearchHint{speed_kmh};
+}
+
 BankKey bank_key(const CarClass& car, const PsdSummary& s, const EstimatorOptions& opt) {
   return make_key(car_class_to_json(car).dump(), s, opt);
 }
 
 Estimate Estimator::estimate(const std::vector<PsdSummary>& ride, const std::optional<Prior>& prior,
-                             const std::optional<TrackPrior>& track) const {
+                             const std::optional<TrackPrior>& track, const std::optional<SearchHint>& hint) const {
   const PsdSummary& s = pick(ride);
-  if (opt_.search == EstimatorOptions::Search::kTable) return finish(s, estimate_table(s, prior, track));  // (fits both models itself: step 2c)
+  if (opt_.search == EstimatorOptions::Search::kTable) return finish(s, estimate_table(s, prior, track, hint));  // (fits both models itself: step 2c)
   Estimate e = estimate_exact(s, prior, track);
   // The exact search: the ride so far, or a short ride already braking, by two whole searches;
   // the likelier fit is kept (both have the same parameters, bins and priors, so their −ℓ

@@ -16,6 +16,9 @@
 // refined on the grid; then the exact likelihood (noise floor, Newton for a) is evaluated on
 // the grid around the best point, profiled over speed by a parabola through three speed points,
 // and the estimate and the interval come from parabolas through the profile's grid values.
+// With a SearchHint (the speed an earlier summary of the same ride was fitted at) the first
+// scans cover the speeds near it only: the same estimates in about 30 % fewer kernel rows
+// (docs/accuracy.md, "Hints").
 // Search::kExact does a similar search with model evaluations at continuous n and V (golden
 // sections): about 130× slower; kept as the reference the table search is measured against
 // (bench/estimator_accuracy, column dMAE_s; tests/common/estimate/estimator_test.cpp).
@@ -109,7 +112,25 @@ struct EstimatorOptions {
   // Table search: the largest wheel-delay phase step between neighbouring table speeds (rad, at
   // the band's top frequency, widest wheel pair).
   double table_phase_step_rad = 0.25;
+  // Table search with a SearchHint: its first coarse scans cover the coarse speeds within this
+  // many coarse cells of the hinted speed (each cell a phase step of 4 rad at the band's top
+  // frequency for the widest wheel pair: ±8 cells hold the comb's neighbouring minima either
+  // side). The wide search (step 2d) still scans every speed. 0: hints are ignored.
+  std::size_t hint_speed_cells = 8;
 };
+
+// What an earlier estimate of the same ride found (the ride so far, sent while the car moves:
+// EstimationService passes the ride's latest estimate when its spectrum held enough averages):
+// a ride's cruise speed does not change from one of its summaries to the next, so the table
+// search need not scan every speed again (EstimatorOptions::hint_speed_cells).
+struct SearchHint {
+  double speed_kmh = 0;
+};
+// The hint an earlier estimate of the same ride gives: its speed, unless its spectrum held fewer
+// than kHintMinAverages Welch averages (the first interim summary, 20 s in, holds two: the comb
+// pins no speed) or the fit was poor (Estimate::poor_fit).
+inline constexpr std::uint32_t kHintMinAverages = 6;
+std::optional<SearchHint> search_hint(double speed_kmh, std::uint32_t n_avg, bool poor_fit);
 
 // Prior from the previous ride: passengers change only at stops, so it is broad.
 struct Prior {
@@ -135,6 +156,7 @@ struct SearchWork {
   // 1 when an interim whole-ride spectrum was fitted as a braking ride too
   // (EstimatorOptions::interim_braking_model); the rows above count both fits.
   std::uint32_t braking_searches = 0;
+  std::uint32_t hinted = 0;  // 1 when the first scans covered the hint's speeds only (SearchHint)
 };
 
 struct Estimate {
@@ -198,11 +220,12 @@ class Estimator {
   // Estimates from the summaries of one ride (interim ones included: the one with the most
   // averages, the latest, is used). Throws EstimateError.
   // With track, the ride is on a segment whose track level is known from its history.
+  // With hint, the speed an earlier summary of the same ride was fitted at (table search only).
   Estimate estimate(const std::vector<PsdSummary>& ride, const std::optional<Prior>& prior = std::nullopt,
-                    const std::optional<TrackPrior>& track = std::nullopt) const;
+                    const std::optional<TrackPrior>& track = std::nullopt, const std::optional<SearchHint>& hint = std::nullopt) const;
   Estimate estimate(const PsdSummary& s, const std::optional<Prior>& prior = std::nullopt,
-                    const std::optional<TrackPrior>& track = std::nullopt) const {
-    return estimate(std::vector<PsdSummary>{s}, prior, track);
+                    const std::optional<TrackPrior>& track = std::nullopt, const std::optional<SearchHint>& hint = std::nullopt) const {
+    return estimate(std::vector<PsdSummary>{s}, prior, track, hint);
   }
   // −ℓ at given (n, V) with the level profiled out, as the search evaluates it (a whole ride's
   // spectrum over the ramps of ramp_accel_mps2; for tests, benchmarks, the CRB, the fit endpoint).
@@ -224,7 +247,8 @@ class Estimator {
   // and the estimate n; into *cal_sd the calibration's sd at n.
   double interval_threshold(const PsdSummary& s, double inflation, double information, double n, double* cal_sd) const;
   Estimate estimate_exact(const PsdSummary& s, const std::optional<Prior>& prior, const std::optional<TrackPrior>& track) const;
-  Estimate estimate_table(const PsdSummary& s, const std::optional<Prior>& prior, const std::optional<TrackPrior>& track) const;
+  Estimate estimate_table(const PsdSummary& s, const std::optional<Prior>& prior, const std::optional<TrackPrior>& track,
+                          const std::optional<SearchHint>& hint) const;
   // A search's estimate of s completed: n_avg, poor_fit, load and occupancy status.
   Estimate finish(const PsdSummary& s, Estimate e) const;
   CarClass car_;

@@ -182,8 +182,8 @@ class TableFit {
   // The coarse scans at three loads at once: −ℓ at coarse speed c and loads j[0..2] into
   // out[0..2], as approx(c, j[r], true) would give with each load's level carried from that
   // load's previous call (the first Newton step of the three in one level_terms_f3 call).
-  void restart_coarse3(const std::size_t (&j)[3]) {
-    for (int r = 0; r < 3; ++r) restart(0, j[r], true), la3_[r] = la_;
+  void restart_coarse3(const std::size_t (&j)[3], std::size_t c = 0) {
+    for (int r = 0; r < 3; ++r) restart(c, j[r], true), la3_[r] = la_;
   }
   void approx_coarse3(std::size_t c, const std::size_t (&j)[3], double (&out)[3]) {
     if (ride_s_ > 0) {  // the three rows share coarse speed c, so one ride profile
@@ -446,7 +446,7 @@ std::pair<double, double> parabola_min(double a, double b, double c) {
 }  // namespace
 
 Estimate Estimator::estimate_table(const PsdSummary& s, const std::optional<Prior>& prior,
-                                   const std::optional<TrackPrior>& track) const {
+                                   const std::optional<TrackPrior>& track, const std::optional<SearchHint>& hint) const {
   auto table = table_for(s);
   const SpeedTable& t = *table;
   // The search runs in the table's loads n' = scale·n + offset (the identity on the car's own
@@ -488,17 +488,32 @@ Estimate Estimator::estimate_table(const PsdSummary& s, const std::optional<Prio
   // 1. Coarse speed scans at a light, a middle and a heavy load: the wheel-delay comb pins the
   //    speed; the best two local minima of each scan, each refined on the fine speeds of its
   //    cell, become candidates (a third per scan cost a fifth of the time and gained nothing
-  //    in estimator_accuracy: docs/accuracy.md).
+  //    in estimator_accuracy: docs/accuracy.md). With a SearchHint the scans (and step 2b's)
+  //    cover the coarse speeds within hint_speed_cells of its speed, 17 of about 76: the
+  //    estimates of estimator_accuracy's 2 880 hinted final summaries (PAXSENSE_ACCURACY_HINT)
+  //    were the unhinted ones but one, in 30 % fewer kernel rows. A hint far off leaves the
+  //    best point's deviance far above the model's scatter, and step 2d scans every speed.
   std::vector<Cand>& cands = t_scratch.cands;
   cands.clear();
   // (The coarse speeds up to the first at or above the last speed searched.)
   const std::size_t C = SpeedTable::kCoarse, nc = std::min(t.coarse_speeds(), (nv - 1 + C - 1) / C + 1);
   const std::size_t scan_j[3] = {jlo + span / 6, jlo + span / 2, jlo + 5 * span / 6};
   std::vector<double>& scans = t_scratch.scans;  // scans[r * nc + c]: load loads[r], coarse speed c
-  scans.resize(3 * nc);  // (every entry written by coarse_scans before it is read)
+  scans.resize(3 * nc);  // (every entry of [c_begin, c_end) written by coarse_scans before it is read)
+  // The coarse speeds the scans cover: all of them, or with a hint those within
+  // EstimatorOptions::hint_speed_cells of its speed (the wide search, step 2d, covers all again).
+  std::size_t c_begin = 0, c_end = nc;
+  if (hint && opt_.hint_speed_cells > 0 && hint->speed_kmh > 0) {
+    const double fi = t.speed_index(hint->speed_kmh / 3.6);
+    const long ch = std::clamp<long>(std::lround(fi / static_cast<double>(C)), 0, static_cast<long>(nc) - 1);
+    const long w = static_cast<long>(opt_.hint_speed_cells);
+    c_begin = static_cast<std::size_t>(std::max<long>(0, ch - w));
+    c_end = static_cast<std::size_t>(std::min<long>(static_cast<long>(nc), ch + w + 1));
+    fit.work().hinted = 1;
+  }
   auto coarse_scans = [&](const std::size_t (&loads)[3]) {
-    fit.restart_coarse3(loads);
-    for (std::size_t c = 0; c < nc; ++c) {
+    fit.restart_coarse3(loads, c_begin);
+    for (std::size_t c = c_begin; c < c_end; ++c) {
       double e[3];
       fit.approx_coarse3(c, loads, e);
       for (std::size_t r = 0; r < 3; ++r) scans[r * nc + c] = e[r];
@@ -556,8 +571,8 @@ Estimate Estimator::estimate_table(const PsdSummary& s, const std::optional<Prio
   constexpr std::size_t kMinimaUsed = std::max(kMinimaPerScan, kMinimaPerScanWholeRide);
   auto find_minima = [&](const double* scan) {
     minima.clear();
-    for (std::size_t c = 0; c < nc; ++c) {
-      if (!((c == 0 || scan[c] <= scan[c - 1]) && (c + 1 == nc || scan[c] <= scan[c + 1]))) continue;
+    for (std::size_t c = c_begin; c < c_end; ++c) {
+      if (!((c == c_begin || scan[c] <= scan[c - 1]) && (c + 1 == c_end || scan[c] <= scan[c + 1]))) continue;
       const std::pair<double, std::size_t> m{scan[c], c};
       if (minima.size() == kMinimaUsed) {
         if (!(m < minima.back())) continue;
@@ -652,8 +667,8 @@ Estimate Estimator::estimate_table(const PsdSummary& s, const std::optional<Prio
   if (!s.cruise_only && !cands.empty()) {
     const std::size_t scan_load = bj;
     std::vector<double>& again = scans;  // reuses the first row
-    fit.restart(0, scan_load, true);
-    for (std::size_t c = 0; c < nc; ++c) again[c] = fit.approx(c, scan_load, true);
+    fit.restart(c_begin, scan_load, true);
+    for (std::size_t c = c_begin; c < c_end; ++c) again[c] = fit.approx(c, scan_load, true);
     find_minima(again.data());
     const std::size_t before = cands.size();
     for (std::size_t m = 0; m < minima.size() && m < kMinimaPerScan; ++m) {
@@ -706,6 +721,7 @@ Estimate Estimator::estimate_table(const PsdSummary& s, const std::optional<Prio
   //     optimum; deviance 23 per bin).
   if (opt_.wide_search_deviance > 0 && !cands.empty() && fit.deviance(best, bj, std::log(best_level)) > opt_.wide_search_deviance * static_cast<double>(t.bins())) {
     ++fit.work().wide_searches;
+    c_begin = 0, c_end = nc;
     const std::size_t before = cands.size();
     for (std::size_t g = 0; g < 3; ++g) {
       const std::size_t loads[3] = {jlo + span * g / 8, jlo + span * (g + 3) / 8, jlo + std::min(span - 1, span * (g + 6) / 8)};

@@ -177,3 +177,45 @@ TEST_CASE("an interim summary superseded within its upload gets no estimate of i
   CHECK(cut[1].seq == 4);
   CHECK(metrics.render({}).find("paxsense_estimates_superseded_total 3\n") != std::string::npos);
 }
+
+TEST_CASE("a ride's later summaries are searched from the speed of its earlier estimate", "[estimation][hint]") {
+  // Uploaded one at a time, as an agent online sends them: each summary's previous estimate is
+  // the ride's one before it. The 20 s interim summary (two averages) gives no hint; the 40 s one
+  // does, and so on to the final summary, whose estimate is the one without a hint.
+  Store store(":memory:");
+  Metrics metrics;
+  EstimationService service(store, metrics);
+  const CarRow car = metro_car();
+  auto ride = testing::simulated_ride_summaries(builtin_car_class("metro-zhou2009"), {1500, 4, 71, 65, 120}, 0.0, 72, 20);
+  REQUIRE(ride.size() >= 4);
+  REQUIRE(ride.back().final);
+  REQUIRE(ride[0].n_avg < estimate::kHintMinAverages);
+  std::optional<EstimateRow> previous;
+  int expect_hinted = 0;
+  for (std::size_t i = 0; i < ride.size(); ++i) {
+    ride[i].car_id = "car-1";
+    ride[i].seq = i + 1;
+    ride[i].ride_seq = 5;
+    if (previous && previous->n_avg >= estimate::kHintMinAverages && !previous->poor_fit) ++expect_hinted;
+    const auto rows = service.estimate_batch({ride[i]}, car, {}, previous);
+    REQUIRE(rows.size() == 1);
+    previous = rows[0];
+  }
+  CHECK(expect_hinted == static_cast<int>(ride.size()) - 2);
+  CHECK(metrics.render({}).find("paxsense_estimates_hinted_total " + std::to_string(expect_hinted) + "\n") != std::string::npos);
+  const auto alone = service.estimate_batch({ride.back()}, car, {}, std::nullopt);
+  REQUIRE(alone.size() == 1);
+  CHECK(alone[0].passengers == Approx(previous->passengers).margin(1e-6));
+  CHECK(alone[0].speed_kmh == Approx(previous->speed_kmh).margin(1e-6));
+  // Another ride's estimate (the next ride, or the same number after an agent restart) gives none.
+  PsdSummary next = ride.back();
+  next.seq = 100;
+  next.ride_seq = 6;
+  service.estimate_batch({next}, car, {}, previous);
+  PsdSummary restarted = ride.back();
+  restarted.seq = 101;
+  restarted.ride_start_ms += 600000;
+  restarted.ride_end_ms += 600000;
+  service.estimate_batch({restarted}, car, {}, previous);
+  CHECK(metrics.render({}).find("paxsense_estimates_hinted_total " + std::to_string(expect_hinted) + "\n") != std::string::npos);
+}
