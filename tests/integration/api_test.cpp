@@ -476,17 +476,12 @@ TEST_CASE("a restarted server builds its stored fleet's estimator tables before 
                 .status == 200);
     CHECK(metric_value(c->get("/metrics").body, "paxsense_estimator_table_builds_total") == 1);  // built by the upload
   }
-  srv.process().signal(SIGTERM);
-  REQUIRE(srv.process().wait(30));
+  srv.stop();
   // On the same database, with no upload: the table is built at start.
   ServerFixture again("warm-restart", {}, srv.dir());
   auto c = again.client();
-  double builds = 0;
-  for (int i = 0; i < 600 && (builds = metric_value(c->get("/metrics").body, "paxsense_estimator_table_builds_total")) < 1; ++i)
-    std::this_thread::sleep_for(std::chrono::milliseconds(50));
-  CHECK(builds == 1);
-  for (int i = 0; i < 600 && again.process().log().find("estimator tables warmed from 1 stored car") == std::string::npos; ++i)
-    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  CHECK(wait_for_metric(*c, "paxsense_estimator_table_builds_total", 1) == 1);
+  wait_until(std::chrono::seconds(30), [&] { return again.process().log().find("estimator tables warmed from 1 stored car") != std::string::npos; });
   CHECK(again.process().log().find("estimator tables warmed from 1 stored car (one per class, calibration and sensor position): 1 built, ") != std::string::npos);
 }
 
@@ -511,11 +506,9 @@ TEST_CASE("the table warm-up stops once the fleet's tables do not fit the cache"
     }
     CHECK(builds(*c) == 3);
   }
-  srv.process().signal(SIGTERM);
-  REQUIRE(srv.process().wait(30));
+  srv.stop();
   ServerFixture again("warmfull-restart", flags, srv.dir());
-  for (int i = 0; i < 600 && again.process().log().find("warm-up stopped") == std::string::npos; ++i)
-    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  wait_until(std::chrono::seconds(30), [&] { return again.process().log().find("warm-up stopped") != std::string::npos; });
   INFO(again.process().log());
   CHECK(again.process().log().find("estimator table warm-up stopped after 2 cars: the fleet needs more tables than --estimator-cache-mb holds") !=
         std::string::npos);

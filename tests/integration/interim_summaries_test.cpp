@@ -6,7 +6,6 @@
 #include <csignal>
 #include <map>
 #include <string>
-#include <thread>
 
 #include "common/summary/codec.hpp"
 #include "support/flat_summary.hpp"
@@ -43,16 +42,12 @@ TEST_CASE("interim summaries are deleted once their ride's final summary is stor
     CHECK(metric_value(m, "paxsense_interim_summaries_deleted_total") == 0);
     CHECK(metric_value(m, "paxsense_summaries_stored") == 4);
   }
-  srv.process().signal(SIGTERM);
-  REQUIRE(srv.process().wait(30));
+  srv.stop();
 
   // Without the flag, the pass at start deletes ride 1's interims.
   ServerFixture again("interims-restart", {}, srv.dir());
   auto c = again.client();
-  double deleted = 0;
-  for (int i = 0; i < 300 && (deleted = metric_value(c->get("/metrics").body, "paxsense_interim_summaries_deleted_total")) < 2; ++i)
-    std::this_thread::sleep_for(std::chrono::milliseconds(50));
-  CHECK(deleted == 2);
+  CHECK(wait_for_metric(*c, "paxsense_interim_summaries_deleted_total", 2, std::chrono::seconds(15)) == 2);
   CHECK(metric_value(c->get("/metrics").body, "paxsense_summaries_stored") == 2);
   auto r = c->get("/api/v1/cars/car-i/summaries/1", admin);
   CHECK(r.status == 404);

@@ -70,6 +70,26 @@ std::pair<std::string, std::string> ServerFixture::provision(const std::string& 
   return {j["device_id"], j["token"]};
 }
 
+void ServerFixture::stop() {
+  proc_->signal(SIGTERM);
+  REQUIRE(proc_->wait(30));
+}
+
+bool wait_until(std::chrono::milliseconds limit, const std::function<bool()>& done) {
+  const auto end = std::chrono::steady_clock::now() + limit;
+  for (;;) {
+    if (done()) return true;
+    if (std::chrono::steady_clock::now() > end) return false;
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+}
+
+double wait_for_metric(net::HttpClient& c, const std::string& series, double at_least, std::chrono::milliseconds limit) {
+  double v = 0;
+  wait_until(limit, [&] { return (v = metric_value(c.get("/metrics").body, series)) >= at_least; });
+  return v;
+}
+
 double metric_value(const std::string& metrics, const std::string& series) {
   const auto at = metrics.find("\n" + series + " ");
   REQUIRE(at != std::string::npos);

@@ -45,14 +45,12 @@ int fresh_status(const ServerFixture& srv, const std::string& ca_file, const std
 
 // Waits (at most 10 s) until the server's log holds `text` `count` times.
 bool log_has(ServerFixture& srv, const std::string& text, int count = 1) {
-  for (int i = 0; i < 200; ++i) {
+  return wait_until(std::chrono::seconds(10), [&] {
     const std::string log = srv.process().log();
     int n = 0;
     for (auto at = log.find(text); at != std::string::npos; at = log.find(text, at + 1)) ++n;
-    if (n >= count) return true;
-    std::this_thread::sleep_for(std::chrono::milliseconds(50));
-  }
-  return false;
+    return n >= count;
+  });
 }
 
 // Copies a certificate/key pair over the served files, key first (as a renewal tool would).
