@@ -610,7 +610,8 @@ int main(int argc, char** argv) {
       return 2;
     }
     g_hint = true;
-    std::printf("hints: each final summary estimated after its interim summaries (every 20 s), each with the hint of the one before (PAXSENSE_ACCURACY_HINT)\n");
+    std::printf("hints: each summary estimated after the ride's interim summaries before it (every 20 s), each with the hint of the one before "
+                "(PAXSENSE_ACCURACY_HINT)\n");
   }
   if (const char* v = std::getenv("PAXSENSE_ACCURACY_MIN_CRUISE_SEGMENTS"); v && *v) {
     char* end = nullptr;
