@@ -59,6 +59,10 @@ std::unique_ptr<ServerConfig> parse_server_flags(int argc, char** argv) {
       .value("retention-days", "N",
              "delete raw summaries, and the estimates of interim summaries, older than N days (final summaries' estimates are kept)",
              "90")
+      .value("interim-estimate-days", "N",
+             "delete the estimates of interim summaries (what signage showed while a car moved, 4-5 a ride and most of the "
+             "database) older than N days instead; a car's history keeps one estimate a ride, its final summary's "
+             "(default: --retention-days)")
       .toggle("keep-interim-summaries",
               "keep every interim summary (the ride so far, sent while the car moves); by default one is deleted within a "
               "minute of its ride's final summary being stored, which holds the whole ride (its estimate stays until retention)")
@@ -112,6 +116,8 @@ std::unique_ptr<ServerConfig> parse_server_flags(int argc, char** argv) {
   if (c->rate_per_address < 0 || c->rate_per_token < 0) throw FlagError("rate limits must be >= 0");
   c->retention_days = static_cast<int>(f.integer("retention-days", 90));
   if (c->retention_days < 1 || c->retention_days > 36500) throw FlagError("--retention-days must be 1-36500");
+  c->interim_estimate_days = static_cast<int>(f.integer("interim-estimate-days", c->retention_days));
+  if (c->interim_estimate_days < 1 || c->interim_estimate_days > 36500) throw FlagError("--interim-estimate-days must be 1-36500");
   c->keep_interim_summaries = f.has("keep-interim-summaries");
   c->max_db_mb = f.integer("max-db-mb", 0);
   if (c->max_db_mb < 0 || c->max_db_mb > (std::int64_t{1} << 30)) throw FlagError("--max-db-mb must be 0-1073741824");
@@ -219,7 +225,7 @@ struct ServerApp::Impl {
       if (t.joinable()) t.join();
     background.clear();
   }
-  std::int64_t retention_ms = 0;
+  std::int64_t retention_ms = 0, interim_estimate_ms = 0;
   bool keep_interim_summaries = false;
   Metrics metrics;
   Router router;
@@ -305,6 +311,7 @@ ServerApp::ServerApp(const ServerConfig& cfg) : impl_(std::make_unique<Impl>()) 
   impl_->per_address = std::make_unique<RateLimiter>(cfg.rate_per_address, 2 * cfg.rate_per_address);
   impl_->per_token = std::make_unique<RateLimiter>(cfg.rate_per_token, 2 * cfg.rate_per_token);
   impl_->retention_ms = static_cast<std::int64_t>(cfg.retention_days) * 86400000LL;
+  impl_->interim_estimate_ms = static_cast<std::int64_t>(cfg.interim_estimate_days) * 86400000LL;
   impl_->keep_interim_summaries = cfg.keep_interim_summaries;
   estimate::set_speed_table_budget(static_cast<std::size_t>(cfg.estimator_cache_mb) << 20);
   Impl* m = impl_.get();
@@ -385,14 +392,14 @@ ServerApp::~ServerApp() { impl_->stop_background(); }
 unsigned short ServerApp::port() const { return impl_->http->port(); }
 void ServerApp::run() {
   Impl* m = impl_.get();
-  const std::int64_t keep_ms = m->retention_ms;
-  // Retention: delete raw summaries and interim summaries' estimates past their age, at start and
-  // every 10 minutes.
-  m->every(std::chrono::minutes(10), true, [m, keep_ms] {
+  const std::int64_t keep_ms = m->retention_ms, keep_interim_ms = m->interim_estimate_ms;
+  // Retention: delete raw summaries and interim summaries' estimates past their ages
+  // (--retention-days, --interim-estimate-days), at start and every 10 minutes.
+  m->every(std::chrono::minutes(10), true, [m, keep_ms, keep_interim_ms] {
     try {
-      const std::int64_t cutoff = utc_now_ms() - keep_ms;
-      const auto n = m->store->delete_summaries_received_before(cutoff);
-      const auto ne = m->store->delete_interim_estimates_computed_before(cutoff);
+      const std::int64_t now = utc_now_ms();
+      const auto n = m->store->delete_summaries_received_before(now - keep_ms);
+      const auto ne = m->store->delete_interim_estimates_computed_before(now - keep_interim_ms);
       if (n > 0 || ne > 0)
         LogLine() << "paxsense-server: retention deleted " << n << " summaries and " << ne << " estimates of interim summaries";
     } catch (const std::exception& e) {

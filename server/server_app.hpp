@@ -22,7 +22,10 @@ struct ServerConfig {
   int threads = 0;
   double rate_per_address = 1000;  // requests/s per client address (burst 2×); 0 = off
   double rate_per_token = 50;      // requests/s per credential (burst 2×); 0 = off
-  int retention_days = 90;         // raw summaries and interim summaries' estimates older than this are deleted
+  int retention_days = 90;         // raw summaries older than this are deleted
+  // Interim summaries' estimates (what signage showed while a car moved; 4–5 a ride, most of the
+  // database: docs/performance.md, growth) older than this are deleted; final summaries' are kept.
+  int interim_estimate_days = 90;  // --interim-estimate-days, by default --retention-days
   bool keep_interim_summaries = false;  // else an interim summary is deleted once its ride's final summary is stored
   int estimator_cache_mb = 1024;   // estimator speed tables kept (~69 MB per car class and sensor position)
   std::int64_t max_db_mb = 0;      // cap on the database's size (0: none); beyond it writes fail as on a full disk

@@ -12,9 +12,11 @@
 // The estimator is not run (its cost is measured by ingest_bench); estimates are stored as
 // ingest stores them for an agent online, one row per summary (an agent online sends each
 // summary as it is made; the uploads of B summaries here are for the store rate, one commit
-// each).
+// each). --interim-estimate-days N deletes the interim summaries' estimates older than N simulated
+// days at the end of each day, as the server's retention does with --interim-estimate-days
+// (0, the default: kept for the run, as with the default 90 days over a month).
 //   growth_bench [--cars 1000] [--days 30] [--rides-per-day 100] [--batch 10] [--interim 20]
-//                [--sweeps-per-day 10] [--dir /tmp]
+//                [--sweeps-per-day 10] [--interim-estimate-days 0] [--dir /tmp]
 #include <chrono>
 #include <cstdio>
 #include <cstring>
@@ -40,8 +42,8 @@ double file_mib(const std::filesystem::path& p) {
 int main(int argc, char** argv) {
   const char* kUsage =
       "usage: growth_bench [--cars C] [--days D] [--rides-per-day R] [--batch B] [--interim S (0: final summaries only)] "
-      "[--sweeps-per-day N (0: keep interim summaries)] [--dir DIR]";
-  int cars = 1000, days = 30, rides = 100, batch = 10, sweeps = 10;
+      "[--sweeps-per-day N (0: keep interim summaries)] [--interim-estimate-days N (0: keep them)] [--dir DIR]";
+  int cars = 1000, days = 30, rides = 100, batch = 10, sweeps = 10, interim_estimate_days = 0;
   double interim_s = 20;
   std::string base = std::filesystem::temp_directory_path().string();
   if (const int rc = bench::parse_flags(argc, argv, kUsage, [&](const std::string& n, const char* v) {
@@ -51,13 +53,15 @@ int main(int argc, char** argv) {
     else if (n == "--batch") batch = std::atoi(v);
     else if (n == "--interim") interim_s = std::atof(v);
     else if (n == "--sweeps-per-day") sweeps = std::atoi(v);
+    else if (n == "--interim-estimate-days") interim_estimate_days = std::atoi(v);
     else if (n == "--dir") base = v;
     else return false;
     return true;
   }); rc >= 0)
     return rc;
-  if (cars < 1 || days < 1 || rides < 1 || batch < 1 || batch > 500 || sweeps < 0 || sweeps > cars || !(interim_s == 0 || interim_s >= 5)) {
-    std::fprintf(stderr, "growth_bench: counts must be positive, batch 1-500, sweeps 0-cars, interim 0 or >= 5 s\n");
+  if (cars < 1 || days < 1 || rides < 1 || batch < 1 || batch > 500 || sweeps < 0 || sweeps > cars || !(interim_s == 0 || interim_s >= 5) ||
+      interim_estimate_days < 0) {
+    std::fprintf(stderr, "growth_bench: counts must be positive, batch 1-500, sweeps 0-cars, interim 0 or >= 5 s, interim-estimate-days >= 0\n");
     return 2;
   }
   const auto dir = std::filesystem::path(base) / ("paxsense-growth-" + std::to_string(::getpid()));
@@ -73,10 +77,11 @@ int main(int argc, char** argv) {
   for (const auto& r : pool) pooled += r.size();
   const double per_ride = static_cast<double>(pooled) / static_cast<double>(pool.size());
   std::printf("growth: %d cars x %d days x %d rides/day, %.2f summaries a ride (%s), about %.0f summaries; upload batches of %d; "
-              "interim summaries %s; %s\n",
+              "interim summaries %s; interim estimates %s; %s\n",
               cars, days, rides, per_ride, interim_s > 0 ? "interim summaries every 20 s and the final one" : "final summaries only",
               static_cast<double>(cars) * days * rides * per_ride, batch,
-              interim_s == 0 ? "none" : sweeps == 0 ? "kept" : ("deleted " + std::to_string(sweeps) + " times a day").c_str(), db.c_str());
+              interim_s == 0 ? "none" : sweeps == 0 ? "kept" : ("deleted " + std::to_string(sweeps) + " times a day").c_str(),
+              interim_estimate_days == 0 ? "kept" : ("deleted after " + std::to_string(interim_estimate_days) + " days").c_str(), db.c_str());
   {
     server::Store store(db.string());
     std::vector<std::string> dev(static_cast<std::size_t>(cars));
@@ -93,7 +98,7 @@ int main(int argc, char** argv) {
     std::vector<int> day_estimates(nc);
     std::printf("%4s %11s %10s %10s %9s %8s %8s %8s %12s %10s %9s %9s\n", "day", "summaries", "store/s", "deleted", "file MiB",
                 "WAL MiB", "B/row", "B/ride", "day q p50", "p99 (ms)", "seq p50", "p99 (ms)");
-    std::int64_t deleted_total = 0;
+    std::int64_t deleted_total = 0, estimates_deleted = 0;
     for (int d = 0; d < days; ++d) {
       const auto a = Clock::now();
       std::int64_t written = 0, deleted = 0;
@@ -152,6 +157,8 @@ int main(int argc, char** argv) {
       }
       if (sweeps > 0) deleted += store.delete_superseded_interims();
       deleted_total += deleted;
+      if (interim_estimate_days > 0)  // retention at the day's end (the server: every 10 minutes)
+        estimates_deleted += store.delete_interim_estimates_computed_before(t0 + (d + 1 - interim_estimate_days) * 86400000LL);
       const double secs = std::chrono::duration<double>(Clock::now() - a).count();
       // One car's day of history, for 200 random cars of this day.
       std::vector<double> q;
@@ -186,7 +193,8 @@ int main(int argc, char** argv) {
                   bench::percentile(qs, 99));
       std::fflush(stdout);
     }
-    std::printf("interim summaries deleted: %lld\n", static_cast<long long>(deleted_total));
+    std::printf("interim summaries deleted: %lld; interim summaries' estimates deleted: %lld\n", static_cast<long long>(deleted_total),
+                static_cast<long long>(estimates_deleted));
   }
   // Where the bytes are: each table's and index's pages (SQLite's dbstat), after a checkpoint.
   {

@@ -21,7 +21,7 @@ groups:
         labels: {severity: critical}
         annotations:
           summary: "paxsense-server refuses uploads: the database cannot grow"
-          description: "Uploads get 503 storage_full (a full disk, or --max-db-mb reached); agents hold them in their spools until room is made. Free disk space, raise --max-db-mb or lower --retention-days."
+          description: "Uploads get 503 storage_full (a full disk, or --max-db-mb reached); agents hold them in their spools until room is made. Free disk space, raise --max-db-mb or lower --retention-days or --interim-estimate-days."
 
       - alert: PaxsenseDatabaseNearCap
         expr: paxsense_database_bytes / paxsense_database_max_bytes > 0.9

@@ -43,7 +43,7 @@ tests:
           - exp_labels: {severity: critical, instance: a}
             exp_annotations:
               summary: "paxsense-server refuses uploads: the database cannot grow"
-              description: "Uploads get 503 storage_full (a full disk, or --max-db-mb reached); agents hold them in their spools until room is made. Free disk space, raise --max-db-mb or lower --retention-days."
+              description: "Uploads get 503 storage_full (a full disk, or --max-db-mb reached); agents hold them in their spools until room is made. Free disk space, raise --max-db-mb or lower --retention-days or --interim-estimate-days."
       - eval_time: 17m
         alertname: PaxsenseStorageFull
         exp_alerts: []
