@@ -490,9 +490,10 @@ Estimate Estimator::estimate_table(const PsdSummary& s, const std::optional<Prio
   //    cell, become candidates (a third per scan cost a fifth of the time and gained nothing
   //    in estimator_accuracy: docs/accuracy.md). With a SearchHint the scans (and step 2b's)
   //    cover the coarse speeds within hint_speed_cells of its speed, 17 of about 76: the
-  //    estimates of estimator_accuracy's 2 880 hinted final summaries (PAXSENSE_ACCURACY_HINT)
-  //    were the unhinted ones but one, in 30 % fewer kernel rows. A hint far off leaves the
-  //    best point's deviance far above the model's scatter, and step 2d scans every speed.
+  //    estimates of estimator_accuracy's 6 112 hinted final summaries over four seeds
+  //    (PAXSENSE_ACCURACY_HINT, decoded and full precision) were the unhinted ones but one, in
+  //    30 % fewer kernel rows. A hint far off leaves the best point's deviance far above the
+  //    model's scatter, and step 2d scans every speed.
   std::vector<Cand>& cands = t_scratch.cands;
   cands.clear();
   // (The coarse speeds up to the first at or above the last speed searched.)
