@@ -83,7 +83,9 @@ std::vector<EstimateRow> EstimationService::estimate_batch_here(const std::vecto
 
 std::optional<EstimateRow> EstimationService::estimate_one(const estimate::Estimator* known, const PsdSummary& s, const CarRow& car,
                                                           const std::optional<EstimateRow>& prev) {
-  const auto t0 = std::chrono::steady_clock::now();
+  // The estimator's CPU time (paxsense_estimator_seconds_total): not the wall time, which counts
+  // the waits for a core behind the I/O threads too.
+  const double t0 = thread_cpu_s();
   try {
     std::shared_ptr<const estimate::Estimator> found;
     if (!known) found = estimator_for(car);
@@ -114,11 +116,11 @@ std::optional<EstimateRow> EstimationService::estimate_one(const estimate::Estim
     r.n_avg = e.n_avg;
     r.deviance_per_bin = e.deviance_per_bin;
     r.poor_fit = e.poor_fit;
-    metrics_.record_estimate(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), true, e.poor_fit, e.work.hinted > 0);
+    metrics_.record_estimate(thread_cpu_s() - t0, true, e.poor_fit, e.work.hinted > 0);
     if (e.poor_fit) note_poor_fit(s, e);
     return r;
   } catch (const std::exception& ex) {
-    metrics_.record_estimate(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), false);
+    metrics_.record_estimate(thread_cpu_s() - t0, false);
     LogLine() << "paxsense-server: no estimate for car " << s.car_id << " seq " << s.seq << ": " << ex.what();
     return std::nullopt;
   }

@@ -8,8 +8,8 @@
 // device's rides follow one another in time, as a real car's do.
 // --calibrated 1: each client's car gets a calibration of its own first (PUT, mass offsets
 // spread over ±1.2 t and stiffness scales over 0.97–1.03), as a calibrated fleet's cars have.
-// After the run: the server's estimator table cache (builds, evictions) and its estimates (how many,
-// how many hinted, the mean time of one) from /metrics.
+// After the run: the server's estimator table cache (builds, evictions) and its estimates over the
+// timed rounds (how many, how many hinted, the estimator's mean CPU time for one) from /metrics.
 // --rounds R > 1: both endpoints stay up and the clients alternate between them, R rounds of
 // seconds/R on each (shipped first in even rounds, bare first in odd ones), so that a spell of
 // this virtual machine's speed falls on both alike; the ratio is then also printed per round.
@@ -211,6 +211,21 @@ int main(int argc, char** argv) {
     std::vector<std::uint64_t> warm_seq(1, 1), seq(static_cast<std::size_t>(clients), 1);
     const Result w = run_clients(srv.client_options(), {warm}, {"car-warmup"}, pool, clock, 40, 60, &warm_seq, 1);
     if (w.uploads != 1) throw std::runtime_error("the warm-up upload failed");
+    // The estimates' counters from /metrics (their changes over the timed rounds are printed after
+    // them: the warm-up's table build is not an estimate's cost).
+    struct EstimateCounts {
+      double ok = 0, hinted = 0, superseded = 0, seconds = 0;
+    };
+    auto estimate_counts = [&] {
+      const std::string m = srv.admin("GET", "/metrics");
+      auto value = [&](const std::string& name) {
+        const auto at = m.find("\n" + name + " ");
+        return at == std::string::npos ? 0.0 : std::stod(m.substr(at + name.size() + 2));
+      };
+      return EstimateCounts{value("paxsense_estimates_total{outcome=\"ok\"}"), value("paxsense_estimates_hinted_total"),
+                            value("paxsense_estimates_superseded_total"), value("paxsense_estimator_seconds_total")};
+    };
+    const EstimateCounts before = estimate_counts();
     auto shipped_round = [&](double s) {
       const double cpu0 = srv.cpu_seconds();
       const Result r = run_clients(srv.client_options(), devs, cars, pool, clock, batch, s, &seq);
@@ -242,12 +257,13 @@ int main(int argc, char** argv) {
     std::printf("  estimator tables: %s built, %s evicted, %s held (%.0f MB)\n", metric("paxsense_estimator_table_builds_total").c_str(),
                 metric("paxsense_estimator_table_evictions_total").c_str(), metric("paxsense_estimator_tables").c_str(),
                 bytes == "?" ? 0.0 : std::stod(bytes) / 1e6);
-    // Estimates on ingest (warm-up included): how many, how many searched from their ride's earlier
-    // estimate's speed (SearchHint), the summaries superseded in their upload, and the CPU in them.
-    const std::string ok = metric("paxsense_estimates_total{outcome=\"ok\"}"), seconds_in = metric("paxsense_estimator_seconds_total");
-    std::printf("  estimates: %s (%s of them hinted), %s summaries superseded in their upload; %.1f us each in the estimator\n", ok.c_str(),
-                metric("paxsense_estimates_hinted_total").c_str(), metric("paxsense_estimates_superseded_total").c_str(),
-                ok == "?" || seconds_in == "?" || std::stod(ok) == 0 ? 0.0 : 1e6 * std::stod(seconds_in) / std::stod(ok));
+    // Estimates over the timed rounds: how many, how many searched from their ride's earlier
+    // estimate's speed (SearchHint), the summaries superseded in their upload, and the estimator's
+    // CPU time per estimate.
+    const EstimateCounts after = estimate_counts();
+    const double made = after.ok - before.ok;
+    std::printf("  estimates: %.0f (%.0f of them hinted), %.0f summaries superseded in their upload; %.1f us of the estimator's CPU each\n", made,
+                after.hinted - before.hinted, after.superseded - before.superseded, made > 0 ? 1e6 * (after.seconds - before.seconds) / made : 0.0);
     std::printf("  database after the run: %.1f MiB in %s\n",
                 static_cast<double>(std::filesystem::file_size(srv.dir() / "fleet.db")) / 1048576.0, "fleet.db (WAL not counted)");
   }

@@ -1,5 +1,5 @@
 #pragma once
-// Wall-clock helpers. UTC times are carried as milliseconds since the Unix epoch (int64).
+// Clock helpers. UTC times are carried as milliseconds since the Unix epoch (int64).
 
 #include <cstdint>
 #include <optional>
@@ -11,6 +11,9 @@ namespace paxsense {
 std::int64_t utc_now_ms();
 // Monotonic time in seconds (CLOCK_MONOTONIC), for intervals and sampling.
 double monotonic_s();
+// CPU time the calling thread has used, in seconds (CLOCK_THREAD_CPUTIME_ID): what a piece of
+// work cost, without the time its thread waited for a core.
+double thread_cpu_s();
 // "2026-12-13T01:53:52.123Z".
 std::string format_iso8601_ms(std::int64_t utc_ms);
 // Parses "YYYY-MM-DDTHH:MM:SS[.fff]Z" (or a plain integer of ms). nullopt when malformed.
