@@ -27,7 +27,9 @@
 #include <cstdio>
 #include <cstring>
 #include <mutex>
+#include <optional>
 #include <stdexcept>
+#include <string>
 #include <thread>
 
 #include "bench/capacity/bench_server.hpp"
@@ -39,6 +41,14 @@ using namespace paxsense;
 using Clock = std::chrono::steady_clock;
 
 namespace {
+// One series' sample in a /metrics text, as written (none when the server does not have it).
+std::optional<std::string> metric_sample(const std::string& text, const std::string& name) {
+  const auto at = text.find("\n" + name + " ");
+  if (at == std::string::npos) return std::nullopt;
+  const auto from = at + name.size() + 2;
+  return text.substr(from, text.find('\n', from) - from);
+}
+
 struct Result {
   double seconds = 0;
   std::int64_t uploads = 0, summaries = 0, errors = 0;
@@ -205,27 +215,30 @@ int main(int argc, char** argv) {
         srv.admin("PUT", "/api/v1/cars/" + cars.back() + "/calibration", body);
       }
     }
-    // Warm-up, not timed: one batch from a car of its own, so that the estimator's tables for the
-    // car class (about 1.2 s to build, once per server) are built before the clock starts.
+    // Warm-up, not timed: the whole pool from a car of its own, one summary an upload so that
+    // every one is estimated, whole-ride spectra too: the estimator's table for the car class
+    // (about 1 s to build, once per server) and its ramp part (about 2 s, on the first whole-ride
+    // spectrum) are built before the clock starts. (One batch of 40 before: its estimated
+    // summaries held no whole-ride spectrum, and the ramp part was built in the timed rounds.)
     const auto warm = srv.provision("car-warmup");
     std::vector<std::uint64_t> warm_seq(1, 1), seq(static_cast<std::size_t>(clients), 1);
-    const Result w = run_clients(srv.client_options(), {warm}, {"car-warmup"}, pool, clock, 40, 60, &warm_seq, 1);
-    if (w.uploads != 1) throw std::runtime_error("the warm-up upload failed");
+    const int warm_uploads = static_cast<int>(pool.size());
+    const Result w = run_clients(srv.client_options(), {warm}, {"car-warmup"}, pool, clock, 1, 120, &warm_seq, warm_uploads);
+    if (w.uploads != warm_uploads) throw std::runtime_error("the warm-up uploads failed");
     // The estimates' counters from /metrics (their changes over the timed rounds are printed after
     // them: the warm-up's table build is not an estimate's cost).
     struct EstimateCounts {
       double ok = 0, hinted = 0, superseded = 0, seconds = 0;
     };
-    auto estimate_counts = [&] {
-      const std::string m = srv.admin("GET", "/metrics");
+    auto estimate_counts = [](const std::string& m) {
       auto value = [&](const std::string& name) {
-        const auto at = m.find("\n" + name + " ");
-        return at == std::string::npos ? 0.0 : std::stod(m.substr(at + name.size() + 2));
+        const auto v = metric_sample(m, name);
+        return v ? std::stod(*v) : 0.0;
       };
       return EstimateCounts{value("paxsense_estimates_total{outcome=\"ok\"}"), value("paxsense_estimates_hinted_total"),
                             value("paxsense_estimates_superseded_total"), value("paxsense_estimator_seconds_total")};
     };
-    const EstimateCounts before = estimate_counts();
+    const EstimateCounts before = estimate_counts(srv.admin("GET", "/metrics"));
     auto shipped_round = [&](double s) {
       const double cpu0 = srv.cpu_seconds();
       const Result r = run_clients(srv.client_options(), devs, cars, pool, clock, batch, s, &seq);
@@ -247,12 +260,9 @@ int main(int argc, char** argv) {
       }
     }
     print("paxsense-server (as shipped)", shipped, shipped_cpu);
-    // The estimator's table cache over the whole run, warm-up included (/metrics).
+    // The estimator's table cache over the whole run, warm-up included, and the estimates (/metrics).
     const std::string metrics = srv.admin("GET", "/metrics");
-    auto metric = [&](const std::string& name) {
-      const auto at = metrics.find("\n" + name + " ");
-      return at == std::string::npos ? std::string("?") : metrics.substr(at + name.size() + 2, metrics.find('\n', at + 1) - at - name.size() - 2);
-    };
+    auto metric = [&](const std::string& name) { return metric_sample(metrics, name).value_or("?"); };
     const std::string bytes = metric("paxsense_estimator_table_bytes");
     std::printf("  estimator tables: %s built, %s evicted, %s held (%.0f MB)\n", metric("paxsense_estimator_table_builds_total").c_str(),
                 metric("paxsense_estimator_table_evictions_total").c_str(), metric("paxsense_estimator_tables").c_str(),
@@ -260,7 +270,7 @@ int main(int argc, char** argv) {
     // Estimates over the timed rounds: how many, how many searched from their ride's earlier
     // estimate's speed (SearchHint), the summaries superseded in their upload, and the estimator's
     // CPU time per estimate.
-    const EstimateCounts after = estimate_counts();
+    const EstimateCounts after = estimate_counts(metrics);
     const double made = after.ok - before.ok;
     std::printf("  estimates: %.0f (%.0f of them hinted), %.0f summaries superseded in their upload; %.1f us of the estimator's CPU each\n", made,
                 after.hinted - before.hinted, after.superseded - before.superseded, made > 0 ? 1e6 * (after.seconds - before.seconds) / made : 0.0);

@@ -306,7 +306,7 @@ try {
     assert.ok(finals.every((e) => e.final) && points <= finals.length, `${points} points, ${finals.length} final estimates`);
     // This car's history is minutes old: the chart starts shortly before it, not 6 hours back.
     const xmin = Number(await car.getAttribute("#history", "data-xmin"));
-    const firstEst = (await fleet.admin("GET", `/api/v1/cars/${withEst.car_id}/estimates?limit=10000`)).estimates.filter((e) => e.final).at(-1);
+    const firstEst = finals.at(-1);  // the oldest
     const t0 = Date.parse(firstEst.computed) / 1000;
     assert.ok(xmin <= t0 && xmin > Date.now() / 1000 - 3600, `history starts at ${xmin}, first estimate ${t0}`);
     assert.match(await car.textContent("#period-note"), /^History since .+; \d+ rides?\.$/);
