@@ -390,7 +390,7 @@ Estimate Estimator::estimate_table(const PsdSummary& s, const std::optional<Prio
   // Walk down and up from the best load until the profile rises past the threshold; a lower
   // value found on the way becomes the centre, and the walk goes on from it. (The walk went on
   // to threshold + 1 before: 7 exact-phase kernel calls more per estimate for no estimate or interval
-  // changed on estimator_bench's 24 rides; see exact() for the accuracy tables.)
+  // changed on estimator_bench's 24 rides; see TableFit::exact, table_fit.hpp, for the accuracy tables.)
   long lo = static_cast<long>(jm), hi = static_cast<long>(jm);
   // The level for the load after j in direction dir: j's, extrapolated along the walk's last step.
   auto start_at = [&](long j, int dir) {

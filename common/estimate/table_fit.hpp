@@ -215,7 +215,7 @@ class TableFit {
   }
 
   // The Whittle fit's variance inflation for the load and its information at grid point (i, j)
-  // and level a (load_variance_inflation above), from the model E = a·m + N0 there, at loads
+  // and level a (detail::load_variance_inflation, search_terms.hpp), from the model E = a·m + N0 there, at loads
   // j0 < j1 and speeds i0 < i1 either side. Scratch per thread, no allocation once warm.
   Inflation load_variance_inflation(std::size_t i, std::size_t j, std::size_t i0, std::size_t i1, std::size_t j0, std::size_t j1,
                                     double level, const PsdSummary& s) {
@@ -262,7 +262,7 @@ class TableFit {
         // 1e-3 in −ℓ at a step of 1e-2, against an interval threshold of 2.3. (A stop at 1e-3
         // took 56 exact-phase kernel calls per estimate instead of 42, for estimates that differ by
         // 2e-4 passengers at most on estimator_bench's 24 rides; estimator_accuracy 240 12 with
-        // this and the profile walk below: every table the same to its last printed digit.)
+        // this and the search's profile walk (estimator_table.cpp, step 3): every table the same to its last printed digit.)
         total -= 0.5 * G * G / H;
         la += step;
         break;
