@@ -57,18 +57,18 @@ std::vector<EstimateRow> EstimationService::estimate_batch_here(const std::vecto
     est = estimator_for(car);
   } catch (const std::exception&) {
   }
-  // Each ride's latest seq in the batch: its interim summaries before that are superseded. A ride
-  // is its ride_seq and its start: an agent restarted during a ride numbers its next ride as the
-  // one cut short, whose last interim summary is then all there is of it.
-  std::map<std::pair<std::uint32_t, std::int64_t>, std::uint64_t> latest;
+  // Each ride's latest seq in the batch (RideKey: a ride cut short by an agent's restart is
+  // another ride than the next one, which takes its number): its interim summaries before that
+  // are superseded.
+  std::map<RideKey, std::uint64_t> latest;
   for (const PsdSummary& s : batch) {
-    auto [it, added] = latest.emplace(std::pair{s.ride_seq, s.ride_start_ms}, s.seq);
+    auto [it, added] = latest.emplace(ride_of(s), s.seq);
     if (!added) it->second = std::max(it->second, s.seq);
   }
   std::int64_t superseded = 0;
   for (const PsdSummary& s : batch) {
     if (skip.count(s.seq)) continue;
-    if (!s.final && latest[{s.ride_seq, s.ride_start_ms}] > s.seq) {
+    if (!s.final && latest[ride_of(s)] > s.seq) {
       ++superseded;
       continue;
     }
@@ -91,11 +91,12 @@ std::optional<EstimateRow> EstimationService::estimate_one(const estimate::Estim
     if (!known) found = estimator_for(car);
     const estimate::Estimator* est = known ? known : found.get();
     std::optional<estimate::Prior> prior;
-    if (prev && prev->final && prev->ride_seq != s.ride_seq && s.ride_start_ms - prev->ride_end_ms < 30 * 60 * 1000)
+    const bool same_ride = prev && prev->ride() == ride_of(s);
+    if (prev && prev->final && !same_ride && s.ride_start_ms - prev->ride_end_ms < 30 * 60 * 1000)
       prior = estimate::Prior{prev->passengers, 0.5 * est->car().rated_capacity()};
     // An earlier estimate of this ride (its interim summary) gives the search its speed.
     std::optional<estimate::SearchHint> hint;
-    if (prev && prev->device_id == s.device_id && prev->ride_seq == s.ride_seq && prev->ride_start_ms == s.ride_start_ms)
+    if (same_ride)
       hint = estimate::search_hint(prev->speed_kmh, prev->n_avg, prev->poor_fit);
     const estimate::Estimate e = est->estimate(s, prior, std::nullopt, hint);
     EstimateRow r;

@@ -21,6 +21,7 @@
 #include "common/db/sqlite.hpp"
 #include "common/db/wal_checkpointer.hpp"
 #include "server/store/commit_group.hpp"
+#include "common/summary/ride_key.hpp"
 #include "common/summary/summary.hpp"
 
 namespace paxsense::server {
@@ -102,6 +103,8 @@ struct EstimateRow {
   // stored before schema 13) and whether the estimator flagged it (Estimate::poor_fit).
   std::optional<double> deviance_per_bin;
   bool poor_fit = false;
+
+  RideKey ride() const { return {device_id, ride_seq, ride_start_ms}; }  // (refers to device_id)
 };
 
 // From an upload's headers; empty / negative / nullopt: not sent (the stored value stays).

@@ -14,17 +14,18 @@ namespace paxsense::server {
 
 namespace {
 
-// Whether the device stores, among its next summaries after seq (in seq order, up to the first of
-// another ride, at most Store::kRideProbe), the final summary of the ride (ride_seq, ride_start_ms).
-// Its start too: an agent restarted during a ride numbers its next ride as the one cut short,
-// whose final summary never comes. `next` prepared from kNextOfDevice.
+// Whether the ride's device stores, among its next summaries after seq (in seq order, up to the
+// first of another ride, at most Store::kRideProbe), the ride's final summary. (A ride is its
+// RideKey: an agent restarted during a ride numbers its next ride as the one cut short, whose
+// final summary never comes.) `next` prepared from kNextOfDevice.
 constexpr const char* kNextOfDevice =
     "SELECT ride_seq, ride_start_ms, final FROM summaries WHERE device_id = ? AND seq > ? ORDER BY seq LIMIT ?";
-bool final_stored_after(db::Statement& next, std::string_view device_id, std::int64_t seq, std::int64_t ride_seq, std::int64_t ride_start_ms) {
+bool final_stored_after(db::Statement& next, const RideKey& ride, std::int64_t seq) {
   next.reset();
-  next.bind(1, device_id).bind(2, seq).bind(3, Store::kRideProbe);
+  next.bind(1, ride.device_id).bind(2, seq).bind(3, Store::kRideProbe);
   while (next.step()) {
-    if (next.int64(0) != ride_seq || next.int64(1) != ride_start_ms) return false;  // another ride: this one's final never came
+    const RideKey of_next{ride.device_id, static_cast<std::uint32_t>(next.int64(0)), next.int64(1)};
+    if (of_next != ride) return false;  // another ride: this one's final never came
     if (next.int64(2) != 0) return true;
   }
   return false;
@@ -58,7 +59,7 @@ std::vector<IngestResult> Store::insert_summaries(const std::string& device_id, 
       // An interim summary sent again after its ride's final summary (and the interim's deletion,
       // delete_superseded_interims) is a duplicate, as it was before that deletion. For one sent
       // the first time there is no later summary: one index seek.
-      if (!s.final && final_stored_after(next, device_id, static_cast<std::int64_t>(s.seq), s.ride_seq, s.ride_start_ms)) {
+      if (!s.final && final_stored_after(next, RideKey{device_id, s.ride_seq, s.ride_start_ms}, static_cast<std::int64_t>(s.seq))) {
         out.push_back(IngestResult::kDuplicate);
         continue;
       }
@@ -308,7 +309,8 @@ std::int64_t Store::delete_superseded_interims() {
       while (list.step()) {
         ++seen;
         after = list.int64(0);
-        if (final_stored_after(next, list.text(1), list.int64(2), list.int64(3), list.int64(4))) ids.push_back(after);
+        const std::string device = list.text(1);
+        if (final_stored_after(next, RideKey{device, static_cast<std::uint32_t>(list.int64(3)), list.int64(4)}, list.int64(2))) ids.push_back(after);
       }
     }
     if (!ids.empty()) {

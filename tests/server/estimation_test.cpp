@@ -219,3 +219,57 @@ TEST_CASE("a ride's later summaries are searched from the speed of its earlier e
   service.estimate_batch({restarted}, car, {}, previous);
   CHECK(metrics.render({}).find("paxsense_estimates_hinted_total " + std::to_string(expect_hinted) + "\n") != std::string::npos);
 }
+
+TEST_CASE("the previous ride's final estimate is the next ride's prior, whichever device numbered it", "[estimation][prior]") {
+  Store store(":memory:");
+  Metrics metrics;
+  EstimationService service(store, metrics);
+  const CarRow car = metro_car();
+  // A short ride (a whole-ride spectrum of few averages), so that a prior far from its load moves
+  // its estimate measurably.
+  PsdSummary s = testing::simulated_ride_summary(builtin_car_class("metro-zhou2009"), {420, 4, 33, 60, 40}, 0.0, 91);
+  s.car_id = "car-1";
+  s.device_id = "dev-2";
+  s.seq = 40;
+  s.ride_seq = 6;
+  auto passengers = [&](const std::optional<EstimateRow>& prev) {
+    const auto rows = service.estimate_batch({s}, car, {}, prev);
+    REQUIRE(rows.size() == 1);
+    return rows[0].passengers;
+  };
+  const double alone = passengers(std::nullopt);
+  // The previous ride's final estimate, a minute before this ride started, far above its load.
+  EstimateRow prev;
+  prev.car_id = "car-1";
+  prev.device_id = "dev-2";
+  prev.seq = 39;
+  prev.ride_seq = 5;
+  prev.final = true;
+  prev.ride_start_ms = s.ride_start_ms - 120000;
+  prev.ride_end_ms = s.ride_start_ms - 60000;
+  prev.passengers = 250;
+  prev.poor_fit = true;  // (no search hint from it either way)
+  const double with_prior = passengers(prev);
+  INFO("alone " << alone << ", with the prior " << with_prior);
+  CHECK(with_prior > alone + 0.01);
+  // The same number from the car's other device (a replaced one): another ride, the same prior.
+  EstimateRow other_device = prev;
+  other_device.device_id = "dev-1";
+  other_device.ride_seq = s.ride_seq;
+  CHECK(passengers(other_device) == Approx(with_prior).margin(1e-9));
+  // The same number after an agent's restart (another start): another ride too.
+  EstimateRow restarted = prev;
+  restarted.ride_seq = s.ride_seq;
+  CHECK(passengers(restarted) == Approx(with_prior).margin(1e-9));
+  // No prior from this ride's own estimate, from an interim estimate, or across a long gap.
+  EstimateRow same_ride = prev;
+  same_ride.ride_seq = s.ride_seq;
+  same_ride.ride_start_ms = s.ride_start_ms;
+  CHECK(passengers(same_ride) == Approx(alone).margin(1e-9));
+  EstimateRow interim = prev;
+  interim.final = false;
+  CHECK(passengers(interim) == Approx(alone).margin(1e-9));
+  EstimateRow long_ago = prev;
+  long_ago.ride_end_ms = s.ride_start_ms - 31 * 60 * 1000;
+  CHECK(passengers(long_ago) == Approx(alone).margin(1e-9));
+}
