@@ -25,6 +25,8 @@
 // before it (estimate::search_hint), and the final summary with the last one's (the tables are
 // the final summaries' as without it; the hints' cost in kernel rows is printed at the end); with
 // PAXSENSE_ACCURACY_INTERIM=S (a multiple of 20) the interim summary at S s so, after those before it.
+// PAXSENSE_ACCURACY_BEST_MODE=1 reports the best speed mode's load as the estimate
+// (EstimatorOptions::average_speed_modes false) instead of the modes' tempered average.
 //
 // Rides: loads 0–250, cruise 30–90 km/h (not told to the estimator), FRA classes 3–6, lengths
 // 600–3000 m, sensor at the centre or above a bogie, steel or air springs, 150 µg/√Hz noise and
@@ -603,6 +605,10 @@ int main(int argc, char** argv) {
       g_options.interim_braking_model = false;
       std::printf("  whole-ride spectra modelled as the ride so far only, not as a braking ride too (PAXSENSE_ACCURACY_INTERIM_ONE_MODEL)\n");
     }
+  }
+  if (const char* f = std::getenv("PAXSENSE_ACCURACY_BEST_MODE"); f && std::string(f) == "1") {
+    g_options.average_speed_modes = false;
+    std::printf("point estimates: the best speed mode's load, not averaged over the modes (PAXSENSE_ACCURACY_BEST_MODE)\n");
   }
   if (const char* f = std::getenv("PAXSENSE_ACCURACY_HINT"); f && std::string(f) == "1") {
     if (g_interim_s > 0 && std::fmod(g_interim_s, kHintInterimS) != 0) {

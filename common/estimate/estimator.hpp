@@ -117,6 +117,9 @@ struct EstimatorOptions {
   // frequency for the widest wheel pair: ±8 cells hold the comb's neighbouring minima either
   // side). The wide search (step 2d) still scans every speed. 0: hints are ignored.
   std::size_t hint_speed_cells = 8;
+  // The point estimate averaged over the speed modes the search found, each weighted by its
+  // tempered likelihood (search_terms.hpp, average_over_modes); false: the best mode's load.
+  bool average_speed_modes = true;
 };
 
 // What an earlier estimate of the same ride found (the ride so far, sent while the car moves:

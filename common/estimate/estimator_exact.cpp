@@ -237,6 +237,7 @@ Estimate Estimator::estimate_exact(const PsdSummary& s, const std::optional<Prio
   e.passengers_low = bound(-1);
   e.passengers_high = bound(+1);
   widen_to_modes(modes, best + threshold, &e);
+  if (opt_.average_speed_modes) average_over_modes(modes, best, inflation.f, &e);
   e.speed_kmh = best_v * 3.6;
   const double at_estimate = fit.eval(best_n, best_v, &e.track_level);
   e.deviance_per_bin = fit.deviance(at_estimate, best_n, e.track_level) / static_cast<double>(fit.bins());

@@ -462,6 +462,7 @@ Estimate Estimator::estimate_table(const PsdSummary& s, const std::optional<Prio
   e.passengers_low = std::min(in_range(crossing(-1)), e.passengers);
   e.passengers_high = std::max(in_range(crossing(+1)), e.passengers);
   widen_to_modes(modes, level_at, &e);
+  if (opt_.average_speed_modes) average_over_modes(modes, vertex, inflation.f, &e);
   e.speed_kmh = t.speed_at(speed_index) * 3.6;
   const double at_estimate = fit.exact(static_cast<std::size_t>(std::lround(prof[jm].speed_index)), jm, &e.track_level);
   e.deviance_per_bin = fit.deviance(at_estimate, jm, fit.log_level()) / static_cast<double>(t.bins());

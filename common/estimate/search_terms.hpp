@@ -38,6 +38,25 @@ inline void widen_to_modes(const std::vector<std::pair<double, double>>& modes, 
     if (val <= level) e->passengers_low = std::min(e->passengers_low, n), e->passengers_high = std::max(e->passengers_high, n);
 }
 
+// The same likelihood's point estimate: the estimate's load averaged with the other modes' (those
+// more than kSameModeWithin passengers from it), each weighted by its likelihood relative to the
+// estimate's, exp(−(−ℓ_m − nll)/F): the Whittle likelihood's log-ratios tempered by its variance
+// inflation F (they overstate the data's by about F), a discrete stand-in for the load's mean
+// over the speed. Kept within the interval. Where the other modes lie far behind (spectra of many
+// Welch averages) it changes nothing; on a ride's first interim summary, two averages whose
+// likelihood is nearly flat across speeds, it took estimator_accuracy's MAE from 13.35 to 12.54
+// passengers (EstimatorOptions::average_speed_modes, docs/accuracy.md).
+inline constexpr double kSameModeWithin = 3.0;
+inline void average_over_modes(const std::vector<std::pair<double, double>>& modes, double nll, double inflation_f, Estimate* e) {
+  double weight = 1, sum = e->passengers;
+  for (const auto& [val, n] : modes) {
+    if (std::fabs(n - e->passengers) < kSameModeWithin) continue;
+    const double w = std::exp(-(val - nll) / std::max(inflation_f, 1.0));
+    weight += w, sum += w * n;
+  }
+  e->passengers = std::clamp(sum / weight, e->passengers_low, e->passengers_high);
+}
+
 // The Whittle fit's variance inflation (whittle_inflation.hpp) for the load, from the model's
 // expected PSD e at the fit (nb bins), the differences of E across loads dn apart (d_load) and
 // across neighbouring speeds (d_speed): g = ∂ln E/∂n = d_load/(dn·e), nuisances the speed's
