@@ -20,9 +20,9 @@
 
 #include "common/db/sqlite.hpp"
 #include "common/db/wal_checkpointer.hpp"
-#include "server/store/commit_group.hpp"
 #include "common/summary/ride_key.hpp"
 #include "common/summary/summary.hpp"
+#include "server/store/commit_group.hpp"
 
 namespace paxsense::server {
 
