@@ -17,6 +17,12 @@ std::string exposition(const char* name, const char* type, const char* help, dou
   return std::string("# HELP ") + name + " " + help + "\n# TYPE " + name + " " + type + "\n" + name + " " + format_sample(value) + "\n";
 }
 
+std::optional<double> sample_value(const std::string& text, const std::string& series) {
+  const auto at = text.find("\n" + series + " ");
+  if (at == std::string::npos) return std::nullopt;
+  return std::stod(text.substr(at + series.size() + 2, text.find('\n', at + 1) - at - series.size() - 2));
+}
+
 Metrics::Metrics() : buckets_{0.0005, 0.001, 0.0025, 0.005, 0.01, 0.025, 0.05, 0.1, 0.25, 0.5, 1, 2.5} {}
 
 void Metrics::record_request(const std::string& route, const std::string& method, int status, double seconds) {

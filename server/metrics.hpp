@@ -5,6 +5,7 @@
 #include <cstdint>
 #include <map>
 #include <mutex>
+#include <optional>
 #include <string>
 #include <tuple>
 #include <vector>
@@ -16,6 +17,9 @@ namespace paxsense::server {
 std::string format_sample(double v);
 // One metric without labels: its HELP and TYPE lines and its sample.
 std::string exposition(const char* name, const char* type, const char* help, double value);
+// The value of one series in an exposition text (what render() writes): `series` as it stands
+// before the value, a name or a name with its labels; nullopt when the text has no such line.
+std::optional<double> sample_value(const std::string& text, const std::string& series);
 
 class Metrics {
  public:

@@ -36,19 +36,12 @@
 #include "common/net/tls.hpp"
 #include "common/summary/codec.hpp"
 #include "server/http/http_server.hpp"
+#include "server/metrics.hpp"
 
 using namespace paxsense;
 using Clock = std::chrono::steady_clock;
 
 namespace {
-// One series' sample in a /metrics text, as written (none when the server does not have it).
-std::optional<std::string> metric_sample(const std::string& text, const std::string& name) {
-  const auto at = text.find("\n" + name + " ");
-  if (at == std::string::npos) return std::nullopt;
-  const auto from = at + name.size() + 2;
-  return text.substr(from, text.find('\n', from) - from);
-}
-
 struct Result {
   double seconds = 0;
   std::int64_t uploads = 0, summaries = 0, errors = 0;
@@ -231,10 +224,7 @@ int main(int argc, char** argv) {
       double ok = 0, hinted = 0, superseded = 0, seconds = 0;
     };
     auto estimate_counts = [](const std::string& m) {
-      auto value = [&](const std::string& name) {
-        const auto v = metric_sample(m, name);
-        return v ? std::stod(*v) : 0.0;
-      };
+      auto value = [&](const std::string& name) { return server::sample_value(m, name).value_or(0.0); };
       return EstimateCounts{value("paxsense_estimates_total{outcome=\"ok\"}"), value("paxsense_estimates_hinted_total"),
                             value("paxsense_estimates_superseded_total"), value("paxsense_estimator_seconds_total")};
     };
@@ -262,11 +252,13 @@ int main(int argc, char** argv) {
     print("paxsense-server (as shipped)", shipped, shipped_cpu);
     // The estimator's table cache over the whole run, warm-up included, and the estimates (/metrics).
     const std::string metrics = srv.admin("GET", "/metrics");
-    auto metric = [&](const std::string& name) { return metric_sample(metrics, name).value_or("?"); };
-    const std::string bytes = metric("paxsense_estimator_table_bytes");
+    auto metric = [&](const std::string& name) {
+      const std::optional<double> v = server::sample_value(metrics, name);
+      return v ? server::format_sample(*v) : std::string("?");
+    };
     std::printf("  estimator tables: %s built, %s evicted, %s held (%.0f MB)\n", metric("paxsense_estimator_table_builds_total").c_str(),
                 metric("paxsense_estimator_table_evictions_total").c_str(), metric("paxsense_estimator_tables").c_str(),
-                bytes == "?" ? 0.0 : std::stod(bytes) / 1e6);
+                server::sample_value(metrics, "paxsense_estimator_table_bytes").value_or(0.0) / 1e6);
     // Estimates over the timed rounds: how many, how many searched from their ride's earlier
     // estimate's speed (SearchHint), the summaries superseded in their upload, and the estimator's
     // CPU time per estimate.

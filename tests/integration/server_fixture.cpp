@@ -5,6 +5,7 @@
 #include <nlohmann/json.hpp>
 #include <thread>
 
+#include "server/metrics.hpp"
 #include "test_paths.hpp"
 
 namespace paxsense::testing {
@@ -91,9 +92,9 @@ double wait_for_metric(net::HttpClient& c, const std::string& series, double at_
 }
 
 double metric_value(const std::string& metrics, const std::string& series) {
-  const auto at = metrics.find("\n" + series + " ");
-  REQUIRE(at != std::string::npos);
-  return std::stod(metrics.substr(at + series.size() + 2));
+  const std::optional<double> v = server::sample_value(metrics, series);
+  REQUIRE(v);
+  return *v;
 }
 
 }  // namespace paxsense::testing
