@@ -116,8 +116,9 @@ std::unique_ptr<ServerConfig> parse_server_flags(int argc, char** argv) {
   if (c->rate_per_address < 0 || c->rate_per_token < 0) throw FlagError("rate limits must be >= 0");
   c->retention_days = static_cast<int>(f.integer("retention-days", 90));
   if (c->retention_days < 1 || c->retention_days > 36500) throw FlagError("--retention-days must be 1-36500");
-  c->interim_estimate_days = static_cast<int>(f.integer("interim-estimate-days", c->retention_days));
-  if (c->interim_estimate_days < 1 || c->interim_estimate_days > 36500) throw FlagError("--interim-estimate-days must be 1-36500");
+  const int interim_days = static_cast<int>(f.integer("interim-estimate-days", c->retention_days));
+  if (interim_days < 1 || interim_days > 36500) throw FlagError("--interim-estimate-days must be 1-36500");
+  c->interim_estimate_days = interim_days;
   c->keep_interim_summaries = f.has("keep-interim-summaries");
   c->max_db_mb = f.integer("max-db-mb", 0);
   if (c->max_db_mb < 0 || c->max_db_mb > (std::int64_t{1} << 30)) throw FlagError("--max-db-mb must be 0-1073741824");
@@ -311,7 +312,7 @@ ServerApp::ServerApp(const ServerConfig& cfg) : impl_(std::make_unique<Impl>()) 
   impl_->per_address = std::make_unique<RateLimiter>(cfg.rate_per_address, 2 * cfg.rate_per_address);
   impl_->per_token = std::make_unique<RateLimiter>(cfg.rate_per_token, 2 * cfg.rate_per_token);
   impl_->retention_ms = static_cast<std::int64_t>(cfg.retention_days) * 86400000LL;
-  impl_->interim_estimate_ms = static_cast<std::int64_t>(cfg.interim_estimate_days) * 86400000LL;
+  impl_->interim_estimate_ms = static_cast<std::int64_t>(cfg.interim_estimate_days.value_or(cfg.retention_days)) * 86400000LL;
   impl_->keep_interim_summaries = cfg.keep_interim_summaries;
   estimate::set_speed_table_budget(static_cast<std::size_t>(cfg.estimator_cache_mb) << 20);
   Impl* m = impl_.get();

@@ -4,6 +4,7 @@
 
 #include <cstdint>
 #include <memory>
+#include <optional>
 #include <string>
 
 namespace paxsense::server {
@@ -25,7 +26,7 @@ struct ServerConfig {
   int retention_days = 90;         // raw summaries older than this are deleted
   // Interim summaries' estimates (what signage showed while a car moved; 4–5 a ride, most of the
   // database: docs/performance.md, growth) older than this are deleted; final summaries' are kept.
-  int interim_estimate_days = 90;  // --interim-estimate-days, by default --retention-days
+  std::optional<int> interim_estimate_days;  // --interim-estimate-days; nullopt: retention_days
   bool keep_interim_summaries = false;  // else an interim summary is deleted once its ride's final summary is stored
   int estimator_cache_mb = 1024;   // estimator speed tables kept (~69 MB per car class and sensor position)
   std::int64_t max_db_mb = 0;      // cap on the database's size (0: none); beyond it writes fail as on a full disk
