@@ -70,7 +70,7 @@ endif()
 
 # Tests that run the real executables.
 paxsense_test(integration_tests
-  SOURCES integration/process.cpp integration/server_fixture.cpp integration/walking_skeleton_test.cpp integration/api_test.cpp integration/device_health_test.cpp integration/token_rotation_test.cpp
+  SOURCES integration/process.cpp integration/server_fixture.cpp integration/walking_skeleton_test.cpp integration/api_test.cpp integration/access_log_test.cpp integration/server_process_test.cpp integration/table_warmup_test.cpp integration/device_health_test.cpp integration/token_rotation_test.cpp
           integration/calibration_api_test.cpp integration/durability_test.cpp integration/feed_test.cpp integration/gtfs_rt_test.cpp integration/interim_summaries_test.cpp integration/agent_daemon_test.cpp integration/agent_faults_test.cpp integration/shutdown_test.cpp integration/tls_reload_test.cpp integration/server_daemon_test.cpp integration/notify_socket.cpp tools/cli_test.cpp support/flat_summary.cpp support/simulated_ride.cpp
   LIBS paxsense_server)
 add_dependencies(integration_tests paxsense-server paxsense-agent paxsense paxsense_web)

@@ -1,20 +1,17 @@
-// The REST API against a real server: auth boundaries, bad input, idempotent ingest.
-#include <sys/resource.h>
-
+// The REST API against a real server: auth boundaries, bad input, idempotent ingest, fleet
+// administration, public reads, rate limits, online backup, credentials that expire.
 #include <catch2/catch.hpp>
 #include <nlohmann/json.hpp>
 
-#include <atomic>
 #include <cmath>
+#include <map>
 #include <regex>
-#include <sstream>
 #include <string>
 #include <thread>
 #include <vector>
 
 #include "common/summary/codec.hpp"
 #include "common/util/time.hpp"
-#include "common/util/version.hpp"
 #include "server/store/store.hpp"
 #include "support/flat_summary.hpp"
 #include "integration/server_fixture.hpp"
@@ -325,47 +322,6 @@ TEST_CASE("online backup copies a live database", "[integration][api]") {
   CHECK(run("backup2.log") == 1);  // never overwrites
 }
 
-TEST_CASE("server start-up refuses bad flags with one line and a non-zero exit", "[integration][api]") {
-  const auto dir = std::filesystem::temp_directory_path() / ("paxsense-flags-" + std::to_string(::getpid()));
-  std::filesystem::create_directories(dir);
-  auto run = [&](std::vector<std::string> args) {
-    args.insert(args.begin(), PAXSENSE_SERVER_BIN);
-    auto [rc, log] = run_to_end(args, (dir / "out.log").string());
-    REQUIRE(rc);
-    return std::make_pair(*rc, log);
-  };
-  auto [rc1, log1] = run({"--bogus"});
-  CHECK(rc1 == 2);
-  CHECK(log1.find("unknown option '--bogus'") != std::string::npos);
-  auto [rc2, log2] = run({"--tls-cert", (dir / "none.pem").string(), "--tls-key", (dir / "none.key").string(), "--db",
-                          (dir / "a.db").string(), "--admin-key-file", (dir / "k").string(), "--listen", "127.0.0.1:0"});
-  CHECK(rc2 == 1);
-  CHECK(log2.find("does not exist") != std::string::npos);
-  auto [rc3, log3] = run({"--insecure-http", "--listen", "127.0.0.1:99999", "--db", (dir / "a.db").string(), "--admin-key-file", (dir / "k").string()});
-  CHECK(rc3 == 1);
-  CHECK(log3.find("port must be") != std::string::npos);
-  // A port in use.
-  ServerFixture srv("inuse");
-  auto [rc4, log4] = run({"--insecure-http", "--listen", srv.url().substr(8), "--db", (dir / "b.db").string(), "--admin-key-file",
-                          (dir / "k2").string()});
-  CHECK(rc4 == 1);
-  CHECK(log4.find("Address already in use") != std::string::npos);
-  auto [rc7, log7] = run({"--insecure-http", "--device-silent-after", "0", "--db", (dir / "c.db").string(), "--admin-key-file", (dir / "k3").string()});
-  CHECK(rc7 == 2);
-  CHECK(log7.find("--device-silent-after must be 1-2592000 seconds") != std::string::npos);
-  auto [rc8, log8] = run({"--insecure-http", "--service-accel", "3", "--db", (dir / "d.db").string(), "--admin-key-file", (dir / "k4").string()});
-  CHECK(rc8 == 2);
-  CHECK(log8.find("--service-accel must be 0.3-2.0 m/s^2") != std::string::npos);
-  auto [rc5, log5] = run({"--help"});
-  CHECK(rc5 == 0);
-  for (const char* flag : {"--listen", "--db", "--tls-cert", "--tls-key", "--self-signed", "--insecure-http", "--admin-key-file", "--web-root"})
-    CHECK(log5.find(flag) != std::string::npos);
-  auto [rc6, log6] = run({"--version"});
-  CHECK(rc6 == 0);
-  CHECK(log6 == std::string("paxsense-server ") + paxsense::kVersion + "\n");
-  std::filesystem::remove_all(dir);
-}
-
 TEST_CASE("credentials with an expiry are refused once it has passed", "[integration][api]") {
   ServerFixture srv("api-expiry");
   auto c = srv.client();
@@ -416,152 +372,4 @@ TEST_CASE("credentials with an expiry are refused once it has passed", "[integra
   CHECK(code(c->request("POST", "/api/v1/keys", R"({"role":"viewer","expires_in_days":-1})", "application/json", admin)) == "bad_field");
   CHECK(code(c->request("POST", "/api/v1/keys", R"({"role":"viewer","expires":"soon"})", "application/json", admin)) == "bad_field");
   CHECK(c->request("POST", "/api/v1/keys", R"({"role":"viewer","expires_in_days":30})", "application/json", admin).status == 201);
-}
-
-TEST_CASE("the access log keeps every request's line whole under concurrent requests", "[integration][api]") {
-  // Eight clients, 60 requests each at once; each request must leave exactly one well-formed
-  // key=value line (the server's I/O threads write them concurrently).
-  ServerFixture srv("accesslog");
-  constexpr int kClients = 8, kRequests = 60;
-  const auto count_health = [](const std::string& text) {
-    int n = 0;
-    for (auto at = text.find("path=/healthz"); at != std::string::npos; at = text.find("path=/healthz", at + 1)) ++n;
-    return n;
-  };
-  // The fixture's readiness checks, counted once their lines are written (after the responses,
-  // as below: counted at once, the last probe's line could land later and count as a client's).
-  std::this_thread::sleep_for(std::chrono::milliseconds(200));
-  const int probes = count_health(srv.process().log());
-  std::vector<std::thread> ts;
-  std::atomic<int> ok{0};
-  for (int t = 0; t < kClients; ++t)
-    ts.emplace_back([&srv, &ok, t] {
-      auto c = srv.client();
-      for (int i = 0; i < kRequests; ++i)
-        if (c->get("/healthz?client=" + std::to_string(t)).status == 200) ++ok;
-    });
-  for (auto& th : ts) th.join();
-  REQUIRE(ok == kClients * kRequests);
-  std::this_thread::sleep_for(std::chrono::milliseconds(200));  // the last lines are written after the responses
-  const std::regex line(R"(ts=\d{4}-\d\d-\d\dT\d\d:\d\d:\d\d\.\d{3}Z remote=127\.0\.0\.1 method=GET path=/healthz route=\S+ status=200 bytes=\d+ us=\d+ who=-)");
-  const std::regex server_line(R"(\d{4}-\d\d-\d\dT\d\d:\d\d:\d\d\.\d{3}Z paxsense-server: .+)");
-  std::istringstream log(srv.process().log());
-  int health = 0, malformed = 0;
-  for (std::string l; std::getline(log, l);) {
-    if (std::regex_match(l, server_line)) continue;  // start-up lines
-    if (std::regex_match(l, line)) ++health;
-    else if (l.find("path=/healthz") != std::string::npos || l.rfind("ts=", 0) != 0) ++malformed, UNSCOPED_INFO("malformed: " << l);
-  }
-  CHECK(malformed == 0);
-  CHECK(health == probes + kClients * kRequests);
-
-  // A path a client chose cannot write a line of its own or split a field: "%0A" decodes to a
-  // newline and "%20" to a space, and the log keeps both percent-encoded in one path= field.
-  auto c = srv.client();
-  CHECK(c->get("/x%0Ats=2026-01-01T00:00:00.000Z%20remote=6.6.6.6%20forged=1").status == 404);
-  std::this_thread::sleep_for(std::chrono::milliseconds(200));
-  const std::string after = srv.process().log();
-  CHECK(after.find("\nts=2026-01-01T00:00:00.000Z") == std::string::npos);
-  CHECK(after.find(" path=/x%0Ats=2026-01-01T00:00:00.000Z%20remote=6.6.6.6%20forged=1 route=(static) status=404 ") != std::string::npos);
-}
-
-TEST_CASE("a restarted server builds its stored fleet's estimator tables before any upload", "[integration][api]") {
-  ServerFixture srv("warm");
-  {
-    auto [dev, tok] = srv.provision("car-w");
-    auto c = srv.client();
-    CHECK(metric_value(c->get("/metrics").body, "paxsense_estimator_table_builds_total") == 0);  // an empty fleet warms nothing
-    REQUIRE(c->request("POST", "/api/v1/summaries", wire_of(dev, "car-w", 1), kSummaryContentType, {{"Authorization", "Bearer " + tok}})
-                .status == 200);
-    CHECK(metric_value(c->get("/metrics").body, "paxsense_estimator_table_builds_total") == 1);  // built by the upload
-  }
-  srv.stop();
-  // On the same database, with no upload: the table is built at start.
-  ServerFixture again("warm-restart", {}, srv.dir());
-  auto c = again.client();
-  CHECK(wait_for_metric(*c, "paxsense_estimator_table_builds_total", 1) == 1);
-  wait_until(std::chrono::seconds(30), [&] { return again.process().log().find("estimator tables warmed from 1 stored car") != std::string::npos; });
-  CHECK(again.process().log().find("estimator tables warmed from 1 stored car (one per class, calibration and sensor position): 1 built, ") != std::string::npos);
-}
-
-TEST_CASE("the table warm-up stops once the fleet's tables do not fit the cache", "[integration][api]") {
-  // Three cars with the sensor at three positions need three tables of about 66 MiB; a 100 MB
-  // cache holds one. Warming the second drops the first, and the warm-up stops there.
-  const std::vector<std::string> flags{"--estimator-cache-mb", "100"};
-  const auto builds = [](net::HttpClient& c) { return metric_value(c.get("/metrics").body, "paxsense_estimator_table_builds_total"); };
-  ServerFixture srv("warmfull", flags);
-  {
-    auto c = srv.client();
-    const double positions[] = {0.0, 4.0, -4.0};
-    for (int i = 0; i < 3; ++i) {
-      const std::string car = "car-p" + std::to_string(i);
-      auto [dev, tok] = srv.provision(car);
-      PsdSummary s = testing::flat_summary(dev, car, 1, 2e-4);
-      s.position_m = static_cast<float>(positions[i]);
-      const auto wire = encode_summary(s);
-      REQUIRE(c->request("POST", "/api/v1/summaries", std::string(wire.begin(), wire.end()), kSummaryContentType,
-                         {{"Authorization", "Bearer " + tok}})
-                  .status == 200);
-    }
-    CHECK(builds(*c) == 3);
-  }
-  srv.stop();
-  ServerFixture again("warmfull-restart", flags, srv.dir());
-  wait_until(std::chrono::seconds(30), [&] { return again.process().log().find("warm-up stopped") != std::string::npos; });
-  INFO(again.process().log());
-  CHECK(again.process().log().find("estimator table warm-up stopped after 2 cars: the fleet needs more tables than --estimator-cache-mb holds") !=
-        std::string::npos);
-  auto c = again.client();
-  CHECK(builds(*c) == 2);
-}
-
-TEST_CASE("/metrics describes the server process and its version", "[integration][metrics]") {
-  ServerFixture srv("process-metrics");
-  auto c = srv.client();
-  // Some CPU time: the kernel counts it in clock ticks (10 ms), which a fast machine's start-up
-  // and 20 requests need not fill. Requests until the server has used a tick, bounded.
-  std::string m;
-  auto value = [&](const std::string& series) { return metric_value(m, series); };
-  for (int round = 0; round < 200; ++round) {
-    for (int i = 0; i < 20; ++i) REQUIRE(c->get("/healthz").status == 200);
-    m = c->get("/metrics").body;
-    if (value("process_cpu_seconds_total") > 0) break;
-  }
-  CHECK(m.find("\npaxsense_build_info{version=\"0.1.0\"} 1\n") != std::string::npos);
-  CHECK(m.find("# TYPE process_cpu_seconds_total counter\n") != std::string::npos);
-  CHECK(value("process_cpu_seconds_total") > 0);
-  CHECK(value("process_resident_memory_bytes") > 4e6);
-  CHECK(value("process_virtual_memory_bytes") >= value("process_resident_memory_bytes"));
-  CHECK(value("process_open_fds") >= 4);  // stdio, the listening socket, the database
-  CHECK(value("process_open_fds") <= value("process_max_fds"));
-  CHECK(value("paxsense_http_threads") == 4.0 * std::max(1u, std::thread::hardware_concurrency()));  // the default
-  const double now_s = static_cast<double>(paxsense::utc_now_ms()) / 1000;
-  CHECK(value("process_start_time_seconds") <= now_s + 1);
-  CHECK(value("process_start_time_seconds") > now_s - 120);
-  CHECK(srv.process().log().find("paxsense-server: version 0.1.0, listening on https://127.0.0.1:") != std::string::npos);
-}
-
-TEST_CASE("/metrics gives the I/O threads an operator set", "[integration][metrics]") {
-  ServerFixture srv("threads-metric", {"--threads", "3"});
-  CHECK(metric_value(srv.client()->get("/metrics").body, "paxsense_http_threads") == 3);
-}
-
-TEST_CASE("the server raises its soft open-file limit to the hard one", "[integration][metrics]") {
-  // A soft limit of 512 as a shell might give (the server inherits the test's limits).
-  rlimit saved{};
-  REQUIRE(::getrlimit(RLIMIT_NOFILE, &saved) == 0);
-  if (saved.rlim_max <= 512) {
-    WARN("the hard limit is at or below 512: nothing to raise");
-    return;
-  }
-  rlimit low = saved;
-  low.rlim_cur = 512;
-  REQUIRE(::setrlimit(RLIMIT_NOFILE, &low) == 0);
-  ServerFixture srv("nofile");
-  REQUIRE(::setrlimit(RLIMIT_NOFILE, &saved) == 0);
-  const std::string m = srv.client()->get("/metrics").body;
-  const auto at = m.find("\nprocess_max_fds ");
-  REQUIRE(at != std::string::npos);
-  if (saved.rlim_max != RLIM_INFINITY) CHECK(std::stod(m.substr(at + 17)) == static_cast<double>(saved.rlim_max));
-  CHECK(srv.process().log().find("open file limit raised from 512 to ") != std::string::npos);
 }
