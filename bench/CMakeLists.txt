@@ -3,8 +3,12 @@ add_executable(welch_bench welch_bench.cpp)
 target_link_libraries(welch_bench PRIVATE paxsense_common)
 add_executable(sim_bench sim_bench.cpp)
 target_link_libraries(sim_bench PRIVATE paxsense_common)
+# The accuracy benchmark's pieces (bench/accuracy/): settings, rides, bounds, tables.
+add_library(paxsense_accuracy STATIC accuracy/settings.cpp accuracy/ride.cpp accuracy/bounds.cpp accuracy/gaussian_spectrum.cpp accuracy/report.cpp)
+target_include_directories(paxsense_accuracy PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(paxsense_accuracy PUBLIC paxsense_common)
 add_executable(estimator_accuracy estimator_accuracy.cpp)
-target_link_libraries(estimator_accuracy PRIVATE paxsense_common)
+target_link_libraries(estimator_accuracy PRIVATE paxsense_accuracy)
 
 # Capacity of one server (docs/performance.md): the shipped binary under load from the
 # project's own clients.

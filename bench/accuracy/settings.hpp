@@ -1,0 +1,41 @@
+// estimator_accuracy's settings: the PAXSENSE_ACCURACY_* environment (listed at the top of
+// estimator_accuracy.cpp) read once, before any ride is simulated.
+#pragma once
+
+#include <cstddef>
+#include <optional>
+
+#include "common/estimate/estimator.hpp"
+
+namespace paxsense::bench {
+
+struct AccuracySettings {
+  double fleet_accel = 1.0;              // the simulated fleet's traction and braking, m/s² (FLEET_ACCEL)
+  estimate::EstimatorOptions options;    // the estimators' (SERVICE_ACCEL, WIDE_SEARCH_DEVIANCE, FEW_SEGMENTS_FACTOR, …)
+  std::size_t min_cruise_segments = 0;   // the summariser's shortest cruise spectrum, 0: its default (MIN_CRUISE_SEGMENTS)
+  // INTERIM=S: each ride estimated from its first interim summary, the ride so far S seconds after
+  // it started (SummarizerOptions::interim_every_s), as signage shows it during the ride, instead
+  // of its final summary; the conditions are still the whole ride's. 0: final summaries.
+  double interim_s = 0;
+  // INTERIM_AS_FINAL=1 with it: those summaries marked final, so that the estimator models them as
+  // finished rides (both ramps), as it did before 2026-12-24 (last).
+  bool interim_as_final = false;
+  // HINT=1: each summary estimated after the ride's interim summaries before it, each with the
+  // hint of the estimate before (SearchHint), as EstimationService does.
+  bool hint = false;
+  bool gaussian = false;  // SPECTRA=gaussian (gaussian_spectrum.hpp)
+
+  // The reference: the exact search with the same options.
+  estimate::EstimatorOptions exact_options() const;
+  // The bounds' estimator: the true car with the fleet's own ramps.
+  estimate::EstimatorOptions truth_options() const;
+};
+
+// The interval of the interim summaries a ride's hints come from (HINT=1), seconds.
+inline constexpr double kHintInterimS = 20;
+
+// Reads the environment and prints each setting that moves a figure; nullopt, after one line on
+// standard error, when a value is not one the variable takes.
+std::optional<AccuracySettings> settings_from_environment();
+
+}  // namespace paxsense::bench
