@@ -124,7 +124,7 @@ void report(const char* heading, const std::vector<Row>& rows) {
   int speed_ok = 0;
   for (const auto& r : rows) speed_ok += std::fabs(r.speed_est - r.kmh) < 1.0;
   std::printf("\nspeed found within 1 km/h in %d of %zu rides\n", speed_ok, rows.size());
-  // The bound with the bins' correlation (crb_sd): what the 1.5 x CRB target asks against what
+  // The bound with the bins' correlation (bounds.hpp): what the 1.5 x CRB target asks against what
   // any estimator from these summaries can reach.
   if (!rows.empty()) {
     double cb2 = 0, cbm2 = 0, cbm2_counted = 0, sbm2 = 0, crb2 = 0, sq = 0, lo = 1e9, hi = 0, z2 = 0, tail2 = 0;
