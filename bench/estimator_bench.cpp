@@ -74,10 +74,15 @@ bool simulate(const CarClass& car, int n, double kmh, double length, int track, 
 
 double seconds(Clock::time_point a, Clock::time_point b) { return std::chrono::duration<double>(b - a).count(); }
 
-// The spectra a figure is of: cruise spectra, final whole-ride spectra, interim whole-ride ones.
-enum class Kind { kCruise, kWholeRide, kInterim };
-Kind kind_of(const PsdSummary& s) { return s.cruise_only ? Kind::kCruise : s.final ? Kind::kWholeRide : Kind::kInterim; }
-const char* kind_name(Kind k) { return k == Kind::kCruise ? "cruise" : k == Kind::kWholeRide ? "whole ride" : "interim"; }
+// The spectra a figure is of: cruise spectra, final whole-ride spectra, interim whole-ride ones
+// 40 s into a ride (six Welch averages) and a ride's first, 20 s in (two averages).
+enum class Kind { kCruise, kWholeRide, kInterim, kFirstInterim };
+Kind kind_of(const PsdSummary& s) {
+  return s.cruise_only ? Kind::kCruise : s.final ? Kind::kWholeRide : s.n_avg <= 2 ? Kind::kFirstInterim : Kind::kInterim;
+}
+const char* kind_name(Kind k) {
+  return k == Kind::kCruise ? "cruise" : k == Kind::kWholeRide ? "whole ride" : k == Kind::kInterim ? "interim 40 s" : "interim 20 s";
+}
 
 // Hints: kAll, every ride of the kind without its hint; kHinted, the rides that have a hint
 // (Ride::hint) with it; kHintedAlone, the same rides without it.
@@ -105,7 +110,7 @@ void time_search(const char* name, const std::vector<Ride>& rides, const estimat
               us[us.size() / 2], us[std::min(us.size() - 1, us.size() * 99 / 100)]);
   if (fine + coarse > 0) std::printf("  kernel rows: %.1f fine + %.1f coarse", fine / n, coarse / n);
   if (wide > 0) std::printf("  wide searches: %.0f", wide);
-  if (kind == Kind::kInterim) std::printf("  braking fit kept: %.0f", braking);
+  if (kind == Kind::kInterim || kind == Kind::kFirstInterim) std::printf("  braking fit kept: %.0f", braking);
   std::printf("\n");
 }
 
@@ -153,11 +158,23 @@ int main(int argc, char** argv) {
                  &r.summary, 40))
       rides.push_back(r), ++i, ++interims;
   }
+  // A ride's first interim summary, 20 s in (two Welch averages, the ride still accelerating), of
+  // rides of 500-3000 m: the dearest estimate, its likelihood nearly flat across speeds.
+  int first_interims = 0;
+  for (int i = 0, tries = 0; i < n_rides && tries < 4 * n_rides; ++tries) {
+    const bool is_air = (i / 2) % 2;
+    const double x = (i % 2) ? steel.bogie_half_distance_m : 0.0;
+    Ride r{{}, is_air, {}, {}};
+    if (simulate(is_air ? air : steel, static_cast<int>(std::lround(250 * U(rng))), 30 + 60 * U(rng), 500 + 2500 * U(rng), 3 + i % 4, x, rng(),
+                 &r.summary, 20))
+      rides.push_back(r), ++i, ++first_interims;
+  }
   int whole = 0;
   for (const auto& r : rides) whole += kind_of(r.summary) == Kind::kWholeRide;
   std::printf("%zu simulated rides (%d whole-ride spectra: every sixth of %d rides of 600-3000 m, and %d of 300-600 m; %d interim "
-              "whole-ride spectra, 40 s into rides of 500-1500 m), both classes, centre and bogie mounts\n",
-              rides.size(), whole, n_rides, n_short, interims);
+              "whole-ride spectra, 40 s into rides of 500-1500 m; %d first interim spectra, 20 s into rides of 500-3000 m), both classes, centre and "
+              "bogie mounts\n",
+              rides.size(), whole, n_rides, n_short, interims, first_interims);
 
   estimate::EstimatorOptions table_opt, exact_opt;
   exact_opt.search = estimate::EstimatorOptions::Search::kExact;
@@ -190,7 +207,7 @@ int main(int argc, char** argv) {
     }
     hinted += r.hint.has_value();
   }
-  for (Kind k : {Kind::kCruise, Kind::kWholeRide, Kind::kInterim}) time_search("table", rides, steel_t, air_t, repeats, k);
+  for (Kind k : {Kind::kCruise, Kind::kWholeRide, Kind::kInterim, Kind::kFirstInterim}) time_search("table", rides, steel_t, air_t, repeats, k);
   // The same final summaries with their hints, as the server estimates them after their rides'
   // interim summaries (only those with a hint: rides of a few Welch averages have none).
   std::printf("hints (SearchHint from the ride's interim summaries, every 20 s): %d of %zu rides\n", hinted, rides.size());
@@ -203,10 +220,10 @@ int main(int argc, char** argv) {
     one.interim_braking_model = false;
     const estimate::Estimator steel_1(steel, one), air_1(air, one);
     for (const auto& r : rides)
-      if (kind_of(r.summary) == Kind::kInterim) (r.air ? air_1 : steel_1).estimate(r.summary);
-    time_search("table-1", rides, steel_1, air_1, repeats, Kind::kInterim);
+      if (kind_of(r.summary) == Kind::kInterim || kind_of(r.summary) == Kind::kFirstInterim) (r.air ? air_1 : steel_1).estimate(r.summary);
+    for (Kind k : {Kind::kInterim, Kind::kFirstInterim}) time_search("table-1", rides, steel_1, air_1, repeats, k);
   }
   if (with_exact)
-    for (Kind k : {Kind::kCruise, Kind::kWholeRide, Kind::kInterim}) time_search("exact", rides, steel_x, air_x, 1, k);
+    for (Kind k : {Kind::kCruise, Kind::kWholeRide, Kind::kInterim, Kind::kFirstInterim}) time_search("exact", rides, steel_x, air_x, 1, k);
   return 0;
 }
