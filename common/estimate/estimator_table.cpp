@@ -53,6 +53,11 @@ struct SearchScratch {
 };
 thread_local SearchScratch t_scratch;
 
+// The profile walk: a profiled load every kWalkPointsPerSide-th of the interval's predicted
+// half-width, at most kMaxWalkStride grid loads apart (step 3 of the search).
+constexpr double kWalkPointsPerSide = 3;
+constexpr long kMaxWalkStride = 3;
+
 // Vertex of the parabola through (−1, a), (0, b), (1, c): offset in [−1, 1] and value.
 std::pair<double, double> parabola_min(double a, double b, double c) {
   const double den = a - 2 * b + c;
@@ -385,6 +390,19 @@ Estimate Estimator::estimate_table(const PsdSummary& s, const std::optional<Prio
   double cal_sd = 0;
   // (The information per passenger² of the car: scale² that per table load².)
   const double threshold = interval_threshold(s, inflation.f, scale * scale * inflation.information, to_car(t.load(bj)), &cal_sd);
+  // The walk's stride in load grid steps: one, or more where the profile is predicted wide, by its
+  // curvature alone: the half-width at which −ℓ, rising by I·Δ²/2, reaches the 95 % level with the
+  // fit's inflation F (opt_.interval_threshold · F; not the interval's own threshold, whose
+  // factors for whole rides, few segments and the calibration widen the walk, not its stride).
+  // Every kWalkPointsPerSide-th of that half-width a profiled load, up to kMaxWalkStride apart. On
+  // estimator_bench's spectra (the default car's table, loads 1.2 passengers apart): a ride's first
+  // interim summary (two Welch averages) predicts 5–12 loads, strides of 1–3 (2 for 100 of 144),
+  // and walks about twice as far with its interval's factors (whole ride 2.25, few segments 1.6);
+  // whole rides and interim spectra 40 s in (3–8 averages) 3–6 loads (one); cruise spectra of 3–8
+  // averages 3–11 (one for 43 of 49), of more 1–4 (one).
+  const double info_step = inflation.information * n_step * n_step;
+  const double half_width_steps = info_step > 0 ? std::sqrt(2 * opt_.interval_threshold * inflation.f / info_step) : 0.0;
+  const long stride = std::clamp<long>(static_cast<long>(half_width_steps / kWalkPointsPerSide), 1, kMaxWalkStride);
   std::size_t jm = bj;
   profile(jm, std::log(best_level));
   // Walk down and up from the best load until the profile rises past the threshold; a lower
@@ -392,28 +410,40 @@ Estimate Estimator::estimate_table(const PsdSummary& s, const std::optional<Prio
   // to threshold + 1 before: 7 exact-phase kernel calls more per estimate for no estimate or interval
   // changed on estimator_bench's 24 rides; see TableFit::exact, table_fit.hpp, for the accuracy tables.)
   long lo = static_cast<long>(jm), hi = static_cast<long>(jm);
+  // The profiled load next to j in direction dir within [lo, hi] (at most a stride away), or j.
+  auto next = [&](long j, int dir) {
+    for (long k = 1; k <= stride; ++k) {
+      const long nj = j + dir * k;
+      if (nj < lo || nj > hi) break;
+      if (done[nj]) return nj;
+    }
+    return j;
+  };
   // The level for the load after j in direction dir: j's, extrapolated along the walk's last step.
   auto start_at = [&](long j, int dir) {
-    const long back = j - dir;
+    const long back = next(j, -dir);
     const double la = prof[j].log_level;
-    return back >= static_cast<long>(jlo) && back <= static_cast<long>(jhi) && done[back] ? 2 * la - prof[back].log_level : la;
+    return back != j ? 2 * la - prof[back].log_level : la;
   };
   for (int guard = 0; guard < static_cast<int>(nn) * 2; ++guard) {
     const double floor = prof[jm].nll;
-    for (long j : {lo - 1, hi + 1})
-      if (j >= static_cast<long>(jlo) && j <= static_cast<long>(jhi))
-        for (long d = -1; d <= 1; ++d) fit.prefetch(clamp_i(std::lround(prof[j == lo - 1 ? lo : hi].speed_index) + d), static_cast<std::size_t>(j));
+    const long lo_next = std::max(lo - stride, static_cast<long>(jlo)), hi_next = std::min(hi + stride, static_cast<long>(jhi));
+    for (long j : {lo_next, hi_next})
+      if (j != lo && j != hi)
+        for (long d = -1; d <= 1; ++d) fit.prefetch(clamp_i(std::lround(prof[j == lo_next ? lo : hi].speed_index) + d), static_cast<std::size_t>(j));
     bool grew = false;
     if (lo > static_cast<long>(jlo) && prof[lo].nll - floor <= threshold) {
       ridge = static_cast<std::size_t>(std::lround(prof[lo].speed_index));
       const double from = start_at(lo, -1);
-      if (profile(static_cast<std::size_t>(--lo), from).nll < prof[jm].nll) jm = static_cast<std::size_t>(lo);
+      lo = lo_next;
+      if (profile(static_cast<std::size_t>(lo), from).nll < prof[jm].nll) jm = static_cast<std::size_t>(lo);
       grew = true;
     }
     if (hi < static_cast<long>(jhi) && prof[hi].nll - floor <= threshold) {
       ridge = static_cast<std::size_t>(std::lround(prof[hi].speed_index));
       const double from = start_at(hi, +1);
-      if (profile(static_cast<std::size_t>(++hi), from).nll < prof[jm].nll) jm = static_cast<std::size_t>(hi);
+      hi = hi_next;
+      if (profile(static_cast<std::size_t>(hi), from).nll < prof[jm].nll) jm = static_cast<std::size_t>(hi);
       grew = true;
     }
     if (!grew) break;
@@ -421,30 +451,34 @@ Estimate Estimator::estimate_table(const PsdSummary& s, const std::optional<Prio
 
   // 4. Estimate: the vertex of the parabola through the profile's three lowest grid points;
   //    interval: where the profile crosses vertex + threshold, by a parabola through the points
-  //    around each crossing (linear where that fails), or the bound when it never crosses.
+  //    around each crossing (linear where that fails), or the bound when it never crosses. (With
+  //    a stride, the points a stride apart; linear where the walk's last step to the bound was
+  //    shorter.)
   Estimate e;
   double vertex = prof[jm].nll, n_hat = t.load(jm), speed_index = prof[jm].speed_index;
-  if (jm > jlo && jm < jhi && done[jm - 1] && done[jm + 1]) {
-    const auto [x, v] = parabola_min(prof[jm - 1].nll, prof[jm].nll, prof[jm + 1].nll);
+  const long jm_l = static_cast<long>(jm), below = next(jm_l, -1), above = next(jm_l, +1);
+  if (below != jm_l && above != jm_l && jm_l - below == above - jm_l) {
+    const auto [x, v] = parabola_min(prof[below].nll, prof[jm].nll, prof[above].nll);
     vertex = v;
-    n_hat = t.load(jm) + x * n_step;
-    const std::size_t side = x < 0 ? jm - 1 : jm + 1;
+    n_hat = t.load(jm) + x * static_cast<double>(above - jm_l) * n_step;
+    const long side = x < 0 ? below : above;
     speed_index += std::fabs(x) * (prof[side].speed_index - prof[jm].speed_index);
   }
   const double level_at = vertex + threshold;
   auto crossing = [&](int dir) {
     long j = static_cast<long>(jm);
     while (true) {
-      const long nj = j + dir;
-      if (nj < lo || nj > hi) return dir < 0 ? t.load(static_cast<std::size_t>(lo)) : t.load(static_cast<std::size_t>(hi));
+      const long nj = next(j, dir);
+      if (nj == j) return dir < 0 ? t.load(static_cast<std::size_t>(lo)) : t.load(static_cast<std::size_t>(hi));
       if (prof[nj].nll > level_at) break;
       j = nj;
     }
-    // Crossing between j (inside) and j + dir (outside).
-    const double yi = prof[j].nll, yo = prof[j + dir].nll;
+    // Crossing between j (inside) and jo (outside), h loads apart.
+    const long jo = next(j, dir), h = std::labs(jo - j);
+    const double yi = prof[j].nll, yo = prof[jo].nll;
     double x = (level_at - yi) / (yo - yi);  // linear, in [0, 1]
-    const long jb = j - dir;                 // a third point further inside, when there is one
-    if (jb >= lo && jb <= hi) {
+    const long jb = next(j, -dir);           // a third point further inside, when there is one
+    if (jb != j && std::labs(j - jb) == h) {
       // Parabola through (−1, yb), (0, yi), (1, yo): y = yi + β x + γ x².
       const double yb = prof[jb].nll;
       const double gam = 0.5 * (yo + yb) - yi, beta = 0.5 * (yo - yb);
@@ -456,7 +490,7 @@ Estimate Estimator::estimate_table(const PsdSummary& s, const std::optional<Prio
         }
       }
     }
-    return t.load(static_cast<std::size_t>(j)) + dir * x * n_step;
+    return t.load(static_cast<std::size_t>(j)) + dir * x * static_cast<double>(h) * n_step;
   };
   e.passengers = in_range(n_hat);
   e.passengers_low = std::min(in_range(crossing(-1)), e.passengers);
