@@ -147,28 +147,26 @@ int main(int argc, char** argv) {
         !r.summary.cruise_only)
       rides.push_back(r), ++i;
   }
-  // Interim summaries whose spectrum is of the whole ride so far (the first one, 40 s into rides
-  // of 500-1500 m), as agents send them every interim_every_s while a car moves.
-  int interims = 0;
-  for (int i = 0, tries = 0; i < n_rides && tries < 4 * n_rides; ++tries) {
-    const bool is_air = (i / 2) % 2;
-    const double x = (i % 2) ? steel.bogie_half_distance_m : 0.0;
-    Ride r{{}, is_air, {}, {}};
-    if (simulate(is_air ? air : steel, static_cast<int>(std::lround(250 * U(rng))), 30 + 60 * U(rng), 500 + 1000 * U(rng), 3 + i % 4, x, rng(),
-                 &r.summary, 40))
-      rides.push_back(r), ++i, ++interims;
-  }
-  // A ride's first interim summary, 20 s in (two Welch averages, the ride still accelerating), of
-  // rides of 500-3000 m: the dearest estimate, its likelihood nearly flat across speeds.
-  int first_interims = 0;
-  for (int i = 0, tries = 0; i < n_rides && tries < 4 * n_rides; ++tries) {
-    const bool is_air = (i / 2) % 2;
-    const double x = (i % 2) ? steel.bogie_half_distance_m : 0.0;
-    Ride r{{}, is_air, {}, {}};
-    if (simulate(is_air ? air : steel, static_cast<int>(std::lround(250 * U(rng))), 30 + 60 * U(rng), 500 + 2500 * U(rng), 3 + i % 4, x, rng(),
-                 &r.summary, 20))
-      rides.push_back(r), ++i, ++first_interims;
-  }
+  // Interim summaries whose spectrum is of the whole ride so far, as agents send them every
+  // interim_every_s while a car moves: n_rides first interim summaries at_s into rides of
+  // length_m + [0, span_m).
+  auto add_interims = [&](double at_s, double length_m, double span_m) {
+    int added = 0;
+    for (int i = 0, tries = 0; i < n_rides && tries < 4 * n_rides; ++tries) {
+      const bool is_air = (i / 2) % 2;
+      const double x = (i % 2) ? steel.bogie_half_distance_m : 0.0;
+      Ride r{{}, is_air, {}, {}};
+      if (simulate(is_air ? air : steel, static_cast<int>(std::lround(250 * U(rng))), 30 + 60 * U(rng), length_m + span_m * U(rng), 3 + i % 4, x,
+                   rng(), &r.summary, at_s))
+        rides.push_back(r), ++i, ++added;
+    }
+    return added;
+  };
+  // 40 s into rides of 500-1500 m; and a ride's first, 20 s in (two Welch averages, the ride still
+  // accelerating), of rides of 500-3000 m: the dearest estimate, its likelihood nearly flat
+  // across speeds.
+  const int interims = add_interims(40, 500, 1000);
+  const int first_interims = add_interims(20, 500, 2500);
   int whole = 0;
   for (const auto& r : rides) whole += kind_of(r.summary) == Kind::kWholeRide;
   std::printf("%zu simulated rides (%d whole-ride spectra: every sixth of %d rides of 600-3000 m, and %d of 300-600 m; %d interim "
