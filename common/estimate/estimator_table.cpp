@@ -170,7 +170,13 @@ Estimate Estimator::estimate_table(const PsdSummary& s, const std::optional<Prio
       const double e = fit.approx(i, j);
       if (e < best_fine.val) best_fine = {e, i, j};
     }
-    while (fs > 1) {
+    // Spectra of few averages (at most EstimatorOptions::few_segments, a ride's first interim
+    // summary) keep the cell's best point on that first step: their comb pins no speed to a fine
+    // step, and the candidate's own descent (step 2: speed steps 4, 2, 1) halves from there. 38
+    // of 441 fine rows on estimator_bench's 20 s summaries; estimator_accuracy 20 s in, MAE 12.57
+    // → 12.47 and 11.50 → 11.49 on two seeds, coverage within 0.1 point (docs/accuracy.md).
+    const long last_fs = s.n_avg <= opt_.few_segments ? fs : 1;
+    while (fs > last_fs) {
       fs /= 2;
       const std::size_t i0 = best_fine.i;
       fit.prefetch(clamp_i(static_cast<long>(i0) - fs), j), fit.prefetch(clamp_i(static_cast<long>(i0) + fs), j);
@@ -354,8 +360,9 @@ Estimate Estimator::estimate_table(const PsdSummary& s, const std::optional<Prio
     for (std::size_t k = before; k < cands.size(); ++k) refine_candidate(cands[k]);
   }
 
-  // 3. The exact likelihood around the best grid point, profiled over speed: at each load grid
-  //    point, a parabola through three speed points (moved along while its minimum is at an end).
+  // 3. The exact likelihood around the best grid point, profiled over speed: at each load the
+  //    walk visits (every grid load, or every stride-th, below), a parabola through three speed
+  //    points (moved along while its minimum is at an end).
   //    Each load's fits start from the level its neighbour ended at, extrapolated along the walk
   //    (the walk below alternates between the interval's two ends, whose levels differ; started
   //    from the other end's level instead, estimator_bench took 1.63 kernel calls per exact fit
