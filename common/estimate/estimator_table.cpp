@@ -53,7 +53,7 @@ struct SearchScratch {
 };
 thread_local SearchScratch t_scratch;
 
-// The profile walk: a profiled load every kWalkPointsPerSide-th of the interval's predicted
+// The profile walk: a profiled load every kWalkPointsPerSide-th of the profile's predicted
 // half-width, at most kMaxWalkStride grid loads apart (step 3 of the search).
 constexpr double kWalkPointsPerSide = 3;
 constexpr long kMaxWalkStride = 3;
