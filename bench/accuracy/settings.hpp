@@ -34,8 +34,10 @@ struct AccuracySettings {
 // The interval of the interim summaries a ride's hints come from (HINT=1), seconds.
 inline constexpr double kHintInterimS = 20;
 
-// Reads the environment and prints each setting that moves a figure; nullopt, after one line on
-// standard error, when a value is not one the variable takes.
+// Reads the environment, printing a line for each interim, mode and hint setting it takes (the
+// fleet's rate, the shortest cruise spectrum and the Gaussian spectra are printed by the
+// benchmark's own heading); nullopt, after one line on standard error, when a value is not one
+// the variable takes.
 std::optional<AccuracySettings> settings_from_environment();
 
 }  // namespace paxsense::bench
