@@ -238,12 +238,26 @@ Estimate Estimator::estimate_table(const PsdSummary& s, const std::optional<Prio
   auto refine_candidate = [&](const Cand& cand) {
     std::size_t i = cand.i, j = jlo;
     double val = kInf;
-    fit.prefetch(i, jlo);
-    fit.restart(i, jlo);
-    for (std::size_t jj = jlo; jj <= jhi; jj += jstep) {
-      if (jj + jstep <= jhi) fit.prefetch(i, jj + jstep);
-      const double e = fit.approx(i, jj);
-      if (e < val) val = e, j = jj;
+    // Spectra of few averages (at most EstimatorOptions::few_segments, a ride's first interim
+    // summary) skip the load scan: their profile over the load is one wide basin (intervals 40–60
+    // passengers wide), which the load's halving steps, from half the span, find from the
+    // candidate's own scan load. 50 of 403 fine rows on estimator_bench's 20 s summaries;
+    // estimator_accuracy 20 s in, MAE 12.47 → 12.47 and 11.49 → 11.51 on two seeds, coverage
+    // 94.6 → 94.8 % and 95.0 % (docs/accuracy.md).
+    const bool few = s.n_avg <= opt_.few_segments;
+    if (few) {
+      j = cand.j;
+      fit.prefetch(i, j);
+      fit.restart(i, j);
+      val = fit.approx(i, j);
+    } else {
+      fit.prefetch(i, jlo);
+      fit.restart(i, jlo);
+      for (std::size_t jj = jlo; jj <= jhi; jj += jstep) {
+        if (jj + jstep <= jhi) fit.prefetch(i, jj + jstep);
+        const double e = fit.approx(i, jj);
+        if (e < val) val = e, j = jj;
+      }
     }
     // A candidate whose load scan is already far behind the best refined one (e^-100 in
     // likelihood) is not refined.
@@ -251,7 +265,8 @@ Estimate Estimator::estimate_table(const PsdSummary& s, const std::optional<Prio
     // Rounds of halving steps along the speed, then the load, from the best point so far (val
     // is −ℓ there): first 4, 2, 1 speeds and S, S/2, …, 1 loads (S the largest power of two
     // ≤ the load scan's step, so that ±(2S − 1) covers the scan's cell), then 2, 1 on both.
-    const long s_load = static_cast<long>(std::bit_floor(static_cast<unsigned long>(jstep)));
+    // (Without the scan, S the largest power of two ≤ half the span.)
+    const long s_load = static_cast<long>(std::bit_floor(static_cast<unsigned long>(few ? std::max<std::size_t>(1, span / 2) : static_cast<std::size_t>(jstep))));
     // Halving steps from `first` along one axis: *at moves to the better of ±step each time.
     auto descend = [&](std::size_t* at, long first, auto&& clamp, auto&& eval, auto&& prefetch_at) {
       for (long step = first; step >= 1; step /= 2) {
