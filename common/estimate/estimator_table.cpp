@@ -29,6 +29,9 @@ constexpr std::size_t kMinimaPerScanWholeRide = 3;
 constexpr long kCellReachWholeRide = 2;
 // The extra minimum only when its coarse −ℓ is within this of the scan's best (a near tie).
 constexpr double kExtraMinimumWithin = 20.0;
+// Spectra of few averages (at most EstimatorOptions::few_segments, a ride's first interim
+// summary) scan every kFewCoarseStride-th coarse speed (step 1).
+constexpr std::size_t kFewCoarseStride = 2;
 
 // A candidate of the search: −ℓ at fine grid point (i, j).
 struct Cand {
@@ -54,9 +57,12 @@ struct SearchScratch {
 thread_local SearchScratch t_scratch;
 
 // The profile walk: a profiled load every kWalkPointsPerSide-th of the profile's predicted
-// half-width, at most kMaxWalkStride grid loads apart (step 3 of the search).
+// half-width, at most kMaxWalkStride grid loads apart (step 3 of the search); on spectra of few
+// averages every kFewWalkPointsPerSide-th, at most kFewMaxWalkStride apart.
 constexpr double kWalkPointsPerSide = 3;
 constexpr long kMaxWalkStride = 3;
+constexpr double kFewWalkPointsPerSide = 2;
+constexpr long kFewMaxWalkStride = 4;
 
 // Vertex of the parabola through (−1, a), (0, b), (1, c): offset in [−1, 1] and value.
 std::pair<double, double> parabola_min(double a, double b, double c) {
@@ -123,6 +129,13 @@ Estimate Estimator::estimate_table(const PsdSummary& s, const std::optional<Prio
   const std::size_t C = SpeedTable::kCoarse, nc = std::min(t.coarse_speeds(), (nv - 1 + C - 1) / C + 1);
   const std::size_t scan_j[3] = {jlo + span / 6, jlo + span / 2, jlo + 5 * span / 6};
   std::vector<double>& scans = t_scratch.scans;  // scans[r * nc + c]: load loads[r], coarse speed c
+  // Spectra of few averages scan every kFewCoarseStride-th coarse speed (cstep), here and in step
+  // 2b: two Welch averages leave the comb too noisy to rank a coarse cell against its neighbours,
+  // and a minimum's refinement (±2 cells, below) reaches every fine speed between scanned ones.
+  // 273.7 → 141.6 coarse rows on estimator_bench's 20 s summaries (fine 352.6 → 354.4);
+  // estimator_accuracy 20 s in, MAE 12.47 → 12.44 and 11.51 → 11.58 on two seeds, RMSE 17.09 →
+  // 17.15 and 15.05 → 15.04, coverage 94.8 → 94.6 % and 95.0 → 95.3 % (docs/accuracy.md).
+  const std::size_t cstep = s.n_avg <= opt_.few_segments ? kFewCoarseStride : 1;
   scans.resize(3 * nc);  // (every entry of [c_begin, c_end) written by coarse_scans before it is read)
   // The coarse speeds the scans cover: all of them, or with a hint those within
   // EstimatorOptions::hint_speed_cells of its speed (the wide search, step 2d, covers all again).
@@ -137,7 +150,7 @@ Estimate Estimator::estimate_table(const PsdSummary& s, const std::optional<Prio
   }
   auto coarse_scans = [&](const std::size_t (&loads)[3]) {
     fit.restart_coarse3(loads, c_begin);
-    for (std::size_t c = c_begin; c < c_end; ++c) {
+    for (std::size_t c = c_begin; c < c_end; c += cstep) {
       double e[3];
       fit.approx_coarse3(c, loads, e);
       for (std::size_t r = 0; r < 3; ++r) scans[r * nc + c] = e[r];
@@ -201,8 +214,8 @@ Estimate Estimator::estimate_table(const PsdSummary& s, const std::optional<Prio
   constexpr std::size_t kMinimaUsed = std::max(kMinimaPerScan, kMinimaPerScanWholeRide);
   auto find_minima = [&](const double* scan) {
     minima.clear();
-    for (std::size_t c = c_begin; c < c_end; ++c) {
-      if (!((c == c_begin || scan[c] <= scan[c - 1]) && (c + 1 == c_end || scan[c] <= scan[c + 1]))) continue;
+    for (std::size_t c = c_begin; c < c_end; c += cstep) {
+      if (!((c == c_begin || scan[c] <= scan[c - cstep]) && (c + cstep >= c_end || scan[c] <= scan[c + cstep]))) continue;
       const std::pair<double, std::size_t> m{scan[c], c};
       if (minima.size() == kMinimaUsed) {
         if (!(m < minima.back())) continue;
@@ -313,7 +326,7 @@ Estimate Estimator::estimate_table(const PsdSummary& s, const std::optional<Prio
     const std::size_t scan_load = bj;
     std::vector<double>& again = scans;  // reuses the first row
     fit.restart(c_begin, scan_load, true);
-    for (std::size_t c = c_begin; c < c_end; ++c) again[c] = fit.approx(c, scan_load, true);
+    for (std::size_t c = c_begin; c < c_end; c += cstep) again[c] = fit.approx(c, scan_load, true);
     find_minima(again.data());
     const std::size_t before = cands.size();
     for (std::size_t m = 0; m < minima.size() && m < kMinimaPerScan; ++m) {
@@ -424,7 +437,15 @@ Estimate Estimator::estimate_table(const PsdSummary& s, const std::optional<Prio
   // averages 3–11 (one for 43 of 49), of more 1–4 (one).
   const double info_step = inflation.information * n_step * n_step;
   const double half_width_steps = info_step > 0 ? std::sqrt(2 * opt_.interval_threshold * inflation.f / info_step) : 0.0;
-  const long stride = std::clamp<long>(static_cast<long>(half_width_steps / kWalkPointsPerSide), 1, kMaxWalkStride);
+  // Spectra of few averages: a profiled load every half of that half-width, up to
+  // kFewMaxWalkStride apart (strides of 2–4 there; the profile, one wide basin, is near enough a
+  // parabola over that reach that the vertex and the crossings, parabolas through points a stride
+  // apart, stay put): 78.3 → 53.5 fine rows on estimator_bench's 20 s summaries; estimator_accuracy
+  // 20 s in, with the coarse stride above, MAE 12.44 → 12.48 and 11.58 → 11.57 on two seeds, RMSE
+  // 17.15 → 17.19 and 15.04 → 15.03, coverage 94.6 → 94.7 % and 95.3 % (docs/accuracy.md).
+  const bool few_walk = s.n_avg <= opt_.few_segments;
+  const long stride = std::clamp<long>(static_cast<long>(half_width_steps / (few_walk ? kFewWalkPointsPerSide : kWalkPointsPerSide)), 1,
+                                       few_walk ? kFewMaxWalkStride : kMaxWalkStride);
   std::size_t jm = bj;
   profile(jm, std::log(best_level));
   // Walk down and up from the best load until the profile rises past the threshold; a lower
