@@ -431,8 +431,9 @@ Estimate Estimator::estimate_table(const PsdSummary& s, const std::optional<Prio
   // factors for whole rides, few segments and the calibration widen the walk, not its stride).
   // Every kWalkPointsPerSide-th of that half-width a profiled load, up to kMaxWalkStride apart. On
   // estimator_bench's spectra (the default car's table, loads 1.2 passengers apart): a ride's first
-  // interim summary (two Welch averages) predicts 5–12 loads, strides of 1–3 (2 for 100 of 144),
-  // and walks about twice as far with its interval's factors (whole ride 2.25, few segments 1.6);
+  // interim summary (two Welch averages) predicts 5–12 loads (strides of 1–3 at a third of that,
+  // 2 for 100 of 144; it takes a half, below), and walks about twice as far with its interval's
+  // factors (whole ride 2.25, few segments 1.6);
   // whole rides and interim spectra 40 s in (3–8 averages) 3–6 loads (one); cruise spectra of 3–8
   // averages 3–11 (one for 43 of 49), of more 1–4 (one).
   const double info_step = inflation.information * n_step * n_step;
