@@ -136,7 +136,7 @@ Estimate Estimator::estimate_table(const PsdSummary& s, const std::optional<Prio
   // estimator_accuracy 20 s in, MAE 12.47 → 12.44 and 11.51 → 11.58 on two seeds, RMSE 17.09 →
   // 17.15 and 15.05 → 15.04, coverage 94.8 → 94.6 % and 95.0 → 95.3 % (docs/accuracy.md).
   const std::size_t cstep = s.n_avg <= opt_.few_segments ? kFewCoarseStride : 1;
-  scans.resize(3 * nc);  // (every entry of [c_begin, c_end) written by coarse_scans before it is read)
+  scans.resize(3 * nc);  // (every cstep-th entry of [c_begin, c_end) written by coarse_scans before it is read; only those are read)
   // The coarse speeds the scans cover: all of them, or with a hint those within
   // EstimatorOptions::hint_speed_cells of its speed (the wide search, step 2d, covers all again).
   std::size_t c_begin = 0, c_end = nc;

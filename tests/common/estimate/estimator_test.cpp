@@ -398,6 +398,43 @@ TEST_CASE("a spectrum of two Welch averages gets the wider interval of few segme
   CHECK(a.passengers_high == Approx(b.passengers_high));
 }
 
+TEST_CASE("a spectrum of two Welch averages is searched in fewer rows, to the full search's estimate", "[estimate]") {
+  // Spectra of at most few_segments averages (a ride's first interim summary) take the table
+  // search's shortcuts: coarse scans at every second coarse speed, cells kept on their first
+  // step, no load scan per candidate, the profile walked at a wider stride. With few_segments 0
+  // the same summaries take the full search. The shortcuts must cost a fraction of its rows and
+  // land within its interval (two averages leave intervals 40-60 passengers wide).
+  const CarClass car = builtin_car_class("metro-zhou2009");
+  estimate::EstimatorOptions full_opt;
+  full_opt.few_segments = 0;
+  const estimate::Estimator shipped(car), full(car, full_opt);
+  double rows_shipped = 0, rows_full = 0, coarse_shipped = 0, coarse_full = 0, diff = 0;
+  int rides = 0;
+  for (const int n : {30, 100, 170, 240})
+    for (const double kmh : {45.0, 75.0}) {
+      const auto seed = static_cast<std::uint64_t>(n * 10 + kmh) + 7;
+      const auto all = testing::simulated_ride_summaries(car, {1500, 3 + n % 4, seed, kmh, n}, 0.0, seed + 1, 20);
+      REQUIRE_FALSE(all.empty());
+      const PsdSummary& s = all.front();
+      REQUIRE_FALSE(s.final);
+      REQUIRE(s.n_avg <= shipped.options().few_segments);
+      const auto a = shipped.estimate(s), b = full.estimate(s);
+      INFO("truth " << n << " at " << kmh << " km/h: shortcuts " << a.passengers << " [" << a.passengers_low << ", " << a.passengers_high << "] in "
+                    << a.work.fine_rows << " + " << a.work.coarse_rows << " rows; full search " << b.passengers << " [" << b.passengers_low << ", "
+                    << b.passengers_high << "] in " << b.work.fine_rows << " + " << b.work.coarse_rows);
+      CHECK(a.passengers >= b.passengers_low);
+      CHECK(a.passengers <= b.passengers_high);
+      rows_shipped += a.work.fine_rows + 0.5 * a.work.coarse_rows, rows_full += b.work.fine_rows + 0.5 * b.work.coarse_rows;
+      coarse_shipped += a.work.coarse_rows, coarse_full += b.work.coarse_rows;
+      diff += std::fabs(a.passengers - b.passengers), ++rides;
+    }
+  INFO("rows (fine + coarse/2) " << rows_shipped / rides << " against " << rows_full / rides << "; coarse " << coarse_shipped / rides << " against "
+                                 << coarse_full / rides << "; mean |difference| " << diff / rides << " passengers");
+  CHECK(coarse_shipped < 0.6 * coarse_full);
+  CHECK(rows_shipped < 0.8 * rows_full);
+  CHECK(diff / rides < 6.0);
+}
+
 TEST_CASE("an interim estimate's speed lies within the reach of the model kept", "[estimate]") {
   // 20 s into a ride, the ride so far reaches at most a·T = 72 km/h, and a braking ride a·T/2 =
   // 36 km/h (speeds above give the same triangular profile). With two segments the braking fit
