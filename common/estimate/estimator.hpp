@@ -75,6 +75,9 @@ struct EstimatorOptions {
   // the 960 such spectra of estimator_accuracy 960 0 10 4242 at 20 s (rides none of the tables
   // in docs/accuracy.md use) to 94.9 % from 85.8 % (docs/accuracy.md, "Interim summaries").
   double interval_few_segments_factor = 1.6;
+  // The table search takes its shortcuts on the same spectra (coarse scans at every second coarse
+  // speed, no load scan per candidate, a wider profile stride: estimator_table.cpp), with 35 %
+  // fewer kernel rows there; 0 turns the factor and the shortcuts off.
   std::uint32_t few_segments = 2;
   bool interval_bin_correlation = true;  // false: F = 1 (the independent-bin interval)
   // A calibrated car's own uncertainty (Calibration's sds, calibration.hpp): the error of its
