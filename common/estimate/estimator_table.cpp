@@ -129,13 +129,16 @@ Estimate Estimator::estimate_table(const PsdSummary& s, const std::optional<Prio
   const std::size_t C = SpeedTable::kCoarse, nc = std::min(t.coarse_speeds(), (nv - 1 + C - 1) / C + 1);
   const std::size_t scan_j[3] = {jlo + span / 6, jlo + span / 2, jlo + 5 * span / 6};
   std::vector<double>& scans = t_scratch.scans;  // scans[r * nc + c]: load loads[r], coarse speed c
+  // Spectra of few averages (at most EstimatorOptions::few_segments, a ride's first interim
+  // summary) take the search's shortcuts: in steps 1, 2, 2b and 3 below.
+  const bool few = s.n_avg <= opt_.few_segments;
   // Spectra of few averages scan every kFewCoarseStride-th coarse speed (cstep), here and in step
   // 2b: two Welch averages leave the comb too noisy to rank a coarse cell against its neighbours,
   // and a minimum's refinement (±2 cells, below) reaches every fine speed between scanned ones.
   // 273.7 → 141.6 coarse rows on estimator_bench's 20 s summaries (fine 352.6 → 354.4);
   // estimator_accuracy 20 s in, MAE 12.47 → 12.44 and 11.51 → 11.58 on two seeds, RMSE 17.09 →
   // 17.15 and 15.05 → 15.04, coverage 94.8 → 94.6 % and 95.0 → 95.3 % (docs/accuracy.md).
-  const std::size_t cstep = s.n_avg <= opt_.few_segments ? kFewCoarseStride : 1;
+  const std::size_t cstep = few ? kFewCoarseStride : 1;
   scans.resize(3 * nc);  // (every cstep-th entry of [c_begin, c_end) written by coarse_scans before it is read; only those are read)
   // The coarse speeds the scans cover: all of them, or with a hint those within
   // EstimatorOptions::hint_speed_cells of its speed (the wide search, step 2d, covers all again).
@@ -188,7 +191,7 @@ Estimate Estimator::estimate_table(const PsdSummary& s, const std::optional<Prio
     // step, and the candidate's own descent (step 2: speed steps 4, 2, 1) halves from there. 38
     // of 441 fine rows on estimator_bench's 20 s summaries; estimator_accuracy 20 s in, MAE 12.57
     // → 12.47 and 11.50 → 11.49 on two seeds, coverage within 0.1 point (docs/accuracy.md).
-    const long last_fs = s.n_avg <= opt_.few_segments ? fs : 1;
+    const long last_fs = few ? fs : 1;
     while (fs > last_fs) {
       fs /= 2;
       const std::size_t i0 = best_fine.i;
@@ -257,7 +260,6 @@ Estimate Estimator::estimate_table(const PsdSummary& s, const std::optional<Prio
     // candidate's own scan load. 50 of 403 fine rows on estimator_bench's 20 s summaries;
     // estimator_accuracy 20 s in, MAE 12.47 → 12.47 and 11.49 → 11.51 on two seeds, coverage
     // 94.6 → 94.8 % and 95.0 % (docs/accuracy.md).
-    const bool few = s.n_avg <= opt_.few_segments;
     if (few) {
       j = cand.j;
       fit.prefetch(i, j);
@@ -444,9 +446,8 @@ Estimate Estimator::estimate_table(const PsdSummary& s, const std::optional<Prio
   // apart, stay put): 78.3 → 53.5 fine rows on estimator_bench's 20 s summaries; estimator_accuracy
   // 20 s in, with the coarse stride above, MAE 12.44 → 12.48 and 11.58 → 11.57 on two seeds, RMSE
   // 17.15 → 17.19 and 15.04 → 15.03, coverage 94.6 → 94.7 % and 95.3 % (docs/accuracy.md).
-  const bool few_walk = s.n_avg <= opt_.few_segments;
-  const long stride = std::clamp<long>(static_cast<long>(half_width_steps / (few_walk ? kFewWalkPointsPerSide : kWalkPointsPerSide)), 1,
-                                       few_walk ? kFewMaxWalkStride : kMaxWalkStride);
+  const long stride = std::clamp<long>(static_cast<long>(half_width_steps / (few ? kFewWalkPointsPerSide : kWalkPointsPerSide)), 1,
+                                       few ? kFewMaxWalkStride : kMaxWalkStride);
   std::size_t jm = bj;
   profile(jm, std::log(best_level));
   // Walk down and up from the best load until the profile rises past the threshold; a lower
