@@ -81,8 +81,14 @@ class TableFit {
       for (std::size_t j = 0; j < t.loads(); ++j) prior_at_[j] = prior_term(*prior, t.load(j));
   }
 
-  // Starts a scan: the level from the noise-corrected spectrum in closed form at (i, j).
+  // Starts a scan: the level from the noise-corrected spectrum in closed form at (i, j). The
+  // scan's first approx() is at (i, j): where that fine point is kept already, it gives the level
+  // it ended at there and nothing is read here. (A first interim summary's candidates start
+  // where their cells' refinement ended: on estimator_bench's 20 s summaries 7.0 of 19.6
+  // restarts an estimate so skipped, 51.2 → 50.1 µs in one quiet spell; of cruise spectra's
+  // 13.7, 0.1; of whole rides' 16.1, 0.9; the estimates the same.)
   void restart(std::size_t i, std::size_t j, bool coarse = false) {
+    if (!coarse && is_kept(i, j)) return;
     const std::size_t nb = coarse ? cnb_ : nb_;
     const double* pc = coarse ? pc2_.data() : pc_.data();
     const double q = with_row(i, j, coarse, [&](const auto& x) {
