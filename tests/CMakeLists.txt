@@ -28,9 +28,11 @@ paxsense_test(common_tests
   SOURCES common/io/csv_log_test.cpp common/util/time_test.cpp common/util/crc32_test.cpp common/util/log_line_test.cpp common/util/version_test.cpp common/dsp/welch_test.cpp common/dsp/welch_correlation_test.cpp common/dsp/segmenter_test.cpp
           common/summary/codec_test.cpp common/track/track_test.cpp common/vehicle/car_class_test.cpp
           common/vehicle/two_dof_test.cpp common/vehicle/half_car_test.cpp common/sim/line_simulator_test.cpp
-          common/estimate/estimator_test.cpp common/estimate/search_hint_test.cpp common/estimate/search_terms_test.cpp common/estimate/model_bank_test.cpp common/estimate/level_terms_test.cpp common/estimate/speed_table_test.cpp common/estimate/packed_row_test.cpp common/estimate/calibration_test.cpp common/estimate/whittle_inflation_test.cpp common/db/sqlite_test.cpp common/db/wal_gather_vfs_test.cpp common/db/wal_checkpointer_test.cpp common/net/tls_test.cpp support/simulated_ride.cpp
+          common/estimate/estimator_test.cpp common/estimate/search_hint_test.cpp common/estimate/search_terms_test.cpp common/estimate/model_bank_test.cpp common/estimate/level_terms_test.cpp common/estimate/speed_table_test.cpp common/estimate/table_fit_test.cpp common/estimate/packed_row_test.cpp common/estimate/calibration_test.cpp common/estimate/whittle_inflation_test.cpp common/db/sqlite_test.cpp common/db/wal_gather_vfs_test.cpp common/db/wal_checkpointer_test.cpp common/net/tls_test.cpp support/simulated_ride.cpp
   LIBS paxsense_common paxsense_net)
 target_compile_definitions(common_tests PRIVATE PAXSENSE_PROJECT_VERSION="${PROJECT_VERSION}")
+# table_fit.hpp's loops carry `omp simd`, read as in estimator_table.cpp (common/CMakeLists.txt).
+set_source_files_properties(common/estimate/table_fit_test.cpp PROPERTIES COMPILE_OPTIONS "-fopenmp-simd")
 
 paxsense_test(server_tests
   SOURCES server/store_test.cpp server/store/commit_group_test.cpp server/store/interim_summaries_test.cpp server/work_pool_test.cpp server/router_test.cpp server/openapi_test.cpp server/feed/outbox_test.cpp
