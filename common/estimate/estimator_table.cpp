@@ -357,20 +357,21 @@ Estimate Estimator::estimate_table(const PsdSummary& s, const std::optional<Prio
     const std::size_t one_i = bi, one_j = bj;
     fit.use_ramps(2);
     best = kInf;
-    // From the best point's load, and its speed or the braking ride's peak speed (the last speed
-    // speeds_searched(2) takes in) where that is lower: above the peak every speed gives the
+    const std::size_t nv_braking = speeds_searched(2);  // the braking ride's speeds, to its peak a·T/2
+    // From the best point's load, and its speed or the braking ride's peak speed (the last of
+    // nv_braking) where that is lower: above the peak every speed gives the
     // peak's rows again, so a descent started there stays at the peak. 20 s in (peak 36 km/h,
     // the ride so far's fit mostly faster) estimator_accuracy 960 0, default seed and seed 7:
     // MAE 12.48 → 12.45 and 11.57 → 11.49, RMSE 17.19 → 17.15 and 15.03 → 14.95, coverage 94.7
     // and 95.3 % as before; the braking fit kept in 245 of 960 for 212 (docs/accuracy.md).
-    refine_candidate(Cand{0.0, std::min(bi, speeds_searched(2) - 1), bj});
+    refine_candidate(Cand{0.0, std::min(bi, nv_braking - 1), bj});
     if (!(best < one_best)) {
       fit.use_ramps(1);
       best = one_best, best_level = one_level, bi = one_i, bj = one_j;
     } else {
       // The braking ride's speeds end at its triangular peak a·T/2 (those above give its rows
       // again), so that the profile and the speed reported stay within it.
-      nv = std::min(nv, speeds_searched(2));
+      nv = std::min(nv, nv_braking);
       bi = std::min(bi, nv - 1);
     }
   }
