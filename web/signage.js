@@ -84,6 +84,7 @@ function render() {
       w.className = "word";
       w.textContent = word;
       const text = document.createElement("div");
+      text.className = "text";
       text.append(num, w);
       const age = document.createElement("div");
       age.className = "age";

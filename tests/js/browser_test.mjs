@@ -89,6 +89,17 @@ try {
       return Object.keys(now).some((k) => now[k] && firstSeq[k] && now[k] !== firstSeq[k]);
     }, 120000);
     await noScrollbars(sign);
+    // Each card's lines (car number, word) centred on the card, not only the block they make.
+    const off = await sign.$$eval(".car", (els) => els.map((e) => {
+      const card = e.getBoundingClientRect(), mid = card.left + card.width / 2;
+      return [".num", ".word"].map((q) => {
+        const r = document.createRange();
+        r.selectNodeContents(e.querySelector(q));
+        const b = r.getBoundingClientRect();
+        return Math.round(Math.abs(b.left + b.width / 2 - mid));
+      });
+    }));
+    assert.ok(off.flat().every((d) => d <= 3), `lines centred on their cards (px off centre): ${JSON.stringify(off)}`);
     await sign.screenshot({ path: path.join(shots, "signage-1920x1080.png") });
   });
 
@@ -114,6 +125,13 @@ try {
         } catch (e) { /* reported below with what was seen */ }
       }
       assert.ok(stacked(seen), `portrait stacks cars top to bottom: ${JSON.stringify(seen)}`);
+      // Portrait: each card's number and word start at one left edge, beside the icon.
+      const lefts = await p.$$eval(".car", (els) => els.map((e) => [".num", ".word"].map((q) => {
+        const r = document.createRange();
+        r.selectNodeContents(e.querySelector(q));
+        return Math.round(r.getBoundingClientRect().left);
+      })));
+      assert.ok(lefts.every(([a, b]) => Math.abs(a - b) <= 1), `portrait lines left-aligned: ${JSON.stringify(lefts)}`);
       await noScrollbars(p);
       await p.screenshot({ path: path.join(shots, "signage-1080x1920.png") });
     } finally {
