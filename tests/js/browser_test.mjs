@@ -186,6 +186,13 @@ try {
       const text = await dash.textContent(`#cars tbody tr[data-car="${c.car_id}"] td:last-child`);
       assert.equal(/clock not synchronised/.test(text), c.device.clock_synchronized === false && Math.abs(c.device.clock_offset_s) < 60, `${c.car_id}: ${text}`);
     }
+    // On a phone the table scrolls sideways in its own box; the page itself does not.
+    await dash.setViewportSize({ width: 390, height: 844 });
+    const phone = await dash.evaluate(() => ({ page: document.documentElement.scrollWidth, view: document.documentElement.clientWidth,
+      table: document.querySelector("#cars").scrollWidth, box: document.querySelector(".table-wrap").clientWidth }));
+    assert.ok(phone.page <= phone.view && phone.table > phone.box, `phone width: ${JSON.stringify(phone)}`);
+    await dash.screenshot({ path: path.join(shots, "dashboard-390.png") });
+    await dash.setViewportSize({ width: 1600, height: 1000 });
   });
 
   await step("dashboard admin: register a car and issue its token (shown once)", async () => {
