@@ -351,6 +351,8 @@ Estimate Estimator::estimate_table(const PsdSummary& s, const std::optional<Prio
   //     whose speed the comb has pinned for either model, and the likelier model is kept.
   //     The other model's mode stays among the modes, so that the interval takes in both when
   //     they fit alike (widen_to_modes).
+  bool braking_kept = false;
+  const std::size_t nv_one = nv;  // the ride so far's speeds (step 2d's wide search goes back to them)
   if (opt_.interim_braking_model && fit.ramps() == 1 && !cands.empty()) {
     ++fit.work().braking_searches;
     const double one_best = best, one_level = best_level;
@@ -373,6 +375,7 @@ Estimate Estimator::estimate_table(const PsdSummary& s, const std::optional<Prio
       // again), so that the profile and the speed reported stay within it.
       nv = std::min(nv, nv_braking);
       bi = std::min(bi, nv - 1);
+      braking_kept = true;
     }
   }
 
@@ -388,6 +391,14 @@ Estimate Estimator::estimate_table(const PsdSummary& s, const std::optional<Prio
   //     optimum; deviance 23 per bin).
   if (opt_.wide_search_deviance > 0 && !cands.empty() && fit.deviance(best, bj, std::log(best_level)) > opt_.wide_search_deviance * static_cast<double>(t.bins())) {
     ++fit.work().wide_searches;
+    // A braking fit kept (step 2c) over a poor fit of the ride so far: the wide search is of the
+    // ride so far, whose speeds reach past the braking peak a·T/2 where a braking fit cannot, and
+    // the better of its best and the braking fit's is kept. (Searched in the braking model
+    // instead, a ride of 2 passengers at 84 km/h stayed at 30.3 at 65.6 km/h 40 s in; 40 s in on
+    // three seeds MAE 5.15 → 5.13, 5.23 → 5.22, 5.38 → 5.33, docs/accuracy.md.)
+    const double braking_best = best, braking_level = best_level;
+    const std::size_t braking_i = bi, braking_j = bj, braking_nv = nv;
+    if (braking_kept) fit.use_ramps(1), nv = nv_one;
     c_begin = 0, c_end = nc;
     const std::size_t before = cands.size();
     for (std::size_t g = 0; g < 3; ++g) {
@@ -395,6 +406,10 @@ Estimate Estimator::estimate_table(const PsdSummary& s, const std::optional<Prio
       scan_and_refine(loads);
     }
     for (std::size_t k = before; k < cands.size(); ++k) refine_candidate(cands[k]);
+    if (braking_kept && !(best < braking_best)) {
+      fit.use_ramps(2), nv = braking_nv;
+      best = braking_best, best_level = braking_level, bi = braking_i, bj = braking_j;
+    }
   }
 
   // 3. The exact likelihood around the best grid point, profiled over speed: at each load the

@@ -252,6 +252,36 @@ TEST_CASE("a fit far worse than the model's scatter sends the table search wider
   }
 }
 
+TEST_CASE("an interim summary's wide search is of the ride so far, even when a braking fit was kept", "[estimate]") {
+  // A ride of estimator_accuracy 960 0 (PAXSENSE_ACCURACY_INTERIM=40, model known): a car of 2
+  // passengers at 84 km/h, 40 s into the ride (six Welch averages of the ride so far: the traction
+  // ramp and the cruise). The first scans missed its speed; the braking fit (step 2c), whose speeds
+  // end at its peak a·T/2 = 72 km/h, fitted better than that miss and was kept, and the wide search
+  // that the poor fit called for (3.44 per bin) ran in the braking model: 30.3 passengers [20.0,
+  // 40.3] at 65.6 km/h. The exact search gives 0.0.
+  const CarClass car = builtin_car_class("metro-zhou2009");
+  const int n = 2;
+  const double kmh = 84.190307640144013;
+  const auto all = testing::simulated_ride_summaries(car, {2004, 5, 4513537435541357388ULL, kmh, n}, 0.0, 4488101729711534714ULL, 40);
+  const auto at40 = std::find_if(all.begin(), all.end(), [](const PsdSummary& s) { return !s.final; });
+  REQUIRE(at40 != all.end());
+  REQUIRE(at40->ride_end_ms - at40->ride_start_ms == 40000);
+  REQUIRE_FALSE(at40->cruise_only);
+  const estimate::Estimator est(car);
+  const auto e = est.estimate(*at40);
+  INFO("truth " << n << " at " << kmh << " km/h: " << e.passengers << " [" << e.passengers_low << ", " << e.passengers_high << "] at "
+                << e.speed_kmh << " km/h, ramps " << e.ramps << ", wide searches " << e.work.wide_searches << ", deviance "
+                << e.deviance_per_bin);
+  CHECK(e.work.braking_searches == 1);
+  CHECK(e.work.wide_searches == 1);  // (the case still needs the wide search, else it tests nothing of it)
+  CHECK(e.ramps == 1);               // the ride so far, at its cruise speed
+  CHECK(std::fabs(e.speed_kmh - kmh) <= 2.0);
+  CHECK(e.passengers_low <= n);
+  CHECK(e.passengers_high >= n);
+  CHECK(e.passengers <= 8.0);
+  CHECK(e.deviance_per_bin < 2.5);
+}
+
 TEST_CASE("rides the model fits do not take the wide search", "[estimate]") {
   const CarClass car = builtin_car_class("metro-zhou2009");
   const estimate::Estimator est(car);
