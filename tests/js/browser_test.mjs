@@ -2,8 +2,10 @@
 // against a real server with a simulated fleet of real agents.
 //   node tests/js/browser_test.mjs BUILD_DIR
 // Checks: the signage shows the train's cars in order, changes when a new estimate arrives,
-// turns visibly stale when the feed stops, fits 1920x1080 and 1080x1920 without scrollbars;
-// the dashboard lists the fleet, sorts, registers a car, and the car page draws its charts; an
+// turns visibly stale when the feed stops, fits 1920x1080 and 1080x1920 without scrollbars,
+// each card's lines centred (landscape) or at one left edge (portrait); the dashboard lists the
+// fleet, sorts, keeps a phone's width (the table scrolls in its box), registers a car, and the
+// car page draws its charts; an
 // estimate the model explains poorly is flagged on both; no console errors anywhere. Screenshots go to BUILD_DIR/screenshots/ (look at them).
 import assert from "node:assert/strict";
 import fs from "node:fs";
