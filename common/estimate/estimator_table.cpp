@@ -351,12 +351,23 @@ Estimate Estimator::estimate_table(const PsdSummary& s, const std::optional<Prio
   //     whose speed the comb has pinned for either model, and the likelier model is kept.
   //     The other model's mode stays among the modes, so that the interval takes in both when
   //     they fit alike (widen_to_modes).
+  // The best point so far with the model it is of (its ramps and speeds searched): steps 2c and 2d
+  // search another model and go back to this one unless that found a better point.
+  struct Kept {
+    double val, level;
+    std::size_t i, j, nv;
+    int ramps;
+  };
+  auto keep = [&] { return Kept{best, best_level, bi, bj, nv, fit.ramps()}; };
+  auto back_to = [&](const Kept& k) {
+    fit.use_ramps(k.ramps), nv = k.nv;
+    best = k.val, best_level = k.level, bi = k.i, bj = k.j;
+  };
   bool braking_kept = false;
   const std::size_t nv_one = nv;  // the ride so far's speeds (step 2d's wide search goes back to them)
   if (opt_.interim_braking_model && fit.ramps() == 1 && !cands.empty()) {
     ++fit.work().braking_searches;
-    const double one_best = best, one_level = best_level;
-    const std::size_t one_i = bi, one_j = bj;
+    const Kept one = keep();
     fit.use_ramps(2);
     best = kInf;
     const std::size_t nv_braking = speeds_searched(2);  // the braking ride's speeds, to its peak a·T/2
@@ -367,9 +378,8 @@ Estimate Estimator::estimate_table(const PsdSummary& s, const std::optional<Prio
     // MAE 12.48 → 12.45 and 11.57 → 11.49, RMSE 17.19 → 17.15 and 15.03 → 14.95, coverage 94.7
     // and 95.3 % as before; the braking fit kept in 245 of 960 for 212 (docs/accuracy.md).
     refine_candidate(Cand{0.0, std::min(bi, nv_braking - 1), bj});
-    if (!(best < one_best)) {
-      fit.use_ramps(1);
-      best = one_best, best_level = one_level, bi = one_i, bj = one_j;
+    if (!(best < one.val)) {
+      back_to(one);
     } else {
       // The braking ride's speeds end at its triangular peak a·T/2 (those above give its rows
       // again), so that the profile and the speed reported stay within it.
@@ -396,8 +406,7 @@ Estimate Estimator::estimate_table(const PsdSummary& s, const std::optional<Prio
     // the better of its best and the braking fit's is kept. (Searched in the braking model
     // instead, a ride of 2 passengers at 84 km/h stayed at 30.3 at 65.6 km/h 40 s in; 40 s in on
     // three seeds MAE 5.15 → 5.13, 5.23 → 5.22, 5.38 → 5.33, docs/accuracy.md.)
-    const double braking_best = best, braking_level = best_level;
-    const std::size_t braking_i = bi, braking_j = bj, braking_nv = nv;
+    const Kept braking = keep();
     if (braking_kept) fit.use_ramps(1), nv = nv_one;
     c_begin = 0, c_end = nc;
     const std::size_t before = cands.size();
@@ -406,10 +415,7 @@ Estimate Estimator::estimate_table(const PsdSummary& s, const std::optional<Prio
       scan_and_refine(loads);
     }
     for (std::size_t k = before; k < cands.size(); ++k) refine_candidate(cands[k]);
-    if (braking_kept && !(best < braking_best)) {
-      fit.use_ramps(2), nv = braking_nv;
-      best = braking_best, best_level = braking_level, bi = braking_i, bj = braking_j;
-    }
+    if (braking_kept && !(best < braking.val)) back_to(braking);
   }
 
   // 3. The exact likelihood around the best grid point, profiled over speed: at each load the
