@@ -41,7 +41,9 @@ add_library(paxsense_common STATIC
   estimate/search_terms.cpp
   estimate/estimator.cpp
   estimate/estimator_exact.cpp
-  estimate/estimator_table.cpp
+  estimate/table_search.cpp
+  estimate/table_search_models.cpp
+  estimate/table_search_profile.cpp
   estimate/calibration.cpp
   ${CMAKE_CURRENT_BINARY_DIR}/embedded_car_classes.cpp
 )
@@ -73,8 +75,8 @@ target_link_libraries(paxsense_net PUBLIC Boost::headers OpenSSL::SSL OpenSSL::C
 # with -ffast-math, and on x86-64 with -mrecip (the division as a reciprocal estimate and a
 # Newton step): their rounding, about 1e-6 of the terms' magnitudes, is far below the likelihood
 # differences the search compares.
-set_source_files_properties(estimate/estimator.cpp estimate/estimator_exact.cpp estimate/estimator_table.cpp estimate/search_terms.cpp
-                            estimate/whittle_inflation.cpp PROPERTIES COMPILE_OPTIONS "-O3;-fopenmp-simd;-fno-trapping-math")
+set_source_files_properties(estimate/estimator.cpp estimate/estimator_exact.cpp estimate/table_search.cpp estimate/table_search_models.cpp
+                            estimate/table_search_profile.cpp estimate/search_terms.cpp estimate/whittle_inflation.cpp PROPERTIES COMPILE_OPTIONS "-O3;-fopenmp-simd;-fno-trapping-math")
 set(PAXSENSE_SCAN_KERNEL_FLAGS -O3 -fopenmp-simd -ffast-math)
 if(CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64")
   list(APPEND PAXSENSE_SCAN_KERNEL_FLAGS -mrecip)

@@ -1,7 +1,7 @@
 #include "common/estimate/estimator.hpp"
 
 // The estimator's set-up and dispatch: its classes and tables, the interval's threshold; the two
-// searches are in estimator_exact.cpp and estimator_table.cpp.
+// searches are in estimator_exact.cpp and table_search.hpp (its steps in table_search*.cpp).
 #include <algorithm>
 #include <cmath>
 #include <nlohmann/json.hpp>

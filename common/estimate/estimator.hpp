@@ -76,7 +76,7 @@ struct EstimatorOptions {
   // in docs/accuracy.md use) to 94.9 % from 85.8 % (docs/accuracy.md, "Interim summaries").
   double interval_few_segments_factor = 1.6;
   // The table search takes its shortcuts on the same spectra (coarse scans at every second coarse
-  // speed, no load scan per candidate, a wider profile stride: estimator_table.cpp), with 35 %
+  // speed, no load scan per candidate, a wider profile stride: table_search.hpp), with 35 %
   // fewer kernel rows there; 0 turns the factor and the shortcuts off.
   std::uint32_t few_segments = 2;
   bool interval_bin_correlation = true;  // false: F = 1 (the independent-bin interval)
@@ -100,7 +100,7 @@ struct EstimatorOptions {
   bool interim_braking_model = true;
   // The table search's check of its own result: when the best point's deviance (2(−ℓ − −ℓ of
   // the saturated model), about one per bin where the model holds) exceeds this many per bin of
-  // the band, its scans missed the optimum and it scans nine loads more (estimator_table.cpp,
+  // the band, its scans missed the optimum and it scans nine loads more (table_search_models.cpp,
   // step 2d). 0 disables the check.
   double wide_search_deviance = 3.0;
   // An estimate is flagged poor_fit above these deviances per bin (Estimate::deviance_per_bin),
@@ -212,6 +212,10 @@ struct ClassLoadMap {
 // table's loads (kTableLoads); otherwise none, and the car needs a table of its own.
 std::optional<ClassLoadMap> class_table_map(const CarClass& cls, const Calibration& cal);
 
+namespace detail {
+class TableSearch;  // table_search.hpp
+}
+
 class Estimator {
  public:
   Estimator(const CarClass& car, const EstimatorOptions& opt = {});
@@ -246,6 +250,7 @@ class Estimator {
   const ClassLoadMap& class_load_map() const { return map_; }
 
  private:
+  friend class detail::TableSearch;  // the table search's interval reads interval_threshold
   std::shared_ptr<const ModelBank> bank_for(const PsdSummary& s) const;
   BankKey key_for(const PsdSummary& s) const;
   std::shared_ptr<const SpeedTable> table_for(const PsdSummary& s) const;

@@ -1,5 +1,5 @@
 #pragma once
-// What the estimator's two searches (estimator_exact.cpp, estimator_table.cpp) share: the load
+// What the estimator's two searches (estimator_exact.cpp, table_search.hpp) share: the load
 // prior's term, the level prior, the saturated model of a fit's deviance, the widening of an interval to other speed modes, and the Whittle
 // fit's variance inflation for the load. Internal to common/estimate; not an interface for callers.
 

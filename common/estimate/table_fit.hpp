@@ -1,13 +1,13 @@
 #pragma once
-// The table search's fit of one summary against one speed table (estimator_table.cpp): −ℓ at
+// The table search's fit of one summary against one speed table (table_search.hpp): −ℓ at
 // the table's grid points in the float kernels (level_terms.hpp), its level profiled by Newton
 // steps, on the table's fine and coarse rows or, for a whole-ride spectrum, on the cruise and
 // ramp rows mixed as the ride's speed profile gives them; the fine points it has evaluated kept
 // for the rest of the estimate; the variance inflation and deviance at a fit. Internal to
-// common/estimate and included by estimator_table.cpp alone, whose translation unit's flags
-// (-O3, common/CMakeLists.txt) it is built with, so that its calls inline into the search's
-// loops. Not thread-safe within one object; its buffers are per thread (one TableFit a thread
-// at a time).
+// common/estimate and included by the table search's translation units (table_search*.cpp),
+// whose flags (-O3, common/CMakeLists.txt) it is built with, so that its calls inline into the
+// search's loops. Not thread-safe within one object; its buffers are per thread (one TableFit a
+// thread at a time).
 
 #include <algorithm>
 #include <array>
@@ -268,7 +268,7 @@ class TableFit {
         // 1e-3 in −ℓ at a step of 1e-2, against an interval threshold of 2.3. (A stop at 1e-3
         // took 56 exact-phase kernel calls per estimate instead of 42, for estimates that differ by
         // 2e-4 passengers at most on estimator_bench's 24 rides; estimator_accuracy 240 12 with
-        // this and the search's profile walk (estimator_table.cpp, step 3): every table the same to its last printed digit.)
+        // this and the search's profile walk (table_search_profile.cpp, step 3): every table the same to its last printed digit.)
         total -= 0.5 * G * G / H;
         la += step;
         break;
