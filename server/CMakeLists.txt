@@ -47,6 +47,7 @@ add_library(paxsense_server STATIC
   metrics.cpp
   estimation.cpp
   rate_limiter.cpp
+  server_flags.cpp
   server_app.cpp
   ${CMAKE_CURRENT_BINARY_DIR}/embedded_migrations.cpp
 )

@@ -13,7 +13,7 @@
 //      interval's threshold (table_search_profile.cpp);
 //   4. the estimate at the profile's vertex, the interval at its crossings (table_search_profile.cpp).
 // Internal to common/estimate: Estimator::estimate_table makes one per estimate and runs it. Its
-// translation units share table_search.hpp's flags (-O3, common/CMakeLists.txt), so that
+// three translation units are built with the same flags (-O3, common/CMakeLists.txt), so that
 // TableFit's calls inline into their loops. One object per estimate and thread; its buffers are
 // the thread's (SearchScratch), reused by the next estimate. Throws EstimateError as TableFit does.
 

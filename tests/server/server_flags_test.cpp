@@ -1,5 +1,5 @@
 // paxsense-server's flags: the retention ages and their defaults (parse_server_flags).
-#include "server/server_app.hpp"
+#include "server/server_flags.hpp"
 
 #include <catch2/catch.hpp>
 #include <string>
