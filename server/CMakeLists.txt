@@ -23,7 +23,9 @@ add_library(paxsense_server STATIC
   process_stats.cpp
   store/migrations.cpp
   store/store.cpp
-  store/store_fleet.cpp
+  store/store_cars.cpp
+  store/store_keys.cpp
+  store/store_trains.cpp
   store/store_ingest.cpp
   store/commit_group.cpp
   work_pool.cpp

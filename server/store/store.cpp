@@ -1,8 +1,8 @@
 #include "server/store/store.hpp"
 
 // The store's connections and whole-database operations (open and migrate, backup, schema
-// version, checkpoints, counts); the fleet's rows are in store_fleet.cpp, ingest and its
-// estimates in store_ingest.cpp.
+// version, checkpoints, counts); the fleet's rows are in store_cars.cpp, store_keys.cpp and
+// store_trains.cpp, ingest and its estimates in store_ingest.cpp.
 #include <sqlite3.h>
 
 #include "server/store/migrations.hpp"

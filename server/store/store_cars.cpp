@@ -1,8 +1,8 @@
-// The fleet's rows in the store: cars, devices and their health, API keys, trains and lines.
-#include <algorithm>
-#include <chrono>
+// The fleet's rows in the store: cars, their devices and the devices' health.
+#include <cstdint>
 
 #include "common/net/crypto.hpp"
+#include "common/util/time.hpp"
 #include "server/store/read_lease.hpp"
 #include "server/store/store.hpp"
 
@@ -52,31 +52,12 @@ const char* kDeviceSelect =
     "SELECT device_id, car_id, created_ms, revoked_ms, last_seen_ms, agent_version, spool_depth, drops, expires_ms, uptime_s, sensor_status,"
     " dropped_samples, cpu_temp_c, clock_offset_ms, clock_synced, previous_token_until_ms FROM devices";
 
-// Every row whose id ids_sql lists, in its order, each read by load(d, id) (a train or a line
-// with its members); an id whose row load no longer finds is left out.
-template <class Row, class Load>
-std::vector<Row> load_each(db::Database& d, const char* ids_sql, Load load) {
-  std::vector<std::string> ids;
-  {
-    db::Statement s(d, ids_sql);
-    while (s.step()) ids.push_back(s.text(0));
-  }
-  std::vector<Row> out;
-  for (const auto& id : ids)
-    if (auto r = load(d, id)) out.push_back(std::move(*r));
-  return out;
-}
-
-std::int64_t now_ms() {
-  return std::chrono::duration_cast<std::chrono::milliseconds>(std::chrono::system_clock::now().time_since_epoch()).count();
-}
-
 }  // namespace
 
 CarRow Store::create_car(const std::string& car_id, const std::string& label, const std::string& car_class) {
   std::lock_guard l(write_mu_);
   db::Statement s(*writer_, "INSERT INTO cars(car_id, label, car_class, created_ms) VALUES (?,?,?,?)");
-  s.bind(1, car_id).bind(2, label).bind(3, car_class).bind(4, now_ms());
+  s.bind(1, car_id).bind(2, label).bind(3, car_class).bind(4, utc_now_ms());
   try {
     s.run();
   } catch (const db::SqliteError& e) {
@@ -131,7 +112,7 @@ std::pair<DeviceRow, std::string> Store::create_device(const std::string& car_id
   d.device_id = "dev-" + car_id.substr(0, 20) + "-" + crypto::random_token(6).substr(0, 6);
   for (char& c : d.device_id)
     if (c == '_') c = '-';
-  d.created_ms = now_ms();
+  d.created_ms = utc_now_ms();
   d.expires_ms = expires_ms;
   std::lock_guard l(write_mu_);
   db::Transaction tx(*writer_);
@@ -163,7 +144,7 @@ std::optional<DeviceRow> Store::device_by_token(const std::string& token) {
   }
   // A token replaced by rotate_device_token, within its grace.
   db::Statement s(*lease, std::string(kDeviceSelect) + " WHERE previous_token_sha256 = ? AND previous_token_until_ms > ? AND revoked_ms IS NULL");
-  s.bind(1, h).bind(2, now_ms());
+  s.bind(1, h).bind(2, utc_now_ms());
   if (!s.step()) return std::nullopt;
   return device_from(s);
 }
@@ -186,7 +167,7 @@ std::pair<DeviceRow, std::string> Store::rotate_device_token(const std::string& 
   db::Statement s(*writer_,
                   "UPDATE devices SET previous_token_sha256 = CASE WHEN ?1 IS NULL THEN NULL ELSE token_sha256 END, "
                   "previous_token_until_ms = ?1, token_sha256 = ?2, expires_ms = ?3 WHERE device_id = ?4");
-  if (until > now_ms())
+  if (until > utc_now_ms())
     s.bind(1, until);
   else
     s.bind_null(1);
@@ -246,87 +227,6 @@ void Store::touch_device_locked(const std::string& device_id, std::int64_t now, 
   s.bind(11, device_id).run();
 }
 
-std::string Store::create_api_key(Role role, const std::string& label) {
-  std::string id;
-  return create_api_key_with_id(role, label, &id);
-}
-
-std::optional<ApiKeyRow> Store::api_key(const std::string& key) {
-  auto lease = read();
-  db::Statement s(*lease, "SELECT key_id, role, label, key_sha256, expires_ms, last_used_ms FROM api_keys WHERE key_sha256 = ? AND revoked_ms IS NULL");
-  const std::string h = crypto::sha256_hex(key);
-  s.bind(1, h);
-  if (!s.step() || !crypto::constant_time_equal(s.text(3), h)) return std::nullopt;
-  ApiKeyRow k;
-  k.key_id = s.text(0);
-  k.role = role_from_name(s.text(1));
-  k.label = s.text(2);
-  if (!s.is_null(4)) k.expires_ms = s.int64(4);
-  if (!s.is_null(5)) k.last_used_ms = s.int64(5);
-  return k;
-}
-
-void Store::touch_api_key(const std::string& key_id, std::int64_t now_ms) {
-  std::lock_guard l(write_mu_);
-  db::Statement s(*writer_, "UPDATE api_keys SET last_used_ms = ? WHERE key_id = ?");
-  s.bind(1, now_ms).bind(2, key_id).run();
-}
-
-int Store::api_key_count(Role role) {
-  auto lease = read();
-  db::Statement s(*lease, "SELECT COUNT(*) FROM api_keys WHERE role = ? AND revoked_ms IS NULL");
-  s.bind(1, role_name(role));
-  s.step();
-  return static_cast<int>(s.int64(0));
-}
-
-TrainRow Store::put_train(const std::string& train_id, const std::vector<std::string>& cars) {
-  for (std::size_t i = 0; i < cars.size(); ++i)
-    for (std::size_t j = 0; j < i; ++j)
-      if (cars[i] == cars[j]) throw Invalid("car '" + cars[i] + "' is listed twice");
-  std::lock_guard l(write_mu_);
-  db::Transaction tx(*writer_);
-  TrainRow t{train_id, cars, now_ms()};
-  db::Statement up(*writer_, "INSERT INTO trains(train_id, updated_ms) VALUES (?, ?) ON CONFLICT(train_id) DO UPDATE SET updated_ms = excluded.updated_ms");
-  up.bind(1, train_id).bind(2, t.updated_ms).run();
-  db::Statement del(*writer_, "DELETE FROM train_cars WHERE train_id = ?");
-  del.bind(1, train_id).run();
-  for (std::size_t i = 0; i < cars.size(); ++i) {
-    db::Statement chk(*writer_, "SELECT c.retired_ms, tc.train_id FROM cars c LEFT JOIN train_cars tc ON tc.car_id = c.car_id WHERE c.car_id = ?");
-    chk.bind(1, cars[i]);
-    if (!chk.step()) throw Invalid("car '" + cars[i] + "' does not exist");
-    if (!chk.is_null(0)) throw Invalid("car '" + cars[i] + "' is retired");
-    if (!chk.is_null(1)) throw Conflict("car '" + cars[i] + "' is already in train '" + chk.text(1) + "'");
-    db::Statement ins(*writer_, "INSERT INTO train_cars(train_id, position, car_id) VALUES (?,?,?)");
-    ins.bind(1, train_id).bind(2, static_cast<std::int64_t>(i + 1)).bind(3, cars[i]).run();
-  }
-  tx.commit();
-  return t;
-}
-
-namespace {
-std::optional<TrainRow> load_train(db::Database& d, const std::string& id) {
-  db::Statement t(d, "SELECT updated_ms FROM trains WHERE train_id = ?");
-  t.bind(1, id);
-  if (!t.step()) return std::nullopt;
-  TrainRow r{id, {}, t.int64(0)};
-  db::Statement c(d, "SELECT car_id FROM train_cars WHERE train_id = ? ORDER BY position");
-  c.bind(1, id);
-  while (c.step()) r.cars.push_back(c.text(0));
-  return r;
-}
-}  // namespace
-
-std::optional<TrainRow> Store::train(const std::string& train_id) {
-  auto lease = read();
-  return load_train(*lease, train_id);
-}
-
-std::vector<TrainRow> Store::trains() {
-  auto lease = read();
-  return load_each<TrainRow>(*lease, "SELECT train_id FROM trains ORDER BY rowid", load_train);
-}
-
 void Store::update_car(const std::string& car_id, const std::string& label, const std::string& car_class) {
   std::lock_guard l(write_mu_);
   db::Statement c(*writer_, "SELECT retired_ms, car_class, calibration IS NOT NULL FROM cars WHERE car_id = ?");
@@ -344,7 +244,7 @@ void Store::update_car(const std::string& car_id, const std::string& label, cons
 void Store::retire_car(const std::string& car_id) {
   std::lock_guard l(write_mu_);
   db::Transaction tx(*writer_);
-  const std::int64_t now = now_ms();
+  const std::int64_t now = utc_now_ms();
   db::Statement s(*writer_, "UPDATE cars SET retired_ms = COALESCE(retired_ms, ?) WHERE car_id = ?");
   s.bind(1, now).bind(2, car_id).run();
   if (writer_->changes() != 1) throw NotFound("no car '" + car_id + "'");
@@ -358,7 +258,7 @@ void Store::retire_car(const std::string& car_id) {
 void Store::revoke_device(const std::string& device_id) {
   std::lock_guard l(write_mu_);
   db::Statement s(*writer_, "UPDATE devices SET revoked_ms = COALESCE(revoked_ms, ?) WHERE device_id = ?");
-  s.bind(1, now_ms()).bind(2, device_id).run();
+  s.bind(1, utc_now_ms()).bind(2, device_id).run();
   if (writer_->changes() != 1) throw NotFound("no device '" + device_id + "'");
 }
 
@@ -368,106 +268,6 @@ std::vector<DeviceRow> Store::devices() {
   std::vector<DeviceRow> out;
   while (s.step()) out.push_back(device_from(s));
   return out;
-}
-
-std::string Store::create_api_key_with_id(Role role, const std::string& label, std::string* key_id, std::optional<std::int64_t> expires_ms) {
-  const std::string key = "pxk_" + crypto::random_token(32);
-  *key_id = "key-" + crypto::random_token(9);
-  std::lock_guard l(write_mu_);
-  db::Statement s(*writer_, "INSERT INTO api_keys(key_id, key_sha256, role, label, created_ms, expires_ms) VALUES (?,?,?,?,?,?)");
-  s.bind(1, *key_id).bind(2, crypto::sha256_hex(key)).bind(3, role_name(role)).bind(4, label).bind(5, now_ms());
-  if (expires_ms)
-    s.bind(6, *expires_ms);
-  else
-    s.bind_null(6);
-  s.run();
-  return key;
-}
-
-void Store::revoke_api_key(const std::string& key_id) {
-  std::lock_guard l(write_mu_);
-  db::Statement s(*writer_, "UPDATE api_keys SET revoked_ms = COALESCE(revoked_ms, ?) WHERE key_id = ?");
-  s.bind(1, now_ms()).bind(2, key_id).run();
-  if (writer_->changes() != 1) throw NotFound("no API key '" + key_id + "'");
-}
-
-std::vector<ApiKeyRow> Store::api_keys() {
-  auto lease = read();
-  db::Statement s(*lease, "SELECT key_id, role, label, created_ms, expires_ms, revoked_ms, last_used_ms FROM api_keys ORDER BY created_ms, key_id");
-  std::vector<ApiKeyRow> out;
-  while (s.step()) {
-    ApiKeyRow k;
-    k.key_id = s.text(0);
-    k.role = role_from_name(s.text(1));
-    k.label = s.text(2);
-    k.created_ms = s.int64(3);
-    if (!s.is_null(4)) k.expires_ms = s.int64(4);
-    if (!s.is_null(5)) k.revoked_ms = s.int64(5);
-    if (!s.is_null(6)) k.last_used_ms = s.int64(6);
-    out.push_back(std::move(k));
-  }
-  return out;
-}
-
-void Store::delete_train(const std::string& train_id) {
-  std::lock_guard l(write_mu_);
-  db::Statement s(*writer_, "DELETE FROM trains WHERE train_id = ?");
-  s.bind(1, train_id).run();
-  if (writer_->changes() != 1) throw NotFound("no train '" + train_id + "'");
-}
-
-Store::LineRow Store::put_line(const std::string& line_id, const std::string& name, const std::vector<std::string>& trains) {
-  for (std::size_t i = 0; i < trains.size(); ++i)
-    for (std::size_t j = 0; j < i; ++j)
-      if (trains[i] == trains[j]) throw Invalid("train '" + trains[i] + "' is listed twice");
-  std::lock_guard l(write_mu_);
-  db::Transaction tx(*writer_);
-  LineRow r{line_id, name, trains, now_ms()};
-  db::Statement up(*writer_, "INSERT INTO lines(line_id, name, updated_ms) VALUES (?,?,?) ON CONFLICT(line_id) DO UPDATE SET name = excluded.name, updated_ms = excluded.updated_ms");
-  up.bind(1, line_id).bind(2, name).bind(3, r.updated_ms).run();
-  db::Statement del(*writer_, "DELETE FROM line_trains WHERE line_id = ?");
-  del.bind(1, line_id).run();
-  for (const auto& t : trains) {
-    db::Statement chk(*writer_, "SELECT lt.line_id FROM trains tr LEFT JOIN line_trains lt ON lt.train_id = tr.train_id WHERE tr.train_id = ?");
-    chk.bind(1, t);
-    if (!chk.step()) throw Invalid("train '" + t + "' does not exist");
-    if (!chk.is_null(0)) throw Conflict("train '" + t + "' is already on line '" + chk.text(0) + "'");
-    db::Statement ins(*writer_, "INSERT INTO line_trains(line_id, train_id) VALUES (?, ?)");
-    ins.bind(1, line_id).bind(2, t).run();
-  }
-  tx.commit();
-  return r;
-}
-
-namespace {
-std::optional<Store::LineRow> load_line(db::Database& d, const std::string& id) {
-  db::Statement s(d, "SELECT name, updated_ms FROM lines WHERE line_id = ?");
-  s.bind(1, id);
-  if (!s.step()) return std::nullopt;
-  Store::LineRow r{id, s.text(0), {}, s.int64(1)};
-  db::Statement t(d, "SELECT train_id FROM line_trains WHERE line_id = ? ORDER BY rowid");
-  t.bind(1, id);
-  while (t.step()) r.trains.push_back(t.text(0));
-  return r;
-}
-}  // namespace
-
-std::optional<Store::LineRow> Store::line(const std::string& line_id) {
-  auto lease = read();
-  return load_line(*lease, line_id);
-}
-
-std::vector<Store::LineRow> Store::lines() {
-  auto lease = read();
-  return load_each<LineRow>(*lease, "SELECT line_id FROM lines ORDER BY line_id", load_line);
-}
-
-std::optional<std::string> Store::line_of_train(const std::string& train_id) {
-  auto lease = read();
-  db::Statement s(*lease, "SELECT line_id FROM line_trains WHERE train_id = ?");
-  s.bind(1, train_id);
-  if (!s.step()) return std::nullopt;
-  return s.text(0);
 }
 
 }  // namespace paxsense::server
