@@ -35,7 +35,7 @@ target_compile_definitions(common_tests PRIVATE PAXSENSE_PROJECT_VERSION="${PROJ
 set_source_files_properties(common/estimate/table_fit_test.cpp PROPERTIES COMPILE_OPTIONS "-fopenmp-simd")
 
 paxsense_test(server_tests
-  SOURCES server/store/store_test.cpp server/store/commit_group_test.cpp server/store/interim_summaries_test.cpp server/work_pool_test.cpp server/router_test.cpp server/openapi_test.cpp server/feed/outbox_test.cpp
+  SOURCES server/store/store_test.cpp server/store/commit_group_test.cpp server/store/interim_summaries_test.cpp server/work_pool_test.cpp server/http/router_test.cpp server/openapi_test.cpp server/feed/outbox_test.cpp
           server/feed/feed_hub_test.cpp server/tls_status_test.cpp server/metrics_test.cpp server/estimation_test.cpp server/server_flags_test.cpp support/flat_summary.cpp
           support/simulated_ride.cpp
   LIBS paxsense_server)
