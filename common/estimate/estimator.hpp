@@ -21,7 +21,7 @@
 // (docs/accuracy.md, "Hints").
 // Search::kExact does a similar search with model evaluations at continuous n and V (golden
 // sections): about 130× slower; kept as the reference the table search is measured against
-// (bench/estimator_accuracy, column dMAE_s; tests/common/estimate/estimator_test.cpp).
+// (bench/estimator_accuracy, column dMAE_s; tests/common/estimate/table_search_test.cpp).
 // The 95 % interval is the profile-likelihood interval in n with the χ² threshold inflated (see
 // EstimatorOptions) for what the likelihood leaves out.
 //

@@ -20,7 +20,7 @@ namespace {
 // For whole-ride spectra (combs blurred by the ramps, so the coarse scans rank speeds less
 // sharply): one minimum more per scan when it nearly ties the best, each refined over ±2 coarse
 // cells instead of ±1. The table-vs-exact test's 420 m ride at 60 km/h ranks its true speed third
-// in the heavy scan and between two coarse cells (tests/common/estimate/estimator_test.cpp).
+// in the heavy scan and between two coarse cells (tests/common/estimate/table_search_test.cpp).
 constexpr std::size_t kMinimaPerScanWholeRide = 3;
 constexpr long kCellReachWholeRide = 2;
 // Spectra of few averages (at most EstimatorOptions::few_segments, a ride's first interim
