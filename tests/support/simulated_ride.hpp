@@ -18,5 +18,10 @@ PsdSummary simulated_ride_summary(const CarClass& car, const sim::Segment& segme
 // The same ride's summaries with an interim summary every interim_s seconds as it goes (as an
 // agent sends them), the final one last; each through the wire codec.
 std::vector<PsdSummary> simulated_ride_summaries(const CarClass& car, const sim::Segment& segment, double x_m, std::uint64_t seed, double interim_s);
+// An 1 800 m ride of `passengers` at kmh on FRA class track_class, its track drawn from seed and
+// the simulation's noise from seed + 100, the sensor at x_m (simulated_ride_summary).
+inline PsdSummary ride_summary(const CarClass& car, int passengers, double kmh, int track_class, double x_m, std::uint64_t seed) {
+  return simulated_ride_summary(car, {1800, track_class, seed, kmh, passengers}, x_m, seed + 100);
+}
 
 }  // namespace paxsense::testing

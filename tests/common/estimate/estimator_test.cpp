@@ -9,13 +9,8 @@
 
 using namespace paxsense;
 using estimate::OccupancyStatus;
+using testing::ride_summary;
 using testing::Searches;
-
-namespace {
-PsdSummary ride_summary(const CarClass& car, int passengers, double kmh, int track_class, double x_m, std::uint64_t seed) {
-  return testing::simulated_ride_summary(car, {1800, track_class, seed, kmh, passengers}, x_m, seed + 100);
-}
-}  // namespace
 
 TEST_CASE("occupancy thresholds on seated and standing capacity", "[estimate]") {
   // 50 seated, 150 standing.

@@ -13,13 +13,8 @@
 #include "support/simulated_ride.hpp"
 
 using namespace paxsense;
+using testing::ride_summary;
 using testing::Searches;
-
-namespace {
-PsdSummary ride_summary(const CarClass& car, int passengers, double kmh, int track_class, double x_m, std::uint64_t seed) {
-  return testing::simulated_ride_summary(car, {1800, track_class, seed, kmh, passengers}, x_m, seed + 100);
-}
-}  // namespace
 
 TEST_CASE("table search agrees with the exact search", "[estimate]") {
   const CarClass car = builtin_car_class("metro-zhou2009");
