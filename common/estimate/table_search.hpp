@@ -53,8 +53,9 @@ struct SearchScratch {
 
 class TableSearch {
  public:
-  // The search of s on table t for est's car (est.map_: the car's loads among the table's). The
-  // priors are in the car's terms; the search maps them to the table's.
+  // The search of s on table t for est's car (est.class_load_map(): the car's loads among the
+  // table's); est, t and s must outlive it. The priors are in the car's terms; the search maps
+  // them to the table's.
   TableSearch(const Estimator& est, const SpeedTable& t, const PsdSummary& s, const std::optional<Prior>& prior,
               const std::optional<TrackPrior>& track, const std::optional<SearchHint>& hint);
   TableSearch(const TableSearch&) = delete;
