@@ -78,7 +78,7 @@ TableSearch::TableSearch(const Estimator& est, const SpeedTable& t, const PsdSum
       // candidate, and most candidates stop after their load scan; estimator_accuracy 240 12 gave
       // the same model-known and calibrated tables to the last printed digit, one of
       // estimator_bench's 24 rides moved by 0.6 passengers.)
-      jstep_(std::max<long>(1, std::lround(40.0 * scale_ / n_step_))),
+      jstep_(static_cast<std::size_t>(std::max<long>(1, std::lround(40.0 * scale_ / n_step_)))),
       scratch_(t_scratch) {
   const std::size_t C = SpeedTable::kCoarse;
   nc_ = std::min(t.coarse_speeds(), (nv_ - 1 + C - 1) / C + 1);
@@ -267,8 +267,8 @@ void TableSearch::refine_candidate(const Cand& cand) {
   } else {
     fit_.prefetch(i, jlo_);
     fit_.restart(i, jlo_);
-    for (std::size_t jj = jlo_; jj <= jhi_; jj += static_cast<std::size_t>(jstep_)) {
-      if (jj + static_cast<std::size_t>(jstep_) <= jhi_) fit_.prefetch(i, jj + static_cast<std::size_t>(jstep_));
+    for (std::size_t jj = jlo_; jj <= jhi_; jj += jstep_) {
+      if (jj + jstep_ <= jhi_) fit_.prefetch(i, jj + jstep_);
       const double e = fit_.approx(i, jj);
       if (e < val) val = e, j = jj;
     }
@@ -281,7 +281,7 @@ void TableSearch::refine_candidate(const Cand& cand) {
   // scan's step, so that ±(2S − 1) covers the scan's cell), then 2, 1 on both. (Without the scan,
   // S the largest power of two ≤ half the span.)
   const long s_load = static_cast<long>(
-      std::bit_floor(static_cast<unsigned long>(few_ ? std::max<std::size_t>(1, span_ / 2) : static_cast<std::size_t>(jstep_))));
+      std::bit_floor(static_cast<unsigned long>(few_ ? std::max<std::size_t>(1, span_ / 2) : jstep_)));
   // Halving steps from `first` along one axis: *at moves to the better of ±step each time.
   auto descend = [&](std::size_t* at, long first, auto&& clamp, auto&& eval, auto&& prefetch_at) {
     for (long step = first; step >= 1; step /= 2) {

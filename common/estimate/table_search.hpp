@@ -127,7 +127,7 @@ class TableSearch {
   const std::size_t nv_start_;
   std::size_t nc_;           // the coarse speeds up to the first at or above the last speed searched
   std::size_t c_begin_ = 0, c_end_ = 0;  // the coarse speeds the scans cover
-  long jstep_;                           // step 2's load scan, in grid loads
+  const std::size_t jstep_;              // step 2's load scan, in grid loads
   SearchScratch& scratch_;
   // Steps 1–2d: the best point (exact −ℓ, its level) and whether step 2c kept the braking fit.
   double best_ = kInf, best_level_ = 1;

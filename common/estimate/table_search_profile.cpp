@@ -64,7 +64,7 @@ long TableSearch::next(long j, int dir) const {
   for (long k = 1; k <= stride_; ++k) {
     const long nj = j + dir * k;
     if (nj < lo_ || nj > hi_) break;
-    if (scratch_.done[static_cast<std::size_t>(nj)]) return nj;
+    if (scratch_.done[nj]) return nj;
   }
   return j;
 }
@@ -73,8 +73,8 @@ long TableSearch::next(long j, int dir) const {
 double TableSearch::start_at(long j, int dir) const {
   const long back = next(j, -dir);
   const auto& prof = scratch_.prof;
-  const double la = prof[static_cast<std::size_t>(j)].log_level;
-  return back != j ? 2 * la - prof[static_cast<std::size_t>(back)].log_level : la;
+  const double la = prof[j].log_level;
+  return back != j ? 2 * la - prof[back].log_level : la;
 }
 
 void TableSearch::walk() {
@@ -123,17 +123,17 @@ void TableSearch::walk() {
     for (long j : {lo_next, hi_next})
       if (j != lo_ && j != hi_)
         for (long d = -1; d <= 1; ++d)
-          fit_.prefetch(clamp_i(std::lround(prof[static_cast<std::size_t>(j == lo_next ? lo_ : hi_)].speed_index) + d), static_cast<std::size_t>(j));
+          fit_.prefetch(clamp_i(std::lround(prof[j == lo_next ? lo_ : hi_].speed_index) + d), static_cast<std::size_t>(j));
     bool grew = false;
-    if (lo_ > static_cast<long>(jlo_) && prof[static_cast<std::size_t>(lo_)].nll - floor <= threshold_) {
-      ridge_ = static_cast<std::size_t>(std::lround(prof[static_cast<std::size_t>(lo_)].speed_index));
+    if (lo_ > static_cast<long>(jlo_) && prof[lo_].nll - floor <= threshold_) {
+      ridge_ = static_cast<std::size_t>(std::lround(prof[lo_].speed_index));
       const double from = start_at(lo_, -1);
       lo_ = lo_next;
       if (profile(static_cast<std::size_t>(lo_), from).nll < prof[jm_].nll) jm_ = static_cast<std::size_t>(lo_);
       grew = true;
     }
-    if (hi_ < static_cast<long>(jhi_) && prof[static_cast<std::size_t>(hi_)].nll - floor <= threshold_) {
-      ridge_ = static_cast<std::size_t>(std::lround(prof[static_cast<std::size_t>(hi_)].speed_index));
+    if (hi_ < static_cast<long>(jhi_) && prof[hi_].nll - floor <= threshold_) {
+      ridge_ = static_cast<std::size_t>(std::lround(prof[hi_].speed_index));
       const double from = start_at(hi_, +1);
       hi_ = hi_next;
       if (profile(static_cast<std::size_t>(hi_), from).nll < prof[jm_].nll) jm_ = static_cast<std::size_t>(hi_);
@@ -153,17 +153,17 @@ double TableSearch::crossing(int dir, double level_at) const {
   while (true) {
     const long nj = next(j, dir);
     if (nj == j) return dir < 0 ? t_.load(static_cast<std::size_t>(lo_)) : t_.load(static_cast<std::size_t>(hi_));
-    if (prof[static_cast<std::size_t>(nj)].nll > level_at) break;
+    if (prof[nj].nll > level_at) break;
     j = nj;
   }
   // Crossing between j (inside) and jo (outside), h loads apart.
   const long jo = next(j, dir), h = std::labs(jo - j);
-  const double yi = prof[static_cast<std::size_t>(j)].nll, yo = prof[static_cast<std::size_t>(jo)].nll;
+  const double yi = prof[j].nll, yo = prof[jo].nll;
   double x = (level_at - yi) / (yo - yi);  // linear, in [0, 1]
   const long jb = next(j, -dir);           // a third point further inside, when there is one
   if (jb != j && std::labs(j - jb) == h) {
     // Parabola through (−1, yb), (0, yi), (1, yo): y = yi + β x + γ x².
-    const double yb = prof[static_cast<std::size_t>(jb)].nll;
+    const double yb = prof[jb].nll;
     const double gam = 0.5 * (yo + yb) - yi, beta = 0.5 * (yo - yb);
     if (gam > 0) {
       const double disc = beta * beta + 4 * gam * (level_at - yi);
@@ -185,11 +185,11 @@ Estimate TableSearch::finish() {
   double vertex = prof[jm_].nll, n_hat = t_.load(jm_), speed_index = prof[jm_].speed_index;
   const long jm_l = static_cast<long>(jm_), below = next(jm_l, -1), above = next(jm_l, +1);
   if (below != jm_l && above != jm_l && jm_l - below == above - jm_l) {
-    const auto [x, v] = parabola_min(prof[static_cast<std::size_t>(below)].nll, prof[jm_].nll, prof[static_cast<std::size_t>(above)].nll);
+    const auto [x, v] = parabola_min(prof[below].nll, prof[jm_].nll, prof[above].nll);
     vertex = v;
     n_hat = t_.load(jm_) + x * static_cast<double>(above - jm_l) * n_step_;
     const long side = x < 0 ? below : above;
-    speed_index += std::fabs(x) * (prof[static_cast<std::size_t>(side)].speed_index - prof[jm_].speed_index);
+    speed_index += std::fabs(x) * (prof[side].speed_index - prof[jm_].speed_index);
   }
   const double level_at = vertex + threshold_;
   e.passengers = in_range(n_hat);
