@@ -68,7 +68,7 @@ int g_braking_kept = 0;      // … of which the braking ride's fit was the like
 int g_poor_fits = 0;      // estimates flagged poor_fit (Estimate::deviance_per_bin above the options' limits)
 // PAXSENSE_ACCURACY_HINT: the final summaries estimated with a hint, and the kernel rows of the
 // final summaries' table estimates (fine + coarse / 2, a coarse row holding half the bins).
-int g_hinted = 0;
+int g_hinted = 0, g_load_hinted = 0;  // (a speed hint; a load hint alone)
 double g_final_rows = 0;
 
 // Estimates a simulated ride with `used` (decoded and full precision) and its CRB under `truth`.
@@ -93,7 +93,7 @@ bool evaluate(const AccuracySettings& settings, const estimate::Estimator& used,
     for (const PsdSummary& p : interims) {
       try {
         const auto ie = used.estimate(decode_summary(encode_summary(p)), std::nullopt, std::nullopt, hint);
-        hint = estimate::search_hint(ie.speed_kmh, ie.n_avg, ie.poor_fit);
+        hint = estimate::search_hint(ie.speed_kmh, ie.passengers, ie.n_avg, ie.poor_fit);
       } catch (const estimate::EstimateError&) {
         hint.reset();  // (the server stores no estimate for it: the next is estimated without)
       }
@@ -110,6 +110,7 @@ bool evaluate(const AccuracySettings& settings, const estimate::Estimator& used,
     r.lo = e.passengers_low;
     r.hi = e.passengers_high;
     g_hinted += static_cast<int>(e.work.hinted);
+    g_load_hinted += static_cast<int>(e.work.load_hinted);
     g_final_rows += e.work.fine_rows + 0.5 * e.work.coarse_rows;
     r.est_full = used.estimate(full, std::nullopt, std::nullopt, hint).passengers;
     r.est_exact = reference.estimate(decoded).passengers;
@@ -133,7 +134,8 @@ bool evaluate(const AccuracySettings& settings, const estimate::Estimator& used,
 // search and the exact search of the class, with −ℓ at each estimate. Seven more arguments (TRUE_DM
 // TRUE_ES CAL_DM CAL_ES CAL_MASS_SD CAL_LOG_EI_SD CAL_CORR, from a calibrated car's line): the ride
 // of that car, estimated with its calibration on the class's table, on a table of its own, and by
-// the exact search.
+// the exact search. With PAXSENSE_ACCURACY_HINT (model known): the ride's interim summaries
+// before it estimated in turn, and the table search with the hint they give, as the server.
 int one_ride(const AccuracySettings& settings, char** a, bool calibrated) {
   const CarClass cls = builtin_car_class(a[0]);
   CarClass car = cls;
@@ -159,7 +161,8 @@ int one_ride(const AccuracySettings& settings, char** a, bool calibrated) {
   r.sim_seed = std::strtoull(a[7], nullptr, 10);
   PsdSummary full;
   double vc = 0;
-  if (!simulate(settings, car, r, &full, &vc)) return 1;
+  std::vector<PsdSummary> interims;
+  if (!simulate(settings, car, r, &full, &vc, settings.hint && !calibrated ? &interims : nullptr)) return 1;
   const PsdSummary d = decode_summary(encode_summary(full));
   if (calibrated) {
     const CarClass used = estimate::apply_calibration(cls, cal);
@@ -174,6 +177,20 @@ int one_ride(const AccuracySettings& settings, char** a, bool calibrated) {
     return 0;
   }
   const estimate::Estimator table(car, settings.options), exact(car, settings.exact_options());
+  std::optional<estimate::SearchHint> hint;
+  for (const PsdSummary& p : interims) {
+    const auto e = table.estimate(decode_summary(encode_summary(p)), std::nullopt, std::nullopt, hint);
+    std::printf("interim summary %.0f s in, table search%s: %.1f [%.1f, %.1f] passengers at %.1f km/h (K %u)\n",
+                1e-3 * static_cast<double>(p.ride_end_ms - p.ride_start_ms), e.work.hinted ? " (speed hint)" : e.work.load_hinted ? " (load hint)" : "",
+                e.passengers, e.passengers_low, e.passengers_high, e.speed_kmh, e.n_avg);
+    hint = estimate::search_hint(e.speed_kmh, e.passengers, e.n_avg, e.poor_fit);
+  }
+  if (hint) {
+    const auto e = table.estimate(d, std::nullopt, std::nullopt, hint);
+    std::printf("table search with the hint: %.1f [%.1f, %.1f] passengers at %.1f km/h, -l %.2f, deviance %.2f a bin, %u fine + %u coarse rows\n",
+                e.passengers, e.passengers_low, e.passengers_high, e.speed_kmh, e.neg_log_likelihood, e.deviance_per_bin, e.work.fine_rows,
+                e.work.coarse_rows);
+  }
   for (const auto* est : {&table, &exact}) {
     const auto e = est->estimate(d);
     std::printf("%s search: %.1f [%.1f, %.1f] passengers at %.1f km/h, -l %.2f (K %u, %s spectrum)\n", est == &table ? "table" : "exact", e.passengers,
@@ -297,8 +314,9 @@ int main(int argc, char** argv) {
   std::printf("interim whole-ride spectra fitted as braking rides too (EstimatorOptions::interim_braking_model): %d of %d estimates, the braking "
               "fit kept in %d\n",
               g_braking_searches, g_est_calls, g_braking_kept);
-  std::printf("final summaries' kernel rows (fine + coarse/2): %.1f a table estimate; with a hint (PAXSENSE_ACCURACY_HINT): %d of %d\n",
-              g_final_rows / std::max(1, g_est_calls), g_hinted, g_est_calls);
+  std::printf("final summaries' kernel rows (fine + coarse/2): %.1f a table estimate; with a hint (PAXSENSE_ACCURACY_HINT): %d of %d, "
+              "with a load hint alone: %d\n",
+              g_final_rows / std::max(1, g_est_calls), g_hinted, g_est_calls, g_load_hinted);
   std::printf("poor fits (Estimate::poor_fit, EstimatorOptions::poor_fit_deviance): %d of %d estimates\n", g_poor_fits, g_est_calls);
   return 0;
 }

@@ -4,8 +4,8 @@
 // The table search's kernel rows per estimate (Estimate::work) count its work independently of
 // the machine's speed: compare those when this machine's timings are noisy.
 //   build/bench/estimator_bench [rides=24] [repeats=50] [table]   (table: without the exact search)
-// "table+h": the final summaries that have a hint from their interim summaries' estimates, searched
-// with it (SearchHint), as the server does; "same-h" the same summaries without it. "table-1": interim spectra fitted as the ride so far only (EstimatorOptions::interim_braking_model
+// "table+h": the summaries that have a hint from their ride's earlier interim summaries' estimates,
+// searched with it (SearchHint), as the server does; "same-h" the same summaries without it. "table-1": interim spectra fitted as the ride so far only (EstimatorOptions::interim_braking_model
 // false), for the cost of fitting them as braking rides too.
 #include <algorithm>
 #include <cmath>
@@ -33,15 +33,16 @@ namespace {
 struct Ride {
   PsdSummary summary;
   bool air;
-  // A final summary's interim summaries (every 20 s before it), and the hint their estimates give
-  // it in turn, as on the server (SearchHint; none for the interim spectra timed here, whose
-  // first interim summary holds too few averages to give one).
+  // A summary's earlier interim summaries (every 20 s before it), and the hint their estimates
+  // give it in turn, as on the server (SearchHint: an interim spectrum 40 s in gets the load of
+  // the one 20 s in, whose two averages pin no speed; a ride's first gets none).
   std::vector<PsdSummary> earlier;
   std::optional<estimate::SearchHint> hint;
 };
 
-// One ride's final summary; with interim_s > 0 its first interim summary instead (the ride so far
-// interim_s seconds in), when that is of the whole ride so far (no cruise spectrum yet).
+// One ride's final summary; with interim_s > 0 its interim summary interim_s seconds in instead
+// (the ride so far), when that is of the whole ride so far (no cruise spectrum yet). earlier: the
+// ride's interim summaries (every 20 s) before the one returned.
 bool simulate(const CarClass& car, int n, double kmh, double length, int track, double x, std::uint64_t seed, PsdSummary* out,
               double interim_s = 0, std::vector<PsdSummary>* earlier = nullptr) {
   sim::Line line;
@@ -60,15 +61,17 @@ bool simulate(const CarClass& car, int n, double kmh, double length, int track, 
   ImuSample smp;
   while (s.next(&smp)) rs.push(smp);
   rs.finish();
+  // (With earlier: the interim summary interim_s in of those made every 20 s, and the ones before it.)
+  const std::size_t at = interim_s > 0 && earlier ? static_cast<std::size_t>(std::lround(interim_s / 20.0)) - 1 : 0;
   if (interim_s > 0) {
-    if (got.empty() || got[0].final || got[0].cruise_only) return false;
+    if (got.size() <= at || got[at].final || got[at].cruise_only) return false;
   } else if (std::count_if(got.begin(), got.end(), [](const PsdSummary& p) { return p.final; }) != 1 || !got.back().final) {
     return false;
   }
-  *out = decode_summary(encode_summary(interim_s > 0 ? got[0] : got.back()));
+  *out = decode_summary(encode_summary(interim_s > 0 ? got[at] : got.back()));
   if (earlier)
-    for (const PsdSummary& p : got)
-      if (!p.final) earlier->push_back(decode_summary(encode_summary(p)));
+    for (std::size_t k = 0; k < (interim_s > 0 ? at : got.size()); ++k)
+      if (!got[k].final) earlier->push_back(decode_summary(encode_summary(got[k])));
   return true;
 }
 
@@ -157,7 +160,7 @@ int main(int argc, char** argv) {
       const double x = (i % 2) ? steel.bogie_half_distance_m : 0.0;
       Ride r{{}, is_air, {}, {}};
       if (simulate(is_air ? air : steel, static_cast<int>(std::lround(250 * U(rng))), 30 + 60 * U(rng), length_m + span_m * U(rng), 3 + i % 4, x,
-                   rng(), &r.summary, at_s))
+                   rng(), &r.summary, at_s, &r.earlier))
         rides.push_back(r), ++i, ++added;
     }
     return added;
@@ -201,7 +204,7 @@ int main(int argc, char** argv) {
   for (auto& r : rides) {
     for (const PsdSummary& p : r.earlier) {
       const auto e = (r.air ? air_t : steel_t).estimate(p, std::nullopt, std::nullopt, r.hint);
-      r.hint = estimate::search_hint(e.speed_kmh, e.n_avg, e.poor_fit);
+      r.hint = estimate::search_hint(e.speed_kmh, e.passengers, e.n_avg, e.poor_fit);
     }
     hinted += r.hint.has_value();
   }
@@ -209,7 +212,7 @@ int main(int argc, char** argv) {
   // The same final summaries with their hints, as the server estimates them after their rides'
   // interim summaries (only those with a hint: rides of a few Welch averages have none).
   std::printf("hints (SearchHint from the ride's interim summaries, every 20 s): %d of %zu rides\n", hinted, rides.size());
-  for (Kind k : {Kind::kCruise, Kind::kWholeRide}) {
+  for (Kind k : {Kind::kCruise, Kind::kWholeRide, Kind::kInterim}) {
     time_search("table+h", rides, steel_t, air_t, repeats, k, Hints::kHinted);
     time_search("same-h", rides, steel_t, air_t, repeats, k, Hints::kHintedAlone);
   }

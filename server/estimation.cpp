@@ -94,10 +94,11 @@ std::optional<EstimateRow> EstimationService::estimate_one(const estimate::Estim
     const bool same_ride = prev && prev->ride() == ride_of(s);
     if (prev && prev->final && !same_ride && s.ride_start_ms - prev->ride_end_ms < 30 * 60 * 1000)
       prior = estimate::Prior{prev->passengers, 0.5 * est->car().rated_capacity()};
-    // An earlier estimate of this ride (its interim summary) gives the search its speed.
+    // An earlier estimate of this ride (its interim summary) gives the search its speed, or from
+    // a spectrum of too few averages to pin one its load alone (estimate::search_hint).
     std::optional<estimate::SearchHint> hint;
     if (same_ride)
-      hint = estimate::search_hint(prev->speed_kmh, prev->n_avg, prev->poor_fit);
+      hint = estimate::search_hint(prev->speed_kmh, prev->passengers, prev->n_avg, prev->poor_fit);
     const estimate::Estimate e = est->estimate(s, prior, std::nullopt, hint);
     EstimateRow r;
     r.car_id = s.car_id;
@@ -117,7 +118,7 @@ std::optional<EstimateRow> EstimationService::estimate_one(const estimate::Estim
     r.n_avg = e.n_avg;
     r.deviance_per_bin = e.deviance_per_bin;
     r.poor_fit = e.poor_fit;
-    metrics_.record_estimate(thread_cpu_s() - t0, true, e.poor_fit, e.work.hinted > 0);
+    metrics_.record_estimate(thread_cpu_s() - t0, true, e.poor_fit, e.work.hinted > 0, e.work.load_hinted > 0);
     if (e.poor_fit) note_poor_fit(s, e);
     return r;
   } catch (const std::exception& ex) {

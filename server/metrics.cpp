@@ -59,11 +59,12 @@ std::string esc(const std::string& s) {
 
 }  // namespace
 
-void Metrics::record_estimate(double seconds, bool ok, bool poor_fit, bool hinted) {
+void Metrics::record_estimate(double seconds, bool ok, bool poor_fit, bool hinted, bool load_hinted) {
   std::lock_guard l(mu_);
   (ok ? estimates_ok_ : estimates_failed_)++;
   if (poor_fit) ++estimates_poor_fit_;
   if (hinted) ++estimates_hinted_;
+  if (load_hinted) ++estimates_load_hinted_;
   estimate_seconds_ += seconds;
 }
 
@@ -123,6 +124,10 @@ std::string Metrics::render(const std::map<std::string, double>& gauges) const {
        "estimate of the same ride.\n"
        "# TYPE paxsense_estimates_hinted_total counter\n"
     << "paxsense_estimates_hinted_total " << estimates_hinted_ << "\n"
+    << "# HELP paxsense_estimates_load_hinted_total Estimates (among the ok ones) whose first speed scan was at the load of an earlier "
+       "estimate of the same ride (one of too few Welch averages to pin the speed).\n"
+       "# TYPE paxsense_estimates_load_hinted_total counter\n"
+    << "paxsense_estimates_load_hinted_total " << estimates_load_hinted_ << "\n"
     << "# HELP paxsense_interim_summaries_deleted_total Interim summaries deleted once their ride's final summary was stored "
        "(their estimates kept until retention; --keep-interim-summaries keeps them).\n"
        "# TYPE paxsense_interim_summaries_deleted_total counter\n"

@@ -26,8 +26,9 @@ class Metrics {
   Metrics();
   void record_request(const std::string& route, const std::string& method, int status, double seconds);
   void add_ingested(std::int64_t stored, std::int64_t duplicates, std::int64_t rejected);
-  // poor_fit: Estimate::poor_fit; hinted: searched from an earlier estimate's speed (SearchHint)
-  void record_estimate(double seconds, bool ok, bool poor_fit = false, bool hinted = false);
+  // poor_fit: Estimate::poor_fit; hinted: searched from an earlier estimate's speed (SearchHint);
+  // load_hinted: its first coarse scan at an earlier estimate's load (SearchHint without a speed)
+  void record_estimate(double seconds, bool ok, bool poor_fit = false, bool hinted = false, bool load_hinted = false);
   // Interim summaries not estimated: a later summary of their ride came in the same upload.
   void add_superseded(std::int64_t n);
   // Interim summaries deleted once their ride's final summary was stored
@@ -49,7 +50,7 @@ class Metrics {
   std::map<std::string, Hist> latency_;
   std::int64_t stored_ = 0, duplicates_ = 0, rejected_ = 0;
   std::int64_t estimates_ok_ = 0, estimates_failed_ = 0, estimates_poor_fit_ = 0, estimates_superseded_ = 0;
-  std::int64_t estimates_hinted_ = 0, interims_deleted_ = 0;
+  std::int64_t estimates_hinted_ = 0, estimates_load_hinted_ = 0, interims_deleted_ = 0;
   double estimate_seconds_ = 0;
   Hist db_;
 };

@@ -106,9 +106,13 @@ std::optional<std::string> service_accel_problem(double mps2) {
   return "must be 0.3-2.0 m/s^2";
 }
 
-std::optional<SearchHint> search_hint(double speed_kmh, std::uint32_t n_avg, bool poor_fit) {
-  if (n_avg < kHintMinAverages || poor_fit || !(speed_kmh > 0)) return std::nullopt;
-  return SearchHint{speed_kmh};
+std::optional<SearchHint> search_hint(double speed_kmh, double passengers, std::uint32_t n_avg, bool poor_fit) {
+  if (poor_fit) return std::nullopt;
+  SearchHint h;
+  if (n_avg >= kHintMinAverages && speed_kmh > 0) h.speed_kmh = speed_kmh;
+  if (passengers >= 0) h.passengers = passengers;
+  if (!(h.speed_kmh > 0) && !(h.passengers >= 0)) return std::nullopt;
+  return h;
 }
 
 BankKey bank_key(const CarClass& car, const PsdSummary& s, const EstimatorOptions& opt) {

@@ -120,6 +120,10 @@ struct EstimatorOptions {
   // frequency for the widest wheel pair: ±8 cells hold the comb's neighbouring minima either
   // side). The wide search (step 2d) still scans every speed. 0: hints are ignored.
   std::size_t hint_speed_cells = 8;
+  // Table search with a SearchHint of a load and no speed (an earlier summary of the ride of
+  // fewer than kHintMinAverages averages): one first coarse scan, at the hint's load, instead
+  // of three at fixed loads. false: such hints are ignored.
+  bool hint_load_scan = true;
   // The point estimate averaged over the speed modes the search found, each weighted by its
   // tempered likelihood (search_terms.hpp, average_over_modes); false: the best mode's load.
   bool average_speed_modes = true;
@@ -130,13 +134,16 @@ struct EstimatorOptions {
 // a ride's cruise speed does not change from one of its summaries to the next, so the table
 // search need not scan every speed again (EstimatorOptions::hint_speed_cells).
 struct SearchHint {
-  double speed_kmh = 0;
+  double speed_kmh = 0;    // 0: no speed
+  double passengers = -1;  // < 0: no load
 };
 // The hint an earlier estimate of the same ride gives: its speed, unless its spectrum held fewer
 // than kHintMinAverages Welch averages (the first interim summary, 20 s in, holds two: the comb
-// pins no speed) or the fit was poor (Estimate::poor_fit).
+// pins no speed), and its passengers, which the search uses only where it has no speed (a
+// hint from such a spectrum): its first coarse scan at that load instead of three
+// (EstimatorOptions::hint_load_scan). None from a poor fit (Estimate::poor_fit).
 inline constexpr std::uint32_t kHintMinAverages = 6;
-std::optional<SearchHint> search_hint(double speed_kmh, std::uint32_t n_avg, bool poor_fit);
+std::optional<SearchHint> search_hint(double speed_kmh, double passengers, std::uint32_t n_avg, bool poor_fit);
 
 // Prior from the previous ride: passengers change only at stops, so it is broad.
 struct Prior {
@@ -163,6 +170,7 @@ struct SearchWork {
   // (EstimatorOptions::interim_braking_model); the rows above count both fits.
   std::uint32_t braking_searches = 0;
   std::uint32_t hinted = 0;  // 1 when the first scans covered the hint's speeds only (SearchHint)
+  std::uint32_t load_hinted = 0;  // 1 when the first coarse scan was one, at the hint's load (SearchHint)
 };
 
 struct Estimate {

@@ -96,6 +96,18 @@ TableSearch::TableSearch(const Estimator& est, const SpeedTable& t, const PsdSum
     c_begin_ = static_cast<std::size_t>(std::max<long>(0, ch - w));
     c_end_ = static_cast<std::size_t>(std::min<long>(static_cast<long>(nc_), ch + w + 1));
     fit_.work().hinted = 1;
+  } else if (hint && opt_.hint_load_scan && hint->passengers >= 0) {
+    // A hint without a speed (from a spectrum of fewer than kHintMinAverages averages: a ride's
+    // first interim summary, 20 s in) has its load: step 1 scans at that load alone instead of
+    // three fixed ones, and refines that scan's minima. The scan's speed ranking depends on the
+    // load it is made at, and the hint's load is nearer the car's than the nearest fixed one on
+    // most rides. On estimator_bench's interim spectra 40 s in, 295.7 fine + 336.2 coarse → 193.4 +
+    // 177.5 kernel rows. estimator_accuracy 960 0 40 s in, the hint of each ride's 20 s summary
+    // (PAXSENSE_ACCURACY_HINT), default seed and seed 7: MAE 5.13 → 5.13 and 5.22 → 5.22, RMSE
+    // 6.57 → 6.58 and 6.83 → 6.83, coverage 92.7 → 92.6 % and 92.3 %; of 1 920 rides three ended
+    // on a worse fit than without the hint and four on a better one (docs/accuracy.md, "Hints").
+    hint_j_ = clamp_j(std::lround(grid_at(t, est.class_load_map(), hint->passengers)));
+    fit_.work().load_hinted = 1;
   }
   scratch_.cands.clear();
   scratch_.refined.clear();
@@ -134,8 +146,12 @@ Estimate TableSearch::run() {
   //    speed; the best two local minima of each scan, each refined on the fine speeds of its
   //    cell, become candidates (a third per scan cost a fifth of the time and gained nothing in
   //    estimator_accuracy: docs/accuracy.md).
+  //    With a hint's load and no speed (SearchHint), one scan at that load instead.
   const std::size_t scan_j[3] = {jlo_ + span_ / 6, jlo_ + span_ / 2, jlo_ + 5 * span_ / 6};
-  scan_and_refine(scan_j);
+  if (hint_j_)
+    scan_at_hinted_load(*hint_j_);
+  else
+    scan_and_refine(scan_j);
 
   // 2. For each candidate: a load scan, then alternate refinements of the speed and the load on
   //    the fine grid; the candidates are compared by the exact likelihood. Candidates at
@@ -245,6 +261,20 @@ void TableSearch::scan_and_refine(const std::size_t (&loads)[3]) {
       if (m >= kMinimaPerScan && minima[m].first > minima[0].first + kExtraMinimumWithin) break;
       refine_cell(minima[m].second, loads[r]);
     }
+  }
+}
+
+// One coarse scan at load j (the hint's) and its best minima refined into candidates, as
+// scan_and_refine does for each of its three.
+void TableSearch::scan_at_hinted_load(std::size_t j) {
+  std::vector<double>& scan = scratch_.scans;
+  fit_.restart(c_begin_, j, true);
+  for (std::size_t c = c_begin_; c < c_end_; c += cstep_) scan[c] = fit_.approx(c, j, true);
+  find_minima(scan.data());
+  const auto& minima = scratch_.minima;
+  for (std::size_t m = 0; m < minima.size() && m < (s_.cruise_only ? kMinimaPerScan : kMinimaPerScanWholeRide); ++m) {
+    if (m >= kMinimaPerScan && minima[m].first > minima[0].first + kExtraMinimumWithin) break;
+    refine_cell(minima[m].second, j);
   }
 }
 

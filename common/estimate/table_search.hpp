@@ -92,6 +92,7 @@ class TableSearch {
   void refine_cell(std::size_t c, std::size_t j, bool own_cell = false);
   void find_minima(const double* scan);
   void scan_and_refine(const std::size_t (&loads)[3]);
+  void scan_at_hinted_load(std::size_t j);
   // Step 2 (table_search.cpp).
   void refine_candidate(const Cand& cand);
   void refine_candidates_from(std::size_t first);
@@ -127,6 +128,7 @@ class TableSearch {
   const std::size_t nv_start_;
   std::size_t nc_;           // the coarse speeds up to the first at or above the last speed searched
   std::size_t c_begin_ = 0, c_end_ = 0;  // the coarse speeds the scans cover
+  std::optional<std::size_t> hint_j_;    // a hint's load, when step 1 scans at it alone
   const std::size_t jstep_;              // step 2's load scan, in grid loads
   SearchScratch& scratch_;
   // Steps 1–2d: the best point (exact −ℓ, its level) and whether step 2c kept the braking fit.

@@ -23,7 +23,7 @@ namespace paxsense::estimate::detail {
 //     (dMAE_s of the long cruises −0.01 to +0.01), and the scan would cost them a sixth more
 //     kernel work.
 void TableSearch::rescan_at_best_load() {
-  if (s_.cruise_only) return;
+  if (s_.cruise_only || (hint_j_ && bj_ == *hint_j_)) return;  // (that scan made already in step 1)
   const std::size_t C = SpeedTable::kCoarse;
   const std::size_t scan_load = bj_;
   std::vector<double>& again = scratch_.scans;  // reuses the first row

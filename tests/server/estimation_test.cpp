@@ -180,8 +180,9 @@ TEST_CASE("an interim summary superseded within its upload gets no estimate of i
 
 TEST_CASE("a ride's later summaries are searched from the speed of its earlier estimate", "[estimation][hint]") {
   // Uploaded one at a time, as an agent online sends them: each summary's previous estimate is
-  // the ride's one before it. The 20 s interim summary (two averages) gives no hint; the 40 s one
-  // does, and so on to the final summary, whose estimate is the one without a hint.
+  // the ride's one before it. The 20 s interim summary (two averages) gives its load only, which
+  // the 40 s one's first scan starts from; the 40 s one gives its speed, and so on to the final
+  // summary, whose estimate is the one without a hint.
   Store store(":memory:");
   Metrics metrics;
   EstimationService service(store, metrics);
@@ -191,18 +192,21 @@ TEST_CASE("a ride's later summaries are searched from the speed of its earlier e
   REQUIRE(ride.back().final);
   REQUIRE(ride[0].n_avg < estimate::kHintMinAverages);
   std::optional<EstimateRow> previous;
-  int expect_hinted = 0;
+  int expect_hinted = 0, expect_load_hinted = 0;
   for (std::size_t i = 0; i < ride.size(); ++i) {
     ride[i].car_id = "car-1";
     ride[i].seq = i + 1;
     ride[i].ride_seq = 5;
     if (previous && previous->n_avg >= estimate::kHintMinAverages && !previous->poor_fit) ++expect_hinted;
+    if (previous && previous->n_avg < estimate::kHintMinAverages && !previous->poor_fit) ++expect_load_hinted;
     const auto rows = service.estimate_batch({ride[i]}, car, {}, previous);
     REQUIRE(rows.size() == 1);
     previous = rows[0];
   }
   CHECK(expect_hinted == static_cast<int>(ride.size()) - 2);
+  CHECK(expect_load_hinted == 1);
   CHECK(metrics.render({}).find("paxsense_estimates_hinted_total " + std::to_string(expect_hinted) + "\n") != std::string::npos);
+  CHECK(metrics.render({}).find("paxsense_estimates_load_hinted_total 1\n") != std::string::npos);
   const auto alone = service.estimate_batch({ride.back()}, car, {}, std::nullopt);
   REQUIRE(alone.size() == 1);
   CHECK(alone[0].passengers == Approx(previous->passengers).margin(1e-6));

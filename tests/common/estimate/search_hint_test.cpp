@@ -21,7 +21,7 @@ Chained chain(const estimate::Estimator& est, const std::vector<PsdSummary>& rid
   for (const PsdSummary& s : ride) {
     if (s.final) break;
     const auto e = est.estimate(s, std::nullopt, std::nullopt, c.hint);
-    c.hint = estimate::search_hint(e.speed_kmh, e.n_avg, e.poor_fit);
+    c.hint = estimate::search_hint(e.speed_kmh, e.passengers, e.n_avg, e.poor_fit);
   }
   c.final_hinted = est.estimate(ride.back(), std::nullopt, std::nullopt, c.hint);
   c.final_alone = est.estimate(ride.back());
@@ -29,13 +29,17 @@ Chained chain(const estimate::Estimator& est, const std::vector<PsdSummary>& rid
 }
 }  // namespace
 
-TEST_CASE("a hint gives only from a spectrum that pins the speed", "[estimate][hint]") {
-  CHECK_FALSE(estimate::search_hint(60, 2, false));  // the first interim summary, 20 s in
-  CHECK_FALSE(estimate::search_hint(60, 8, true));   // a poor fit
-  CHECK_FALSE(estimate::search_hint(0, 8, false));
-  const auto h = estimate::search_hint(61.5, estimate::kHintMinAverages, false);
+TEST_CASE("a hint gives its speed only from a spectrum that pins it, and its load", "[estimate][hint]") {
+  CHECK_FALSE(estimate::search_hint(60, 80, 8, true));  // a poor fit
+  CHECK_FALSE(estimate::search_hint(0, -1, 8, false));
+  const auto first = estimate::search_hint(60, 80, 2, false);  // the first interim summary, 20 s in
+  REQUIRE(first);
+  CHECK(first->speed_kmh == 0);
+  CHECK(first->passengers == 80);
+  const auto h = estimate::search_hint(61.5, 0, estimate::kHintMinAverages, false);
   REQUIRE(h);
   CHECK(h->speed_kmh == 61.5);
+  CHECK(h->passengers == 0);
 }
 
 TEST_CASE("a final summary searched from its interim summaries' speed: the same estimate, fewer rows", "[estimate][hint]") {
@@ -96,4 +100,75 @@ TEST_CASE("a hint far from the ride's speed is caught by the search's check of i
   const auto e = unhinted.estimate(s, std::nullopt, std::nullopt, estimate::SearchHint{30});
   CHECK(e.work.hinted == 0);
   CHECK(e.passengers == Approx(est.estimate(s).passengers).margin(1e-9));
+}
+
+TEST_CASE("a load hint: one first coarse scan, the same estimate", "[estimate][hint]") {
+  // 40 s into fast rides the spectrum is still of the whole ride so far (six averages); the one
+  // 20 s in (two averages) pins no speed, so its hint is its load only.
+  for (const char* cls : {"metro-zhou2009", "metro-zhou2009-air"}) {
+    const CarClass car = builtin_car_class(cls);
+    const estimate::Estimator est(car);
+    struct Case {
+      int n;
+      double kmh, length;
+      int track;
+      double x;
+    };
+    for (const Case c : {Case{15, 84, 1300, 4, 0.0}, Case{140, 78, 1100, 5, 0.0}, Case{220, 88, 1400, 3, 8.75}}) {
+      const auto ride = testing::simulated_ride_summaries(car, {c.length, c.track, static_cast<std::uint64_t>(c.n + 31), c.kmh, c.n}, c.x,
+                                                          static_cast<std::uint64_t>(c.n + 700), 20);
+      REQUIRE(ride.size() >= 3);
+      REQUIRE_FALSE(ride[1].final);
+      REQUIRE_FALSE(ride[1].cruise_only);
+      const auto first = est.estimate(ride[0]);
+      const auto hint = estimate::search_hint(first.speed_kmh, first.passengers, first.n_avg, first.poor_fit);
+      REQUIRE(hint);
+      REQUIRE(hint->speed_kmh == 0);
+      const auto hinted = est.estimate(ride[1], std::nullopt, std::nullopt, hint);
+      const auto alone = est.estimate(ride[1]);
+      INFO(cls << " truth " << c.n << " at " << c.kmh << " km/h: 20 s in " << first.passengers << "; 40 s in hinted " << hinted.passengers
+               << " at " << hinted.speed_kmh << " km/h (" << hinted.work.fine_rows << " fine + " << hinted.work.coarse_rows
+               << " coarse rows), alone " << alone.passengers << " at " << alone.speed_kmh << " km/h (" << alone.work.fine_rows << " + "
+               << alone.work.coarse_rows << ")");
+      CHECK(hinted.work.load_hinted == 1);
+      CHECK(hinted.work.hinted == 0);
+      CHECK(alone.work.load_hinted == 0);
+      CHECK(hinted.passengers == Approx(alone.passengers).margin(1e-6));
+      CHECK(hinted.speed_kmh == Approx(alone.speed_kmh).margin(1e-6));
+      // The interval takes in the other speed modes the search found (search_terms.hpp), and one
+      // scan finds fewer of them than three: its ends may differ in the last hundredths.
+      CHECK(hinted.passengers_low == Approx(alone.passengers_low).margin(0.1));
+      CHECK(hinted.passengers_high == Approx(alone.passengers_high).margin(0.1));
+      CHECK(hinted.work.coarse_rows * 3 < alone.work.coarse_rows * 2);
+      CHECK(hinted.work.fine_rows + hinted.work.coarse_rows / 2 < alone.work.fine_rows + alone.work.coarse_rows / 2);
+    }
+  }
+}
+
+TEST_CASE("a load hint far off still finds the estimate", "[estimate][hint]") {
+  const CarClass car = builtin_car_class("metro-zhou2009");
+  const estimate::Estimator est(car);
+  const auto ride = testing::simulated_ride_summaries(car, {1300, 4, 41, 85, 6}, 0.0, 42, 20);
+  REQUIRE(ride.size() >= 3);
+  REQUIRE_FALSE(ride[1].cruise_only);
+  const auto alone = est.estimate(ride[1]);
+  for (const double wrong_load : {150.0, 290.0}) {
+    estimate::SearchHint h;
+    h.passengers = wrong_load;
+    const auto wrong = est.estimate(ride[1], std::nullopt, std::nullopt, h);
+    INFO("truth 6 at 85 km/h: alone " << alone.passengers << " at " << alone.speed_kmh << " km/h; hinted " << wrong_load << ": "
+                                      << wrong.passengers << " at " << wrong.speed_kmh << " km/h");
+    CHECK(wrong.work.load_hinted == 1);
+    CHECK(wrong.speed_kmh == Approx(alone.speed_kmh).margin(0.5));
+    CHECK(wrong.passengers == Approx(alone.passengers).margin(1.0));
+  }
+  // Load hints off (EstimatorOptions::hint_load_scan false): the search is the one without.
+  estimate::EstimatorOptions off;
+  off.hint_load_scan = false;
+  const estimate::Estimator unhinted(car, off);
+  estimate::SearchHint h;
+  h.passengers = 150;
+  const auto e = unhinted.estimate(ride[1], std::nullopt, std::nullopt, h);
+  CHECK(e.work.load_hinted == 0);
+  CHECK(e.passengers == Approx(alone.passengers).margin(1e-9));
 }
