@@ -221,12 +221,13 @@ int main(int argc, char** argv) {
     // The estimates' counters from /metrics (their changes over the timed rounds are printed after
     // them: the warm-up's table build is not an estimate's cost).
     struct EstimateCounts {
-      double ok = 0, hinted = 0, superseded = 0, seconds = 0;
+      double ok = 0, hinted = 0, load_hinted = 0, superseded = 0, seconds = 0;
     };
     auto estimate_counts = [](const std::string& m) {
       auto value = [&](const std::string& name) { return server::sample_value(m, name).value_or(0.0); };
       return EstimateCounts{value("paxsense_estimates_total{outcome=\"ok\"}"), value("paxsense_estimates_hinted_total"),
-                            value("paxsense_estimates_superseded_total"), value("paxsense_estimator_seconds_total")};
+                            value("paxsense_estimates_load_hinted_total"), value("paxsense_estimates_superseded_total"),
+                            value("paxsense_estimator_seconds_total")};
     };
     const EstimateCounts before = estimate_counts(srv.admin("GET", "/metrics"));
     auto shipped_round = [&](double s) {
@@ -260,12 +261,14 @@ int main(int argc, char** argv) {
                 metric("paxsense_estimator_table_evictions_total").c_str(), metric("paxsense_estimator_tables").c_str(),
                 server::sample_value(metrics, "paxsense_estimator_table_bytes").value_or(0.0) / 1e6);
     // Estimates over the timed rounds: how many, how many searched from their ride's earlier
-    // estimate's speed (SearchHint), the summaries superseded in their upload, and the estimator's
-    // CPU time per estimate.
+    // estimate's speed or from its load alone (SearchHint), the summaries superseded in their
+    // upload, and the estimator's CPU time per estimate.
     const EstimateCounts after = estimate_counts(metrics);
     const double made = after.ok - before.ok;
-    std::printf("  estimates: %.0f (%.0f of them hinted), %.0f summaries superseded in their upload; %.1f us of the estimator's CPU each\n", made,
-                after.hinted - before.hinted, after.superseded - before.superseded, made > 0 ? 1e6 * (after.seconds - before.seconds) / made : 0.0);
+    std::printf("  estimates: %.0f (%.0f of them hinted, %.0f by a load alone), %.0f summaries superseded in their upload; %.1f us of the "
+                "estimator's CPU each\n",
+                made, after.hinted - before.hinted, after.load_hinted - before.load_hinted, after.superseded - before.superseded,
+                made > 0 ? 1e6 * (after.seconds - before.seconds) / made : 0.0);
     std::printf("  database after the run: %.1f MiB in %s\n",
                 static_cast<double>(std::filesystem::file_size(srv.dir() / "fleet.db")) / 1048576.0, "fleet.db (WAL not counted)");
   }
