@@ -2,7 +2,9 @@
 // estimate in fewer kernel rows, and a wrong hint caught by the search's check of its own fit.
 #include <catch2/catch.hpp>
 #include <cmath>
+#include <cstdint>
 #include <optional>
+#include <vector>
 
 #include "common/estimate/estimator.hpp"
 #include "support/simulated_ride.hpp"
@@ -27,6 +29,19 @@ Chained chain(const estimate::Estimator& est, const std::vector<PsdSummary>& rid
   c.final_alone = est.estimate(ride.back());
   return c;
 }
+
+// A ride of n passengers at kmh over length m of FRA class track, the sensor at x: its summaries
+// as an agent sends them (every 20 s), the track's and the simulation's seeds from n.
+struct RideCase {
+  int n;
+  double kmh, length;
+  int track;
+  double x;
+};
+std::vector<PsdSummary> summaries_of(const CarClass& car, const RideCase& c, std::uint64_t track_seed, std::uint64_t sim_seed) {
+  return testing::simulated_ride_summaries(car, {c.length, c.track, static_cast<std::uint64_t>(c.n) + track_seed, c.kmh, c.n}, c.x,
+                                           static_cast<std::uint64_t>(c.n) + sim_seed, 20);
+}
 }  // namespace
 
 TEST_CASE("a hint gives its speed only from a spectrum that pins it, and its load", "[estimate][hint]") {
@@ -46,15 +61,9 @@ TEST_CASE("a final summary searched from its interim summaries' speed: the same 
   for (const char* cls : {"metro-zhou2009", "metro-zhou2009-air"}) {
     const CarClass car = builtin_car_class(cls);
     const estimate::Estimator est(car);
-    struct Case {
-      int n;
-      double kmh, length;
-      int track;
-      double x;
-    };
-    for (const Case c : {Case{10, 35, 1500, 4, 0.0}, Case{120, 62, 2200, 5, 0.0}, Case{230, 85, 2600, 3, 8.75}, Case{70, 80, 900, 4, 0.0}}) {
-      const auto ride = testing::simulated_ride_summaries(car, {c.length, c.track, static_cast<std::uint64_t>(c.n + 11), c.kmh, c.n}, c.x,
-                                                          static_cast<std::uint64_t>(c.n + 500), 20);
+    for (const RideCase c :
+         {RideCase{10, 35, 1500, 4, 0.0}, RideCase{120, 62, 2200, 5, 0.0}, RideCase{230, 85, 2600, 3, 8.75}, RideCase{70, 80, 900, 4, 0.0}}) {
+      const auto ride = summaries_of(car, c, 11, 500);
       REQUIRE(ride.size() >= 3);
       REQUIRE(ride.back().final);
       const Chained r = chain(est, ride);
@@ -108,15 +117,8 @@ TEST_CASE("a load hint: one first coarse scan, the same estimate", "[estimate][h
   for (const char* cls : {"metro-zhou2009", "metro-zhou2009-air"}) {
     const CarClass car = builtin_car_class(cls);
     const estimate::Estimator est(car);
-    struct Case {
-      int n;
-      double kmh, length;
-      int track;
-      double x;
-    };
-    for (const Case c : {Case{15, 84, 1300, 4, 0.0}, Case{140, 78, 1100, 5, 0.0}, Case{220, 88, 1400, 3, 8.75}}) {
-      const auto ride = testing::simulated_ride_summaries(car, {c.length, c.track, static_cast<std::uint64_t>(c.n + 31), c.kmh, c.n}, c.x,
-                                                          static_cast<std::uint64_t>(c.n + 700), 20);
+    for (const RideCase c : {RideCase{15, 84, 1300, 4, 0.0}, RideCase{140, 78, 1100, 5, 0.0}, RideCase{220, 88, 1400, 3, 8.75}}) {
+      const auto ride = summaries_of(car, c, 31, 700);
       REQUIRE(ride.size() >= 3);
       REQUIRE_FALSE(ride[1].final);
       REQUIRE_FALSE(ride[1].cruise_only);
