@@ -209,8 +209,8 @@ int main(int argc, char** argv) {
     hinted += r.hint.has_value();
   }
   for (Kind k : {Kind::kCruise, Kind::kWholeRide, Kind::kInterim, Kind::kFirstInterim}) time_search("table", rides, steel_t, air_t, repeats, k);
-  // The same final summaries with their hints, as the server estimates them after their rides'
-  // interim summaries (only those with a hint: rides of a few Welch averages have none).
+  // The same summaries with their hints, as the server estimates them after their rides' earlier
+  // interim summaries (only those with a hint: a ride's first interim summary has none).
   std::printf("hints (SearchHint from the ride's interim summaries, every 20 s): %d of %zu rides\n", hinted, rides.size());
   for (Kind k : {Kind::kCruise, Kind::kWholeRide, Kind::kInterim}) {
     time_search("table+h", rides, steel_t, air_t, repeats, k, Hints::kHinted);
