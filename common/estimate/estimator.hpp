@@ -130,9 +130,10 @@ struct EstimatorOptions {
 };
 
 // What an earlier estimate of the same ride found (the ride so far, sent while the car moves:
-// EstimationService passes the ride's latest estimate when its spectrum held enough averages):
-// a ride's cruise speed does not change from one of its summaries to the next, so the table
-// search need not scan every speed again (EstimatorOptions::hint_speed_cells).
+// EstimationService passes the ride's latest estimate through search_hint): a ride's cruise speed
+// does not change from one of its summaries to the next, so the table search need not scan every
+// speed again (EstimatorOptions::hint_speed_cells); where the earlier spectrum held too few
+// averages to pin the speed, its load places the first scan (EstimatorOptions::hint_load_scan).
 struct SearchHint {
   double speed_kmh = 0;    // 0: no speed
   double passengers = -1;  // < 0: no load
