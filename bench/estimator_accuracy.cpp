@@ -24,7 +24,10 @@
 // its uploads: its interim summaries every 20 s in turn, each with the hint of the estimate
 // before it (estimate::search_hint), and the final summary with the last one's (the tables are
 // the final summaries' as without it; the hints' cost in kernel rows is printed at the end); with
-// PAXSENSE_ACCURACY_INTERIM=S (a multiple of 20) the interim summary at S s so, after those before it.
+// PAXSENSE_ACCURACY_INTERIM=S (a multiple of 20) the interim summary at S s so, after those before it;
+// PAXSENSE_ACCURACY_PREVIOUS_LOAD=D with it gives each ride's first summary the load hint of the
+// car's previous ride, as the server does: the true load changed by a uniform draw within ±D
+// passengers ("any": a load drawn from 0-250, unrelated to the ride's).
 // PAXSENSE_ACCURACY_BEST_MODE=1 reports the best speed mode's load as the estimate
 // (EstimatorOptions::average_speed_modes false) instead of the modes' tempered average.
 //
@@ -88,8 +91,9 @@ bool evaluate(const AccuracySettings& settings, const estimate::Estimator& used,
     full = decoded;
   }
   try {
-    // (PAXSENSE_ACCURACY_HINT: the interim summaries' estimates in turn, as the server makes them.)
-    std::optional<estimate::SearchHint> hint;
+    // (PAXSENSE_ACCURACY_HINT: the interim summaries' estimates in turn, as the server makes them;
+    // the first with the previous ride's load, PAXSENSE_ACCURACY_PREVIOUS_LOAD.)
+    std::optional<estimate::SearchHint> hint = previous_ride_hint(settings, r.n, r.sim_seed);
     for (const PsdSummary& p : interims) {
       try {
         const auto ie = used.estimate(decode_summary(encode_summary(p)), std::nullopt, std::nullopt, hint);
@@ -177,7 +181,8 @@ int one_ride(const AccuracySettings& settings, char** a, bool calibrated) {
     return 0;
   }
   const estimate::Estimator table(car, settings.options), exact(car, settings.exact_options());
-  std::optional<estimate::SearchHint> hint;
+  std::optional<estimate::SearchHint> hint = settings.hint && !calibrated ? previous_ride_hint(settings, r.n, r.sim_seed) : std::nullopt;
+  if (hint) std::printf("the previous ride's load hint: %.1f passengers\n", hint->passengers);
   for (const PsdSummary& p : interims) {
     const auto e = table.estimate(decode_summary(encode_summary(p)), std::nullopt, std::nullopt, hint);
     std::printf("interim summary %.0f s in, table search%s: %.1f [%.1f, %.1f] passengers at %.1f km/h (K %u)\n",

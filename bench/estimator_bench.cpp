@@ -5,7 +5,9 @@
 // the machine's speed: compare those when this machine's timings are noisy.
 //   build/bench/estimator_bench [rides=24] [repeats=50] [table]   (table: without the exact search)
 // "table+h": the summaries that have a hint from their ride's earlier interim summaries' estimates,
-// searched with it (SearchHint), as the server does; "same-h" the same summaries without it. "table-1": interim spectra fitted as the ride so far only (EstimatorOptions::interim_braking_model
+// searched with it (SearchHint), as the server does; "same-h" the same summaries without it.
+// "prev-any", "prev-30": a ride's first interim summary with the load hint of the car's previous
+// ride, a load unrelated to the ride's and one within ±30 passengers of it. "table-1": interim spectra fitted as the ride so far only (EstimatorOptions::interim_braking_model
 // false), for the cost of fitting them as braking rides too.
 #include <algorithm>
 #include <cmath>
@@ -32,19 +34,25 @@ namespace {
 
 struct Ride {
   PsdSummary summary;
-  bool air;
+  bool air = false;
   // A summary's earlier interim summaries (every 20 s before it), and the hint their estimates
   // give it in turn, as on the server (SearchHint: an interim spectrum 40 s in gets the load of
   // the one 20 s in, whose two averages pin no speed; a ride's first gets none).
   std::vector<PsdSummary> earlier;
   std::optional<estimate::SearchHint> hint;
+  // A ride's first interim summary: its true load, and the load hints the car's previous ride
+  // would give it on the server (SearchHint without a speed): a load unrelated to the ride's
+  // (drawn from 0-250) and the ride's load changed at the stop by up to ±30 passengers.
+  int n = -1;
+  std::optional<estimate::SearchHint> previous_any, previous_near;
 };
 
 // One ride's final summary; with interim_s > 0 its interim summary interim_s seconds in instead
 // (the ride so far), when that is of the whole ride so far (no cruise spectrum yet). earlier: the
-// ride's interim summaries (every 20 s) before the one returned.
+// ride's interim summaries (every 20 s) before the one returned. load: set to n.
 bool simulate(const CarClass& car, int n, double kmh, double length, int track, double x, std::uint64_t seed, PsdSummary* out,
-              double interim_s = 0, std::vector<PsdSummary>* earlier = nullptr) {
+              double interim_s = 0, std::vector<PsdSummary>* earlier = nullptr, int* load = nullptr) {
+  if (load) *load = n;
   sim::Line line;
   line.dwell_s = 15;
   line.segments.push_back({length, track, seed, kmh, n});
@@ -88,17 +96,26 @@ const char* kind_name(Kind k) {
 }
 
 // Hints: kAll, every ride of the kind without its hint; kHinted, the rides that have a hint
-// (Ride::hint) with it; kHintedAlone, the same rides without it.
-enum class Hints { kAll, kHinted, kHintedAlone };
+// (Ride::hint) with it; kHintedAlone, the same rides without it; kPreviousAny and kPreviousNear,
+// the rides with a previous ride's load hint (Ride::previous_any, previous_near) with that hint.
+enum class Hints { kAll, kHinted, kHintedAlone, kPreviousAny, kPreviousNear };
+const std::optional<estimate::SearchHint>& hint_of(const Ride& r, Hints h) {
+  static const std::optional<estimate::SearchHint> none;
+  return h == Hints::kHinted ? r.hint : h == Hints::kPreviousAny ? r.previous_any : h == Hints::kPreviousNear ? r.previous_near : none;
+}
 void time_search(const char* name, const std::vector<Ride>& rides, const estimate::Estimator& steel, const estimate::Estimator& air,
                  int repeats, Kind kind, Hints hints = Hints::kAll) {
   std::vector<double> us;
   double fine = 0, coarse = 0, wide = 0, braking = 0;  // kernel rows, wide and braking searches (Estimate::work), summed
   for (int r = 0; r < repeats; ++r)
     for (const auto& ride : rides) {
-      if (kind_of(ride.summary) != kind || (hints != Hints::kAll && !ride.hint)) continue;
+      if (kind_of(ride.summary) != kind) continue;
+      if ((hints == Hints::kHinted || hints == Hints::kHintedAlone) && !ride.hint) continue;
+      if (hints == Hints::kPreviousAny || hints == Hints::kPreviousNear) {
+        if (!hint_of(ride, hints)) continue;
+      }
       const auto t0 = Clock::now();
-      const auto e = (ride.air ? air : steel).estimate(ride.summary, std::nullopt, std::nullopt, hints == Hints::kHinted ? ride.hint : std::nullopt);
+      const auto e = (ride.air ? air : steel).estimate(ride.summary, std::nullopt, std::nullopt, hint_of(ride, hints));
       const auto t1 = Clock::now();
       if (e.n_avg == 0) std::abort();
       us.push_back(1e6 * seconds(t0, t1));
@@ -133,7 +150,8 @@ int main(int argc, char** argv) {
     const double x = (i % 2) ? steel.bogie_half_distance_m : 0.0;
     // Every sixth ride short (whole-ride spectrum), the others 600–3000 m.
     const double length = i % 6 == 5 ? 500 : 600 + 2400 * U(rng);
-    Ride r{{}, is_air, {}, {}};
+    Ride r;
+    r.air = is_air;
     if (simulate(is_air ? air : steel, static_cast<int>(std::lround(250 * U(rng))), 30 + 60 * U(rng), length, 3 + i % 4, x, rng(), &r.summary, 0,
                  &r.earlier))
       rides.push_back(r);
@@ -144,7 +162,8 @@ int main(int argc, char** argv) {
   for (int i = 0, tries = 0; i < n_short && tries < 4 * n_short; ++tries) {
     const bool is_air = (i / 2) % 2;
     const double x = (i % 2) ? steel.bogie_half_distance_m : 0.0;
-    Ride r{{}, is_air, {}, {}};
+    Ride r;
+    r.air = is_air;
     if (simulate(is_air ? air : steel, static_cast<int>(std::lround(250 * U(rng))), 30 + 60 * U(rng), 300 + 300 * U(rng), 3 + i % 4, x, rng(),
                  &r.summary, 0, &r.earlier) &&
         !r.summary.cruise_only)
@@ -158,9 +177,10 @@ int main(int argc, char** argv) {
     for (int i = 0, tries = 0; i < n_rides && tries < 4 * n_rides; ++tries) {
       const bool is_air = (i / 2) % 2;
       const double x = (i % 2) ? steel.bogie_half_distance_m : 0.0;
-      Ride r{{}, is_air, {}, {}};
+      Ride r;
+      r.air = is_air;
       if (simulate(is_air ? air : steel, static_cast<int>(std::lround(250 * U(rng))), 30 + 60 * U(rng), length_m + span_m * U(rng), 3 + i % 4, x,
-                   rng(), &r.summary, at_s, &r.earlier))
+                   rng(), &r.summary, at_s, &r.earlier, &r.n))
         rides.push_back(r), ++i, ++added;
     }
     return added;
@@ -172,6 +192,16 @@ int main(int argc, char** argv) {
   const int first_interims = add_interims(20, 500, 2500);
   int whole = 0;
   for (const auto& r : rides) whole += kind_of(r.summary) == Kind::kWholeRide;
+  // The previous ride's load hints of the first interim summaries (a generator of their own: the
+  // rides are the same as without them).
+  {
+    std::mt19937_64 prev_rng(515151);
+    for (auto& r : rides)
+      if (kind_of(r.summary) == Kind::kFirstInterim && r.n >= 0) {
+        r.previous_any = estimate::SearchHint{0, 250 * U(prev_rng)};
+        r.previous_near = estimate::SearchHint{0, std::clamp(r.n + 30 * (2 * U(prev_rng) - 1), 0.0, 250.0)};
+      }
+  }
   std::printf("%zu simulated rides (%d whole-ride spectra: every sixth of %d rides of 600-3000 m, and %d of 300-600 m; %d interim "
               "whole-ride spectra, 40 s into rides of 500-1500 m; %d first interim spectra, 20 s into rides of 500-3000 m), both classes, centre and "
               "bogie mounts\n",
@@ -216,6 +246,11 @@ int main(int argc, char** argv) {
     time_search("table+h", rides, steel_t, air_t, repeats, k, Hints::kHinted);
     time_search("same-h", rides, steel_t, air_t, repeats, k, Hints::kHintedAlone);
   }
+  // A ride's first interim summary with the load of the car's previous ride, as the server
+  // estimates it when that ride's final estimate is under 30 min old (the "table" line above: the
+  // same summaries without it).
+  time_search("prev-any", rides, steel_t, air_t, repeats, Kind::kFirstInterim, Hints::kPreviousAny);
+  time_search("prev-30", rides, steel_t, air_t, repeats, Kind::kFirstInterim, Hints::kPreviousNear);
   {  // What fitting interim spectra as braking rides too costs (EstimatorOptions::interim_braking_model).
     estimate::EstimatorOptions one = table_opt;
     one.interim_braking_model = false;

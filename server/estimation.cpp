@@ -91,12 +91,16 @@ std::optional<EstimateRow> EstimationService::estimate_one(const estimate::Estim
     if (!known) found = estimator_for(car);
     const estimate::Estimator* est = known ? known : found.get();
     std::optional<estimate::Prior> prior;
+    std::optional<estimate::SearchHint> hint;
     const bool same_ride = prev && prev->ride() == ride_of(s);
-    if (prev && prev->final && !same_ride && s.ride_start_ms - prev->ride_end_ms < 30 * 60 * 1000)
+    if (prev && prev->final && !same_ride && s.ride_start_ms - prev->ride_end_ms < 30 * 60 * 1000) {
       prior = estimate::Prior{prev->passengers, 0.5 * est->car().rated_capacity()};
+      // The previous ride's load places the first scan of this ride's first summary (its speed
+      // is another ride's: not passed).
+      hint = estimate::search_hint(0, prev->passengers, 0, prev->poor_fit);
+    }
     // An earlier estimate of this ride (its interim summary) gives the search its speed, or from
     // a spectrum of too few averages to pin one its load alone (estimate::search_hint).
-    std::optional<estimate::SearchHint> hint;
     if (same_ride)
       hint = estimate::search_hint(prev->speed_kmh, prev->passengers, prev->n_avg, prev->poor_fit);
     const estimate::Estimate e = est->estimate(s, prior, std::nullopt, hint);

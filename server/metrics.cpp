@@ -125,7 +125,7 @@ std::string Metrics::render(const std::map<std::string, double>& gauges) const {
        "# TYPE paxsense_estimates_hinted_total counter\n"
     << "paxsense_estimates_hinted_total " << estimates_hinted_ << "\n"
     << "# HELP paxsense_estimates_load_hinted_total Estimates (among the ok ones) whose first speed scan was at the load of an earlier "
-       "estimate of the same ride (one of too few Welch averages to pin the speed).\n"
+       "estimate: the same ride's (one of too few Welch averages to pin the speed), or the car's previous ride's final one.\n"
        "# TYPE paxsense_estimates_load_hinted_total counter\n"
     << "paxsense_estimates_load_hinted_total " << estimates_load_hinted_ << "\n"
     << "# HELP paxsense_interim_summaries_deleted_total Interim summaries deleted once their ride's final summary was stored "

@@ -1,8 +1,10 @@
 #include "accuracy/settings.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <random>
 #include <string>
 #include <utility>
 
@@ -40,6 +42,16 @@ bool env_number(const char* name, double lo, double hi, const char* range, doubl
   return true;
 }
 }  // namespace
+
+std::optional<estimate::SearchHint> previous_ride_hint(const AccuracySettings& settings, int n, std::uint64_t sim_seed) {
+  if (settings.previous_load_change < 0) return std::nullopt;
+  std::mt19937_64 own(sim_seed ^ 0xbb67ae8584caa73bULL);
+  std::uniform_real_distribution<double> U(0, 1);
+  const double load = settings.previous_load_any ? 250 * U(own) : n + settings.previous_load_change * (2 * U(own) - 1);
+  estimate::SearchHint h;
+  h.passengers = std::clamp(load, 0.0, 250.0);
+  return h;
+}
 
 std::optional<AccuracySettings> settings_from_environment() {
   AccuracySettings s;
@@ -80,6 +92,21 @@ std::optional<AccuracySettings> settings_from_environment() {
     s.hint = true;
     std::printf("hints: each summary estimated after the ride's interim summaries before it (every 20 s), each with the hint of the one before "
                 "(PAXSENSE_ACCURACY_HINT)\n");
+  }
+  if (const char* v = std::getenv("PAXSENSE_ACCURACY_PREVIOUS_LOAD"); v && *v) {
+    if (!s.hint) {
+      std::fprintf(stderr, "estimator_accuracy: PAXSENSE_ACCURACY_PREVIOUS_LOAD needs PAXSENSE_ACCURACY_HINT=1\n");
+      return std::nullopt;
+    }
+    if (std::string(v) == "any") {
+      s.previous_load_any = true;
+      s.previous_load_change = 250;
+      std::printf("  each ride's first summary with a load hint drawn from 0-250, unrelated to the ride's load (PAXSENSE_ACCURACY_PREVIOUS_LOAD)\n");
+    } else {
+      if (!env_number("PAXSENSE_ACCURACY_PREVIOUS_LOAD", 0, 250, "0-250 (passengers) or 'any'", &s.previous_load_change)) return std::nullopt;
+      std::printf("  each ride's first summary with the load hint of a previous ride: the true load changed by up to +-%.0f passengers "
+                  "(PAXSENSE_ACCURACY_PREVIOUS_LOAD)\n", s.previous_load_change);
+    }
   }
   if (const char* v = std::getenv("PAXSENSE_ACCURACY_MIN_CRUISE_SEGMENTS"); v && *v) {
     char* end = nullptr;

@@ -3,6 +3,7 @@
 #pragma once
 
 #include <cstddef>
+#include <cstdint>
 #include <optional>
 
 #include "common/estimate/estimator.hpp"
@@ -23,6 +24,12 @@ struct AccuracySettings {
   // HINT=1: each summary estimated after the ride's interim summaries before it, each with the
   // hint of the estimate before (SearchHint), as EstimationService does.
   bool hint = false;
+  // PREVIOUS_LOAD=D with HINT=1: the ride's first summary estimated with the load hint the car's
+  // previous ride's estimate gives it on the server (SearchHint without a speed): the ride's true
+  // load changed at the stop by a uniform draw within ±D passengers, held to 0–250; "any": a load
+  // drawn uniformly from 0–250, unrelated to the ride's. previous_load_change < 0: no such hint.
+  double previous_load_change = -1;
+  bool previous_load_any = false;
   bool gaussian = false;  // SPECTRA=gaussian (gaussian_spectrum.hpp)
 
   // The reference: the exact search with the same options.
@@ -33,6 +40,11 @@ struct AccuracySettings {
 
 // The interval of the interim summaries a ride's hints come from (HINT=1), seconds.
 inline constexpr double kHintInterimS = 20;
+
+// The load hint of the previous ride (PREVIOUS_LOAD) for a ride of true load n, drawn from the
+// ride's own generator (seeded by sim_seed, so that the rides are the same with and without it);
+// nullopt without PREVIOUS_LOAD.
+std::optional<estimate::SearchHint> previous_ride_hint(const AccuracySettings& settings, int n, std::uint64_t sim_seed);
 
 // Reads the environment, printing a line for each interim, mode and hint setting it takes (the
 // fleet's rate, the shortest cruise spectrum and the Gaussian spectra are printed by the

@@ -277,3 +277,64 @@ TEST_CASE("the previous ride's final estimate is the next ride's prior, whicheve
   long_ago.ride_end_ms = s.ride_start_ms - 31 * 60 * 1000;
   CHECK(passengers(long_ago) == Approx(alone).margin(1e-9));
 }
+
+TEST_CASE("the previous ride's load places the next ride's first scan", "[estimation][hint]") {
+  // A ride's first interim summary (two averages) has no estimate of its own ride before it; the
+  // car's previous ride's final estimate, when it is the prior, gives it its load as a hint.
+  Store store(":memory:");
+  Metrics metrics;
+  EstimationService service(store, metrics);
+  const CarRow car = metro_car();
+  auto ride = testing::simulated_ride_summaries(builtin_car_class("metro-zhou2009"), {1500, 4, 71, 65, 120}, 0.0, 72, 20);
+  REQUIRE(ride.size() >= 2);
+  PsdSummary first = ride[0];
+  REQUIRE(!first.final);
+  REQUIRE(first.n_avg < estimate::kHintMinAverages);
+  first.car_id = "car-1";
+  first.seq = 1;
+  first.ride_seq = 6;
+  EstimateRow prev;
+  prev.car_id = "car-1";
+  prev.device_id = first.device_id;
+  prev.seq = 0;
+  prev.ride_seq = 5;
+  prev.final = true;
+  prev.ride_start_ms = first.ride_start_ms - 120000;
+  prev.ride_end_ms = first.ride_start_ms - 60000;
+  prev.passengers = 100;
+  prev.speed_kmh = 40;
+  prev.n_avg = 40;
+  auto load_hinted = [&] {
+    const std::string text = metrics.render({});
+    const std::string name = "\npaxsense_estimates_load_hinted_total ";
+    const auto at = text.find(name);
+    REQUIRE(at != std::string::npos);
+    return std::stoi(text.substr(at + name.size()));
+  };
+  auto estimate = [&](const std::optional<EstimateRow>& p) {
+    const auto rows = service.estimate_batch({first}, car, {}, p);
+    REQUIRE(rows.size() == 1);
+    return rows[0];
+  };
+  const EstimateRow alone = estimate(std::nullopt);
+  CHECK(load_hinted() == 0);
+  const EstimateRow hinted = estimate(prev);
+  CHECK(load_hinted() == 1);
+  // (The prior pulls it towards 100 too; the hint only places the first scan.)
+  INFO("alone " << alone.passengers << " [" << alone.passengers_low << ", " << alone.passengers_high << "], hinted " << hinted.passengers);
+  CHECK(hinted.passengers > alone.passengers_low);
+  CHECK(hinted.passengers < alone.passengers_high);
+  // The other ride's speed is not passed: the search is not a speed-hinted one.
+  CHECK(metrics.render({}).find("paxsense_estimates_hinted_total 0\n") != std::string::npos);
+  // No load hint from a poor fit, an interim estimate of the other ride, or one over 30 min old.
+  EstimateRow poor = prev;
+  poor.poor_fit = true;
+  estimate(poor);
+  EstimateRow interim = prev;
+  interim.final = false;
+  estimate(interim);
+  EstimateRow long_ago = prev;
+  long_ago.ride_end_ms = first.ride_start_ms - 31 * 60 * 1000;
+  estimate(long_ago);
+  CHECK(load_hinted() == 1);
+}
