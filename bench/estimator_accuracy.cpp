@@ -25,9 +25,11 @@
 // before it (estimate::search_hint), and the final summary with the last one's (the tables are
 // the final summaries' as without it; the hints' cost in kernel rows is printed at the end); with
 // PAXSENSE_ACCURACY_INTERIM=S (a multiple of 20) the interim summary at S s so, after those before it;
-// PAXSENSE_ACCURACY_PREVIOUS_LOAD=D with it gives each ride's first summary the load hint of the
-// car's previous ride, as the server does: the true load changed by a uniform draw within ±D
-// passengers ("any": a load drawn from 0-250, unrelated to the ride's).
+// PAXSENSE_ACCURACY_PREVIOUS_LOAD=D gives each ride's first summary estimated (without HINT the
+// one the tables are of) the prior and the load hint of the car's previous ride's final
+// estimate, as the server does: the true load changed by a uniform draw within ±D passengers
+// ("any": a load drawn from 0-250, unrelated to the ride's);
+// PAXSENSE_ACCURACY_NO_LOAD_SCAN=1 has the estimators ignore load hints (the prior alone).
 // PAXSENSE_ACCURACY_BEST_MODE=1 reports the best speed mode's load as the estimate
 // (EstimatorOptions::average_speed_modes false) instead of the modes' tempered average.
 //
@@ -47,6 +49,7 @@
 #include <optional>
 #include <random>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "accuracy/bounds.hpp"
@@ -93,17 +96,19 @@ bool evaluate(const AccuracySettings& settings, const estimate::Estimator& used,
   try {
     // (PAXSENSE_ACCURACY_HINT: the interim summaries' estimates in turn, as the server makes them;
     // the first with the previous ride's load, PAXSENSE_ACCURACY_PREVIOUS_LOAD.)
-    std::optional<estimate::SearchHint> hint = previous_ride_hint(settings, r.n, r.sim_seed);
+    const PreviousRide previous = previous_ride(previous_ride_load(settings, r.n, r.sim_seed), used);
+    std::optional<estimate::SearchHint> hint = previous.hint;
+    std::optional<estimate::Prior> prior = previous.prior;  // (the ride's first summary's only)
     for (const PsdSummary& p : interims) {
       try {
-        const auto ie = used.estimate(decode_summary(encode_summary(p)), std::nullopt, std::nullopt, hint);
+        const auto ie = used.estimate(decode_summary(encode_summary(p)), std::exchange(prior, std::nullopt), std::nullopt, hint);
         hint = estimate::search_hint(ie.speed_kmh, ie.passengers, ie.n_avg, ie.poor_fit);
       } catch (const estimate::EstimateError&) {
         hint.reset();  // (the server stores no estimate for it: the next is estimated without)
       }
     }
     const auto t0 = std::chrono::steady_clock::now();
-    const auto e = used.estimate(decoded, std::nullopt, std::nullopt, hint);
+    const auto e = used.estimate(decoded, prior, std::nullopt, hint);
     g_est_seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     ++g_est_calls;
     g_wide_searches += static_cast<int>(e.work.wide_searches);
@@ -116,8 +121,8 @@ bool evaluate(const AccuracySettings& settings, const estimate::Estimator& used,
     g_hinted += static_cast<int>(e.work.hinted);
     g_load_hinted += static_cast<int>(e.work.load_hinted);
     g_final_rows += e.work.fine_rows + 0.5 * e.work.coarse_rows;
-    r.est_full = used.estimate(full, std::nullopt, std::nullopt, hint).passengers;
-    r.est_exact = reference.estimate(decoded).passengers;
+    r.est_full = used.estimate(full, prior, std::nullopt, hint).passengers;
+    r.est_exact = reference.estimate(decoded, prior).passengers;
     r.speed_est = e.speed_kmh;
     r.deviance_per_bin = e.deviance_per_bin;
     r.k = e.n_avg;
@@ -181,17 +186,20 @@ int one_ride(const AccuracySettings& settings, char** a, bool calibrated) {
     return 0;
   }
   const estimate::Estimator table(car, settings.options), exact(car, settings.exact_options());
-  std::optional<estimate::SearchHint> hint = settings.hint && !calibrated ? previous_ride_hint(settings, r.n, r.sim_seed) : std::nullopt;
-  if (hint) std::printf("the previous ride's load hint: %.1f passengers\n", hint->passengers);
+  const auto previous_load = previous_ride_load(settings, r.n, r.sim_seed);
+  const PreviousRide previous = previous_ride(previous_load, table);
+  std::optional<estimate::SearchHint> hint = previous.hint;
+  std::optional<estimate::Prior> prior = previous.prior;
+  if (previous_load) std::printf("the previous ride's estimate (prior and load hint): %.1f passengers\n", *previous_load);
   for (const PsdSummary& p : interims) {
-    const auto e = table.estimate(decode_summary(encode_summary(p)), std::nullopt, std::nullopt, hint);
+    const auto e = table.estimate(decode_summary(encode_summary(p)), std::exchange(prior, std::nullopt), std::nullopt, hint);
     std::printf("interim summary %.0f s in, table search%s: %.1f [%.1f, %.1f] passengers at %.1f km/h (K %u)\n",
                 1e-3 * static_cast<double>(p.ride_end_ms - p.ride_start_ms), e.work.hinted ? " (speed hint)" : e.work.load_hinted ? " (load hint)" : "",
                 e.passengers, e.passengers_low, e.passengers_high, e.speed_kmh, e.n_avg);
     hint = estimate::search_hint(e.speed_kmh, e.passengers, e.n_avg, e.poor_fit);
   }
   if (hint) {
-    const auto e = table.estimate(d, std::nullopt, std::nullopt, hint);
+    const auto e = table.estimate(d, prior, std::nullopt, hint);
     std::printf("table search with the hint: %.1f [%.1f, %.1f] passengers at %.1f km/h, -l %.2f, deviance %.2f a bin, %u fine + %u coarse rows\n",
                 e.passengers, e.passengers_low, e.passengers_high, e.speed_kmh, e.neg_log_likelihood, e.deviance_per_bin, e.work.fine_rows,
                 e.work.coarse_rows);

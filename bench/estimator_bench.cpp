@@ -6,8 +6,8 @@
 //   build/bench/estimator_bench [rides=24] [repeats=50] [table]   (table: without the exact search)
 // "table+h": the summaries that have a hint from their ride's earlier interim summaries' estimates,
 // searched with it (SearchHint), as the server does; "same-h" the same summaries without it.
-// "prev-any", "prev-30": a ride's first interim summary with the load hint of the car's previous
-// ride, a load unrelated to the ride's and one within ±30 passengers of it. "table-1": interim spectra fitted as the ride so far only (EstimatorOptions::interim_braking_model
+// "prev-any", "prev-30": a ride's first interim summary with the prior and the load hint of the
+// car's previous ride's estimate, a load unrelated to the ride's and one within ±30 passengers of it. "table-1": interim spectra fitted as the ride so far only (EstimatorOptions::interim_braking_model
 // false), for the cost of fitting them as braking rides too.
 #include <algorithm>
 #include <cmath>
@@ -114,8 +114,13 @@ void time_search(const char* name, const std::vector<Ride>& rides, const estimat
       if (hints == Hints::kPreviousAny || hints == Hints::kPreviousNear) {
         if (!hint_of(ride, hints)) continue;
       }
+      const estimate::Estimator& est = ride.air ? air : steel;
+      // (The previous ride's estimate is the prior too, as on the server.)
+      std::optional<estimate::Prior> prior;
+      if (hints == Hints::kPreviousAny || hints == Hints::kPreviousNear)
+        prior = estimate::Prior{hint_of(ride, hints)->passengers, 0.5 * est.car().rated_capacity()};
       const auto t0 = Clock::now();
-      const auto e = (ride.air ? air : steel).estimate(ride.summary, std::nullopt, std::nullopt, hint_of(ride, hints));
+      const auto e = est.estimate(ride.summary, prior, std::nullopt, hint_of(ride, hints));
       const auto t1 = Clock::now();
       if (e.n_avg == 0) std::abort();
       us.push_back(1e6 * seconds(t0, t1));

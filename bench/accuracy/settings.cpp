@@ -43,14 +43,20 @@ bool env_number(const char* name, double lo, double hi, const char* range, doubl
 }
 }  // namespace
 
-std::optional<estimate::SearchHint> previous_ride_hint(const AccuracySettings& settings, int n, std::uint64_t sim_seed) {
+std::optional<double> previous_ride_load(const AccuracySettings& settings, int n, std::uint64_t sim_seed) {
   if (settings.previous_load_change < 0) return std::nullopt;
   std::mt19937_64 own(sim_seed ^ 0xbb67ae8584caa73bULL);
   std::uniform_real_distribution<double> U(0, 1);
   const double load = settings.previous_load_any ? 250 * U(own) : n + settings.previous_load_change * (2 * U(own) - 1);
-  estimate::SearchHint h;
-  h.passengers = std::clamp(load, 0.0, 250.0);
-  return h;
+  return std::clamp(load, 0.0, 250.0);
+}
+
+PreviousRide previous_ride(const std::optional<double>& load, const estimate::Estimator& est) {
+  PreviousRide p;
+  if (!load) return p;
+  p.prior = estimate::Prior{*load, 0.5 * est.car().rated_capacity()};  // (as EstimationService::estimate_one)
+  p.hint = estimate::search_hint(0, *load, 0, false);
+  return p;
 }
 
 std::optional<AccuracySettings> settings_from_environment() {
@@ -94,19 +100,19 @@ std::optional<AccuracySettings> settings_from_environment() {
                 "(PAXSENSE_ACCURACY_HINT)\n");
   }
   if (const char* v = std::getenv("PAXSENSE_ACCURACY_PREVIOUS_LOAD"); v && *v) {
-    if (!s.hint) {
-      std::fprintf(stderr, "estimator_accuracy: PAXSENSE_ACCURACY_PREVIOUS_LOAD needs PAXSENSE_ACCURACY_HINT=1\n");
-      return std::nullopt;
-    }
     if (std::string(v) == "any") {
       s.previous_load_any = true;
       s.previous_load_change = 250;
-      std::printf("  each ride's first summary with a load hint drawn from 0-250, unrelated to the ride's load (PAXSENSE_ACCURACY_PREVIOUS_LOAD)\n");
+      std::printf("  each ride's first summary estimated (without PAXSENSE_ACCURACY_HINT: the one the tables are of) with the prior and load hint of a previous ride's estimate drawn from 0-250, unrelated to the ride's load (PAXSENSE_ACCURACY_PREVIOUS_LOAD)\n");
     } else {
       if (!env_number("PAXSENSE_ACCURACY_PREVIOUS_LOAD", 0, 250, "0-250 (passengers) or 'any'", &s.previous_load_change)) return std::nullopt;
-      std::printf("  each ride's first summary with the load hint of a previous ride: the true load changed by up to +-%.0f passengers "
+      std::printf("  each ride's first summary estimated (without PAXSENSE_ACCURACY_HINT: the one the tables are of) with the prior and load hint of a previous ride's estimate: the true load changed by up to +-%.0f passengers "
                   "(PAXSENSE_ACCURACY_PREVIOUS_LOAD)\n", s.previous_load_change);
     }
+  }
+  if (flag_set("PAXSENSE_ACCURACY_NO_LOAD_SCAN")) {
+    s.options.hint_load_scan = false;
+    std::printf("load hints ignored: the first coarse scans at the fixed loads (PAXSENSE_ACCURACY_NO_LOAD_SCAN)\n");
   }
   if (const char* v = std::getenv("PAXSENSE_ACCURACY_MIN_CRUISE_SEGMENTS"); v && *v) {
     char* end = nullptr;

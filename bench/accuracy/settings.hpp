@@ -24,10 +24,14 @@ struct AccuracySettings {
   // HINT=1: each summary estimated after the ride's interim summaries before it, each with the
   // hint of the estimate before (SearchHint), as EstimationService does.
   bool hint = false;
-  // PREVIOUS_LOAD=D with HINT=1: the ride's first summary estimated with the load hint the car's
-  // previous ride's estimate gives it on the server (SearchHint without a speed): the ride's true
-  // load changed at the stop by a uniform draw within ±D passengers, held to 0–250; "any": a load
-  // drawn uniformly from 0–250, unrelated to the ride's. previous_load_change < 0: no such hint.
+  // PREVIOUS_LOAD=D: the ride's first summary estimated (with HINT=1 the first of its chain; else
+  // the one the tables are of, as the server estimates a ride whose earlier summaries came in the
+  // same upload, from an agent that was offline) with the prior and the load
+  // hint the car's previous ride's final estimate gives it on the server (Prior, SearchHint
+  // without a speed): that estimate is the ride's true load changed at the stop by a uniform draw
+  // within ±D passengers, held to 0–250; "any": a load drawn uniformly from 0–250, unrelated to
+  // the ride's. previous_load_change < 0: neither. NO_LOAD_SCAN=1 has the estimators ignore load
+  // hints (EstimatorOptions::hint_load_scan false): the prior alone.
   double previous_load_change = -1;
   bool previous_load_any = false;
   bool gaussian = false;  // SPECTRA=gaussian (gaussian_spectrum.hpp)
@@ -41,10 +45,18 @@ struct AccuracySettings {
 // The interval of the interim summaries a ride's hints come from (HINT=1), seconds.
 inline constexpr double kHintInterimS = 20;
 
-// The load hint of the previous ride (PREVIOUS_LOAD) for a ride of true load n, drawn from the
-// ride's own generator (seeded by sim_seed, so that the rides are the same with and without it);
-// nullopt without PREVIOUS_LOAD.
-std::optional<estimate::SearchHint> previous_ride_hint(const AccuracySettings& settings, int n, std::uint64_t sim_seed);
+// The previous ride's estimate (PREVIOUS_LOAD) for a ride of true load n, drawn from the ride's
+// own generator (seeded by sim_seed, so that the rides are the same with and without it); nullopt
+// without PREVIOUS_LOAD.
+std::optional<double> previous_ride_load(const AccuracySettings& settings, int n, std::uint64_t sim_seed);
+
+// What the server gives a ride's first summary from the previous ride's final estimate of
+// `load` passengers (EstimationService): its prior and its load hint.
+struct PreviousRide {
+  std::optional<estimate::Prior> prior;
+  std::optional<estimate::SearchHint> hint;
+};
+PreviousRide previous_ride(const std::optional<double>& load, const estimate::Estimator& est);
 
 // Reads the environment, printing a line for each interim, mode and hint setting it takes (the
 // fleet's rate, the shortest cruise spectrum and the Gaussian spectra are printed by the
