@@ -30,6 +30,10 @@ class EstimationService {
   EstimationService(Store& store, Metrics& metrics, const estimate::EstimatorOptions& options = {}, unsigned threads = 0)
       : store_(store), metrics_(metrics), options_(options), pool_(threads > 0 ? threads : std::thread::hardware_concurrency()) {}
   const estimate::EstimatorOptions& options() const { return options_; }
+  // Whether a ride's first summary is searched from the load of the car's previous ride's final
+  // estimate, where that estimate is its prior (on by default; paxsense-server
+  // --no-previous-ride-hint). Set before the first estimate.
+  void set_previous_ride_hints(bool on) { previous_ride_hints_ = on; }
   // The summaries of one upload (of one car, in order), estimated in turn: each ride's prior
   // from the estimate before it, the first's from `previous`, the car's latest stored estimate
   // (Store::latest_estimate, which the upload route reads with its other lookups in one
@@ -82,6 +86,7 @@ class EstimationService {
   };
   std::mutex poor_fit_mu_;
   std::map<std::string, PoorFits> poor_fits_;  // by car
+  bool previous_ride_hints_ = true;
   WorkPool pool_;  // last: its threads stop before the rest goes
 };
 

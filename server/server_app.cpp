@@ -191,6 +191,7 @@ ServerApp::ServerApp(const ServerConfig& cfg) : impl_(std::make_unique<Impl>()) 
   estimate::EstimatorOptions estimator_options;
   estimator_options.ramp_accel_mps2 = cfg.service_accel_mps2;
   impl_->estimation = std::make_unique<EstimationService>(*impl_->store, impl_->metrics, estimator_options);
+  impl_->estimation->set_previous_ride_hints(cfg.previous_ride_hint);
   impl_->ctx = std::make_unique<ApiContext>(*impl_->store, impl_->metrics, api, *impl_->estimation);
   impl_->ctx->device_silent_after_ms = static_cast<std::int64_t>(cfg.device_silent_after_s * 1000.0);
   impl_->ctx->http_threads = h.threads;

@@ -56,6 +56,10 @@ std::unique_ptr<ServerConfig> parse_server_flags(int argc, char** argv) {
              "from its whole ride, modelled as ramps at this acceleration up to the cruise speed and down again "
              "(docs/accuracy.md: a fleet at 0.8 estimated as at 1.0: such rides' RMSE 6.9 passengers, against 5.1 told 0.8)",
              "1.0")
+      .toggle("no-previous-ride-hint",
+              "search a ride's first summary from the estimator's fixed loads, not from the load of the car's previous ride "
+              "(which places its first scan by default: faster, and nearer where loads change by part at each stop; "
+              "further off where they change wholesale, docs/accuracy.md)")
       .value("backup-to", "FILE", "copy the database (--db) to FILE with SQLite's online backup and exit")
       .toggle("version", "print the version and exit")
       .toggle("help", "show this help");
@@ -93,6 +97,7 @@ std::unique_ptr<ServerConfig> parse_server_flags(int argc, char** argv) {
   if (interim_days < 1 || interim_days > 36500) throw FlagError("--interim-estimate-days must be 1-36500");
   c->interim_estimate_days = interim_days;
   c->keep_interim_summaries = f.has("keep-interim-summaries");
+  c->previous_ride_hint = !f.has("no-previous-ride-hint");
   c->max_db_mb = f.integer("max-db-mb", 0);
   if (c->max_db_mb < 0 || c->max_db_mb > (std::int64_t{1} << 30)) throw FlagError("--max-db-mb must be 0-1073741824");
   c->device_silent_after_s = f.number("device-silent-after", 900);

@@ -32,6 +32,7 @@ struct ServerConfig {
   std::int64_t max_db_mb = 0;      // cap on the database's size (0: none); beyond it writes fail as on a full disk
   double device_silent_after_s = 900;  // a device not heard from for this long is "silent" (/metrics, the pages)
   double service_accel_mps2 = 1.0;     // the fleet's traction and braking rate: the ramps of a whole ride's spectrum
+  bool previous_ride_hint = true;      // a ride's first summary searched from the previous ride's load (EstimationService)
   std::string backup_to;           // when set: copy the database there online and exit
 };
 

@@ -337,4 +337,8 @@ TEST_CASE("the previous ride's load places the next ride's first scan", "[estima
   long_ago.ride_end_ms = first.ride_start_ms - 31 * 60 * 1000;
   estimate(long_ago);
   CHECK(load_hinted() == 1);
+  // Turned off (paxsense-server --no-previous-ride-hint): the prior alone.
+  service.set_previous_ride_hints(false);
+  estimate(prev);
+  CHECK(load_hinted() == 1);
 }

@@ -1,4 +1,4 @@
-// paxsense-server's flags: the retention ages and their defaults (parse_server_flags).
+// paxsense-server's flags: the retention ages and their defaults, the previous ride's hint (parse_server_flags).
 #include "server/server_flags.hpp"
 
 #include <catch2/catch.hpp>
@@ -39,4 +39,9 @@ TEST_CASE("a retention age out of range is refused with the flag's name", "[flag
     CHECK_THROWS_WITH(parse({"--interim-estimate-days", bad}), "--interim-estimate-days must be 1-36500");
   CHECK_THROWS_WITH(parse({"--interim-estimate-days", "a week"}), Catch::Contains("must be an integer"));
   CHECK_THROWS_WITH(parse({"--retention-days", "0"}), "--retention-days must be 1-36500");
+}
+
+TEST_CASE("a ride's first summary is searched from the previous ride's load unless told otherwise", "[flags]") {
+  CHECK(parse({})->previous_ride_hint);
+  CHECK_FALSE(parse({"--no-previous-ride-hint"})->previous_ride_hint);
 }
