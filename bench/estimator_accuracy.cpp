@@ -74,7 +74,7 @@ int g_braking_kept = 0;      // … of which the braking ride's fit was the like
 int g_poor_fits = 0;      // estimates flagged poor_fit (Estimate::deviance_per_bin above the options' limits)
 // PAXSENSE_ACCURACY_HINT: the final summaries estimated with a hint, and the kernel rows of the
 // final summaries' table estimates (fine + coarse / 2, a coarse row holding half the bins).
-int g_hinted = 0, g_load_hinted = 0;  // (a speed hint; a load hint alone)
+int g_hinted = 0, g_load_hinted = 0, g_load_rechecks = 0;  // (a speed hint; a load hint alone; … rechecked by the fixed scans)
 double g_final_rows = 0;
 
 // Estimates a simulated ride with `used` (decoded and full precision) and its CRB under `truth`.
@@ -120,6 +120,7 @@ bool evaluate(const AccuracySettings& settings, const estimate::Estimator& used,
     r.hi = e.passengers_high;
     g_hinted += static_cast<int>(e.work.hinted);
     g_load_hinted += static_cast<int>(e.work.load_hinted);
+    g_load_rechecks += static_cast<int>(e.work.load_hint_rechecks);
     g_final_rows += e.work.fine_rows + 0.5 * e.work.coarse_rows;
     r.est_full = used.estimate(full, prior, std::nullopt, hint).passengers;
     r.est_exact = reference.estimate(decoded, prior).passengers;
@@ -328,8 +329,8 @@ int main(int argc, char** argv) {
               "fit kept in %d\n",
               g_braking_searches, g_est_calls, g_braking_kept);
   std::printf("final summaries' kernel rows (fine + coarse/2): %.1f a table estimate; with a hint (PAXSENSE_ACCURACY_HINT): %d of %d, "
-              "with a load hint alone: %d\n",
-              g_final_rows / std::max(1, g_est_calls), g_hinted, g_est_calls, g_load_hinted);
+              "with a load hint alone: %d (the fixed scans made too: %d)\n",
+              g_final_rows / std::max(1, g_est_calls), g_hinted, g_est_calls, g_load_hinted, g_load_rechecks);
   std::printf("poor fits (Estimate::poor_fit, EstimatorOptions::poor_fit_deviance): %d of %d estimates\n", g_poor_fits, g_est_calls);
   return 0;
 }

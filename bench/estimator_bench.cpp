@@ -106,7 +106,7 @@ const std::optional<estimate::SearchHint>& hint_of(const Ride& r, Hints h) {
 void time_search(const char* name, const std::vector<Ride>& rides, const estimate::Estimator& steel, const estimate::Estimator& air,
                  int repeats, Kind kind, Hints hints = Hints::kAll) {
   std::vector<double> us;
-  double fine = 0, coarse = 0, wide = 0, braking = 0;  // kernel rows, wide and braking searches (Estimate::work), summed
+  double fine = 0, coarse = 0, wide = 0, braking = 0, rechecks = 0;  // kernel rows, wide and braking searches, load hints' rechecks (Estimate::work), summed
   for (int r = 0; r < repeats; ++r)
     for (const auto& ride : rides) {
       if (kind_of(ride.summary) != kind) continue;
@@ -125,6 +125,7 @@ void time_search(const char* name, const std::vector<Ride>& rides, const estimat
       if (e.n_avg == 0) std::abort();
       us.push_back(1e6 * seconds(t0, t1));
       fine += e.work.fine_rows, coarse += e.work.coarse_rows, wide += e.work.wide_searches, braking += e.ramps == 2 && e.work.braking_searches;
+      rechecks += e.work.load_hint_rechecks;
     }
   if (us.empty()) return;
   std::sort(us.begin(), us.end());
@@ -135,6 +136,7 @@ void time_search(const char* name, const std::vector<Ride>& rides, const estimat
               us[us.size() / 2], us[std::min(us.size() - 1, us.size() * 99 / 100)]);
   if (fine + coarse > 0) std::printf("  kernel rows: %.1f fine + %.1f coarse", fine / n, coarse / n);
   if (wide > 0) std::printf("  wide searches: %.0f", wide);
+  if (rechecks > 0) std::printf("  load hints rechecked: %.0f", rechecks);
   if (kind == Kind::kInterim || kind == Kind::kFirstInterim) std::printf("  braking fit kept: %.0f", braking);
   std::printf("\n");
 }

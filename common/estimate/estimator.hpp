@@ -124,6 +124,11 @@ struct EstimatorOptions {
   // fewer than kHintMinAverages averages): one first coarse scan, at the hint's load, instead
   // of three at fixed loads. false: such hints are ignored.
   bool hint_load_scan = true;
+  // … and when the candidates of that scan end with the best fit further than this many
+  // passengers from the hint's load, the three fixed scans are made too and their candidates
+  // refined: the hint was off (the load changed wholesale at a stop) and its scan may have ranked
+  // a wrong speed first (docs/accuracy.md, "The previous ride's load"). 0: never.
+  double load_hint_recheck_passengers = 40;
   // The point estimate averaged over the speed modes the search found, each weighted by its
   // tempered likelihood (search_terms.hpp, average_over_modes); false: the best mode's load.
   bool average_speed_modes = true;
@@ -172,6 +177,7 @@ struct SearchWork {
   std::uint32_t braking_searches = 0;
   std::uint32_t hinted = 0;  // 1 when the first scans covered the hint's speeds only (SearchHint)
   std::uint32_t load_hinted = 0;  // 1 when the first coarse scan was one, at the hint's load (SearchHint)
+  std::uint32_t load_hint_rechecks = 0;  // 1 when the fixed scans were made after it too (load_hint_recheck_passengers)
 };
 
 struct Estimate {

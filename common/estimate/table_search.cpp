@@ -161,6 +161,15 @@ Estimate TableSearch::run() {
   bi_ = cands.empty() ? nv_ / 2 : cands[0].i, bj_ = jlo_ + span_ / 2;
   std::sort(cands.begin(), cands.end(), [](const Cand& x, const Cand& y) { return x.val < y.val; });
   refine_candidates_from(0);
+  // 2a. A hint's load far from where its candidates ended: the three fixed scans as well.
+  if (hint_j_ && opt_.load_hint_recheck_passengers > 0 && !cands.empty() &&
+      std::fabs(in_range(t_.load(bj_)) - in_range(t_.load(*hint_j_))) > opt_.load_hint_recheck_passengers) {
+    ++fit_.work().load_hint_rechecks;
+    const std::size_t before = cands.size();
+    scan_and_refine(scan_j);
+    std::sort(cands.begin() + static_cast<std::ptrdiff_t>(before), cands.end(), [](const Cand& x, const Cand& y) { return x.val < y.val; });
+    refine_candidates_from(before);
+  }
 
   if (!cands.empty()) {
     rescan_at_best_load();  // 2b (whole rides)

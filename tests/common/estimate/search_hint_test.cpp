@@ -174,3 +174,44 @@ TEST_CASE("a load hint far off still finds the estimate", "[estimate][hint]") {
   CHECK(e.work.load_hinted == 0);
   CHECK(e.passengers == Approx(alone.passengers).margin(1e-9));
 }
+TEST_CASE("a load hint far from the fit: the fixed scans too", "[estimate][hint]") {
+  // A ride's first interim summary (two averages) hinted with a load far from its own, as the
+  // previous ride's gives it where the car emptied or filled at the stop: the one scan at that
+  // load ranks a wrong speed first on these rides; the fixed scans, made when the fit ends over
+  // load_hint_recheck_passengers from the hint, find the unhinted estimate again.
+  const CarClass car = builtin_car_class("metro-zhou2009");
+  const estimate::Estimator est(car);
+  estimate::EstimatorOptions no_recheck;
+  no_recheck.load_hint_recheck_passengers = 0;
+  const estimate::Estimator once(car, no_recheck);
+  struct Far {
+    std::uint64_t seed;
+    int n;
+    double kmh, hint;
+  };
+  for (const Far& f : {Far{12, 194, 66, 10}, Far{31, 147, 73, 10}, Far{37, 119, 31, 240}}) {
+    const auto ride = testing::simulated_ride_summaries(car, {1500, 4, f.seed, f.kmh, f.n}, 0.0, f.seed + 100, 20);
+    REQUIRE(!ride.empty());
+    REQUIRE_FALSE(ride[0].final);
+    REQUIRE(ride[0].n_avg < estimate::kHintMinAverages);
+    const auto alone = est.estimate(ride[0]);
+    estimate::SearchHint h;
+    h.passengers = f.hint;
+    const auto one_scan = once.estimate(ride[0], std::nullopt, std::nullopt, h);
+    const auto rechecked = est.estimate(ride[0], std::nullopt, std::nullopt, h);
+    INFO("truth " << f.n << " at " << f.kmh << " km/h, hint " << f.hint << ": alone " << alone.passengers << " at " << alone.speed_kmh
+                  << ", one scan " << one_scan.passengers << " at " << one_scan.speed_kmh << ", rechecked " << rechecked.passengers << " at "
+                  << rechecked.speed_kmh);
+    CHECK(one_scan.work.load_hint_rechecks == 0);
+    CHECK(std::fabs(one_scan.passengers - alone.passengers) > 10);  // (what the recheck is for)
+    CHECK(rechecked.work.load_hinted == 1);
+    CHECK(rechecked.work.load_hint_rechecks == 1);
+    CHECK(rechecked.passengers == Approx(alone.passengers).margin(1.0));
+    CHECK(rechecked.speed_kmh == Approx(alone.speed_kmh).margin(0.5));
+    // A hint near the ride's load: one scan, no recheck.
+    h.passengers = f.n + 10;
+    const auto near = est.estimate(ride[0], std::nullopt, std::nullopt, h);
+    CHECK(near.work.load_hint_rechecks == 0);
+    CHECK(near.work.fine_rows + near.work.coarse_rows < rechecked.work.fine_rows + rechecked.work.coarse_rows);
+  }
+}
