@@ -29,7 +29,8 @@
 // one the tables are of) the prior and the load hint of the car's previous ride's final
 // estimate, as the server does: the true load changed by a uniform draw within ±D passengers
 // ("any": a load drawn from 0-250, unrelated to the ride's);
-// PAXSENSE_ACCURACY_NO_LOAD_SCAN=1 has the estimators ignore load hints (the prior alone).
+// PAXSENSE_ACCURACY_NO_LOAD_SCAN=1 has the estimators ignore load hints (the prior alone), and
+// PAXSENSE_ACCURACY_LOAD_HINT_RECHECK=P sets EstimatorOptions::load_hint_recheck_passengers.
 // PAXSENSE_ACCURACY_BEST_MODE=1 reports the best speed mode's load as the estimate
 // (EstimatorOptions::average_speed_modes false) instead of the modes' tempered average.
 //

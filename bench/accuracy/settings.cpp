@@ -73,6 +73,7 @@ std::optional<AccuracySettings> settings_from_environment() {
     }
   if (!env_number("PAXSENSE_ACCURACY_INTERIM", 10, 600, "10-600 (seconds into the ride)", &s.interim_s) ||
       !env_number("PAXSENSE_ACCURACY_WIDE_SEARCH_DEVIANCE", 0, 1000, "0-1000 (per bin; 0: no wide search)", &s.options.wide_search_deviance) ||
+      !env_number("PAXSENSE_ACCURACY_LOAD_HINT_RECHECK", 0, 300, "0-300 (passengers; 0: never)", &s.options.load_hint_recheck_passengers) ||
       !env_number("PAXSENSE_ACCURACY_FEW_SEGMENTS_FACTOR", 0.1, 100, "0.1-100", &s.options.interval_few_segments_factor))
     return std::nullopt;
   if (s.interim_s > 0) {
