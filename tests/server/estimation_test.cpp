@@ -7,6 +7,7 @@
 #include <limits>
 #include <nlohmann/json.hpp>
 #include <unistd.h>
+#include <vector>
 
 #include "common/estimate/calibration.hpp"
 #include "common/summary/codec.hpp"
@@ -23,6 +24,10 @@ CarRow metro_car() {
   car.car_id = "car-1";
   car.car_class = "metro-zhou2009";
   return car;
+}
+// The hint tests' ride: 1500 m at 65 km/h with 120 passengers, an interim summary every 20 s.
+std::vector<PsdSummary> hint_test_ride() {
+  return testing::simulated_ride_summaries(builtin_car_class("metro-zhou2009"), {1500, 4, 71, 65, 120}, 0.0, 72, 20);
 }
 }  // namespace
 
@@ -187,7 +192,7 @@ TEST_CASE("a ride's later summaries are searched from the speed of its earlier e
   Metrics metrics;
   EstimationService service(store, metrics);
   const CarRow car = metro_car();
-  auto ride = testing::simulated_ride_summaries(builtin_car_class("metro-zhou2009"), {1500, 4, 71, 65, 120}, 0.0, 72, 20);
+  auto ride = hint_test_ride();
   REQUIRE(ride.size() >= 4);
   REQUIRE(ride.back().final);
   REQUIRE(ride[0].n_avg < estimate::kHintMinAverages);
@@ -285,7 +290,7 @@ TEST_CASE("the previous ride's load places the next ride's first scan", "[estima
   Metrics metrics;
   EstimationService service(store, metrics);
   const CarRow car = metro_car();
-  auto ride = testing::simulated_ride_summaries(builtin_car_class("metro-zhou2009"), {1500, 4, 71, 65, 120}, 0.0, 72, 20);
+  auto ride = hint_test_ride();
   REQUIRE(ride.size() >= 2);
   PsdSummary first = ride[0];
   REQUIRE(!first.final);
