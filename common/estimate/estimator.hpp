@@ -121,8 +121,8 @@ struct EstimatorOptions {
   // side). The wide search (step 2d) still scans every speed. 0: hints are ignored.
   std::size_t hint_speed_cells = 8;
   // Table search with a SearchHint of a load and no speed (an earlier summary of the ride of
-  // fewer than kHintMinAverages averages): one first coarse scan, at the hint's load, instead
-  // of three at fixed loads. false: such hints are ignored.
+  // fewer than kHintMinAverages averages, or the car's previous ride): one first coarse scan, at
+  // the hint's load, instead of three at fixed loads. false: such hints are ignored.
   bool hint_load_scan = true;
   // … and when the candidates of that scan end with the best fit further than this many
   // passengers from the hint's load, the three fixed scans are made too and their candidates
@@ -139,6 +139,8 @@ struct EstimatorOptions {
 // does not change from one of its summaries to the next, so the table search need not scan every
 // speed again (EstimatorOptions::hint_speed_cells); where the earlier spectrum held too few
 // averages to pin the speed, its load places the first scan (EstimatorOptions::hint_load_scan).
+// EstimationService gives a ride's first summary the load of the car's previous ride the same way
+// (passengers change only at stops), without a speed.
 struct SearchHint {
   double speed_kmh = 0;    // 0: no speed
   double passengers = -1;  // < 0: no load

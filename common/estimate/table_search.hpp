@@ -1,10 +1,13 @@
 #pragma once
 // The table search (EstimatorOptions::Search::kTable, the shipped one) of one summary: −ℓ on a
 // SpeedTable's grid in float kernels (TableFit, table_fit.hpp), in steps —
-//   1. coarse speed scans at three loads, their best minima refined on the fine speeds of their
-//      cell into candidates (table_search.cpp);
+//   1. coarse speed scans at three loads (with a SearchHint's load and no speed: one, at that
+//      load), their best minima refined on the fine speeds of their cell into candidates
+//      (table_search.cpp);
 //   2. each candidate refined by a load scan and halving descents, compared by the exact
 //      likelihood (table_search.cpp);
+//   2a. a hint's load far from where its candidates ended: the three scans of step 1 too
+//      (table_search.cpp);
 //   2b. whole rides: a coarse scan again at the best load (table_search_models.cpp);
 //   2c. interim summaries: the ride fitted as already braking too, the likelier model kept
 //      (table_search_models.cpp);
