@@ -97,8 +97,9 @@ TableSearch::TableSearch(const Estimator& est, const SpeedTable& t, const PsdSum
     c_end_ = static_cast<std::size_t>(std::min<long>(static_cast<long>(nc_), ch + w + 1));
     fit_.work().hinted = 1;
   } else if (hint && opt_.hint_load_scan && hint->passengers >= 0) {
-    // A hint without a speed (from a spectrum of fewer than kHintMinAverages averages: a ride's
-    // first interim summary, 20 s in) has its load: step 1 scans at that load alone instead of
+    // A hint without a speed (from a spectrum of fewer than kHintMinAverages averages, a ride's
+    // first interim summary 20 s in; or the car's previous ride, which EstimationService gives a
+    // ride's first summary) has its load: step 1 scans at that load alone instead of
     // three fixed ones, and refines that scan's minima. The scan's speed ranking depends on the
     // load it is made at, and the hint's load is nearer the car's than the nearest fixed one on
     // most rides. On estimator_bench's interim spectra 40 s in, 295.7 fine + 336.2 coarse → 193.4 +
@@ -159,16 +160,14 @@ Estimate TableSearch::run() {
   //    likeliest are refined first.
   std::vector<Cand>& cands = scratch_.cands;
   bi_ = cands.empty() ? nv_ / 2 : cands[0].i, bj_ = jlo_ + span_ / 2;
-  std::sort(cands.begin(), cands.end(), [](const Cand& x, const Cand& y) { return x.val < y.val; });
-  refine_candidates_from(0);
+  refine_candidates_in_order_from(0);
   // 2a. A hint's load far from where its candidates ended: the three fixed scans as well.
   if (hint_j_ && opt_.load_hint_recheck_passengers > 0 && !cands.empty() &&
       std::fabs(in_range(t_.load(bj_)) - in_range(t_.load(*hint_j_))) > opt_.load_hint_recheck_passengers) {
     ++fit_.work().load_hint_rechecks;
     const std::size_t before = cands.size();
     scan_and_refine(scan_j);
-    std::sort(cands.begin() + static_cast<std::ptrdiff_t>(before), cands.end(), [](const Cand& x, const Cand& y) { return x.val < y.val; });
-    refine_candidates_from(before);
+    refine_candidates_in_order_from(before);
   }
 
   if (!cands.empty()) {
@@ -260,17 +259,21 @@ void TableSearch::find_minima(const double* scan) {
   }
 }
 
+// A coarse scan's best minima (find_minima) refined into candidates at load j: two, and for whole
+// rides up to kMinimaPerScanWholeRide while within kExtraMinimumWithin of the best.
+void TableSearch::refine_scan_minima(const double* scan, std::size_t j) {
+  find_minima(scan);
+  const auto& minima = scratch_.minima;
+  for (std::size_t m = 0; m < minima.size() && m < (s_.cruise_only ? kMinimaPerScan : kMinimaPerScanWholeRide); ++m) {
+    if (m >= kMinimaPerScan && minima[m].first > minima[0].first + kExtraMinimumWithin) break;
+    refine_cell(minima[m].second, j);
+  }
+}
+
 // Three coarse scans (coarse_scans) and their best minima refined into candidates.
 void TableSearch::scan_and_refine(const std::size_t (&loads)[3]) {
   coarse_scans(loads);
-  const auto& minima = scratch_.minima;
-  for (std::size_t r = 0; r < 3; ++r) {
-    find_minima(&scratch_.scans[r * nc_]);
-    for (std::size_t m = 0; m < minima.size() && m < (s_.cruise_only ? kMinimaPerScan : kMinimaPerScanWholeRide); ++m) {
-      if (m >= kMinimaPerScan && minima[m].first > minima[0].first + kExtraMinimumWithin) break;
-      refine_cell(minima[m].second, loads[r]);
-    }
-  }
+  for (std::size_t r = 0; r < 3; ++r) refine_scan_minima(&scratch_.scans[r * nc_], loads[r]);
 }
 
 // One coarse scan at load j (the hint's) and its best minima refined into candidates, as
@@ -279,12 +282,7 @@ void TableSearch::scan_at_hinted_load(std::size_t j) {
   std::vector<double>& scan = scratch_.scans;
   fit_.restart(c_begin_, j, true);
   for (std::size_t c = c_begin_; c < c_end_; c += cstep_) scan[c] = fit_.approx(c, j, true);
-  find_minima(scan.data());
-  const auto& minima = scratch_.minima;
-  for (std::size_t m = 0; m < minima.size() && m < (s_.cruise_only ? kMinimaPerScan : kMinimaPerScanWholeRide); ++m) {
-    if (m >= kMinimaPerScan && minima[m].first > minima[0].first + kExtraMinimumWithin) break;
-    refine_cell(minima[m].second, j);
-  }
+  refine_scan_minima(scan.data(), j);
 }
 
 // One candidate refined: its load scan, halving descents, then the exact likelihood at the point
@@ -351,6 +349,12 @@ void TableSearch::refine_candidate(const Cand& cand) {
 // The candidates from the first-th on refined (refine_candidate), in their order.
 void TableSearch::refine_candidates_from(std::size_t first) {
   for (std::size_t k = first; k < scratch_.cands.size(); ++k) refine_candidate(scratch_.cands[k]);
+}
+
+void TableSearch::refine_candidates_in_order_from(std::size_t first) {
+  auto& cands = scratch_.cands;
+  std::sort(cands.begin() + static_cast<std::ptrdiff_t>(first), cands.end(), [](const Cand& x, const Cand& y) { return x.val < y.val; });
+  refine_candidates_from(first);
 }
 
 }  // namespace detail

@@ -94,11 +94,13 @@ class TableSearch {
   void coarse_scans(const std::size_t (&loads)[3]);
   void refine_cell(std::size_t c, std::size_t j, bool own_cell = false);
   void find_minima(const double* scan);
+  void refine_scan_minima(const double* scan, std::size_t j);
   void scan_and_refine(const std::size_t (&loads)[3]);
   void scan_at_hinted_load(std::size_t j);
   // Step 2 (table_search.cpp).
   void refine_candidate(const Cand& cand);
   void refine_candidates_from(std::size_t first);
+  void refine_candidates_in_order_from(std::size_t first);  // … those from `first` sorted by value first
   // Steps 2b, 2c, 2d (table_search_models.cpp).
   void rescan_at_best_load();
   void fit_braking();
