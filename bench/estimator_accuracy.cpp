@@ -97,9 +97,12 @@ bool evaluate(const AccuracySettings& settings, const estimate::Estimator& used,
   try {
     // (PAXSENSE_ACCURACY_HINT: the interim summaries' estimates in turn, as the server makes them;
     // the first with the previous ride's load, PAXSENSE_ACCURACY_PREVIOUS_LOAD.)
-    const PreviousRide previous = previous_ride(previous_ride_load(settings, r.n, r.sim_seed), used);
-    std::optional<estimate::SearchHint> hint = previous.hint;
-    std::optional<estimate::Prior> prior = previous.prior;  // (the ride's first summary's only)
+    std::optional<estimate::SearchHint> hint;
+    std::optional<estimate::Prior> prior;  // (the ride's first summary's only)
+    if (const auto load = previous_ride_load(settings, r.n, r.sim_seed)) {
+      const auto from = estimate::from_previous_ride(*load, false, used.car());
+      prior = from.prior, hint = from.hint;
+    }
     for (const PsdSummary& p : interims) {
       try {
         const auto ie = used.estimate(decode_summary(encode_summary(p)), std::exchange(prior, std::nullopt), std::nullopt, hint);
@@ -188,11 +191,13 @@ int one_ride(const AccuracySettings& settings, char** a, bool calibrated) {
     return 0;
   }
   const estimate::Estimator table(car, settings.options), exact(car, settings.exact_options());
-  const auto previous_load = previous_ride_load(settings, r.n, r.sim_seed);
-  const PreviousRide previous = previous_ride(previous_load, table);
-  std::optional<estimate::SearchHint> hint = previous.hint;
-  std::optional<estimate::Prior> prior = previous.prior;
-  if (previous_load) std::printf("the previous ride's estimate (prior and load hint): %.1f passengers\n", *previous_load);
+  std::optional<estimate::SearchHint> hint;
+  std::optional<estimate::Prior> prior;
+  if (const auto load = previous_ride_load(settings, r.n, r.sim_seed)) {
+    const auto from = estimate::from_previous_ride(*load, false, table.car());
+    prior = from.prior, hint = from.hint;
+    std::printf("the previous ride's estimate (prior and load hint): %.1f passengers\n", *load);
+  }
   for (const PsdSummary& p : interims) {
     const auto e = table.estimate(decode_summary(encode_summary(p)), std::exchange(prior, std::nullopt), std::nullopt, hint);
     std::printf("interim summary %.0f s in, table search%s: %.1f [%.1f, %.1f] passengers at %.1f km/h (K %u)\n",

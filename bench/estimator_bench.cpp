@@ -109,16 +109,14 @@ void time_search(const char* name, const std::vector<Ride>& rides, const estimat
   double fine = 0, coarse = 0, wide = 0, braking = 0, rechecks = 0;  // kernel rows, wide and braking searches, load hints' rechecks (Estimate::work), summed
   for (int r = 0; r < repeats; ++r)
     for (const auto& ride : rides) {
-      if (kind_of(ride.summary) != kind) continue;
-      if ((hints == Hints::kHinted || hints == Hints::kHintedAlone) && !ride.hint) continue;
-      if (hints == Hints::kPreviousAny || hints == Hints::kPreviousNear) {
-        if (!hint_of(ride, hints)) continue;
-      }
+      // (kHintedAlone: the rides kHinted times, without their hint.)
+      if (kind_of(ride.summary) != kind || (hints != Hints::kAll && !hint_of(ride, hints == Hints::kHintedAlone ? Hints::kHinted : hints)))
+        continue;
       const estimate::Estimator& est = ride.air ? air : steel;
       // (The previous ride's estimate is the prior too, as on the server.)
       std::optional<estimate::Prior> prior;
       if (hints == Hints::kPreviousAny || hints == Hints::kPreviousNear)
-        prior = estimate::Prior{hint_of(ride, hints)->passengers, 0.5 * est.car().rated_capacity()};
+        prior = estimate::from_previous_ride(hint_of(ride, hints)->passengers, false, est.car()).prior;
       const auto t0 = Clock::now();
       const auto e = est.estimate(ride.summary, prior, std::nullopt, hint_of(ride, hints));
       const auto t1 = Clock::now();

@@ -94,12 +94,12 @@ std::optional<EstimateRow> EstimationService::estimate_one(const estimate::Estim
     std::optional<estimate::SearchHint> hint;
     const bool same_ride = prev && prev->ride() == ride_of(s);
     if (prev && prev->final && !same_ride && s.ride_start_ms - prev->ride_end_ms < 30 * 60 * 1000) {
-      prior = estimate::Prior{prev->passengers, 0.5 * est->car().rated_capacity()};
-      // The previous ride's load places the first scan of this ride's first summary (its speed
-      // is another ride's: not passed). Nearer the ride's load than the fixed scans' on most
-      // rides, since passengers change only at stops; docs/accuracy.md measures it against loads
-      // that changed wholesale (a terminus).
-      if (previous_ride_hints_) hint = estimate::search_hint(0, prev->passengers, 0, prev->poor_fit);
+      const estimate::FromPreviousRide from = estimate::from_previous_ride(prev->passengers, prev->poor_fit, est->car());
+      prior = from.prior;
+      // The previous ride's load places the first scan of this ride's first summary. Nearer the
+      // ride's load than the fixed scans' on most rides, since passengers change only at stops;
+      // docs/accuracy.md measures it against loads that changed wholesale (a terminus).
+      if (previous_ride_hints_) hint = from.hint;
     }
     // An earlier estimate of this ride (its interim summary) gives the search its speed, or from
     // a spectrum of too few averages to pin one its load alone (estimate::search_hint).

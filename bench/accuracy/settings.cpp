@@ -51,14 +51,6 @@ std::optional<double> previous_ride_load(const AccuracySettings& settings, int n
   return std::clamp(load, 0.0, 250.0);
 }
 
-PreviousRide previous_ride(const std::optional<double>& load, const estimate::Estimator& est) {
-  PreviousRide p;
-  if (!load) return p;
-  p.prior = estimate::Prior{*load, 0.5 * est.car().rated_capacity()};  // (as EstimationService::estimate_one)
-  p.hint = estimate::search_hint(0, *load, 0, false);
-  return p;
-}
-
 std::optional<AccuracySettings> settings_from_environment() {
   AccuracySettings s;
   for (const auto& [name, value] : {std::pair{"PAXSENSE_ACCURACY_FLEET_ACCEL", &s.fleet_accel}, std::pair{"PAXSENSE_ACCURACY_SERVICE_ACCEL", &s.options.ramp_accel_mps2}})

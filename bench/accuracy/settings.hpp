@@ -50,14 +50,6 @@ inline constexpr double kHintInterimS = 20;
 // without PREVIOUS_LOAD.
 std::optional<double> previous_ride_load(const AccuracySettings& settings, int n, std::uint64_t sim_seed);
 
-// What the server gives a ride's first summary from the previous ride's final estimate of
-// `load` passengers (EstimationService): its prior and its load hint.
-struct PreviousRide {
-  std::optional<estimate::Prior> prior;
-  std::optional<estimate::SearchHint> hint;
-};
-PreviousRide previous_ride(const std::optional<double>& load, const estimate::Estimator& est);
-
 // Reads the environment, printing a line for each interim, mode and hint setting it takes (the
 // fleet's rate, the shortest cruise spectrum and the Gaussian spectra are printed by the
 // benchmark's own heading); nullopt, after one line on standard error, when a value is not one

@@ -115,6 +115,10 @@ std::optional<SearchHint> search_hint(double speed_kmh, double passengers, std::
   return h;
 }
 
+FromPreviousRide from_previous_ride(double passengers, bool poor_fit, const CarClass& car) {
+  return {Prior{passengers, 0.5 * car.rated_capacity()}, search_hint(0, passengers, 0, poor_fit)};
+}
+
 BankKey bank_key(const CarClass& car, const PsdSummary& s, const EstimatorOptions& opt) {
   return make_key(car_class_to_json(car).dump(), s, opt);
 }

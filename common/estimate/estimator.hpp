@@ -159,6 +159,16 @@ struct Prior {
   double sd = 1e9;
 };
 
+// What the car's previous ride's final estimate of `passengers` gives a ride's first summary
+// (EstimationService, and the benchmarks as it): a prior at that load with an sd of half the
+// car's rated capacity, and, unless that estimate was a poor fit, its load as a search hint
+// without a speed (another ride's).
+struct FromPreviousRide {
+  Prior prior;
+  std::optional<SearchHint> hint;
+};
+FromPreviousRide from_previous_ride(double passengers, bool poor_fit, const CarClass& car);
+
 // What a track segment's history says about its track level a (learned by calibrate() from
 // labelled rides tagged with the segment): a Gaussian prior on ln a. Sharper than profiling a
 // freely, it narrows the interval on that segment.
