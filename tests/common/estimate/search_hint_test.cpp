@@ -174,6 +174,7 @@ TEST_CASE("a load hint far off still finds the estimate", "[estimate][hint]") {
   CHECK(e.work.load_hinted == 0);
   CHECK(e.passengers == Approx(alone.passengers).margin(1e-9));
 }
+
 TEST_CASE("a load hint far from the fit: the fixed scans too", "[estimate][hint]") {
   // A ride's first interim summary (two averages) hinted with a load far from its own, as the
   // previous ride's gives it where the car emptied or filled at the stop: the one scan at that
